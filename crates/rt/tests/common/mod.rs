@@ -17,7 +17,9 @@ use dss_rt::{RigServer, RtSettings, RunOptions, RunReport, SessionReport};
 /// two-core VM can stall for 10 ms now and then, which the default of 10 would rightly call a
 /// lost link; the tests of the link loss set it back to 10 — and the loop's own lateness only
 /// stops a test after a second, and the dry run's round trip is not judged, for the same
-/// reason).
+/// reason; nor do the velocity and force-spike interlocks fire on what such a stall does to the
+/// command — the extrapolated measurements and the rig's held command make the plate jerk; no
+/// test here is about those two interlocks, whose own tests are in `src/safety.rs`).
 pub fn config(overrides: &[&str]) -> (TestConfig, RtSettings) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/enokida2016.toml");
     let mut o: Vec<String> = [
@@ -28,6 +30,8 @@ pub fn config(overrides: &[&str]) -> (TestConfig, RtSettings) {
         "safety.link_loss=40",
         "safety.max_lateness=1.0",
         "realtime.max_rtt=1.0",
+        "safety.velocity=100",
+        "safety.spike_force=1e9",
     ]
     .iter()
     .map(|s| s.to_string())
