@@ -17,7 +17,7 @@ use crate::loops::SchemeKind;
 use crate::models::Linearisation;
 use crate::stability::{self, SchemeStability, StabilityOptions};
 use dss::simulation::{Simulation, Summary};
-use dss::{DssError, TestConfig};
+use dss::{DssError, LinearVerdict, TestConfig};
 use dss_motion::GroundMotionSpec;
 
 /// The accurate-estimates description (compiled in).
@@ -140,13 +140,45 @@ fn analysis_options(kind: SchemeKind, numerical_stiffness: f64) -> StabilityOpti
     }
 }
 
-fn analyse_case(case: &Case, sim: &Simulation) -> Result<CaseAnalysis, DssError> {
-    let cfg = &sim.config;
-    let kind = match case.scheme {
+/// The loop of the configured scheme (HS with its compensation where one is configured).
+pub fn configured_kind(cfg: &TestConfig) -> SchemeKind {
+    let hs = &cfg.controller.hs;
+    match cfg.controller.scheme {
+        Scheme::Hs if hs.order > 0 || hs.inverse_actuator.is_some() => SchemeKind::HsCompensated,
         Scheme::Hs => SchemeKind::Hs,
         Scheme::Lsc => SchemeKind::Lsc,
         Scheme::Nlsc => SchemeKind::nlsc(cfg.controller.nlsc_form),
-    };
+    }
+}
+
+/// The linear verdict beside a test's outcome, from a scheme's analysis (its headline `stable`
+/// and `tau_cr_s`) at the configured delay `delay_s`.
+pub fn linear_verdict(a: &SchemeStability, delay_s: f64) -> LinearVerdict {
+    LinearVerdict {
+        stable: a.stable,
+        tau_cr_s: a.tau_cr_s,
+        delay_s,
+        analysis: "dss analyze stability of the configured scheme, substructures linearised on \
+                   their initial stiffnesses"
+            .to_string(),
+    }
+}
+
+/// The linear verdict of the configured scheme's loop (initial stiffnesses), at the cost of one
+/// scheme's analysis without the Padé and sampled critical-delay searches.
+pub fn analyse_linear(cfg: &TestConfig) -> Result<LinearVerdict, DssError> {
+    let r = stability::analyse(cfg, &analysis_options(configured_kind(cfg), 1.0))
+        .map_err(|e| DssError::Other(format!("linear analysis: {e}")))?;
+    let a = r
+        .schemes
+        .first()
+        .ok_or_else(|| DssError::Other("linear analysis: no scheme analysed".to_string()))?;
+    Ok(linear_verdict(a, cfg.rig.delay))
+}
+
+fn analyse_case(case: &Case, sim: &Simulation) -> Result<CaseAnalysis, DssError> {
+    let cfg = &sim.config;
+    let kind = configured_kind(cfg);
     let one = |k: f64| -> Result<SchemeStability, DssError> {
         let r = stability::analyse(cfg, &analysis_options(kind, k))
             .map_err(|e| DssError::Other(format!("linear analysis of {}: {e}", case.name)))?;
@@ -160,18 +192,19 @@ fn analyse_case(case: &Case, sim: &Simulation) -> Result<CaseAnalysis, DssError>
         Scheme::Hs => None,
         _ => Some(one(0.5)?),
     };
-    let linear_storey_test = if case.scheme == Scheme::Hs && sim.summary.stable && !elastic.stable {
-        let mut c = cfg.clone();
-        for st in &mut c.numerical.storeys {
-            st.hysteresis = dss_structure::HysteresisSpec::Linear {
-                k: st.hysteresis.initial_stiffness(),
-            };
-        }
-        c.reference.enabled = false;
-        Some(dss::simulate(&c, &mut |_, _| {})?.summary)
-    } else {
-        None
-    };
+    let linear_storey_test =
+        if case.scheme == Scheme::Hs && sim.summary.outcome.is_completed() && !elastic.stable {
+            let mut c = cfg.clone();
+            for st in &mut c.numerical.storeys {
+                st.hysteresis = dss_structure::HysteresisSpec::Linear {
+                    k: st.hysteresis.initial_stiffness(),
+                };
+            }
+            c.reference.enabled = false;
+            Some(dss::simulate(&c, &mut |_, _| {})?.summary)
+        } else {
+            None
+        };
     Ok(CaseAnalysis {
         name: case.name,
         elastic,
@@ -209,6 +242,11 @@ fn linear_sentence(a: &SchemeStability) -> String {
         if a.stable { "stable" } else { "unstable" },
         fmt_pole(dom)
     )
+}
+
+/// What the paper calls stable: the test completed and its loop is not linearly unstable.
+fn virtual_stable(s: &Summary) -> bool {
+    s.outcome.is_completed() && s.linear.as_ref().is_none_or(|l| l.stable)
 }
 
 /// The description of one case.
@@ -258,11 +296,15 @@ pub fn reproduce(
             })
             .collect()
     });
-    let runs = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let mut runs = results.into_iter().collect::<Result<Vec<_>, _>>()?;
     let linear = runs
         .iter()
         .map(|(c, sim)| analyse_case(c, sim))
         .collect::<Result<Vec<_>, _>>()?;
+    for ((_, sim), a) in runs.iter_mut().zip(&linear) {
+        let delay = sim.config.rig.delay;
+        sim.summary.set_linear(linear_verdict(&a.elastic, delay));
+    }
     Ok(Reproduction { runs, linear })
 }
 
@@ -348,12 +390,16 @@ impl Reproduction {
         );
         for (case, sim) in &self.runs {
             let s = &sim.summary;
-            let verdict = if s.stable {
-                "stable".to_string()
-            } else {
-                format!("unstable at {:.2} s", s.unstable_at_s.unwrap_or(f64::NAN))
+            let verdict = dss::simulation::verdict_text(s);
+            let verdict = match s.outcome.stopped_at_s() {
+                Some(_) => verdict
+                    .split(" (")
+                    .next()
+                    .unwrap_or(&verdict)
+                    .to_lowercase(),
+                None => verdict,
             };
-            let agrees = s.stable == case.paper_stable;
+            let agrees = virtual_stable(s) == case.paper_stable;
             let _ = writeln!(
                 r,
                 "| {} ({}) | {} | {} | {:.3} | {:.2} | {:.2} | {:.2} | {:.1} | {} | {} |",
@@ -416,7 +462,7 @@ impl Reproduction {
                      unstable poles and the error grows — the failure of the paper's Fig. 7 and of \
                      this virtual test.",
                 );
-            } else if soft.stable && a.elastic.stable && s.stable {
+            } else if soft.stable && a.elastic.stable && s.outcome.is_completed() {
                 out.push_str(" Stable on both branches, as the test is.");
             }
         }
@@ -443,17 +489,13 @@ impl Reproduction {
                      cycle. The same test with the storey linear {}.",
                     1e3 * s.max_abs_error_m,
                     1e3 * s.peak_drift_m.first().copied().unwrap_or(f64::NAN),
-                    if l.stable {
+                    if l.outcome.is_completed() {
                         format!(
                             "also stayed bounded (max |e| = {:.1} mm)",
                             1e3 * l.max_abs_error_m
                         )
                     } else {
-                        format!(
-                            "diverged at {:.2} s ({})",
-                            l.unstable_at_s.unwrap_or(f64::NAN),
-                            l.reason.as_deref().unwrap_or("diverged")
-                        )
+                        format!("stopped at {:.2} s ({})", l.outcome.at_s, l.outcome.reason)
                     }
                 );
             }
@@ -464,7 +506,7 @@ impl Reproduction {
     fn note(&self, case: &Case, s: &Summary) -> String {
         let e = 1e3 * s.max_abs_error_m;
         let mut out = String::new();
-        match (s.stable, case.paper_stable) {
+        match (virtual_stable(s), case.paper_stable) {
             (true, true) => {
                 let _ = write!(out, "stable, as in the paper; max |e| = {e:.3} mm");
                 if let Some(p) = case.paper_max_error_mm {
@@ -488,9 +530,8 @@ impl Reproduction {
             (false, false) => {
                 let _ = write!(
                     out,
-                    "unstable, as in the paper: stopped at {:.2} s ({}).",
-                    s.unstable_at_s.unwrap_or(f64::NAN),
-                    s.reason.as_deref().unwrap_or("diverged")
+                    "unstable, as in the paper: {}.",
+                    dss::simulation::verdict_text(s)
                 );
             }
             (true, false) => {
@@ -509,9 +550,8 @@ impl Reproduction {
             (false, true) => {
                 let _ = write!(
                     out,
-                    "**differs from the paper**: stopped at {:.2} s ({}).",
-                    s.unstable_at_s.unwrap_or(f64::NAN),
-                    s.reason.as_deref().unwrap_or("diverged")
+                    "**differs from the paper**: {}.",
+                    dss::simulation::verdict_text(s)
                 );
             }
         }

@@ -423,10 +423,10 @@ fn run_cell(
                 &mut |_, _| {},
             )
             .map_err(dss::DssError::from)?;
-            cell.virtual_stable = Some(out.verdict.stable);
+            cell.virtual_stable = Some(out.outcome.is_completed());
             cell.max_abs_error_m = Some(metrics::max_abs(out.record.column(ch::E)));
-            cell.unstable_at_s = out.verdict.stopped_at_s;
-            cell.reason = out.verdict.reason;
+            cell.unstable_at_s = out.outcome.stopped_at_s();
+            cell.reason = (!out.outcome.is_completed()).then_some(out.outcome.reason);
         }
         Ok(())
     })();

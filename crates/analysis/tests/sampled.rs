@@ -285,7 +285,7 @@ fn the_sampled_loop_is_the_engine_sample_by_sample() {
             &mut |_, _| {},
         )
         .unwrap();
-        assert_eq!(out.steps, n, "{kind:?} {extra:?}: {:?}", out.verdict);
+        assert_eq!(out.steps, n, "{kind:?} {extra:?}: {:?}", out.outcome);
         for (col, row, what) in [(ch::X_N, 0, "x_n"), (ch::X_P, 1, "x_p"), (ch::U, 2, "u")] {
             let got = out.record.column(col);
             let want: Vec<f64> = predicted.iter().map(|r| r[row]).collect();

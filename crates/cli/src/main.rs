@@ -8,16 +8,13 @@ use clap::{Parser, Subcommand};
 mod cmd;
 mod common;
 
-/// Exit status: the command did its job (and the test, if any, was stable).
-pub const EXIT_OK: u8 = 0;
+// The exit status of a test is its outcome's (`dss::outcome::exit`, `Outcome::exit_status`).
+/// Exit status: the command did its job (and the test, if any, completed).
+pub const EXIT_OK: u8 = dss::outcome::exit::OK;
 /// Exit status: bad input, unreadable file, or an internal error (the message says which).
-pub const EXIT_ERROR: u8 = 1;
+pub const EXIT_ERROR: u8 = dss::outcome::exit::ERROR;
 /// Exit status: wrong command-line usage (clap's convention).
-pub const EXIT_USAGE: u8 = 2;
-/// Exit status: the test ran but was unstable (diverged and was stopped).
-pub const EXIT_UNSTABLE: u8 = 3;
-/// Exit status: a real-time test was aborted by a safety interlock, a fault or Ctrl-C.
-pub const EXIT_ABORTED: u8 = 4;
+pub const EXIT_USAGE: u8 = dss::outcome::exit::USAGE;
 
 #[derive(Parser)]
 #[command(
@@ -29,7 +26,9 @@ of the substructures, rehearses the test against a virtual rig faster than real 
 real time against a rig over a network link, and analyses the results.\n\n\
 A test is described by one TOML file (SI units); see examples/enokida2016.toml, the reference \
 paper's test. Every value can be overridden from the command line with --set key.path=value.",
-    after_help = "EXIT STATUS:\n  0  success (and the test, if one ran, was stable)\n  1  bad input, unreadable file or internal error\n  2  wrong command-line usage\n  3  the test ran but was unstable (diverged and was stopped)\n  4  a real-time test was aborted (safety interlock, fault, Ctrl-C)\n\n\
+    after_help = "EXIT STATUS (a test's status is its outcome's, summary.json \"outcome.kind\"):\n  0  success; the test, if one ran, completed (completed)\n  1  bad input, unreadable file, internal error, or a failed dry run\n  2  wrong command-line usage\n  3  the test diverged or lost tracking and was stopped (diverged, tracking-lost)\n  4  the test was aborted or stopped on a sensor fault (aborted, sensor-fault)\n  5  the test was stopped at the rig's stroke or force limit (rig-limit)\n\n\
+A completed test may carry remarks (summary.json \"remarks\"): linearly-unstable, \
+bounded-by-hysteresis, far-from-reference; they do not change the exit status.\n\n\
 EXAMPLES:\n  dss design examples/enokida2016.toml            print K_dd, K_e, K_sigma_dd in the paper's form\n  dss simulate examples/enokida2016.toml          virtual test with the built-in ground motion\n  dss simulate examples/enokida2016-poor.toml --scheme lsc\n  dss reproduce --out results                     the paper's four tests plus HS"
 )]
 struct Cli {

@@ -151,8 +151,10 @@ fn simulate_writes_csv_json_and_figures() {
     let s: serde_json::Value = json_file(&dir.path().join("summary.json"));
     for key in [
         "scheme",
-        "stable",
-        "unstable_at_s",
+        "outcome",
+        "linear",
+        "remarks",
+        "tracking",
         "max_abs_error_m",
         "J1_ms",
         "J2_percent",
@@ -168,7 +170,9 @@ fn simulate_writes_csv_json_and_figures() {
         assert!(s.get(key).is_some(), "summary.json lacks {key}");
     }
     assert_eq!(s["scheme"], "nlsc");
-    assert_eq!(s["stable"], true);
+    assert_eq!(s["outcome"]["kind"], "completed");
+    assert_eq!(s["linear"]["stable"], true);
+    assert_eq!(s["remarks"], serde_json::json!([]));
     for f in [
         "time-history.png",
         "time-history.svg",
@@ -202,9 +206,188 @@ fn an_unstable_test_exits_with_3() {
         "{}",
         String::from_utf8_lossy(&out.stdout)
     );
+    // The paper's Fig. 7: tracking lost, with the figure that decided it beside its threshold.
     let s: serde_json::Value = json_file(&dir.path().join("summary.json"));
-    assert_eq!(s["stable"], false);
-    assert!(s["unstable_at_s"].as_f64().unwrap() > 1.0);
+    assert_eq!(s["outcome"]["kind"], "tracking-lost", "{}", s["outcome"]);
+    assert!(s["outcome"]["at_s"].as_f64().unwrap() > 1.0);
+    let tr = &s["tracking"];
+    let worst = tr["worst_relative_error"].as_f64().unwrap();
+    let limit = tr["max_relative_error"].as_f64().unwrap();
+    assert_eq!(limit, 0.5);
+    assert!(worst > limit, "{tr}");
+    assert!(
+        tr["window_end_s"].as_f64().unwrap() <= s["outcome"]["at_s"].as_f64().unwrap() + 1e-3,
+        "{tr}"
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("TRACKING LOST at"), "{stdout}");
+}
+
+/// Run `dss simulate` with `--set` overrides (`args`), no figures, into a fresh directory.
+fn simulate_with(config: &str, args: &[&str]) -> (std::process::Output, serde_json::Value) {
+    let dir = tempfile::tempdir().unwrap();
+    let mut cmd = dss();
+    cmd.args(["simulate", "--quiet", "--no-plots", "--out"])
+        .arg(dir.path());
+    for a in args {
+        cmd.arg(a);
+    }
+    let out = cmd.arg(example(config)).output().unwrap();
+    let path = dir.path().join("summary.json");
+    let s = if path.exists() {
+        json_file(&path)
+    } else {
+        serde_json::Value::Null
+    };
+    (out, s)
+}
+
+#[test]
+fn a_stroke_limit_stop_is_a_rig_limit_with_its_own_exit_status_not_a_divergence() {
+    let (out, s) = simulate_with(
+        "enokida2016.toml",
+        &["--set", "rig.limits.stroke=0.02", "--set", "duration=15"],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(5), "{stdout}");
+    assert_eq!(s["outcome"]["kind"], "rig-limit", "{}", s["outcome"]);
+    assert_eq!(s["outcome"]["cause"], "stroke");
+    // NLSC still tracks well: the stop is the rig's capacity, not the loop's failure.
+    assert!(s["max_abs_error_m"].as_f64().unwrap() < 1e-3, "{s}");
+    assert!(stdout.contains("RIG LIMIT (stroke)"), "{stdout}");
+    assert!(!stdout.contains("UNSTABLE"), "{stdout}");
+}
+
+#[test]
+fn hs_at_the_papers_delay_completes_but_is_said_linearly_unstable() {
+    let (out, s) = simulate_with("enokida2016.toml", &["--scheme", "hs"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    assert_eq!(s["outcome"]["kind"], "completed", "{}", s["outcome"]);
+    assert_eq!(s["linear"]["stable"], false, "{}", s["linear"]);
+    assert_eq!(s["linear"]["delay_s"], 0.006);
+    let remarks: Vec<&str> = s["remarks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r.as_str().unwrap())
+        .collect();
+    assert!(
+        remarks.contains(&"linearly-unstable") && remarks.contains(&"bounded-by-hysteresis"),
+        "{remarks:?}"
+    );
+    assert!(
+        stdout.contains("completed, but the loop is linearly unstable"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn a_clipping_sensor_stops_the_test_as_a_sensor_fault() {
+    let (out, s) = simulate_with(
+        "enokida2016.toml",
+        &[
+            "--set",
+            "rig.sensors.lvdt.range=0.02",
+            "--set",
+            "rig.sensors.allow_clipping=true",
+            "--set",
+            "duration=15",
+        ],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(4), "{stdout}");
+    assert_eq!(s["outcome"]["kind"], "sensor-fault", "{}", s["outcome"]);
+    assert_eq!(s["outcome"]["cause"], "clipped");
+    // Stopped at the first clipped reading: the plate never went far beyond the range.
+    assert!(s["peak_x_p_m"].as_f64().unwrap() <= 0.02 + 1e-9, "{s}");
+}
+
+#[test]
+fn sensor_ranges_that_do_not_cover_the_limits_are_refused() {
+    let (out, _) = simulate_with("enokida2016.toml", &["--set", "rig.limits.stroke=0.2"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("rig.sensors.lvdt.range")
+            && err.contains("rig.limits.stroke")
+            && err.contains("allow_clipping"),
+        "{err}"
+    );
+}
+
+/// The exit statuses `(code, text)` listed by `dss --help` and by the README's "Exit status".
+#[test]
+fn help_and_readme_list_the_same_exit_statuses() {
+    let out = dss().arg("--help").output().unwrap();
+    let help = String::from_utf8_lossy(&out.stdout).to_string();
+    let section = help
+        .split("EXIT STATUS")
+        .nth(1)
+        .expect("an EXIT STATUS section")
+        .split("EXAMPLES")
+        .next()
+        .unwrap();
+    let from_help: Vec<(u8, Vec<String>)> = section
+        .lines()
+        .filter_map(|l| {
+            let l = l.trim_start();
+            let (code, rest) = l.split_once("  ")?;
+            let code = code.parse().ok()?;
+            Some((code, outcome_names(rest)))
+        })
+        .collect();
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"))
+            .unwrap();
+    let section = readme
+        .split("## Exit status")
+        .nth(1)
+        .expect("README has an \"## Exit status\" section");
+    let section = section.split("\n## ").next().unwrap();
+    let from_readme: Vec<(u8, Vec<String>)> = section
+        .lines()
+        .filter_map(|l| {
+            let rest = l.strip_prefix("| `")?;
+            let (code, rest) = rest.split_once('`')?;
+            Some((code.parse().ok()?, outcome_names(rest)))
+        })
+        .collect();
+    assert_eq!(
+        from_help.iter().map(|c| c.0).collect::<Vec<_>>(),
+        [0, 1, 2, 3, 4, 5],
+        "{section}"
+    );
+    assert_eq!(
+        from_help, from_readme,
+        "--help:\n{help}\nREADME:\n{section}"
+    );
+}
+
+/// The outcome kinds named in a line (`completed`, `diverged`, …), in order.
+fn outcome_names(line: &str) -> Vec<String> {
+    const KINDS: [&str; 6] = [
+        "completed",
+        "diverged",
+        "tracking-lost",
+        "rig-limit",
+        "sensor-fault",
+        "aborted",
+    ];
+    let mut found: Vec<(usize, String)> = KINDS
+        .iter()
+        .filter_map(|k| {
+            line.match_indices(k)
+                .find(|(i, _)| {
+                    // a whole word, not part of e.g. "tracking-lost"'s neighbours
+                    let before = line[..*i].chars().last();
+                    !before.is_some_and(|c| c.is_alphanumeric() || c == '-')
+                })
+                .map(|(i, _)| (i, k.to_string()))
+        })
+        .collect();
+    found.sort();
+    found.into_iter().map(|f| f.1).collect()
 }
 
 #[test]
@@ -269,8 +452,9 @@ fn reproduce_writes_results_and_report() {
     ] {
         assert!(r[key]["max_abs_error_m"].is_number(), "{key}");
     }
-    assert_eq!(r["nlsc-poor"]["stable"], true);
-    assert_eq!(r["lsc-poor"]["stable"], false);
+    assert_eq!(r["nlsc-poor"]["outcome"]["kind"], "completed");
+    assert_eq!(r["lsc-poor"]["outcome"]["kind"], "tracking-lost");
+    assert_eq!(r["hs"]["linear"]["stable"], false);
     let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
     assert!(report.contains("| test | paper |"));
 }

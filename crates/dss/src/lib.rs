@@ -15,6 +15,8 @@
 //! * [`clock`]: the [`clock::Clock`] seam (a virtual clock here; the real-time one is in `dss-rt`);
 //! * [`engine`]: the loop that steps numerical substructure, controller and rig
 //!   ([`dss_rig::Rig`]), records every channel and stops a diverging test with a verdict;
+//! * [`outcome`]: how a test ended ([`Outcome`]: completed, diverged, tracking lost, rig limit,
+//!   sensor fault, aborted), the linear verdict beside it and the exit status of each;
 //! * [`simulation`]: a complete virtual test from a description, with the monolithic reference
 //!   and the evaluation criteria; [`output`]: CSV, JSON and figures.
 //!
@@ -34,10 +36,12 @@ pub mod config;
 pub mod controller;
 pub mod design;
 pub mod engine;
+pub mod outcome;
 pub mod output;
 pub mod simulation;
 
 pub use config::{Scheme, TestConfig};
+pub use outcome::{LinearVerdict, Outcome, OutcomeKind};
 pub use simulation::{Simulation, Summary, simulate};
 
 /// Any error of this crate, for callers that just report it.

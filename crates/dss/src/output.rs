@@ -90,10 +90,11 @@ pub fn write_figures(sim: &Simulation, dir: &Path, prefix: &str) -> Result<Vec<P
 
 fn title(sim: &Simulation) -> String {
     let s = &sim.summary;
-    let verdict = if s.stable {
-        "stable".to_string()
+    let verdict = if s.remarks.is_empty() {
+        s.outcome.headline()
     } else {
-        format!("UNSTABLE at {:.2} s", s.unstable_at_s.unwrap_or(f64::NAN))
+        let r: Vec<&str> = s.remarks.iter().map(|r| r.text()).collect();
+        format!("{} ({})", s.outcome.headline(), r.join(", "))
     };
     let scheme = match s.nlsc_form.as_deref() {
         Some("block") => "NLSC (block form)".to_string(),
@@ -133,10 +134,10 @@ pub fn time_history_figure(sim: &Simulation) -> Figure {
     }
     let mut err = Panel::new("synchronisation error", "time (s)", "e = x_n − x_p (mm)")
         .with(Series::from_xy("e", t, &mm(r.column(ch::E))).color(3));
-    if let Some(ts) = sim.summary.unstable_at_s {
+    if let Some(ts) = sim.summary.outcome.stopped_at_s() {
         err = err.mark(Marker::VLine {
             x: ts,
-            label: "stopped".to_string(),
+            label: sim.summary.outcome.kind.name().replace('-', " "),
         });
     }
     let ground = Panel::new("ground motion", "time (s)", "acceleration (m/s²)")

@@ -17,6 +17,7 @@ use crate::config::{NlscForm, Scheme, TestConfig};
 use crate::controller::{Controller, HybridSimulation, Lsc, NlscBlock, NlscReduced};
 use crate::design::Design;
 use crate::engine::{self, RunOutcome, ch, metrics};
+use crate::outcome::{self, LinearVerdict, Outcome, Remark, TrackingFigure};
 
 /// A finished virtual test.
 #[derive(Debug, Clone)]
@@ -71,12 +72,16 @@ pub struct Summary {
     pub scheme: String,
     /// NLSC realisation, if NLSC.
     pub nlsc_form: Option<String>,
-    /// Ran to the end without diverging.
-    pub stable: bool,
-    /// When it was stopped (s), if it was.
-    pub unstable_at_s: Option<f64>,
-    /// Why it was stopped.
-    pub reason: Option<String>,
+    /// How the test ended ([`crate::outcome`]).
+    pub outcome: Outcome,
+    /// The linear stability verdict of the loop, where a command computed it (`dss simulate`,
+    /// `dss reproduce`); set it with [`Summary::set_linear`].
+    pub linear: Option<LinearVerdict>,
+    /// What qualifies a completed test: `linearly-unstable`, `bounded-by-hysteresis`,
+    /// `far-from-reference` ([`outcome::remarks`]).
+    pub remarks: Vec<Remark>,
+    /// The tracking check's figure beside its threshold `limits.max_relative_error`.
+    pub tracking: TrackingFigure,
     /// max |x_n − x_p| (m).
     pub max_abs_error_m: f64,
     /// RTHS benchmark J1, delay of x_p behind x_n (ms).
@@ -95,6 +100,9 @@ pub struct Summary {
     pub reference: Option<ReferenceSummary>,
     /// max |x_n − x_n,reference| over the test (m).
     pub max_abs_error_vs_reference_m: Option<f64>,
+    /// The same over the reference's peak |x_n| (above [`outcome::FAR_FROM_REFERENCE`]: the
+    /// remark `far-from-reference`).
+    pub relative_error_vs_reference: Option<f64>,
     /// Peak measured |f_p| (N).
     pub peak_f_p_N: f64,
     /// Peak |u| (m).
@@ -111,6 +119,38 @@ pub struct Summary {
     pub real_time_factor: f64,
     /// The ground motion.
     pub ground_motion: MotionSummary,
+    /// A substructure has a hysteretic (nonlinear) law (for the remark `bounded-by-hysteresis`).
+    #[serde(skip)]
+    pub hysteretic: bool,
+}
+
+impl Summary {
+    /// Set the linear verdict and the remarks that follow from it.
+    pub fn set_linear(&mut self, linear: LinearVerdict) {
+        self.linear = Some(linear);
+        self.update_remarks();
+    }
+
+    /// Recompute [`Summary::remarks`] from the outcome, the linear verdict and the reference.
+    pub fn update_remarks(&mut self) {
+        self.remarks = outcome::remarks(
+            &self.outcome,
+            self.linear.as_ref(),
+            self.hysteretic,
+            self.relative_error_vs_reference,
+        );
+    }
+}
+
+/// A substructure of the description has a nonlinear (hysteretic) restoring law.
+fn has_hysteresis(cfg: &TestConfig) -> bool {
+    let nonlinear = |h: &HysteresisSpec| !matches!(h, HysteresisSpec::Linear { .. });
+    cfg.numerical
+        .storeys
+        .iter()
+        .chain(cfg.numerical.base.iter())
+        .any(|st| nonlinear(&st.hysteresis))
+        || nonlinear(&specimen_law(cfg))
 }
 
 /// Load the ground motion of a description, resample it to the controller rate and fit it to the
@@ -275,8 +315,12 @@ pub fn summarise(
         }
         None => (None, None),
     };
+    let relative_vs_ref = match (&ref_summary, vs_ref) {
+        (Some(rs), Some(d)) if rs.peak_x_n_m > 0.0 => Some(d / rs.peak_x_n_m),
+        _ => None,
+    };
     let duration = outcome.steps as f64 * ts;
-    Summary {
+    let mut summary = Summary {
         scheme: cfg.controller.scheme.name().to_string(),
         nlsc_form: (cfg.controller.scheme == Scheme::Nlsc).then(|| {
             match cfg.controller.nlsc_form {
@@ -285,9 +329,10 @@ pub fn summarise(
             }
             .to_string()
         }),
-        stable: outcome.verdict.stable,
-        unstable_at_s: outcome.verdict.stopped_at_s,
-        reason: outcome.verdict.reason.clone(),
+        outcome: outcome.outcome.clone(),
+        linear: None,
+        remarks: Vec::new(),
+        tracking: outcome.tracking,
         max_abs_error_m: metrics::max_abs(r.column(ch::E)),
         J1_ms: metrics::j1_ms(x_n, x_p, ts, 0.1),
         J2_percent: metrics::j2_percent(x_n, x_p),
@@ -297,6 +342,7 @@ pub fn summarise(
         peak_drift_m,
         reference: ref_summary,
         max_abs_error_vs_reference_m: vs_ref,
+        relative_error_vs_reference: relative_vs_ref,
         peak_f_p_N: metrics::max_abs(r.column(ch::F_P)),
         peak_u_m: metrics::max_abs(r.column(ch::U)),
         steps: outcome.steps,
@@ -315,26 +361,72 @@ pub fn summarise(
             dt_s: motion.dt,
             duration_s: motion.duration(),
         },
-    }
+        hysteretic: has_hysteresis(cfg),
+    };
+    summary.update_remarks();
+    summary
 }
 
-/// One line for the terminal: verdict and the main criteria.
+/// The outcome in words, with the linear verdict and the remarks: e.g. `completed`,
+/// `completed, but the loop is linearly unstable (τ_cr = 2.31 ms < τ = 6.00 ms) and bounded by
+/// hysteresis; far from the reference (82 % of its peak)`, or
+/// `TRACKING LOST at 20.000 s (tracking lost: …)`.
+pub fn verdict_text(s: &Summary) -> String {
+    let o = &s.outcome;
+    if !o.is_completed() {
+        return format!("{} ({})", o.headline(), o.reason);
+    }
+    let mut out = "completed".to_string();
+    let linear = s.linear.as_ref();
+    if s.remarks.contains(&Remark::LinearlyUnstable) {
+        let tau = linear.map_or(String::new(), |l| match l.tau_cr_s {
+            Some(t) => format!(
+                " (τ_cr = {:.2} ms < τ = {:.2} ms)",
+                1e3 * t,
+                1e3 * l.delay_s
+            ),
+            None => String::new(),
+        });
+        out.push_str(&format!(", but the loop is linearly unstable{tau}"));
+        if s.remarks.contains(&Remark::BoundedByHysteresis) {
+            out.push_str(" and bounded by hysteresis");
+        }
+    } else if let Some(l) = linear {
+        out.push_str(&match l.tau_cr_s {
+            Some(t) => format!(
+                ", linearly stable (τ_cr = {:.2} ms, τ = {:.2} ms)",
+                1e3 * t,
+                1e3 * l.delay_s
+            ),
+            None => ", linearly stable".to_string(),
+        });
+    }
+    if s.remarks.contains(&Remark::FarFromReference) {
+        out.push_str(&format!(
+            "; far from the reference ({:.0} % of its peak)",
+            100.0 * s.relative_error_vs_reference.unwrap_or(f64::NAN)
+        ));
+    }
+    out
+}
+
+/// One line for the terminal: the outcome ([`verdict_text`]) and the main criteria.
 pub fn one_line(s: &Summary) -> String {
-    let verdict = if s.stable {
-        "stable".to_string()
-    } else {
-        format!(
-            "UNSTABLE at {:.3} s ({})",
-            s.unstable_at_s.unwrap_or(f64::NAN),
-            s.reason.as_deref().unwrap_or("diverged")
-        )
-    };
+    let verdict = verdict_text(s);
     let reference = match (s.max_abs_error_vs_reference_m, &s.reference) {
         (Some(d), Some(_)) => format!(", |x_n − reference| ≤ {:.3} mm", 1e3 * d),
         _ => String::new(),
     };
+    let tracking = match s.tracking.worst_relative_error {
+        Some(w) => format!(
+            ", worst RMS error {:.0} % of RMS x_n (limit {:.0} %)",
+            100.0 * w,
+            100.0 * s.tracking.max_relative_error
+        ),
+        None => String::new(),
+    };
     format!(
-        "{}: {verdict}, max |e| = {:.3} mm, J1 = {:.2} ms, J2 = {:.2} %, J3 = {:.2} %, peak x_n = {:.1} mm{reference}; {} steps in {:.3} s ({:.0}× real time)",
+        "{}: {verdict}, max |e| = {:.3} mm, J1 = {:.2} ms, J2 = {:.2} %, J3 = {:.2} %{tracking}, peak x_n = {:.1} mm{reference}; {} steps in {:.3} s ({:.0}× real time)",
         s.scheme,
         1e3 * s.max_abs_error_m,
         s.J1_ms,

@@ -26,7 +26,7 @@ fn kobe() -> Option<PathBuf> {
 fn nlsc_accurate_tracks_and_matches_the_reference() {
     let sim = simulate(&example("enokida2016.toml", &[]), &mut |_, _| {}).unwrap();
     let s = &sim.summary;
-    assert!(s.stable, "{s:?}");
+    assert!(s.outcome.is_completed(), "{s:?}");
     assert_eq!(s.steps, 40_001);
     assert!(
         s.max_abs_error_m < 1e-3,
@@ -48,7 +48,7 @@ fn nlsc_accurate_tracks_and_matches_the_reference() {
 fn poor_estimates_break_lsc_but_not_nlsc() {
     let good = simulate(&example("enokida2016.toml", &[]), &mut |_, _| {}).unwrap();
     let nlsc = simulate(&example("enokida2016-poor.toml", &[]), &mut |_, _| {}).unwrap();
-    assert!(nlsc.summary.stable);
+    assert!(nlsc.summary.outcome.is_completed());
     assert!(nlsc.summary.max_abs_error_m < 1e-3);
     let (a, b) = (
         good.outcome.record.column(ch::U),
@@ -63,11 +63,22 @@ fn poor_estimates_break_lsc_but_not_nlsc() {
         &mut |_, _| {},
     )
     .unwrap();
-    assert!(!lsc.summary.stable, "{:?}", lsc.summary);
-    let reason = lsc.summary.reason.clone().unwrap();
+    assert_eq!(
+        lsc.summary.outcome.kind,
+        dss::OutcomeKind::TrackingLost,
+        "{:?}",
+        lsc.summary
+    );
+    let reason = lsc.summary.outcome.reason.clone();
     assert!(reason.contains("tracking lost"), "{reason}");
+    // The figure that decided it, beside its threshold.
+    let tr = &lsc.summary.tracking;
+    assert!(
+        tr.worst_relative_error.unwrap() > tr.max_relative_error,
+        "{tr:?}"
+    );
     // The data up to the stop are kept.
-    let stop = lsc.summary.unstable_at_s.unwrap();
+    let stop = lsc.summary.outcome.stopped_at_s().unwrap();
     assert_eq!(lsc.outcome.record.len(), lsc.summary.steps);
     let t = lsc.outcome.record.column(ch::T);
     assert!((t[t.len() - 1] - stop).abs() < 1e-12);
@@ -80,7 +91,7 @@ fn lsc_accurate_is_stable_and_less_accurate_than_nlsc() {
         &mut |_, _| {},
     )
     .unwrap();
-    assert!(lsc.summary.stable);
+    assert!(lsc.summary.outcome.is_completed());
     assert!(
         lsc.summary.max_abs_error_m < 5e-3,
         "{}",
@@ -99,7 +110,7 @@ fn block_and_reduced_nlsc_agree_in_the_loop() {
         &mut |_, _| {},
     )
     .unwrap();
-    assert!(blk.summary.stable);
+    assert!(blk.summary.outcome.is_completed());
     let (a, b) = (
         red.outcome.record.column(ch::U),
         blk.outcome.record.column(ch::U),
@@ -141,7 +152,7 @@ fn hs_with_a_linear_structure_diverges_and_keeps_its_data() {
     )
     .unwrap();
     let s = &sim.summary;
-    assert!(!s.stable, "{s:?}");
+    assert!(!s.outcome.is_completed(), "{s:?}");
     assert!(s.steps < s.planned_steps);
     assert_eq!(sim.outcome.record.len(), s.steps);
     let e = sim.outcome.record.column(ch::E);
@@ -164,7 +175,7 @@ fn kobe_x03_reproduces_the_papers_errors() {
         &mut |_, _| {},
     )
     .unwrap();
-    assert!(nlsc.summary.stable && lsc.summary.stable);
+    assert!(nlsc.summary.outcome.is_completed() && lsc.summary.outcome.is_completed());
     // The paper: 0.5 mm (NLSC) and 1.2 mm (LSC) on the real rig.
     assert!(
         nlsc.summary.max_abs_error_m < 0.5e-3,
@@ -190,7 +201,7 @@ fn hs_compensation_reduces_the_error() {
     let plain = run(&[]);
     let inverse = run(&["controller.hs.inverse_actuator=75.0"]);
     let extrapolated = run(&["controller.hs.order=3", "controller.hs.horizon=0.006"]);
-    assert!(inverse.stable && extrapolated.stable);
+    assert!(inverse.outcome.is_completed() && extrapolated.outcome.is_completed());
     assert!(inverse.max_abs_error_m < 0.5 * plain.max_abs_error_m);
     assert!(extrapolated.max_abs_error_m < 0.8 * plain.max_abs_error_m);
     // J1 measures the remaining delay of x_p behind x_n: ≈ τ + 1/a without compensation.

@@ -36,8 +36,15 @@
 //! ```
 //!
 //! `substeps`, `interpolation`, `seed`, `[limits]` and `[sensors]` may be left out (the values
-//! above are the defaults). Ideal sensors (no noise, no quantisation): `noise_std = 0.0` and
-//! `bits = 0` in both sensor tables.
+//! above are the defaults), and so may any key of a sensor table: a partial table such as
+//! `[sensors.lvdt] range = 0.2` takes that sensor's defaults for the rest. Ideal sensors (no
+//! noise, no quantisation): `noise_std = 0.0` and `bits = 0` in both sensor tables.
+//!
+//! The sensors' ranges must cover the limits: `sensors.lvdt.range ≥ limits.stroke +
+//! |sensors.lvdt.offset|` and `sensors.load_cell.range ≥ limits.force + |sensors.load_cell.offset|`,
+//! or a reading would clip before the rig reaches its limit and the controller would run on the
+//! clipped value. A description that does not is refused, naming the keys, unless
+//! `sensors.allow_clipping = true`; either way a clipped reading (`SENSOR_FAULT`) stops a test.
 //!
 //! A second-order servo-valve stage in cascade with the first-order actuator:
 //!
@@ -415,16 +422,28 @@ impl Default for LimitsSpec {
     }
 }
 
-/// The two sensors, sampled at the controller rate.
+/// The two sensors, sampled at the controller rate. Every key may be left out, also inside a
+/// sensor's table: the missing ones take that sensor's defaults ([`SensorSpec::default_lvdt`],
+/// [`SensorSpec::default_load_cell`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensorsSpec {
     /// Displacement transducer on the actuator rod (m).
-    #[serde(default = "SensorSpec::default_lvdt")]
+    #[serde(
+        default = "SensorSpec::default_lvdt",
+        deserialize_with = "partial_lvdt"
+    )]
     pub lvdt: SensorSpec,
     /// Load cell on the actuator rod (N).
-    #[serde(default = "SensorSpec::default_load_cell")]
+    #[serde(
+        default = "SensorSpec::default_load_cell",
+        deserialize_with = "partial_load_cell"
+    )]
     pub load_cell: SensorSpec,
+    /// Accept sensor ranges that do not cover `limits.stroke` and `limits.force` (default
+    /// false: such a description is refused). A clipped reading still stops the test.
+    #[serde(default)]
+    pub allow_clipping: bool,
 }
 
 impl Default for SensorsSpec {
@@ -432,8 +451,38 @@ impl Default for SensorsSpec {
         SensorsSpec {
             lvdt: SensorSpec::default_lvdt(),
             load_cell: SensorSpec::default_load_cell(),
+            allow_clipping: false,
         }
     }
+}
+
+/// A sensor table as written: the keys left out take the sensor's defaults.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PartialSensor {
+    range: Option<f64>,
+    bits: Option<u32>,
+    noise_std: Option<f64>,
+    offset: Option<f64>,
+}
+
+impl PartialSensor {
+    fn over(self, d: SensorSpec) -> SensorSpec {
+        SensorSpec {
+            range: self.range.unwrap_or(d.range),
+            bits: self.bits.unwrap_or(d.bits),
+            noise_std: self.noise_std.unwrap_or(d.noise_std),
+            offset: self.offset.unwrap_or(d.offset),
+        }
+    }
+}
+
+fn partial_lvdt<'de, D: serde::Deserializer<'de>>(d: D) -> Result<SensorSpec, D::Error> {
+    PartialSensor::deserialize(d).map(|p| p.over(SensorSpec::default_lvdt()))
+}
+
+fn partial_load_cell<'de, D: serde::Deserializer<'de>>(d: D) -> Result<SensorSpec, D::Error> {
+    PartialSensor::deserialize(d).map(|p| p.over(SensorSpec::default_load_cell()))
 }
 
 impl SensorsSpec {
@@ -443,6 +492,7 @@ impl SensorsSpec {
         SensorsSpec {
             lvdt: SensorSpec::ideal(0.12),
             load_cell: SensorSpec::ideal(25e3),
+            allow_clipping: false,
         }
     }
 }
@@ -637,6 +687,56 @@ impl RigSpec {
         positive("rig.limits.force", self.limits.force)?;
         self.sensors.lvdt.validate("rig.sensors.lvdt")?;
         self.sensors.load_cell.validate("rig.sensors.load_cell")?;
+        self.check_sensor_ranges()
+    }
+
+    /// The sensors' ranges cover the limits (with their offsets), unless
+    /// `sensors.allow_clipping`.
+    fn check_sensor_ranges(&self) -> Result<(), RigError> {
+        if self.sensors.allow_clipping {
+            return Ok(());
+        }
+        let cases = [
+            (
+                "lvdt",
+                "LVDT",
+                &self.sensors.lvdt,
+                "rig.limits.stroke",
+                self.limits.stroke,
+                "m",
+                "the end stop",
+            ),
+            (
+                "load_cell",
+                "load cell",
+                &self.sensors.load_cell,
+                "rig.limits.force",
+                self.limits.force,
+                "N",
+                "the force rating",
+            ),
+        ];
+        for (key, name, sensor, limit_key, limit, unit, what) in cases {
+            let needed = limit + sensor.offset.abs();
+            if sensor.range < needed {
+                return Err(RigError::invalid(
+                    format!("rig.sensors.{key}.range"),
+                    format!(
+                        "±{} {unit} does not cover {limit_key} = ±{limit} {unit}{}: the {name} \
+                         would clip before {what} and the controller would run on a clipped \
+                         reading; give rig.sensors.{key}.range ≥ {needed} {unit}, or set \
+                         rig.sensors.allow_clipping = true (a clipped reading then stops the \
+                         test as a sensor fault)",
+                        sensor.range,
+                        if sensor.offset != 0.0 {
+                            format!(" with the offset {} {unit}", sensor.offset)
+                        } else {
+                            String::new()
+                        }
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 }
@@ -850,5 +950,75 @@ mod tests {
             specs[2].specimen.hysteresis,
             Some(HysteresisSpec::enokida2016())
         );
+    }
+
+    /// The paper's rig with `extra` TOML appended.
+    fn paper_with(extra: &str) -> Result<RigSpec, RigError> {
+        let text = format!(
+            "sample_time = 0.001\ndelay = 0.006\n{extra}\n[transfer]\nmodel = \"first-order\"\na = 75.0\n\
+             [specimen]\nmass = 114.3\ndamping = 354.6\nstiffness = 158.4e3\n"
+        );
+        RigSpec::from_toml_str(&text)
+    }
+
+    #[test]
+    fn partial_sensor_tables_take_each_sensors_defaults() {
+        let spec = paper_with(
+            "limits = { stroke = 0.2, force = 25e3 }\n\
+             sensors = { lvdt = { range = 0.25 }, load_cell = { noise_std = 0.0 } }",
+        )
+        .unwrap();
+        let lvdt = SensorSpec::default_lvdt();
+        let cell = SensorSpec::default_load_cell();
+        assert_eq!(
+            spec.sensors.lvdt,
+            SensorSpec {
+                range: 0.25,
+                ..lvdt
+            }
+        );
+        assert_eq!(
+            spec.sensors.load_cell,
+            SensorSpec {
+                noise_std: 0.0,
+                ..cell
+            }
+        );
+        assert!(!spec.sensors.allow_clipping);
+        // An empty table, or none, is the defaults.
+        let spec = paper_with("sensors = { lvdt = {} }").unwrap();
+        assert_eq!(spec.sensors, SensorsSpec::default());
+        // Unknown keys are still refused.
+        let e = paper_with("sensors = { lvdt = { rnage = 0.2 } }").unwrap_err();
+        assert!(e.to_string().contains("rnage"), "{e}");
+    }
+
+    #[test]
+    fn sensor_ranges_must_cover_the_limits_unless_clipping_is_allowed() {
+        let e = paper_with("limits = { stroke = 0.2, force = 25e3 }").unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.contains("rig.sensors.lvdt.range")
+                && msg.contains("rig.limits.stroke")
+                && msg.contains("allow_clipping"),
+            "{msg}"
+        );
+        let e = paper_with("limits = { stroke = 0.12, force = 30e3 }").unwrap_err();
+        assert!(
+            e.to_string().contains("rig.sensors.load_cell.range")
+                && e.to_string().contains("rig.limits.force"),
+            "{e}"
+        );
+        // The offset counts: 0.12 m of range with 2 mm of offset clips before a 0.12 m stroke.
+        let e = paper_with("sensors = { lvdt = { offset = 0.002 } }").unwrap_err();
+        assert!(e.to_string().contains("offset"), "{e}");
+        paper_with("sensors = { lvdt = { offset = 0.002, range = 0.125 } }").unwrap();
+        // Allowed explicitly.
+        let spec = paper_with(
+            "limits = { stroke = 0.2, force = 25e3 }\nsensors = { allow_clipping = true }",
+        )
+        .unwrap();
+        assert!(spec.sensors.allow_clipping);
+        assert_eq!(spec.sensors.lvdt.range, 0.12);
     }
 }

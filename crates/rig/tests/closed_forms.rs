@@ -269,6 +269,7 @@ fn force_limit_flags_without_saturating() {
 fn sensor_range_clips_and_flags() {
     let mut spec = RigSpec::enokida2016();
     spec.sensors.load_cell.range = 1e3;
+    spec.sensors.allow_clipping = true;
     let mut rig = VirtualRig::new(&spec).unwrap();
     rig.start().unwrap();
     let mut m = Measurement::default();
@@ -404,6 +405,8 @@ fn seeded_noise_is_reproducible_and_has_the_configured_std() {
 #[test]
 fn offsets_are_added() {
     let mut spec = RigSpec::enokida2016().with_ideal_sensors();
+    spec.sensors.lvdt.range = 0.13;
+    spec.sensors.load_cell.range = 25.1e3;
     spec.sensors.lvdt.offset = 1e-3;
     spec.sensors.load_cell.offset = -20.0;
     let mut rig = VirtualRig::new(&spec).unwrap();

@@ -101,11 +101,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         10 * (steal1.0 - steal0.0),
         10 * (steal1.1 - steal0.1)
     );
-    println!(
-        "verdict: {} {}",
-        s.verdict.name(),
-        s.reason.as_deref().unwrap_or("")
-    );
+    match &s.outcome {
+        Some(o) => println!("outcome: {} ({})", o.headline(), o.reason),
+        None => println!(
+            "dry run: {}",
+            s.dry_run.failure().unwrap_or("passed".into())
+        ),
+    }
     println!(
         "loop thread: SCHED_FIFO {:?}, CPU {:?}; rig thread: SCHED_FIFO {:?}, CPU {:?}",
         t.thread.priority, t.thread.cpu, server_thread.priority, server_thread.cpu

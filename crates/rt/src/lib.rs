@@ -100,5 +100,5 @@ pub use config::{RtSettings, load};
 pub use error::RtError;
 pub use runner::{RunOptions, RunReport, parse_rig_url, run};
 pub use server::{RigServer, ServerOptions, SessionReport};
-pub use summary::{RtSummary, Verdict};
+pub use summary::{RtSummary, RunMode};
 pub use udp_rig::{Missing, UdpRig, UdpRigOptions};

@@ -20,12 +20,16 @@
 //!    was to `safety.safe_position` with limited velocity and acceleration ([`Ramp`]) and is held
 //!    there for `safety.settle`; then the session is closed. The samples of the stop are logged
 //!    (phase 1).
-//! 5. **Results**: the log is drained, flushed and fsynced; `summary.json` gets the verdict, the
-//!    reason and time, the timing (lateness quantiles, missed deadlines), the link's statistics
+//! 5. **Results**: the log is drained, flushed and fsynced; `summary.json` gets the outcome (kind,
+//!    time, reason), the timing (lateness quantiles, missed deadlines), the link's statistics
 //!    and the same evaluation as `dss simulate` (`dss::simulation::summarise` on the test phase).
 //!
-//! Verdicts: *completed*; *aborted* (an interlock, a fault or Ctrl-C); *unstable* (the engine's
-//! divergence checks: non-finite values, `[limits]`, the monitor).
+//! Outcomes, in the vocabulary of `dss simulate` ([`dss::outcome`]): *completed*; *diverged* or
+//! *tracking lost* (the engine's checks: non-finite values, `[limits]`, the monitor); *rig limit*
+//! (the rig reported its stroke or force limit); *sensor fault* (a clipped, non-finite, stuck or
+//! spiking reading); *aborted* (an interlock of `[safety]`, the rig's interlock, the link, lost
+//! real time, Ctrl-C). A dry run has no outcome: `summary.json` says `mode = "dry-run"` and the
+//! checks.
 
 use std::fs::File;
 use std::net::{SocketAddr, ToSocketAddrs};
@@ -37,6 +41,7 @@ use std::time::{Duration, Instant};
 use dss::config::DivergenceLimits;
 use dss::controller::Controller;
 use dss::engine::{Record, RunOutcome, Stepper, ch, metrics};
+use dss::outcome::{self as oc, AbortCause, Outcome, OutcomeKind, TrackingFigure};
 use dss::{DssError, Scheme, TestConfig};
 use dss_rig::{Measurement, Rig, RigStatus};
 use dss_structure::RealTimeStructure;
@@ -48,10 +53,10 @@ use crate::histogram::Histogram;
 use crate::logger::{self, Columns, Keep};
 use crate::protocol::ByeReason;
 use crate::ramp::Ramp;
-use crate::safety::{Interlock, Safety};
+use crate::safety::{self, Interlock, Safety};
 use crate::sched::{self, ThreadReport};
 use crate::summary::{
-    Check, DryRun, LinkSummary, LogSummary, RigSummary, RtSummary, StopReport, Timing, Verdict,
+    Check, DryRun, LinkSummary, LogSummary, RigSummary, RtSummary, RunMode, StopReport, Timing,
 };
 use crate::udp_rig::UdpRig;
 
@@ -125,8 +130,60 @@ pub fn parse_rig_url(s: &str) -> Result<SocketAddr, RtError> {
 enum End {
     Completed,
     Interlock(Interlock),
-    Diverged(String),
+    /// The engine's checks stopped the test ([`Stepper::sample`]).
+    Stopped(Outcome),
     StartFailed(String),
+}
+
+/// The outcome an interlock means.
+fn interlock_kind(i: &Interlock) -> OutcomeKind {
+    let sensor = |s: &safety::Sensor| match s {
+        safety::Sensor::Displacement => oc::Sensor::Displacement,
+        safety::Sensor::Force => oc::Sensor::Force,
+    };
+    let fault = |fault, s: &safety::Sensor| OutcomeKind::SensorFault {
+        fault,
+        sensor: Some(sensor(s)),
+    };
+    match i {
+        Interlock::Interrupted => OutcomeKind::Aborted(AbortCause::Interrupted),
+        Interlock::Stroke { .. }
+        | Interlock::CommandStroke { .. }
+        | Interlock::Force { .. }
+        | Interlock::Velocity { .. }
+        | Interlock::CommandVelocity { .. }
+        | Interlock::TrackingError { .. } => OutcomeKind::Aborted(AbortCause::SafetyInterlock),
+        Interlock::Overrun { .. } => OutcomeKind::Aborted(AbortCause::RealTimeLost),
+        Interlock::LinkLoss { .. } | Interlock::RigClosed | Interlock::SendFailed => {
+            OutcomeKind::Aborted(AbortCause::Link)
+        }
+        Interlock::SensorNonFinite { sensor: s } => fault(oc::SensorFault::NonFinite, s),
+        Interlock::SensorStuck { sensor: s, .. } => fault(oc::SensorFault::Stuck, s),
+        Interlock::SensorSpike { sensor: s, .. } => fault(oc::SensorFault::Spike, s),
+        Interlock::RigInterlock => OutcomeKind::Aborted(AbortCause::RigInterlock),
+        Interlock::RigLimit { status } => {
+            OutcomeKind::RigLimit(if status.contains(RigStatus::STROKE_LIMIT) {
+                oc::RigLimit::Stroke
+            } else {
+                oc::RigLimit::Force
+            })
+        }
+    }
+}
+
+/// The test's outcome from how its loop ended (`stopped_at_s`: when; `last_s`: its last sample).
+fn end_outcome(end: &End, stopped_at_s: Option<f64>, last_s: f64) -> Outcome {
+    let at = stopped_at_s.unwrap_or(last_s);
+    match end {
+        End::Completed => Outcome::completed(last_s),
+        End::Interlock(i) => Outcome::stopped(interlock_kind(i), at, i.to_string()),
+        End::Stopped(o) => o.clone(),
+        End::StartFailed(r) => Outcome::stopped(
+            OutcomeKind::Aborted(AbortCause::StartFailed),
+            at,
+            format!("the test could not start: {r}"),
+        ),
+    }
 }
 
 /// What the loop hands back.
@@ -147,6 +204,7 @@ struct LoopOutput {
     stop: Option<StopReport>,
     allocations: Option<u64>,
     wall_time_s: f64,
+    tracking: TrackingFigure,
 }
 
 struct LoopInput<'a> {
@@ -231,25 +289,10 @@ pub fn run(
 
     if opts.dry_run || !dry_run.passed {
         rig.close(ByeReason::DryRun, "dry run ended", 0.5);
-        let verdict = if dry_run.passed {
-            Verdict::DryRunPassed
-        } else {
-            Verdict::DryRunFailed
-        };
-        let reason = (!dry_run.passed).then(|| {
-            let failed: Vec<String> = dry_run
-                .checks
-                .iter()
-                .filter(|c| !c.ok)
-                .map(|c| format!("{}: {}", c.name, c.detail))
-                .collect();
-            format!("dry-run checks failed: {}", failed.join("; "))
-        });
         let summary = RtSummary {
-            verdict,
-            reason,
+            mode: RunMode::DryRun,
+            outcome: None,
             interlock: None,
-            stopped_at_s: None,
             rig: rig_summary,
             dry_run,
             timing: None,
@@ -366,28 +409,18 @@ pub fn run(
     let logged = logged.map_err(RtError::Protocol)?;
     warnings.extend(out.thread.warnings.iter().cloned());
 
-    let (verdict, reason, interlock) = match &out.end {
-        End::Completed => (Verdict::Completed, None, None),
-        End::Interlock(i) => (
-            Verdict::Aborted,
-            Some(i.to_string()),
-            Some(i.code().to_string()),
-        ),
-        End::Diverged(r) => (Verdict::Unstable, Some(r.clone()), None),
-        End::StartFailed(r) => (
-            Verdict::Aborted,
-            Some(format!("the test could not start: {r}")),
-            Some("start_failed".to_string()),
-        ),
+    let interlock = match &out.end {
+        End::Interlock(i) => Some(i.code().to_string()),
+        End::StartFailed(_) => Some("start_failed".to_string()),
+        End::Completed | End::Stopped(_) => None,
     };
+    let last_s = out.test_samples.saturating_sub(1) as f64 * ts;
+    let test_outcome = end_outcome(&out.end, out.stopped_at_s, last_s);
     let outcome = RunOutcome {
         steps: logged.record.len(),
         record: logged.record,
-        verdict: dss::engine::Verdict {
-            stable: verdict == Verdict::Completed,
-            stopped_at_s: out.stopped_at_s,
-            reason: reason.clone(),
-        },
+        outcome: test_outcome.clone(),
+        tracking: out.tracking,
         wall_time_s: out.wall_time_s,
     };
     let reference = if cfg.reference.enabled {
@@ -397,10 +430,9 @@ pub fn run(
     };
     let evaluation = dss::simulation::summarise(cfg, &motion, &outcome, reference.as_ref());
     let summary = RtSummary {
-        verdict,
-        reason,
+        mode: RunMode::Test,
+        outcome: Some(test_outcome),
         interlock,
-        stopped_at_s: out.stopped_at_s,
         rig: rig_summary,
         dry_run,
         timing: Some(Timing {
@@ -505,11 +537,11 @@ fn rehearse(cfg: &TestConfig, settings: &RtSettings) -> Check {
         .fold(0.0_f64, f64::max);
     let sp = &settings.safety;
     let mut problems = Vec::new();
-    if !s.stable {
+    if !s.outcome.is_completed() {
         problems.push(format!(
-            "it diverged at {:.3} s ({})",
-            s.unstable_at_s.unwrap_or(f64::NAN),
-            s.reason.as_deref().unwrap_or("?")
+            "it stopped: {} ({})",
+            s.outcome.headline(),
+            s.outcome.reason
         ));
     }
     let peak_u = metrics::max_abs(u);
@@ -715,6 +747,7 @@ fn realtime_loop(inp: LoopInput<'_>) -> LoopOutput {
         stop: None,
         allocations: None,
         wall_time_s: 0.0,
+        tracking: TrackingFigure::default(),
     };
     let mut stepper = match Stepper::new(numerical, controller, limits, ts, ground) {
         Ok(s) => s,
@@ -791,8 +824,8 @@ fn realtime_loop(inp: LoopInput<'_>) -> LoopOutput {
                 let ki = k as usize;
                 let s = stepper.sample(ki, ground[ki], &meas, truth.as_ref(), &mut row[..wr]);
                 computed = true;
-                if let Some(r) = s.stop {
-                    stop_now = Some(End::Diverged(r));
+                if let Some(o) = s.stop {
+                    stop_now = Some(End::Stopped(o));
                 } else if let Some(i) = safety.check_command(s.output.u, s.output.e) {
                     stop_now = Some(End::Interlock(i));
                 } else if rig.send_command(k, s.output.u).is_err() {
@@ -940,10 +973,17 @@ fn realtime_loop(inp: LoopInput<'_>) -> LoopOutput {
     }
     out.samples = k + 1;
     out.wall_time_s = started.elapsed().as_secs_f64();
+    out.tracking = stepper.tracking();
     let (reason, msg) = match &out.end {
         End::Completed => (ByeReason::Completed, "test completed".to_string()),
         End::Interlock(i) => (ByeReason::Aborted, i.to_string()),
-        End::Diverged(r) => (ByeReason::Unstable, r.clone()),
+        End::Stopped(o) => (
+            match o.kind {
+                OutcomeKind::Diverged(_) | OutcomeKind::TrackingLost => ByeReason::Unstable,
+                _ => ByeReason::Aborted,
+            },
+            o.reason.clone(),
+        ),
         End::StartFailed(r) => (ByeReason::Aborted, r.clone()),
     };
     stop_report.rig_acknowledged = rig.close(reason, &msg, 0.5);

@@ -1,6 +1,7 @@
-//! `summary.json` of a real-time test: the verdict and its reason, the dry run's checks, the loop's
-//! timing, the link's statistics, the controlled stop, the log, and the same evaluation criteria as
-//! `dss simulate` ([`dss::Summary`]).
+//! `summary.json` of a real-time test: what ran (`mode`: the test or only its dry run), the test's
+//! outcome ([`dss::Outcome`], the vocabulary of `dss simulate`; `null` for a dry run, which is not
+//! a test), the dry run's checks, the loop's timing, the link's statistics, the controlled stop,
+//! the log, and the same evaluation criteria as `dss simulate` ([`dss::Summary`]).
 
 use serde::Serialize;
 
@@ -8,33 +9,14 @@ use crate::histogram::Quantiles;
 use crate::link::LinkStats;
 use crate::sched::ThreadReport;
 
-/// How a real-time test ended.
+/// What a run of `dss run` was.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
-pub enum Verdict {
-    /// Ran to its end; the command was then ramped to the safe position.
-    Completed,
-    /// Stopped by a safety interlock, a fault of the link or the sensors, the rig, or Ctrl-C.
-    Aborted,
-    /// Stopped because the test diverged (the engine's divergence checks and monitor).
-    Unstable,
-    /// `--dry-run`: every check passed.
-    DryRunPassed,
-    /// A check failed: the test did not start.
-    DryRunFailed,
-}
-
-impl Verdict {
-    /// Name as written in files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Verdict::Completed => "completed",
-            Verdict::Aborted => "aborted",
-            Verdict::Unstable => "unstable",
-            Verdict::DryRunPassed => "dry-run-passed",
-            Verdict::DryRunFailed => "dry-run-failed",
-        }
-    }
+pub enum RunMode {
+    /// Only the dry run (`--dry-run`, or its checks failed and the test did not start).
+    DryRun,
+    /// The test itself (after a dry run that passed).
+    Test,
 }
 
 /// One check of the dry run.
@@ -55,6 +37,19 @@ pub struct DryRun {
     pub passed: bool,
     /// The checks, in order.
     pub checks: Vec<Check>,
+}
+
+impl DryRun {
+    /// Why it failed (the failed checks), or `None` when it passed.
+    pub fn failure(&self) -> Option<String> {
+        let failed: Vec<String> = self
+            .checks
+            .iter()
+            .filter(|c| !c.ok)
+            .map(|c| format!("{}: {}", c.name, c.detail))
+            .collect();
+        (!failed.is_empty()).then(|| format!("dry-run checks failed: {}", failed.join("; ")))
+    }
 }
 
 /// The rig as the handshake described it.
@@ -163,14 +158,12 @@ pub struct LogSummary {
 /// `summary.json`.
 #[derive(Clone, Debug, Serialize)]
 pub struct RtSummary {
-    /// How it ended.
-    pub verdict: Verdict,
-    /// Why it stopped early (or why the dry run failed).
-    pub reason: Option<String>,
+    /// The test, or only its dry run.
+    pub mode: RunMode,
+    /// How the test ended (`null` for a dry run: see `dry_run`).
+    pub outcome: Option<dss::Outcome>,
     /// The interlock that stopped it, by code (see `Interlock::code`).
     pub interlock: Option<String>,
-    /// When it stopped (s of test time).
-    pub stopped_at_s: Option<f64>,
     /// The rig.
     pub rig: RigSummary,
     /// The checks before the test.

@@ -21,7 +21,11 @@ fn a_clean_link_reproduces_the_virtual_test() {
     let dir = tempfile::tempdir().unwrap();
     let (report, server) = run(&cfg, &rt, dir.path());
     let s = &report.summary;
-    assert_eq!(s.verdict, dss_rt::Verdict::Completed, "{:?}", s.reason);
+    assert!(
+        s.outcome.as_ref().unwrap().is_completed(),
+        "{:?}",
+        s.outcome
+    );
     assert!(s.dry_run.passed, "{:?}", s.dry_run);
     let timing = s.timing.as_ref().unwrap();
     assert_eq!(timing.test_samples, 3001);

@@ -13,7 +13,8 @@ use std::sync::Mutex;
 use std::sync::atomic::Ordering;
 
 use common::*;
-use dss_rt::Verdict;
+use dss::outcome::{DivergenceCause, OutcomeKind};
+use dss_rt::RunMode;
 
 static SERIAL: Mutex<()> = Mutex::new(());
 
@@ -49,9 +50,11 @@ fn faulty(overrides: &[&str]) -> (dss_rt::RunReport, dss_rt::SessionReport, Csv,
 
 fn assert_aborted(r: &dss_rt::RunReport, code: &str, window: (f64, f64)) {
     let s = &r.summary;
-    assert_eq!(s.verdict, Verdict::Aborted, "{:?}", s.reason);
-    assert_eq!(s.interlock.as_deref(), Some(code), "{:?}", s.reason);
-    let at = s.stopped_at_s.unwrap();
+    let o = s.outcome.as_ref().unwrap();
+    // Aborted or stopped on a sensor fault: exit status 4.
+    assert_eq!(o.exit_status(), dss::outcome::exit::ABORTED, "{o:?}");
+    assert_eq!(s.interlock.as_deref(), Some(code), "{o:?}");
+    let at = o.stopped_at_s().unwrap();
     assert!(
         at >= window.0 && at <= window.1,
         "stopped at {at} s, expected within {window:?}"
@@ -59,8 +62,7 @@ fn assert_aborted(r: &dss_rt::RunReport, code: &str, window: (f64, f64)) {
     let stop = s.stop.as_ref().unwrap();
     assert!(stop.reached, "the command reached the safe position");
     let e = s.evaluation.as_ref().unwrap();
-    assert!(!e.stable);
-    assert_eq!(e.reason, s.reason);
+    assert_eq!(&e.outcome, o);
 }
 
 #[test]
@@ -68,7 +70,11 @@ fn dropped_measurements_are_stood_in_for_and_counted_and_the_test_goes_on() {
     let _g = serial();
     let (r, server, csv, _) = faulty(&["faults.drop=0.03", "faults.after=0.2"]);
     let s = &r.summary;
-    assert_eq!(s.verdict, Verdict::Completed, "{:?}", s.reason);
+    assert!(
+        s.outcome.as_ref().unwrap().is_completed(),
+        "{:?}",
+        s.outcome
+    );
     let dropped = server.faults.dropped;
     assert!((30..90).contains(&dropped), "dropped {dropped}");
     let st = &s.link.stats;
@@ -118,11 +124,10 @@ fn extrapolating_missed_measurements_beats_holding_them() {
         let offline = dss::simulate(&cfg, &mut |_, _| {}).unwrap();
         let dir = tempfile::tempdir().unwrap();
         let (r, server) = run(&cfg, &rt, dir.path());
-        assert_eq!(
-            r.summary.verdict,
-            Verdict::Completed,
+        assert!(
+            r.summary.outcome.as_ref().unwrap().is_completed(),
             "{missing}: {:?}",
-            r.summary.reason
+            r.summary.outcome
         );
         assert!(server.faults.dropped > 50);
         let csv = Csv::read(&timeseries(dir.path()));
@@ -170,9 +175,10 @@ fn losing_every_measurement_stops_after_link_loss_samples() {
     assert_aborted(&r, "link_loss", (0.5, 0.5 + 12.0 * ts));
     assert!(
         r.summary
-            .reason
+            .outcome
             .as_ref()
             .unwrap()
+            .reason
             .contains("10 consecutive")
     );
     // The commands of the ramp still reached the rig: it did not trip.
@@ -207,7 +213,11 @@ fn late_measurements_are_detected_dropped_and_the_test_goes_on() {
         "faults.after=0.2",
     ]);
     let s = &r.summary;
-    assert_eq!(s.verdict, Verdict::Completed, "{:?}", s.reason);
+    assert!(
+        s.outcome.as_ref().unwrap().is_completed(),
+        "{:?}",
+        s.outcome
+    );
     let delayed = server.faults.delayed;
     assert!((40..160).contains(&delayed), "{delayed}");
     let st = &s.link.stats;
@@ -224,7 +234,11 @@ fn duplicates_are_dropped_by_their_sequence_number() {
     let _g = serial();
     let (r, server, _, _) = faulty(&["faults.duplicate=0.05"]);
     let s = &r.summary;
-    assert_eq!(s.verdict, Verdict::Completed, "{:?}", s.reason);
+    assert!(
+        s.outcome.as_ref().unwrap().is_completed(),
+        "{:?}",
+        s.outcome
+    );
     let dup = server.faults.duplicated;
     assert!((50..160).contains(&dup), "{dup}");
     // The second copy has the first's sequence number: dropped as a duplicate, whenever it
@@ -238,7 +252,11 @@ fn reordered_measurements_are_detected() {
     let _g = serial();
     let (r, server, _, _) = faulty(&["faults.reorder=0.05"]);
     let s = &r.summary;
-    assert_eq!(s.verdict, Verdict::Completed, "{:?}", s.reason);
+    assert!(
+        s.outcome.as_ref().unwrap().is_completed(),
+        "{:?}",
+        s.outcome
+    );
     let re = server.faults.reordered;
     assert!((40..160).contains(&re), "{re}");
     // Held back behind the next one, each arrives after its sample: out of order by sequence
@@ -254,7 +272,11 @@ fn corrupted_datagrams_fail_their_crc_and_the_test_goes_on() {
     let _g = serial();
     let (r, server, _, _) = faulty(&["faults.corrupt=0.05"]);
     let s = &r.summary;
-    assert_eq!(s.verdict, Verdict::Completed, "{:?}", s.reason);
+    assert!(
+        s.outcome.as_ref().unwrap().is_completed(),
+        "{:?}",
+        s.outcome
+    );
     let c = server.faults.corrupted;
     assert!((40..160).contains(&c), "{c}");
     let st = &s.link.stats;
@@ -269,7 +291,7 @@ fn a_nan_from_a_sensor_stops_the_test_at_once() {
     let (r, _, csv, ts) =
         faulty(&["faults.sensor=[{ kind = \"nan\", channel = \"f_p_N\", at = 0.5 }]"]);
     assert_aborted(&r, "sensor_non_finite", (0.5, 0.5 + 2.0 * ts));
-    assert!(r.summary.reason.as_ref().unwrap().contains("force"));
+    assert!(r.summary.outcome.as_ref().unwrap().reason.contains("force"));
     // The NaN sample is in the log.
     let f = csv.values("f_p_N");
     assert!(f.iter().any(|v| v.is_nan()));
@@ -284,7 +306,14 @@ fn a_stuck_sensor_is_noticed_while_the_command_moves() {
         "safety.stuck_motion=2e-4",
     ]);
     assert_aborted(&r, "sensor_stuck", (0.849, 1.5));
-    assert!(r.summary.reason.as_ref().unwrap().contains("displacement"));
+    assert!(
+        r.summary
+            .outcome
+            .as_ref()
+            .unwrap()
+            .reason
+            .contains("displacement")
+    );
 }
 
 #[test]
@@ -363,7 +392,9 @@ fn a_failed_dry_run_refuses_the_test_and_a_dry_run_stops_after_the_checks() {
     let (cfg, rt) = config(&["safety.stroke=0.010"]);
     let dir = tempfile::tempdir().unwrap();
     let (r, server) = run(&cfg, &rt, dir.path());
-    assert_eq!(r.summary.verdict, Verdict::DryRunFailed);
+    assert_eq!(r.summary.mode, RunMode::DryRun);
+    assert!(r.summary.outcome.is_none() && !r.summary.dry_run.passed);
+    assert!(r.summary.dry_run.failure().is_some());
     let failed: Vec<&str> = r
         .summary
         .dry_run
@@ -382,9 +413,9 @@ fn a_failed_dry_run_refuses_the_test_and_a_dry_run_stops_after_the_checks() {
     opts.dry_run = true;
     let r = dss_rt::run(&cfg, &rt, &opts, &|_, _| {}).unwrap();
     let server = server.finish();
-    assert_eq!(
-        r.summary.verdict,
-        Verdict::DryRunPassed,
+    assert_eq!(r.summary.mode, RunMode::DryRun);
+    assert!(
+        r.summary.outcome.is_none() && r.summary.dry_run.passed,
         "{:?}",
         r.summary.dry_run
     );
@@ -416,12 +447,14 @@ fn a_failed_dry_run_refuses_the_test_and_a_dry_run_stops_after_the_checks() {
 fn offsets_beyond_their_limit_fail_the_dry_run() {
     let _g = serial();
     let (cfg, rt) = config(&[
-        "rig.sensors.lvdt={ range = 0.12, bits = 16, noise_std = 5e-6, offset = 0.002 }",
+        "rig.sensors.lvdt={ range = 0.125, bits = 16, noise_std = 5e-6, offset = 0.002 }",
         "realtime.rehearse=false",
     ]);
     let dir = tempfile::tempdir().unwrap();
     let (r, _) = run(&cfg, &rt, dir.path());
-    assert_eq!(r.summary.verdict, Verdict::DryRunFailed);
+    assert_eq!(r.summary.mode, RunMode::DryRun);
+    assert!(r.summary.outcome.is_none() && !r.summary.dry_run.passed);
+    assert!(r.summary.dry_run.failure().is_some());
     let c = r.summary.dry_run.checks.iter().find(|c| !c.ok).unwrap();
     assert_eq!(c.name, "initial offsets", "{c:?}");
     assert!(c.detail.contains("x_p = 1.99"), "{}", c.detail);
@@ -439,8 +472,13 @@ fn an_unstable_test_is_stopped_the_controlled_way() {
         "duration=3",
     ]);
     let s = &r.summary;
-    assert_eq!(s.verdict, Verdict::Unstable, "{:?}", s.reason);
-    assert!(s.reason.as_ref().unwrap().contains("max_error"));
+    let o = s.outcome.as_ref().unwrap();
+    assert_eq!(
+        o.kind,
+        OutcomeKind::Diverged(DivergenceCause::ErrorLimit),
+        "{o:?}"
+    );
+    assert!(o.reason.contains("max_error"));
     assert!(s.interlock.is_none());
     assert!(s.stop.as_ref().unwrap().reached);
 }

@@ -118,11 +118,10 @@ fn bad_handshakes_are_rejected_and_counted_and_the_rig_stays_available() {
     let dir = tempfile::tempdir().unwrap();
     let report = dss_rt::run(&cfg, &rt, &options(server.addr, dir.path()), &|_, _| {}).unwrap();
     let s = server.finish();
-    assert_eq!(
-        report.summary.verdict,
-        dss_rt::Verdict::Completed,
+    assert!(
+        report.summary.outcome.as_ref().unwrap().is_completed(),
         "{:?}",
-        report.summary.reason
+        report.summary.outcome
     );
     assert_eq!(s.rejected_hellos, 3);
     // The other version, the garbage, the truncated datagram.
@@ -207,7 +206,7 @@ fn intruders_are_counted_and_dropped_and_change_nothing() {
     let st = *rig.stats();
     let report = server.finish();
     assert!(sent >= 50, "{sent}");
-    assert!(outcome.verdict.stable, "{:?}", outcome.verdict);
+    assert!(outcome.outcome.is_completed(), "{:?}", outcome.outcome);
     assert_eq!(outcome.steps, offline.outcome.steps);
     // Everything the intruder sent was dropped by cause, at both ends.
     assert!(st.wrong_peer >= 3 * (sent - 2), "{st:?}");

@@ -68,7 +68,11 @@ fn the_loop_allocates_nothing_per_sample() {
     let report = dss_rt::run(&cfg, &rt, &opts, &|_, _| {}).unwrap();
     let session = server.finish();
     let s = &report.summary;
-    assert_eq!(s.verdict, dss_rt::Verdict::Completed, "{:?}", s.reason);
+    assert!(
+        s.outcome.as_ref().unwrap().is_completed(),
+        "{:?}",
+        s.outcome
+    );
     let st = &s.link.stats;
     assert!(
         st.duplicates > 0 && st.corrupt + st.malformed > 0 && st.late > 0,

@@ -14,7 +14,7 @@ const PAPER_SCALE: f64 = 0.3;
 /// the virtual rig with the paper's parameters.
 ///
 /// Writes DIR/results.json (keyed lsc-accurate, nlsc-accurate, lsc-poor, nlsc-poor, hs; each a
-/// summary as `dss simulate` writes), DIR/report.md (a table beside the paper's results, with
+/// summary as `dss simulate` writes, with the outcome and the linear verdict of its loop), DIR/report.md (a table beside the paper's results, with
 /// explanations where they differ) and each test's figures.
 #[derive(clap::Args, Debug)]
 #[command(

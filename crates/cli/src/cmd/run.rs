@@ -2,8 +2,6 @@
 
 use std::path::PathBuf;
 
-use dss_rt::Verdict;
-
 use crate::common::{MotionArgs, Overrides, progress_bar};
 
 /// Run the test in real time against a rig reached over UDP (docs/protocol.md), e.g. the virtual
@@ -18,8 +16,9 @@ use crate::common::{MotionArgs, Overrides, progress_bar};
 /// reason and time, dry-run checks, lateness quantiles, missed deadlines, link statistics, the
 /// evaluation of `dss simulate`) and, unless --no-plots, its figures.
 ///
-/// Exit status: 0 completed (or dry run passed), 1 the dry run failed or an error, 3 the test
-/// diverged, 4 the test was aborted.
+/// Exit status: the outcome's, as for `dss simulate` — 0 completed (or the dry run passed), 3
+/// diverged or tracking lost, 4 aborted (an interlock, the link, lost real time, Ctrl-C) or a
+/// sensor fault, 5 the rig's stroke or force limit; 1 the dry run failed or an error.
 #[derive(clap::Args, Debug)]
 #[command(
     after_help = "EXAMPLES:\n  dss rig serve examples/realtime-loopback.toml --listen 127.0.0.1:9000 &\n  dss run examples/realtime-loopback.toml --rig udp://127.0.0.1:9000 --dry-run\n  dss run examples/realtime-loopback.toml --rig udp://127.0.0.1:9000 --out out/run\n  dss run examples/realtime-loopback.toml --rig udp://127.0.0.1:9000 --set duration=60 --set safety.stroke=0.1"
@@ -107,13 +106,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     }
     if let Some(t) = &s.timing {
         if let Some(e) = &s.evaluation {
-            let line = dss::simulation::one_line(e);
-            // dss's line calls every early stop unstable; an interlock's is an abort.
-            if s.verdict == Verdict::Aborted {
-                println!("{}", line.replacen(": UNSTABLE at ", ": aborted at ", 1));
-            } else {
-                println!("{line}");
-            }
+            println!("{}", dss::simulation::one_line(e));
         }
         println!(
             "loop: {} samples, lateness p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; {} missed deadlines (> {:.0} µs), {} overruns; SCHED_FIFO {}, CPU {}",
@@ -141,16 +134,11 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
             l.rejected()
         );
     }
-    let verdict = match s.verdict {
-        Verdict::Completed => "COMPLETED".to_string(),
-        Verdict::DryRunPassed => "DRY RUN PASSED".to_string(),
-        v => format!(
-            "{} at {} s: {}",
-            v.name().to_uppercase(),
-            s.stopped_at_s
-                .map_or("-".to_string(), |t| format!("{t:.3}")),
-            s.reason.as_deref().unwrap_or("?")
-        ),
+    let verdict = match (&s.outcome, s.dry_run.failure()) {
+        (Some(o), _) if o.is_completed() => "COMPLETED".to_string(),
+        (Some(o), _) => format!("{}: {}", o.headline(), o.reason),
+        (None, None) => "DRY RUN PASSED".to_string(),
+        (None, Some(why)) => format!("DRY RUN FAILED: {why}"),
     };
     println!("{verdict}");
     if let Some(stop) = &s.stop {
@@ -172,10 +160,9 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
             println!("  wrote {}", f.display());
         }
     }
-    Ok(match s.verdict {
-        Verdict::Completed | Verdict::DryRunPassed => crate::EXIT_OK,
-        Verdict::Aborted => crate::EXIT_ABORTED,
-        Verdict::Unstable => crate::EXIT_UNSTABLE,
-        Verdict::DryRunFailed => crate::EXIT_ERROR,
+    Ok(match &s.outcome {
+        Some(o) => o.exit_status(),
+        None if s.dry_run.passed => crate::EXIT_OK,
+        None => crate::EXIT_ERROR,
     })
 }

@@ -6,9 +6,14 @@ use crate::common::{MotionArgs, Overrides, load_config, progress_bar};
 
 /// Run a substructured test against the virtual rig, offline and faster than real time.
 ///
-/// Writes DIR/timeseries.csv (every channel, units in the header), DIR/summary.json (verdict,
-/// max |e|, J1-J3, peaks, the monolithic reference) and figures (time-history.png/svg,
-/// hysteresis.png/svg). Exit status 3 if the test diverged.
+/// Writes DIR/timeseries.csv (every channel, units in the header), DIR/summary.json (the outcome,
+/// the linear verdict of the loop and the remarks, max |e|, J1-J3, the tracking check's worst
+/// window, peaks, the monolithic reference) and figures (time-history.png/svg,
+/// hysteresis.png/svg).
+///
+/// Outcomes and exit status: completed 0; diverged or tracking lost 3; sensor fault 4; rig limit
+/// (stroke or force) 5. A completed test is qualified by the linear analysis of its loop
+/// (linearly unstable, bounded by hysteresis) and by the reference (far from the reference).
 #[derive(clap::Args, Debug)]
 #[command(
     after_help = "EXAMPLES:\n  dss simulate examples/enokida2016.toml\n  dss simulate examples/enokida2016-poor.toml --scheme lsc --out out/lsc-poor\n  dss simulate examples/enokida2016.toml --ground-motion ../shared/ground-motions/kobe.txt --column 1 --units cm/s2 --scale 0.3\n  dss simulate examples/enokida2016.toml --set rig.delay=0.010 --set controller.beta=60"
@@ -50,6 +55,11 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         pb.set_position(k as u64);
     })?;
     pb.finish_and_clear();
+    let mut sim = sim;
+    match dss_analysis::reproduce::analyse_linear(&cfg) {
+        Ok(l) => sim.summary.set_linear(l),
+        Err(e) => eprintln!("warning: no linear verdict beside the outcome: {e}"),
+    }
     let files = dss::output::write_all(&sim, &args.out, !args.no_plots)?;
     let s = &sim.summary;
     println!("{}", dss::simulation::one_line(s));
@@ -58,9 +68,5 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
             println!("  wrote {}", f.display());
         }
     }
-    Ok(if s.stable {
-        crate::EXIT_OK
-    } else {
-        crate::EXIT_UNSTABLE
-    })
+    Ok(s.outcome.exit_status())
 }

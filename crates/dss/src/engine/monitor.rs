@@ -15,9 +15,16 @@
 //!    six of them) above `limits.max_growth_rate` (1/s), with the last peak above the floor,
 //!    means an unstable loop (HS with a delay beyond its critical delay grows this way).
 //!
-//! All buffers are allocated before the test starts; [`Monitor::check`] allocates nothing.
+//! Beside its verdict the monitor keeps the figure the tracking check measured: the worst ratio
+//! of RMS error to RMS numerical displacement over the windows it judged, and where
+//! ([`Monitor::tracking`], `summary.json`'s `tracking`), so that a reader sees how far from
+//! `limits.max_relative_error` a test was.
+//!
+//! All buffers are allocated before the test starts; [`Monitor::check`] allocates nothing but the
+//! reason of a stop (formatted once, when the test stops).
 
 use crate::config::DivergenceLimits;
+use crate::outcome::{DivergenceCause, Outcome, OutcomeKind, TrackingFigure};
 
 /// Running divergence checks of one test.
 #[derive(Debug, Clone)]
@@ -36,6 +43,8 @@ pub struct Monitor {
     n_in_second: usize,
     peak_in_second: f64,
     peaks: Vec<(f64, f64)>,
+    // the tracking figure
+    tracking: TrackingFigure,
 }
 
 impl Monitor {
@@ -67,6 +76,10 @@ impl Monitor {
             n_in_second: 0,
             peak_in_second: 0.0,
             peaks: Vec::with_capacity(seconds),
+            tracking: TrackingFigure {
+                max_relative_error: limits.max_relative_error,
+                ..TrackingFigure::default()
+            },
         }
     }
 
@@ -75,9 +88,14 @@ impl Monitor {
         self.quiet_from
     }
 
+    /// The tracking check's figure so far: the worst ratio it judged, and where.
+    pub fn tracking(&self) -> TrackingFigure {
+        self.tracking
+    }
+
     /// Feed one sample (time `t`, error `e`, numerical interface displacement `x_n`);
-    /// `Some(reason)` if the test must stop.
-    pub fn check(&mut self, t: f64, e: f64, x_n: f64) -> Option<String> {
+    /// `Some(outcome)` (tracking lost, or diverged by error growth) if the test must stop.
+    pub fn check(&mut self, t: f64, e: f64, x_n: f64) -> Option<Outcome> {
         let l = &self.limits;
         // Tracking.
         if self.n_in_window == 0 {
@@ -93,15 +111,30 @@ impl Monitor {
             self.n_in_window = 0;
             self.sum_e2 = 0.0;
             self.sum_x2 = 0.0;
-            if rms_e > l.error_floor && rms_e > l.max_relative_error * rms_x {
-                return Some(format!(
-                    "tracking lost: RMS error {:.2} mm is {:.0} % of the RMS numerical displacement over [{:.1}, {:.1}] s (limits.max_relative_error = {})",
-                    1e3 * rms_e,
-                    100.0 * rms_e / rms_x.max(1e-300),
-                    self.window_start,
-                    t + self.ts,
-                    l.max_relative_error
-                ));
+            let tr = &mut self.tracking;
+            tr.windows += 1;
+            if rms_e > l.error_floor {
+                let ratio = rms_e / rms_x.max(1e-300);
+                tr.windows_judged += 1;
+                if tr.worst_relative_error.is_none_or(|w| ratio > w) {
+                    tr.worst_relative_error = Some(ratio);
+                    tr.window_start_s = Some(self.window_start);
+                    tr.window_end_s = Some(t + self.ts);
+                }
+                if rms_e > l.max_relative_error * rms_x {
+                    return Some(Outcome::stopped(
+                        OutcomeKind::TrackingLost,
+                        t,
+                        format!(
+                            "tracking lost: RMS error {:.2} mm is {:.0} % of the RMS numerical displacement over [{:.1}, {:.1}] s (limits.max_relative_error = {})",
+                            1e3 * rms_e,
+                            100.0 * ratio,
+                            self.window_start,
+                            t + self.ts,
+                            l.max_relative_error
+                        ),
+                    ));
+                }
             }
         }
         // Growth after the excitation.
@@ -118,9 +151,13 @@ impl Monitor {
                 if self.peaks.len() >= 6 && peak > l.error_floor {
                     let slope = slope(&self.peaks);
                     if slope > l.max_growth_rate {
-                        return Some(format!(
-                            "the error grows at {slope:.3} 1/s after the excitation ended (t > {:.1} s; limits.max_growth_rate = {} 1/s)",
-                            self.quiet_from, l.max_growth_rate
+                        return Some(Outcome::stopped(
+                            OutcomeKind::Diverged(DivergenceCause::ErrorGrowth),
+                            t,
+                            format!(
+                                "the error grows at {slope:.3} 1/s after the excitation ended (t > {:.1} s; limits.max_growth_rate = {} 1/s)",
+                                self.quiet_from, l.max_growth_rate
+                            ),
                         ));
                     }
                 }
@@ -176,7 +213,8 @@ mod tests {
             }
             assert_eq!(stopped.is_some(), expect_stop, "rate {rate}: {stopped:?}");
             if let Some((t, r)) = stopped {
-                assert!(r.contains("grows"), "{r}");
+                assert_eq!(r.kind, OutcomeKind::Diverged(DivergenceCause::ErrorGrowth));
+                assert!(r.reason.contains("grows"), "{r:?}");
                 assert!(t > 15.0 && t < 20.0, "{t}");
             }
         }
@@ -199,8 +237,44 @@ mod tests {
             }
         }
         let (t, r) = stopped.expect("should stop");
-        assert!(r.contains("tracking lost"), "{r}");
+        assert_eq!(r.kind, OutcomeKind::TrackingLost);
+        assert!(r.reason.contains("tracking lost"), "{r:?}");
         assert!((t - 10.0).abs() < 0.01, "{t}");
+        // The figure: the window [8, 10) s had an RMS error of 60 % of the response's; the
+        // earlier windows (2 %) were below the error floor and not judged.
+        let f = m.tracking();
+        assert!(
+            (f.worst_relative_error.unwrap() - 0.6).abs() < 1e-9,
+            "{f:?}"
+        );
+        assert!((f.window_start_s.unwrap() - 8.0).abs() < 1e-9, "{f:?}");
+        assert!((f.window_end_s.unwrap() - 10.0).abs() < 1e-9, "{f:?}");
+        assert_eq!((f.windows, f.windows_judged), (5, 1));
+        assert_eq!(f.max_relative_error, 0.5);
+    }
+
+    #[test]
+    fn the_tracking_figure_is_kept_when_the_test_passes() {
+        let ts = 1e-3;
+        let ground = vec![1.0; 10_000];
+        let mut m = Monitor::new(limits(), ts, &ground);
+        for k in 0..10_000 {
+            let t = k as f64 * ts;
+            let x = 0.05 * (2.0 * t).sin();
+            // 20 % in [4, 6) s, 10 % elsewhere
+            let e = if (4.0..6.0).contains(&t) {
+                0.2 * x
+            } else {
+                0.1 * x
+            };
+            assert!(m.check(t, e, x).is_none(), "t = {t}");
+        }
+        let f = m.tracking();
+        assert!(
+            (f.worst_relative_error.unwrap() - 0.2).abs() < 1e-9,
+            "{f:?}"
+        );
+        assert!((f.window_start_s.unwrap() - 4.0).abs() < 1e-9, "{f:?}");
     }
 
     #[test]

@@ -13,6 +13,20 @@
 //!
 //! [`Stepper::sample`] and [`Stepper::advance`] allocate nothing and have a fixed cost; only the
 //! reason of a stop is formatted (once, when the test stops).
+//!
+//! The checks of a sample, in order (the first that fires is the [`Outcome`]):
+//!
+//! 1. a non-finite value in the loop: *diverged* (`non-finite`);
+//! 2. the rig's `STROKE_LIMIT` or `FORCE_LIMIT` (with `limits.stop_on_rig_limits`): *rig limit*
+//!    — the rig's capacity, not a divergence;
+//! 3. the rig's `SENSOR_FAULT` (a clipped reading): *sensor fault* — the controller must not run
+//!    on a clipped reading, so this stops the test always;
+//! 4. `|e|` beyond `limits.max_error`, a displacement beyond `limits.max_displacement`:
+//!    *diverged* (`error-limit`, `displacement-limit`);
+//! 5. the [`Monitor`]: *tracking lost*, or *diverged* (`error-growth`).
+//!
+//! The rig's flags come before the error limits: a clipped reading or a piston at its end stop
+//! makes the error large for a reason that is not the loop's.
 
 use dss_rig::{Measurement, RigStatus, RigTruth};
 use dss_structure::RealTimeStructure;
@@ -22,6 +36,9 @@ use super::monitor::Monitor;
 use super::record::{FIXED, Layout};
 use crate::config::DivergenceLimits;
 use crate::controller::{Controller, ControllerInput, ControllerOutput};
+use crate::outcome::{
+    DivergenceCause, Outcome, OutcomeKind, RigLimit, SensorFault, TrackingFigure,
+};
 
 /// What one sample produced.
 #[derive(Debug, Clone, PartialEq)]
@@ -30,8 +47,8 @@ pub struct SampleOutcome {
     pub input: ControllerInput,
     /// What it computed (`u[k]` is the command to hand to the rig).
     pub output: ControllerOutput,
-    /// `Some(reason)` when a divergence check fired: the test must stop at this sample.
-    pub stop: Option<String>,
+    /// `Some(outcome)` when a check fired: the test must stop at this sample.
+    pub stop: Option<Outcome>,
 }
 
 /// The numerical substructure, the controller and the divergence monitor of one test, stepped one
@@ -94,6 +111,11 @@ impl<'a> Stepper<'a> {
     /// Sample time (s).
     pub fn sample_time(&self) -> f64 {
         self.ts
+    }
+
+    /// The tracking check's figure so far ([`Monitor::tracking`]).
+    pub fn tracking(&self) -> TrackingFigure {
+        self.monitor.tracking()
     }
 
     /// The numerical substructure.
@@ -161,6 +183,7 @@ impl<'a> Stepper<'a> {
             meas.status,
             &self.limits,
         )
+        .map(|(kind, reason)| Outcome::stopped(kind, t, reason))
         .or_else(|| self.monitor.check(t, out.e, kin.x));
         SampleOutcome {
             input,
@@ -175,7 +198,7 @@ impl<'a> Stepper<'a> {
     }
 }
 
-/// The divergence checks of one sample; `Some(reason)` stops the test.
+/// The checks of one sample but the monitor's; `Some((kind, reason))` stops the test.
 fn check(
     numerical: &dyn RealTimeStructure,
     i: &ControllerInput,
@@ -183,18 +206,59 @@ fn check(
     e: f64,
     status: RigStatus,
     limits: &DivergenceLimits,
-) -> Option<String> {
+) -> Option<(OutcomeKind, String)> {
     let finite = [i.x_n, i.v_n, i.a_n, i.x_p, i.f_p, u, e];
     if finite.iter().any(|v| !v.is_finite())
         || numerical.displacements().iter().any(|v| !v.is_finite())
     {
-        return Some("non-finite value (NaN or infinity) in the loop".to_string());
+        return Some((
+            OutcomeKind::Diverged(DivergenceCause::NonFinite),
+            "non-finite value (NaN or infinity) in the loop".to_string(),
+        ));
+    }
+    if limits.stop_on_rig_limits {
+        if status.contains(RigStatus::STROKE_LIMIT) {
+            return Some((
+                OutcomeKind::RigLimit(RigLimit::Stroke),
+                format!(
+                    "the rig reached its stroke limit (x_p = {:.2} mm, |e| = {:.3} mm)",
+                    1e3 * i.x_p,
+                    1e3 * e.abs()
+                ),
+            ));
+        }
+        if status.contains(RigStatus::FORCE_LIMIT) {
+            return Some((
+                OutcomeKind::RigLimit(RigLimit::Force),
+                format!(
+                    "the rig reached its force limit (f_p = {:.3} kN, |e| = {:.3} mm)",
+                    1e-3 * i.f_p,
+                    1e3 * e.abs()
+                ),
+            ));
+        }
+    }
+    if status.contains(RigStatus::SENSOR_FAULT) {
+        return Some((
+            OutcomeKind::SensorFault {
+                fault: SensorFault::Clipped,
+                sensor: None,
+            },
+            format!(
+                "a sensor reading was clipped at its converter's range (SENSOR_FAULT; x_p = {:.2} mm, f_p = {:.3} kN): the controller does not run on a clipped reading",
+                1e3 * i.x_p,
+                1e-3 * i.f_p
+            ),
+        ));
     }
     if e.abs() > limits.max_error {
-        return Some(format!(
-            "|e| = {:.4} m exceeds limits.max_error = {} m",
-            e.abs(),
-            limits.max_error
+        return Some((
+            OutcomeKind::Diverged(DivergenceCause::ErrorLimit),
+            format!(
+                "|e| = {:.4} m exceeds limits.max_error = {} m",
+                e.abs(),
+                limits.max_error
+            ),
         ));
     }
     let xmax = numerical
@@ -202,18 +266,13 @@ fn check(
         .iter()
         .fold(i.x_p.abs(), |m, x| m.max(x.abs()));
     if xmax > limits.max_displacement {
-        return Some(format!(
-            "a displacement of {xmax:.4} m exceeds limits.max_displacement = {} m",
-            limits.max_displacement
+        return Some((
+            OutcomeKind::Diverged(DivergenceCause::DisplacementLimit),
+            format!(
+                "a displacement of {xmax:.4} m exceeds limits.max_displacement = {} m",
+                limits.max_displacement
+            ),
         ));
-    }
-    if limits.stop_on_rig_limits {
-        if status.contains(RigStatus::STROKE_LIMIT) {
-            return Some("the rig reached its stroke limit".to_string());
-        }
-        if status.contains(RigStatus::FORCE_LIMIT) {
-            return Some("the rig reached its force limit".to_string());
-        }
     }
     None
 }
