@@ -122,6 +122,10 @@ pub fn prepare_motion(
     duration: Option<f64>,
 ) -> Result<GroundMotion, DssError> {
     let g = spec.load(base_dir)?;
+    // The record at the controller rate must fit in memory (an explicit duration is checked with
+    // the description).
+    dss_check::sample_count("ground_motion", g.duration(), ts)
+        .map_err(|e| DssError::Other(format!("{e} (shorten it with `duration`)")))?;
     let g = if (g.dt - ts).abs() > 1e-12 * ts {
         g.resample(ts)?
     } else {

@@ -154,32 +154,44 @@ impl GroundMotionSpec {
                 "give either scale (a factor) or pga (a target peak in m/s²), not both".to_string(),
             ));
         }
-        for (what, v) in [
-            ("scale", self.scale),
-            ("pga", self.pga),
-            ("duration", self.duration),
-        ] {
-            if let Some(v) = v {
-                if !v.is_finite() || (what != "scale" && v < 0.0) {
-                    return Err(MotionError::Spec(format!(
-                        "{what} = {v} is not valid; expected a finite number{}",
-                        if what == "scale" { "" } else { " >= 0" }
-                    )));
-                }
-            }
+        self.check_values()
+            .map_err(|e| MotionError::Spec(e.prefixed("ground_motion").to_string()))?;
+        Ok(())
+    }
+
+    /// The numbers of the spec, each checked with its key (`scale`, `pga`, `duration`, `column`,
+    /// `time_column`, `dt`; relative to the `ground_motion` table of a test description).
+    fn check_values(&self) -> std::result::Result<(), dss_check::Invalid> {
+        if let Some(v) = self.scale {
+            dss_check::finite("scale", v)?;
         }
-        if let MotionSource::File { column, dt, .. } = &self.source {
+        if let Some(v) = self.pga {
+            dss_check::positive("pga", v)?;
+        }
+        if let Some(v) = self.duration {
+            dss_check::positive("duration", v)?;
+        }
+        if let MotionSource::File {
+            column,
+            time_column,
+            dt,
+            ..
+        } = &self.source
+        {
             if *column == 0 {
-                return Err(MotionError::Spec(
-                    "column = 0: columns are numbered from 1".to_string(),
+                return Err(dss_check::Invalid::new(
+                    "column",
+                    "must be ≥ 1: columns are numbered from 1",
+                ));
+            }
+            if *time_column == Some(0) {
+                return Err(dss_check::Invalid::new(
+                    "time_column",
+                    "must be ≥ 1: columns are numbered from 1",
                 ));
             }
             if let Some(dt) = dt {
-                if !(dt.is_finite() && *dt > 0.0) {
-                    return Err(MotionError::Spec(format!(
-                        "dt = {dt} is not valid; expected a time step in s > 0"
-                    )));
-                }
+                dss_check::positive("dt", *dt)?;
             }
         }
         Ok(())

@@ -62,3 +62,12 @@ impl RigError {
         }
     }
 }
+
+impl From<dss_check::Invalid> for RigError {
+    fn from(e: dss_check::Invalid) -> Self {
+        RigError::InvalidSpec {
+            key: e.key,
+            reason: e.reason,
+        }
+    }
+}

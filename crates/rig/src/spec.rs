@@ -593,12 +593,7 @@ impl RigSpec {
     /// The first [`RigError::InvalidSpec`] found, naming its key.
     pub fn validate(&self) -> Result<(), RigError> {
         positive("rig.sample_time", self.sample_time)?;
-        if !(1..=1000).contains(&self.substeps) {
-            return Err(RigError::invalid(
-                "rig.substeps",
-                format!("must be an integer in 1..=1000 (got {})", self.substeps),
-            ));
-        }
+        dss_check::int_in_range("rig.substeps", self.substeps, 1, 1000)?;
         finite("rig.delay", self.delay)?;
         let own = self.interpolation.delay(self.sample_time);
         if self.delay < own - 1e-12 * self.sample_time {
@@ -766,33 +761,18 @@ pub(crate) fn structure_error(prefix: &str, e: StructureError) -> RigError {
 }
 
 fn finite(key: &str, v: f64) -> Result<(), RigError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(RigError::invalid(key, format!("must be finite (got {v})")))
-    }
+    dss_check::finite(key, v)?;
+    Ok(())
 }
 
 fn positive(key: &str, v: f64) -> Result<(), RigError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(RigError::invalid(
-            key,
-            format!("must be > 0 and finite (got {v})"),
-        ))
-    }
+    dss_check::positive(key, v)?;
+    Ok(())
 }
 
 fn non_negative(key: &str, v: f64) -> Result<(), RigError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(RigError::invalid(
-            key,
-            format!("must be ≥ 0 and finite (got {v})"),
-        ))
-    }
+    dss_check::non_negative(key, v)?;
+    Ok(())
 }
 
 #[cfg(test)]

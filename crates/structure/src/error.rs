@@ -115,38 +115,29 @@ impl StructureError {
     }
 }
 
-/// Check that `value` is finite and strictly positive.
+impl From<dss_check::Invalid> for StructureError {
+    fn from(e: dss_check::Invalid) -> Self {
+        StructureError::InvalidField {
+            field: e.key,
+            reason: e.reason,
+        }
+    }
+}
+
+/// Check that `value` is finite and strictly positive ([`dss_check::positive`]).
 pub(crate) fn positive(field: &str, value: f64) -> Result<(), StructureError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(StructureError::invalid(
-            field,
-            format!("must be a positive finite number, got {value}"),
-        ))
-    }
+    dss_check::positive(field, value)?;
+    Ok(())
 }
 
-/// Check that `value` is finite and non-negative.
+/// Check that `value` is finite and non-negative ([`dss_check::non_negative`]).
 pub(crate) fn non_negative(field: &str, value: f64) -> Result<(), StructureError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(StructureError::invalid(
-            field,
-            format!("must be a non-negative finite number, got {value}"),
-        ))
-    }
+    dss_check::non_negative(field, value)?;
+    Ok(())
 }
 
-/// Check that `lo <= value <= hi` (and finite).
+/// Check that `lo <= value <= hi` (and finite) ([`dss_check::in_range`]).
 pub(crate) fn in_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), StructureError> {
-    if value.is_finite() && value >= lo && value <= hi {
-        Ok(())
-    } else {
-        Err(StructureError::invalid(
-            field,
-            format!("must lie in [{lo}, {hi}], got {value}"),
-        ))
-    }
+    dss_check::in_range(field, value, lo, hi)?;
+    Ok(())
 }

@@ -44,6 +44,8 @@ use dss_rig::RigSpec;
 use dss_structure::{IntegratorSpec, ShearBuildingSpec};
 use serde::{Deserialize, Serialize};
 
+pub use document::{Description, KeyPath, Origin, Override, Step};
+
 use crate::controller::HsCompensation;
 use crate::design::{DesignParams, LinearModels, PhysicalModel, TransferModel};
 
@@ -66,17 +68,21 @@ pub enum ConfigError {
         /// What the parser said.
         msg: String,
     },
-    /// A value is missing or not physical.
-    #[error("{file}: {key}: {msg}")]
+    /// A value is missing or not physical. `at` says where the value came from: `, line 57` of
+    /// the file, ` (--set limits.window=-1)`, or nothing for a default.
+    #[error("{file}{at}: {key}: {msg}")]
     Invalid {
         /// The file.
         file: String,
-        /// Dotted key path.
+        /// Where in it (or which `--set`), empty when unknown.
+        at: String,
+        /// Dotted key path, e.g. `limits.window` or `numerical.storeys[0].damping`.
         key: String,
         /// What was expected.
         msg: String,
     },
-    /// A `--set` override is malformed.
+    /// A `--set` override is malformed (no `=`, an empty key, not a key path): a usage error,
+    /// exit status 2.
     #[error("--set {arg}: {msg}")]
     Override {
         /// The override as given.
@@ -84,6 +90,22 @@ pub enum ConfigError {
         /// What was expected.
         msg: String,
     },
+    /// A `--set` override does not fit the description (a key inside a number, an index past
+    /// the end of an array).
+    #[error("--set {arg}: {msg}")]
+    OverridePath {
+        /// The override as given.
+        arg: String,
+        /// What was wrong.
+        msg: String,
+    },
+}
+
+impl ConfigError {
+    /// Whether this is a command-line usage error (a malformed `--set`), exit status 2.
+    pub fn is_usage(&self) -> bool {
+        matches!(self, ConfigError::Override { .. })
+    }
 }
 
 /// The substructuring scheme.
@@ -334,41 +356,36 @@ impl TestConfig {
         base_dir: &Path,
         overrides: &[String],
     ) -> Result<Self, ConfigError> {
-        let parse_err = |msg: String| ConfigError::Parse {
-            file: origin.to_string(),
-            msg,
-        };
-        let mut table: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| parse_err(e.to_string()))?;
-        for o in overrides {
-            apply_override(&mut table, o)?;
-        }
-        // Deserialise from the text itself so that errors carry its line numbers; after
-        // overrides, from the re-serialised table.
-        let (source, note) = if overrides.is_empty() {
-            (text.to_string(), "")
-        } else {
-            (
-                toml::to_string(&table).map_err(|e| parse_err(e.to_string()))?,
-                " (line numbers refer to the description after --set overrides)",
-            )
-        };
-        let mut cfg: TestConfig =
-            toml::from_str(&source).map_err(|e| parse_err(format!("{e}{note}")))?;
+        let doc = Description::parse(text, origin, overrides)?;
+        Self::from_description(&doc, base_dir)
+    }
+
+    /// Deserialise and validate a description whose overrides are applied; errors name the
+    /// file's line or the `--set` the offending value came from.
+    pub fn from_description(doc: &Description, base_dir: &Path) -> Result<Self, ConfigError> {
+        let mut cfg: TestConfig = doc.deserialize()?;
         // `rig.sample_time` defaults to the top-level `sample_time`.
         if cfg.rig.sample_time.is_nan() {
             cfg.rig.sample_time = cfg.sample_time;
         }
         cfg.base_dir = base_dir.to_path_buf();
-        cfg.origin = origin.to_string();
-        cfg.validate()?;
+        cfg.origin = doc.origin().to_string();
+        cfg.validate().map_err(|e| match e {
+            ConfigError::Invalid { file, at, key, msg } => ConfigError::Invalid {
+                at: if at.is_empty() { doc.at(&key) } else { at },
+                file,
+                key,
+                msg,
+            },
+            other => other,
+        })?;
         Ok(cfg)
     }
 
     fn invalid(&self, key: impl Into<String>, msg: impl Into<String>) -> ConfigError {
         ConfigError::Invalid {
             file: self.origin.clone(),
+            at: String::new(),
             key: key.into(),
             msg: msg.into(),
         }
@@ -376,76 +393,120 @@ impl TestConfig {
 
     /// Check every value; errors name the key path.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        if !(self.sample_time.is_finite() && self.sample_time > 0.0 && self.sample_time <= 0.1) {
-            return Err(self.invalid(
-                "sample_time",
-                format!(
-                    "must be a positive time in seconds (≤ 0.1), got {}",
-                    self.sample_time
-                ),
-            ));
-        }
+        let ts = self.sample_time;
+        dss_check::above_at_most("sample_time", ts, 0.0, 0.1).map_err(|e| self.checked(e))?;
         if let Some(d) = self.duration {
-            if !(d.is_finite() && d > 0.0) {
-                return Err(self.invalid(
-                    "duration",
-                    format!("must be a positive time in seconds, got {d}"),
-                ));
-            }
+            dss_check::positive("duration", d).map_err(|e| self.checked(e))?;
+            dss_check::sample_count("duration", d, ts).map_err(|e| self.checked(e))?;
+        }
+        if let Some(d) = self.ground_motion.duration {
+            dss_check::sample_count("ground_motion.duration", d, ts)
+                .map_err(|e| self.checked(e))?;
         }
         self.numerical
             .validate()
-            .map_err(|e| self.invalid("numerical", e.to_string()))?;
+            .map_err(|e| self.structure_error("numerical", e))?;
         self.integrator
             .validate()
-            .map_err(|e| self.invalid("integrator", e.to_string()))?;
-        if (self.rig.sample_time - self.sample_time).abs() > 1e-12 * self.sample_time {
+            .map_err(|e| self.structure_error("integrator", e))?;
+        if (self.rig.sample_time - ts).abs() > 1e-12 * ts {
             return Err(self.invalid(
                 "rig.sample_time",
                 format!(
-                    "must equal sample_time ({} s), got {} s (leave it out to inherit it)",
-                    self.sample_time, self.rig.sample_time
+                    "must equal sample_time ({ts} s), got {} s (leave it out to inherit it)",
+                    self.rig.sample_time
                 ),
             ));
         }
-        self.rig
-            .validate()
-            .map_err(|e| self.invalid("rig", e.to_string()))?;
+        self.rig.validate().map_err(|e| match e {
+            dss_rig::RigError::InvalidSpec { key, reason } => self.invalid(key, reason),
+            other => self.invalid("rig", other.to_string()),
+        })?;
         if let Some(n) = &self.design.numerical {
             n.validate()
-                .map_err(|e| self.invalid("design.numerical", e.to_string()))?;
+                .map_err(|e| self.structure_error("design.numerical", e))?;
         }
         self.design
             .physical
             .zpk()
-            .map_err(|e| self.invalid("design.physical", e.to_string()))?;
+            .map_err(|e| self.design_error("design.physical", e))?;
         self.design
             .transfer
             .zpk()
-            .map_err(|e| self.invalid("design.transfer", e.to_string()))?;
+            .map_err(|e| self.design_error("design.transfer", e))?;
+        self.validate_controller()?;
+        self.validate_limits()
+    }
+
+    fn validate_controller(&self) -> Result<(), ConfigError> {
         let c = &self.controller;
-        if !(c.beta.is_finite() && c.beta > 0.0) {
-            return Err(self.invalid(
-                "controller.beta",
-                format!("must be a positive number (1/s), got {}", c.beta),
-            ));
-        }
+        let k = dss_check::Keys::new("controller");
+        let check = |r: dss_check::Result<f64>| r.map(drop).map_err(|e| self.checked(e));
+        check(k.positive("beta", c.beta))?;
         if let Some(b) = c.b {
-            if !(b.is_finite() && b > 0.0) {
-                return Err(self.invalid(
-                    "controller.b",
-                    format!("must be a positive number (1/s), got {b}"),
-                ));
-            }
+            check(k.positive("b", b))?;
         }
+        if let Some(w) = c.properness_corner {
+            check(k.positive("properness_corner", w))?;
+        }
+        crate::controller::HybridSimulation::new(c.hs, self.sample_time)
+            .map_err(|e| self.design_error("", e))?;
+        Ok(())
+    }
+
+    /// `[limits]`: every threshold finite and of its sign; the tracking window at least one
+    /// sample.
+    fn validate_limits(&self) -> Result<(), ConfigError> {
         let l = &self.limits;
-        if !(l.max_error > 0.0 && l.max_displacement > 0.0) {
+        let k = dss_check::Keys::new("limits");
+        let check = |r: dss_check::Result<f64>| r.map(drop).map_err(|e| self.checked(e));
+        check(k.positive("max_error", l.max_error))?;
+        check(k.positive("max_displacement", l.max_displacement))?;
+        check(k.positive("max_relative_error", l.max_relative_error))?;
+        check(k.non_negative("error_floor", l.error_floor))?;
+        check(k.non_negative("max_growth_rate", l.max_growth_rate))?;
+        check(k.positive("window", l.window))?;
+        if l.window < self.sample_time {
             return Err(self.invalid(
-                "limits",
-                "max_error and max_displacement must be positive (m)",
+                "limits.window",
+                format!(
+                    "must be at least one sample ({} s), got {} s",
+                    self.sample_time, l.window
+                ),
             ));
         }
         Ok(())
+    }
+
+    /// A failed [`dss_check`] check as a [`ConfigError::Invalid`].
+    fn checked(&self, e: dss_check::Invalid) -> ConfigError {
+        self.invalid(e.key, e.reason)
+    }
+
+    /// A structure error under `prefix` (`numerical.storeys[0].damping`).
+    fn structure_error(&self, prefix: &str, e: dss_structure::StructureError) -> ConfigError {
+        match e {
+            dss_structure::StructureError::InvalidField { field, reason } if !field.is_empty() => {
+                self.invalid(format!("{prefix}.{field}"), reason)
+            }
+            other => self.invalid(prefix, other.to_string()),
+        }
+    }
+
+    /// A design-model error: its key (`physical.mass`, `controller.hs.order`) under `design.`
+    /// where it is relative to `[design]`.
+    fn design_error(&self, prefix: &str, e: crate::design::DesignError) -> ConfigError {
+        match e {
+            crate::design::DesignError::Parameter { key, msg } => {
+                let key = if key.starts_with("controller.") || prefix.is_empty() {
+                    key.to_string()
+                } else {
+                    format!("design.{key}")
+                };
+                self.invalid(key, msg)
+            }
+            other => self.invalid(prefix, other.to_string()),
+        }
     }
 
     /// The design's linear models: the estimates of `[design]`, the numerical model linearised.
@@ -471,45 +532,48 @@ impl TestConfig {
     }
 }
 
-/// Apply one `key.path=value` override; the value is read as a TOML value (number, boolean,
-/// string, array, inline table) or, failing that, as a bare string.
+/// Apply one `key.path=value` override to a parsed table (for callers that build a description
+/// as a table; [`TestConfig::load`] edits the text itself and keeps its line numbers). The value
+/// is read as a TOML value (number, boolean, string, array, inline table) or, failing that, as a
+/// bare string; array elements are reached by index (`numerical.storeys.0.damping`).
 pub fn apply_override(table: &mut toml::Table, arg: &str) -> Result<(), ConfigError> {
-    let err = |msg: &str| ConfigError::Override {
+    let o = Override::parse(arg)?;
+    let fail = |msg: String| ConfigError::OverridePath {
         arg: arg.to_string(),
-        msg: msg.to_string(),
+        msg,
     };
-    let (path, raw) = arg
-        .split_once('=')
-        .ok_or_else(|| err("expected key.path=value"))?;
-    let path = path.trim();
-    if path.is_empty() {
-        return Err(err("the key path is empty"));
-    }
-    let value = parse_value(raw.trim());
-    let keys: Vec<&str> = path.split('.').collect();
-    let mut cur = table;
-    for (i, k) in keys.iter().enumerate() {
-        if k.is_empty() {
-            return Err(err("empty component in the key path"));
-        }
-        if i + 1 == keys.len() {
-            cur.insert((*k).to_string(), value);
-            return Ok(());
-        }
-        let entry = cur
-            .entry((*k).to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        cur = match entry {
-            toml::Value::Table(t) => t,
-            _ => {
-                return Err(err(&format!(
-                    "`{}` is not a table, cannot set `{}` inside it",
-                    keys[..=i].join("."),
-                    k
+    let value = parse_value(&o.raw);
+    let steps = &o.path.0;
+    let mut cur: &mut toml::Value = table
+        .entry(match &steps[0] {
+            Step::Key(k) => k.clone(),
+            Step::Index(_) => return Err(fail("the path must start with a key".into())),
+        })
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    for (i, step) in steps.iter().enumerate().skip(1) {
+        let here = KeyPath(steps[..i].to_vec());
+        cur = match (step, cur) {
+            (Step::Key(k), toml::Value::Table(t)) => t
+                .entry(k.clone())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new())),
+            (Step::Index(j), toml::Value::Array(a)) => {
+                let len = a.len();
+                a.get_mut(*j)
+                    .ok_or_else(|| fail(format!("`{here}` has {len} element(s), not {j}")))?
+            }
+            (Step::Key(k), _) => {
+                return Err(fail(format!(
+                    "`{here}` is not a table, cannot set `{k}` inside it"
+                )));
+            }
+            (Step::Index(j), _) => {
+                return Err(fail(format!(
+                    "`{here}` is not an array, it has no element {j}"
                 )));
             }
         };
     }
+    *cur = value;
     Ok(())
 }
 
@@ -522,6 +586,8 @@ fn parse_value(raw: &str) -> toml::Value {
         Err(_) => toml::Value::String(raw.to_string()),
     }
 }
+
+mod document;
 
 #[cfg(test)]
 mod tests;

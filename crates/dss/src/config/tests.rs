@@ -174,3 +174,269 @@ fn real_time_tables_are_accepted_and_kept() {
     assert_eq!(cfg.safety.unwrap()["stroke"].as_float(), Some(0.1));
     assert!(cfg.realtime.is_some() && cfg.faults.is_none());
 }
+
+/// Every numeric key refuses NaN, infinities, the wrong sign and values out of range, naming
+/// itself (and the `--set` it came from).
+#[test]
+fn every_numeric_key_is_checked_and_named() {
+    let cases: &[(&str, &str)] = &[
+        ("sample_time=nan", "sample_time"),
+        ("sample_time=-0.001", "sample_time"),
+        ("sample_time=0.5", "sample_time"),
+        ("duration=nan", "duration"),
+        ("duration=-1", "duration"),
+        ("duration=inf", "duration"),
+        ("duration=1e9", "duration"),
+        ("limits.max_error=nan", "limits.max_error"),
+        ("limits.max_error=0", "limits.max_error"),
+        ("limits.max_displacement=-1", "limits.max_displacement"),
+        ("limits.max_relative_error=nan", "limits.max_relative_error"),
+        (
+            "limits.max_relative_error=-0.5",
+            "limits.max_relative_error",
+        ),
+        ("limits.max_relative_error=inf", "limits.max_relative_error"),
+        ("limits.window=-1", "limits.window"),
+        ("limits.window=nan", "limits.window"),
+        ("limits.window=0.0001", "limits.window"),
+        ("limits.error_floor=-1e-3", "limits.error_floor"),
+        ("limits.error_floor=nan", "limits.error_floor"),
+        ("limits.max_growth_rate=nan", "limits.max_growth_rate"),
+        ("limits.max_growth_rate=-0.1", "limits.max_growth_rate"),
+        ("controller.beta=nan", "controller.beta"),
+        ("controller.beta=0", "controller.beta"),
+        ("controller.b=-1", "controller.b"),
+        ("controller.b=inf", "controller.b"),
+        (
+            "controller.properness_corner=0",
+            "controller.properness_corner",
+        ),
+        ("controller.hs.order=7", "controller.hs.order"),
+        ("controller.hs.horizon=-0.006", "controller.hs.horizon"),
+        (
+            "controller.hs.inverse_actuator=nan",
+            "controller.hs.inverse_actuator",
+        ),
+        ("rig.delay=nan", "rig.delay"),
+        ("rig.delay=11", "rig.delay"),
+        ("rig.substeps=0", "rig.substeps"),
+        ("rig.transfer.a=nan", "rig.transfer.a"),
+        ("rig.transfer.a=-75", "rig.transfer.a"),
+        ("rig.specimen.mass=-1", "rig.specimen.mass"),
+        ("rig.specimen.damping=nan", "rig.specimen.damping"),
+        ("rig.specimen.stiffness=-inf", "rig.specimen.stiffness"),
+        ("rig.limits.stroke=0", "rig.limits.stroke"),
+        ("rig.limits.force=nan", "rig.limits.force"),
+        (
+            "rig.sensors={ lvdt = { range = 0.12, bits = 16, noise_std = -1.0, offset = 0.0 }, load_cell = { range = 25e3, bits = 16, noise_std = 2.5, offset = 0.0 } }",
+            "rig.sensors.lvdt.noise_std",
+        ),
+        ("numerical.masses.0=nan", "numerical.masses[0]"),
+        ("numerical.masses[1]=-1", "numerical.masses[1]"),
+        (
+            "numerical.storeys.0.damping=-1",
+            "numerical.storeys[0].damping",
+        ),
+        (
+            "numerical.storeys.0.hysteresis.k0=nan",
+            "numerical.storeys[0].hysteresis.k0",
+        ),
+        (
+            "numerical.storeys[0].hysteresis.d2=0.01",
+            "numerical.storeys[0].hysteresis.d2",
+        ),
+        (
+            "numerical.interface_ground_mass=-1",
+            "numerical.interface_ground_mass",
+        ),
+        ("numerical.interface_dof=2", "numerical.interface_dof"),
+        ("design.numerical.masses.0=0", "design.numerical.masses[0]"),
+        ("design.physical.mass=nan", "design.physical.mass"),
+        ("design.physical.stiffness=-1", "design.physical.stiffness"),
+        ("design.transfer.a=-1", "design.transfer.a"),
+        ("ground_motion.scale=nan", "ground_motion.scale"),
+        ("ground_motion.pga=-1", "ground_motion.pga"),
+        ("ground_motion.duration=-1", "ground_motion.duration"),
+        (
+            "integrator={ method = \"kr-alpha\", rho_inf = 2.0 }",
+            "integrator.rho_inf",
+        ),
+    ];
+    for (set, key) in cases {
+        let err = match parse(&example(), &[set]) {
+            Ok(_) => panic!("--set {set} was accepted"),
+            Err(e) => e.to_string(),
+        };
+        assert!(err.contains(key), "--set {set}: no `{key}` in: {err}");
+        assert!(
+            err.contains("--set"),
+            "--set {set}: the --set is not named: {err}"
+        );
+    }
+}
+
+#[test]
+fn a_bad_value_in_the_file_names_its_line() {
+    let text = example().replace("max_error = 0.05 ", "max_error = 0.05\nwindow = -1.0 ");
+    let line = text.lines().position(|l| l.starts_with("window")).unwrap() + 1;
+    let err = parse(&text, &[]).unwrap_err().to_string();
+    assert!(err.contains(&format!("line {line}")), "line {line}: {err}");
+    assert!(err.contains("limits.window"), "{err}");
+    // The same file with an unrelated override: still the file's line.
+    let err = parse(&text, &["controller.beta=80"])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains(&format!("line {line}")), "line {line}: {err}");
+}
+
+#[test]
+fn a_long_test_is_refused_before_anything_is_allocated() {
+    let err = parse(&example(), &["duration=1e9"])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("duration") && err.contains(&dss_check::MAX_SAMPLES.to_string()),
+        "{err}"
+    );
+    // 10⁴ s at 1 ms is the limit itself, and accepted.
+    assert!(parse(&example(), &["duration=1e4"]).is_ok());
+}
+
+#[test]
+fn overrides_reach_array_elements() {
+    let cfg = parse(&example(), &["numerical.storeys.0.damping=400"]).unwrap();
+    assert_eq!(cfg.numerical.storeys[0].damping, 400.0);
+    let cfg = parse(
+        &example(),
+        &[
+            "numerical.storeys[0].damping=401",
+            "numerical.masses.1=9000",
+        ],
+    )
+    .unwrap();
+    assert_eq!(cfg.numerical.storeys[0].damping, 401.0);
+    assert_eq!(cfg.numerical.masses, vec![9885.0, 9000.0]);
+    let cfg = parse(
+        &example(),
+        &["numerical.storeys.0.hysteresis={ model = \"linear\", k = 1e5 }"],
+    )
+    .unwrap();
+    assert_eq!(
+        cfg.numerical.storeys[0].hysteresis,
+        dss_structure::HysteresisSpec::Linear { k: 1e5 }
+    );
+    // A whole element as an inline table.
+    let cfg = parse(
+        &example(),
+        &["numerical.storeys.0={ damping = 5.0, hysteresis = { model = \"linear\", k = 2e5 } }"],
+    )
+    .unwrap();
+    assert_eq!(cfg.numerical.storeys[0].damping, 5.0);
+    let err = parse(&example(), &["numerical.storeys.3.damping=1"]).unwrap_err();
+    assert!(!err.is_usage());
+    assert!(err.to_string().contains("1 element"), "{err}");
+}
+
+#[test]
+fn errors_after_overrides_keep_the_files_line_numbers() {
+    let text = example().replace("delay = 0.006 ", "delay = \"six\" ");
+    let line = text
+        .lines()
+        .position(|l| l.contains("delay = \"six\""))
+        .unwrap()
+        + 1;
+    // Overrides that replace values and ones that insert keys (and tables) before the error.
+    for sets in [
+        &["controller.beta=80"][..],
+        &["numerical.rayleigh={ type = \"coefficients\", alpha = 0.1, beta = 0.0 }"],
+        &[
+            "title=\"a\"",
+            "description=\"b\"",
+            "numerical.storeys.0.damping=400",
+        ],
+        &["reference.enabled=false", "limits.window=3.0"],
+    ] {
+        let err = parse(&text, sets).unwrap_err().to_string();
+        assert!(
+            err.contains(&format!("line {line}")),
+            "{sets:?}: line {line}: {err}"
+        );
+        assert!(err.contains("delay = \"six\""), "{sets:?}: {err}");
+    }
+}
+
+#[test]
+fn a_bad_value_given_by_set_names_its_set() {
+    let err = parse(&example(), &["rig.delay=six"])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("--set rig.delay=six"), "{err}");
+    // An unknown key, in an existing table and in a new one.
+    for set in ["controller.betta=3", "limits.windoe=2", "nonsense.x=1"] {
+        let err = parse(&example(), &[set]).unwrap_err().to_string();
+        let key = set
+            .split('=')
+            .next()
+            .unwrap()
+            .rsplit('.')
+            .nth(if set.starts_with("nonsense") { 1 } else { 0 })
+            .unwrap();
+        assert!(err.contains(key), "--set {set}: {err}");
+        assert!(err.contains("unknown field"), "--set {set}: {err}");
+    }
+}
+
+#[test]
+fn malformed_overrides_are_usage_errors() {
+    for set in [
+        "foo",
+        "=3",
+        " =3",
+        "a..b=1",
+        "a b=1",
+        "a[x]=1",
+        "a[0=1",
+        "0.a=1",
+        "a.\"b\"=1",
+        "a[0]b=1",
+    ] {
+        let err = parse(&example(), &[set]).unwrap_err();
+        assert!(err.is_usage(), "--set {set}: {err}");
+        assert!(err.to_string().contains("--set"), "{err}");
+    }
+    for set in [
+        "sample_time.x=1",
+        "numerical.masses.x=1",
+        "controller.beta.0=1",
+        "numerical.storeys.0=3",
+    ] {
+        let err = parse(&example(), &[set]).unwrap_err();
+        assert!(!err.is_usage(), "--set {set}: {err}");
+    }
+}
+
+#[test]
+fn key_paths_have_one_canonical_form() {
+    for p in [
+        "numerical.storeys.0.damping",
+        "numerical.storeys[0].damping",
+    ] {
+        assert_eq!(
+            KeyPath::parse(p).unwrap().to_string(),
+            "numerical.storeys[0].damping"
+        );
+    }
+    assert_eq!(KeyPath::parse("a[1][2].b").unwrap().0.len(), 4);
+}
+
+#[test]
+fn apply_override_on_a_table_reaches_array_elements() {
+    let mut t: toml::Table = example().parse().unwrap();
+    apply_override(&mut t, "numerical.storeys.0.damping=400.5").unwrap();
+    assert_eq!(
+        t["numerical"]["storeys"][0]["damping"].as_float(),
+        Some(400.5)
+    );
+    assert!(apply_override(&mut t, "numerical.storeys.2.damping=1").is_err());
+    assert!(apply_override(&mut t, "foo").unwrap_err().is_usage());
+}

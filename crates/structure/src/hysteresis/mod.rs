@@ -212,12 +212,7 @@ impl HysteresisSpec {
             } => {
                 positive("k0", k0)?;
                 positive("dy", dy)?;
-                if !(alpha.is_finite() && (0.0..1.0).contains(&alpha)) {
-                    return Err(StructureError::invalid(
-                        "alpha",
-                        format!("must lie in [0, 1), got {alpha}"),
-                    ));
-                }
+                dss_check::at_least_below("alpha", alpha, 0.0, 1.0)?;
                 if !(n.is_finite() && (1.0..=100.0).contains(&n)) {
                     return Err(StructureError::invalid(
                         "n",
@@ -228,12 +223,8 @@ impl HysteresisSpec {
                     ));
                 }
                 positive("a", a)?;
-                if !beta.is_finite() || !gamma.is_finite() {
-                    return Err(StructureError::invalid(
-                        "beta",
-                        format!("beta and gamma must be finite, got {beta}, {gamma}"),
-                    ));
-                }
+                dss_check::finite("beta", beta)?;
+                dss_check::finite("gamma", gamma)?;
                 if beta + gamma <= 0.0 {
                     return Err(StructureError::invalid(
                         "gamma",
