@@ -40,6 +40,9 @@ use crate::sched::{ThreadSetup, online_cpus};
 use crate::server::ServerOptions;
 use crate::udp_rig::{Missing, UdpRigOptions};
 
+/// The longest timeout, interval or settling time (s) the tables accept: one hour.
+pub const MAX_WAIT_S: f64 = 3600.0;
+
 /// The top-level tables that belong to `dss-rt`.
 pub const TABLES: [&str; 3] = ["realtime", "safety", "faults"];
 
@@ -209,64 +212,60 @@ pub struct RtSettings {
 impl RtSettings {
     /// Check every value against the test (`ts` = its sample time); errors name the key.
     pub fn validate(&self, origin: &str, ts: f64) -> Result<(), RtError> {
+        self.validate_realtime(ts)
+            .map_err(|e| RtError::config(origin, e.key, e.reason))?;
+        self.server_options(ts).validate(origin)?;
+        self.safety.validate(origin)?;
+        dss_check::in_range("safety.settle", self.safety.settle, 0.0, MAX_WAIT_S)
+            .map_err(|e| RtError::config(origin, e.key, e.reason))?;
+        self.faults.validate(origin)
+    }
+
+    /// `[realtime]`: every number finite, of its sign and in its range (see the module
+    /// documentation and docs/configuration.md).
+    fn validate_realtime(&self, ts: f64) -> Result<(), dss_check::Invalid> {
         let r = &self.realtime;
-        if r.priority > 99 {
-            return Err(RtError::config(
-                origin,
-                "realtime.priority",
-                format!("must be 0 (none) or 1 to 99, got {}", r.priority),
-            ));
-        }
+        let k = dss_check::Keys::new("realtime");
+        k.int_in_range("priority", r.priority, 0, 99)?;
         if let CpuChoice::Named(s) = &r.cpu {
             if s != "last" && s != "none" {
-                return Err(RtError::config(
-                    origin,
-                    "realtime.cpu",
+                return Err(k.invalid(
+                    "cpu",
                     format!("must be a CPU index, \"last\" or \"none\", got \"{s}\""),
                 ));
             }
         }
-        let positive = |key: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(RtError::config(
-                    origin,
-                    format!("realtime.{key}"),
-                    format!("must be a positive time in seconds, got {v}"),
-                ))
-            }
-        };
-        for (k, v) in [
+        for (key, v) in [
             ("heartbeat_interval", r.heartbeat_interval),
             ("connect_timeout", r.connect_timeout),
             ("retry_interval", r.retry_interval),
-            ("max_rtt", r.max_rtt),
-            ("log_buffer", r.log_buffer),
             ("watchdog", r.watchdog),
             ("session_timeout", r.session_timeout),
         ] {
-            positive(k, v)?;
+            k.above_at_most(key, v, 0.0, MAX_WAIT_S)?;
         }
-        for (k, v) in [("spin", r.spin), ("receive_guard", r.receive_guard)] {
-            if !(v.is_finite() && v >= 0.0 && v < ts) {
-                return Err(RtError::config(
-                    origin,
-                    format!("realtime.{k}"),
-                    format!("must be ≥ 0 and below the sample time ({ts} s), got {v}"),
-                ));
-            }
+        k.above_at_most("max_rtt", r.max_rtt, 0.0, 1.0)?;
+        for (key, v) in [("spin", r.spin), ("receive_guard", r.receive_guard)] {
+            k.at_least_below(key, v, 0.0, ts)
+                .map_err(|e| k.invalid(key, format!("below the sample time: {}", e.reason)))?;
+        }
+        k.int_in_range("ping_count", r.ping_count, 1, 1_000_000)?;
+        k.positive("log_buffer", r.log_buffer)?;
+        dss_check::sample_count("realtime.log_buffer", r.log_buffer, ts)?;
+        k.above_at_most("tick_phase", r.tick_phase, 0.0, 1.0)?;
+        if r.tick_phase >= 1.0 {
+            return Err(k.invalid(
+                "tick_phase",
+                format!("must lie in (0, 1), got {}", r.tick_phase),
+            ));
         }
         if r.watchdog < ts {
-            return Err(RtError::config(
-                origin,
-                "realtime.watchdog",
+            return Err(k.invalid(
+                "watchdog",
                 format!("must be at least one sample ({ts} s), got {}", r.watchdog),
             ));
         }
-        self.server_options(ts).validate(origin)?;
-        self.safety.validate(origin)?;
-        self.faults.validate(origin)
+        Ok(())
     }
 
     /// The loop thread's scheduling.
@@ -323,96 +322,46 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<(TestConfig, RtSettings
     from_toml(&text, &origin, &base, overrides)
 }
 
-fn is_ours(key_path: &str) -> bool {
-    let first = key_path.split('.').next().unwrap_or("").trim();
-    TABLES.contains(&first)
+/// The real-time tables of a description; the other keys belong to `dss::TestConfig`.
+#[derive(Deserialize)]
+struct RtTables {
+    #[serde(default)]
+    realtime: RealtimeSpec,
+    #[serde(default)]
+    safety: SafetySpec,
+    #[serde(default)]
+    faults: FaultSpec,
 }
 
 /// Like [`load`], from text (`origin` names it in messages; relative paths resolve against
-/// `base_dir`).
+/// `base_dir`). The overrides edit the text once (see `dss::config::Description`), so that
+/// errors in either part name the file's line or the `--set` they came from.
 pub fn from_toml(
     text: &str,
     origin: &str,
     base_dir: &Path,
     overrides: &[String],
 ) -> Result<(TestConfig, RtSettings), RtError> {
-    let mut table: toml::Table = text
-        .parse()
-        .map_err(|e: toml::de::Error| RtError::config(origin, "(syntax)", e.to_string()))?;
-    let (ours, theirs): (Vec<String>, Vec<String>) = overrides
-        .iter()
-        .cloned()
-        .partition(|o| o.split_once('=').is_some_and(|(k, _)| is_ours(k)));
-    for o in &ours {
-        dss::config::apply_override(&mut table, o)
-            .map_err(|e| RtError::config(origin, "--set", e.to_string()))?;
-    }
-    let mut rt = toml::Table::new();
-    for key in TABLES {
-        if let Some(v) = table.remove(key) {
-            rt.insert(key.to_string(), v);
-        }
-    }
-    let settings: RtSettings =
-        toml::Value::Table(rt)
-            .try_into()
-            .map_err(|e: toml::de::Error| {
-                RtError::config(origin, "[realtime]/[safety]/[faults]", e.to_string())
-            })?;
-    // The rest goes to dss::TestConfig; keep the file's line numbers where the real-time tables
-    // can be blanked out of the text, else pass the re-serialised remainder.
-    let blanked = blank_tables(text);
-    let rest = match blanked.parse::<toml::Table>() {
-        Ok(t) if t == without_ours(text) => blanked,
-        _ => toml::to_string(&table)
-            .map_err(|e| RtError::config(origin, "(re-serialising)", e.to_string()))?,
+    let dss_err = |e: dss::config::ConfigError| RtError::Dss(e.into());
+    let doc = dss::config::Description::parse(text, origin, overrides).map_err(dss_err)?;
+    let tables: RtTables = doc.deserialize().map_err(dss_err)?;
+    let settings = RtSettings {
+        realtime: tables.realtime,
+        safety: tables.safety,
+        faults: tables.faults,
     };
-    let cfg = TestConfig::from_toml(&rest, origin, base_dir, &theirs)
-        .map_err(|e| RtError::Dss(e.into()))?;
-    settings.validate(origin, cfg.sample_time)?;
+    let cfg = TestConfig::from_description(&doc, base_dir).map_err(dss_err)?;
+    settings
+        .validate(origin, cfg.sample_time)
+        .map_err(|e| match e {
+            RtError::Config { origin, key, msg } => RtError::Config {
+                origin: format!("{origin}{}", doc.at(&key)),
+                key,
+                msg,
+            },
+            other => other,
+        })?;
     Ok((cfg, settings))
-}
-
-fn without_ours(text: &str) -> toml::Table {
-    let mut t: toml::Table = text.parse().unwrap_or_default();
-    for k in TABLES {
-        t.remove(k);
-    }
-    t
-}
-
-/// The text with the lines of the real-time tables emptied (line count kept).
-fn blank_tables(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    let mut inside = false;
-    for line in text.lines() {
-        let l = line.trim_start();
-        if l.starts_with('[') {
-            let name = l.trim_start_matches('[').trim_start();
-            let first: String = name
-                .chars()
-                .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == '-')
-                .collect();
-            inside = TABLES.contains(&first.as_str());
-        } else if !inside {
-            // Root-level `realtime = { ... }` or `safety.stroke = ...` on one line.
-            let key: String = l
-                .chars()
-                .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == '-')
-                .collect();
-            let after = l[key.len()..].trim_start();
-            if TABLES.contains(&key.as_str()) && (after.starts_with('=') || after.starts_with('.'))
-            {
-                out.push('\n');
-                continue;
-            }
-        }
-        if !inside {
-            out.push_str(line);
-        }
-        out.push('\n');
-    }
-    out
 }
 
 #[cfg(test)]
@@ -523,5 +472,91 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains(&format!("line {line}")), "line {line}: {e}");
+    }
+
+    /// Every number of `[realtime]`, `[safety]` and `[faults]` refuses NaN, the wrong sign and
+    /// values out of range, naming its key and the `--set` it came from.
+    #[test]
+    fn every_numeric_key_is_checked_and_named() {
+        let cases: &[(&str, &str)] = &[
+            ("realtime.priority=100", "realtime.priority"),
+            ("realtime.spin=nan", "realtime.spin"),
+            ("realtime.spin=-1e-6", "realtime.spin"),
+            ("realtime.receive_guard=0.001", "realtime.receive_guard"),
+            (
+                "realtime.heartbeat_interval=0",
+                "realtime.heartbeat_interval",
+            ),
+            ("realtime.connect_timeout=nan", "realtime.connect_timeout"),
+            ("realtime.connect_timeout=1e300", "realtime.connect_timeout"),
+            ("realtime.retry_interval=-0.05", "realtime.retry_interval"),
+            ("realtime.ping_count=0", "realtime.ping_count"),
+            ("realtime.max_rtt=inf", "realtime.max_rtt"),
+            ("realtime.max_rtt=2", "realtime.max_rtt"),
+            ("realtime.log_buffer=nan", "realtime.log_buffer"),
+            ("realtime.log_buffer=1e9", "realtime.log_buffer"),
+            ("realtime.tick_phase=1", "realtime.tick_phase"),
+            ("realtime.tick_phase=nan", "realtime.tick_phase"),
+            ("realtime.watchdog=0.0001", "realtime.watchdog"),
+            ("realtime.session_timeout=nan", "realtime.session_timeout"),
+            ("safety.stroke=nan", "safety.stroke"),
+            ("safety.force=-1", "safety.force"),
+            ("safety.velocity=0", "safety.velocity"),
+            ("safety.tracking_error=inf", "safety.tracking_error"),
+            ("safety.link_loss=0", "safety.link_loss"),
+            ("safety.max_lateness=nan", "safety.max_lateness"),
+            ("safety.stuck_samples=1", "safety.stuck_samples"),
+            ("safety.stuck_motion=-1", "safety.stuck_motion"),
+            ("safety.spike_displacement=0", "safety.spike_displacement"),
+            ("safety.spike_force=nan", "safety.spike_force"),
+            ("safety.safe_position=0.2", "safety.safe_position"),
+            ("safety.ramp_velocity=nan", "safety.ramp_velocity"),
+            ("safety.ramp_acceleration=-1", "safety.ramp_acceleration"),
+            ("safety.settle=-1", "safety.settle"),
+            ("safety.settle=1e300", "safety.settle"),
+            (
+                "safety.max_offset_displacement=nan",
+                "safety.max_offset_displacement",
+            ),
+            ("safety.max_offset_force=0", "safety.max_offset_force"),
+            ("faults.after=-1", "faults.after"),
+            ("faults.drop=nan", "faults.drop"),
+            ("faults.drop=1.5", "faults.drop"),
+            ("faults.delay=2", "faults.delay"),
+            ("faults.delay_fraction=-0.1", "faults.delay_fraction"),
+            ("faults.duplicate=nan", "faults.duplicate"),
+            ("faults.reorder=2", "faults.reorder"),
+            ("faults.corrupt=-1", "faults.corrupt"),
+            ("faults.stop_answering=nan", "faults.stop_answering"),
+            (
+                "faults.sensor=[{ kind = \"nan\", at = -1.0 }]",
+                "faults.sensor[0].at",
+            ),
+        ];
+        for (set, key) in cases {
+            let err = match from_toml(&example(), "t.toml", Path::new("."), &[set.to_string()]) {
+                Ok(_) => panic!("--set {set} was accepted"),
+                Err(e) => e.to_string(),
+            };
+            assert!(err.contains(key), "--set {set}: no `{key}` in: {err}");
+            assert!(
+                err.contains("--set"),
+                "--set {set}: the --set is not named: {err}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_bad_value_in_a_real_time_table_names_its_line() {
+        let text = format!("{}\n[safety]\nstroke = 0.1\nforce = -3.0\n", example());
+        let line = text.lines().position(|l| l == "force = -3.0").unwrap() + 1;
+        let e = from_toml(&text, "t.toml", Path::new("."), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(&format!("t.toml, line {line}")),
+            "line {line}: {e}"
+        );
+        assert!(e.contains("safety.force"), "{e}");
     }
 }
