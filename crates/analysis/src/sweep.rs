@@ -26,7 +26,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use dss::TestConfig;
 use dss::clock::VirtualClock;
 use dss::config::Scheme;
-use dss::engine::{self, ch, metrics};
+use dss::engine::schema::Kind;
+use dss::engine::{self, metrics};
 use dss_motion::GroundMotion;
 use dss_plot::{Cells, Colormap, Figure, HeatMap, Marker, Panel, Series, save_all};
 use dss_rig::VirtualRig;
@@ -413,7 +414,8 @@ fn run_cell(
                 dss_structure::build_realtime(&c.numerical, &c.integrator, c.sample_time)?;
             let mut rig = VirtualRig::new(&c.rig)?;
             let mut clock = VirtualClock::new();
-            let out = engine::run(
+            // The row needs max |e| only: stream it instead of keeping the record.
+            let out = engine::run_into(
                 numerical.as_mut(),
                 controller.as_mut(),
                 &mut rig,
@@ -421,10 +423,11 @@ fn run_cell(
                 &m.acc,
                 &c.limits,
                 &mut |_, _| {},
+                |layout, _| metrics::Streaming::new(layout, None),
             )
             .map_err(dss::DssError::from)?;
             cell.virtual_stable = Some(out.verdict.stable);
-            cell.max_abs_error_m = Some(metrics::max_abs(out.record.column(ch::E)));
+            cell.max_abs_error_m = Some(out.record.max_abs_error_m());
             cell.unstable_at_s = out.verdict.stopped_at_s;
             cell.reason = out.verdict.reason;
         }
@@ -436,69 +439,71 @@ fn run_cell(
     cell
 }
 
-fn opt<T: std::fmt::Display>(v: &Option<T>) -> String {
-    v.as_ref().map_or(String::new(), |x| x.to_string())
-}
-
-fn csv_text(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
+/// The columns of `sweep.csv`.
+pub const CSV_COLUMNS: [&str; 18] = [
+    "scheme",
+    "delay_s",
+    "ix",
+    "iy",
+    "x_multiplier",
+    "x_value",
+    "y_multiplier",
+    "y_value",
+    "linear_stable",
+    "spectral_abscissa_1_s",
+    "sampled_stable",
+    "sampled_spectral_radius",
+    "tau_cr_s",
+    "virtual_stable",
+    "max_abs_error_m",
+    "unstable_at_s",
+    "reason",
+    "error",
+];
 
 impl SweepResult {
-    /// The CSV of every cell (units in the header).
+    /// The CSV of every cell ([`CSV_COLUMNS`], units in the names; what the sweep was is in
+    /// `sweep.json`). Absent values (not computed, a one-key sweep's `y_value`) are empty
+    /// fields, which pandas reads as NaN; booleans are `true`/`false`.
     pub fn csv(&self) -> String {
-        let mut s = String::new();
-        let xk = &self.axes[0].key;
-        let yk = self.axes.get(1).map_or("-", |a| a.key.as_str());
-        let _ = writeln!(
-            s,
-            "# dss sweep of {}: x = {xk} (base {}), y = {yk}{}; {} cells, {} virtual tests in {:.1} s",
-            self.config,
-            self.axes[0].base,
-            self.axes
-                .get(1)
-                .map_or(String::new(), |a| format!(" (base {})", a.base)),
-            self.cells.len(),
-            self.virtual_tests,
-            self.wall_time_s
-        );
-        let _ = writeln!(
-            s,
-            "scheme,delay_s,ix,iy,x_multiplier,x_value,y_multiplier,y_value,linear_stable,spectral_abscissa_1_s,sampled_stable,sampled_spectral_radius,tau_cr_s,virtual_stable,max_abs_error_m,unstable_at_s,reason,error"
-        );
+        self.csv_bytes()
+            .ok()
+            .and_then(|b| String::from_utf8(b).ok())
+            .unwrap_or_default()
+    }
+
+    fn csv_bytes(&self) -> std::io::Result<Vec<u8>> {
+        let mut w = dss::table::CsvWriter::new(Vec::new(), CSV_COLUMNS, None)?;
+        let real = |w: &mut dss::table::CsvWriter<Vec<u8>>, v: Option<f64>| match v {
+            Some(v) if !v.is_nan() => w.value(v, Kind::Real),
+            _ => w.empty(),
+        };
+        let flag = |w: &mut dss::table::CsvWriter<Vec<u8>>, v: Option<bool>| match v {
+            Some(b) => w.text(if b { "true" } else { "false" }),
+            None => w.empty(),
+        };
         for c in &self.cells {
-            let _ = writeln!(
-                s,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                c.scheme,
-                c.delay_s,
-                c.ix,
-                c.iy,
-                c.x_multiplier,
-                c.x_value,
-                c.y_multiplier,
-                if c.y_value.is_nan() {
-                    String::new()
-                } else {
-                    c.y_value.to_string()
-                },
-                opt(&c.linear_stable),
-                opt(&c.spectral_abscissa_1_s),
-                opt(&c.sampled_stable),
-                opt(&c.sampled_spectral_radius),
-                opt(&c.tau_cr_s),
-                opt(&c.virtual_stable),
-                opt(&c.max_abs_error_m),
-                opt(&c.unstable_at_s),
-                csv_text(c.reason.as_deref().unwrap_or("")),
-                csv_text(c.error.as_deref().unwrap_or("")),
-            );
+            w.text(&c.scheme)?;
+            real(&mut w, Some(c.delay_s))?;
+            w.value(c.ix as f64, Kind::Integer)?;
+            w.value(c.iy as f64, Kind::Integer)?;
+            real(&mut w, Some(c.x_multiplier))?;
+            real(&mut w, Some(c.x_value))?;
+            real(&mut w, Some(c.y_multiplier))?;
+            real(&mut w, Some(c.y_value))?;
+            flag(&mut w, c.linear_stable)?;
+            real(&mut w, c.spectral_abscissa_1_s)?;
+            flag(&mut w, c.sampled_stable)?;
+            real(&mut w, c.sampled_spectral_radius)?;
+            real(&mut w, c.tau_cr_s)?;
+            flag(&mut w, c.virtual_stable)?;
+            real(&mut w, c.max_abs_error_m)?;
+            real(&mut w, c.unstable_at_s)?;
+            w.text(c.reason.as_deref().unwrap_or(""))?;
+            w.text(c.error.as_deref().unwrap_or(""))?;
+            w.end_row()?;
         }
-        s
+        w.into_inner()
     }
 
     fn cell(&self, scheme: &str, delay: f64, ix: usize, iy: usize) -> Option<&Cell> {

@@ -21,7 +21,11 @@ fn the_paper_rig_is_identified_within_the_acceptance_tolerances() {
     let rec = run_test(&spec, &NoiseOptions::default()).unwrap();
     assert_eq!(rec.len(), 120_000);
     // Through the CSV, as `dss rig identify-test` and `dss identify` exchange it.
-    let rec = IdRecord::parse(&rec.to_csv(), "record.csv").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("record.csv");
+    rec.write(&path).unwrap();
+    let rec = IdRecord::read(&path).unwrap();
+    assert_eq!(rec.interpolation, Some(spec.interpolation));
     let id = identify(&rec, "record.csv", &IdentifyOptions::default()).unwrap();
     let t = &id.transfer;
     let s = &id.specimen;

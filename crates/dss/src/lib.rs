@@ -34,8 +34,10 @@ pub mod config;
 pub mod controller;
 pub mod design;
 pub mod engine;
+pub mod npy;
 pub mod output;
 pub mod simulation;
+pub mod table;
 
 pub use config::{Scheme, TestConfig};
 pub use simulation::{Simulation, Summary, simulate};

@@ -1,15 +1,17 @@
-//! Outputs of a virtual test: `timeseries.csv` (units in the header), `summary.json`, and figures
+//! Outputs of a virtual test: `timeseries.csv` (units in the header; or `timeseries.npy`),
+//! `summary.json`, and figures
 //! (PNG and SVG): time histories of `x_n`, `x_p` and the error, and hysteresis loops (storey force
 //! against drift; `f_p` against `x_p`), with the monolithic reference where there is one.
 
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use dss_plot::{Figure, Marker, Panel, Series, save_all};
 
 use crate::DssError;
-use crate::engine::ch;
+use crate::engine::schema::Kind;
+use crate::engine::{Computed, Layout, Schema, ch};
 use crate::simulation::Simulation;
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> DssError + '_ {
@@ -24,42 +26,107 @@ pub fn ensure_dir(dir: &Path) -> Result<(), DssError> {
     std::fs::create_dir_all(dir).map_err(io_err(dir))
 }
 
+/// The format of the time series.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Format {
+    /// `timeseries.csv` ([`crate::table`]; `pandas.read_csv(path)` reads it with no options).
+    #[default]
+    Csv,
+    /// `timeseries.npy` ([`crate::npy`]; `numpy.load(path)`, a structured array with the CSV's
+    /// column names): smaller and faster for long records.
+    Npy,
+}
+
 /// Write `timeseries.csv`, `summary.json` and the figures into `dir`; returns the files written.
 pub fn write_all(sim: &Simulation, dir: &Path, figures: bool) -> Result<Vec<PathBuf>, DssError> {
+    write_all_as(sim, dir, figures, Format::Csv)
+}
+
+/// [`write_all`] with the time series in `format`.
+pub fn write_all_as(
+    sim: &Simulation,
+    dir: &Path,
+    figures: bool,
+    format: Format,
+) -> Result<Vec<PathBuf>, DssError> {
     ensure_dir(dir)?;
-    let mut files = vec![write_timeseries(sim, dir)?, write_summary(sim, dir)?];
+    let series = match format {
+        Format::Csv => write_timeseries(sim, dir)?,
+        Format::Npy => write_timeseries_npy(sim, dir)?,
+    };
+    let mut files = vec![series, write_summary(sim, dir)?];
     if figures {
         files.extend(write_figures(sim, dir, "")?);
     }
     Ok(files)
 }
 
-/// `timeseries.csv`: every recorded channel, plus the monolithic reference's interface
-/// displacement (`x_n_reference_m`) where there is one.
+/// The columns of a virtual test's time series: the channels its scheme computes (the virtual
+/// rig reports the truth), then the monolithic reference's interface displacement
+/// (`x_n_reference_m`) where there is one.
+pub fn timeseries_schema(sim: &Simulation) -> Schema {
+    let record = &sim.outcome.record;
+    let layout = record.layout().unwrap_or(Layout {
+        dofs: sim.config.numerical.masses.len(),
+        storeys: sim.config.numerical.storey_count(),
+    });
+    let c = &sim.config.controller;
+    let mut schema = Schema::for_test(
+        layout,
+        Computed::of(c.scheme, c.nlsc_form, true),
+        sim.config.sample_time,
+    );
+    if sim.reference.is_some() {
+        schema.push("x_n_reference_m", Kind::Real, record.width());
+    }
+    schema
+}
+
+/// The reference's interface displacement, NaN past its end.
+fn reference_column(sim: &Simulation) -> Option<Vec<f64>> {
+    sim.reference
+        .as_ref()
+        .map(|r| r.displacement(sim.config.numerical.interface_dof))
+}
+
+/// `timeseries.csv`: the columns of [`timeseries_schema`].
 pub fn write_timeseries(sim: &Simulation, dir: &Path) -> Result<PathBuf, DssError> {
     let path = dir.join("timeseries.csv");
     let f = File::create(&path).map_err(io_err(&path))?;
-    let mut w = BufWriter::new(f);
-    let mut record = sim.outcome.record.clone();
-    if let Some(r) = &sim.reference {
-        let x = r.displacement(sim.config.numerical.interface_dof);
-        let names: Vec<String> = record
-            .names()
-            .iter()
-            .cloned()
-            .chain(std::iter::once("x_n_reference_m".to_string()))
-            .collect();
-        let mut with_ref = crate::engine::Record::new(names, record.len());
-        for k in 0..record.len() {
-            let row = (0..record.names().len())
-                .map(|i| record.column(i)[k])
-                .chain(std::iter::once(x.get(k).copied().unwrap_or(f64::NAN)));
-            with_ref.push(row);
+    let schema = timeseries_schema(sim);
+    let reference = reference_column(sim);
+    sim.outcome
+        .record
+        .write_csv(&schema, f, &mut |k, extra| {
+            if let (Some(x), Some(v)) = (&reference, extra.first_mut()) {
+                *v = x.get(k).copied().unwrap_or(f64::NAN);
+            }
+        })
+        .map_err(io_err(&path))?;
+    Ok(path)
+}
+
+/// `timeseries.npy`: the columns of [`timeseries_schema`] as a structured array ([`crate::npy`]).
+pub fn write_timeseries_npy(sim: &Simulation, dir: &Path) -> Result<PathBuf, DssError> {
+    let path = dir.join("timeseries.npy");
+    let f = File::create(&path).map_err(io_err(&path))?;
+    let schema = timeseries_schema(sim);
+    let reference = reference_column(sim);
+    let record = &sim.outcome.record;
+    let names: Vec<&str> = schema.names().collect();
+    crate::npy::write(BufWriter::new(f), &names, record.len(), &mut |k, out| {
+        for (v, c) in out.iter_mut().zip(schema.columns()) {
+            *v = if c.source < record.width() {
+                record.column(c.source)[k]
+            } else {
+                reference
+                    .as_ref()
+                    .and_then(|x| x.get(k).copied())
+                    .unwrap_or(f64::NAN)
+            };
         }
-        record = with_ref;
-    }
-    record.write_csv(&mut w).map_err(io_err(&path))?;
-    w.flush().map_err(io_err(&path))?;
+    })
+    .map_err(io_err(&path))?;
     Ok(path)
 }
 

@@ -3,9 +3,11 @@
 //! the rows, writes them as CSV and keeps the test's channels in a [`dss::engine::Record`] for the
 //! evaluation at the end.
 //!
-//! The file is always a valid CSV: rows are formatted into a buffer of complete lines, and only
-//! whole lines are written (every 100 ms, or when 256 kB have gathered), so a crash leaves a file
-//! that ends at a line boundary. When the loop ends (its producer is dropped, even by a panic),
+//! The file is always a valid CSV in the format of every CSV dss writes ([`dss::table`]: one
+//! header line, `pandas.read_csv` reads it with no options; the columns of a [`Schema`], so the
+//! channels a test does not compute are absent): rows are formatted into a buffer of complete
+//! lines ([`format_row`]), and only whole lines are written (every 100 ms, or when 256 kB have
+//! gathered), so a crash leaves a file that ends at a line boundary. When the loop ends (its producer is dropped, even by a panic),
 //! the logger drains the ring, writes the rest and `fsync`s the file. A full ring (the disk
 //! stalled for longer than the ring holds) does not block the loop: the row is counted as an
 //! overflow and lost — the summary says how many.
@@ -14,7 +16,8 @@ use std::fs::File;
 use std::io::Write;
 use std::time::{Duration, Instant};
 
-use dss::engine::{Layout, Record};
+use dss::engine::{Layout, Record, Schema};
+use dss::table::{CsvWriter, Spool};
 
 /// What to keep beside the CSV.
 #[derive(Clone, Copy, Debug)]
@@ -43,34 +46,31 @@ pub struct LogOutcome {
 /// Columns of a log file.
 #[derive(Clone, Debug)]
 pub struct Columns {
-    /// Names (with units).
-    pub names: Vec<String>,
-    /// Printed as integers.
-    pub integer: Vec<bool>,
+    /// What the file holds (names with units, kinds), each column taken from its place in the
+    /// ring's row.
+    pub schema: Schema,
+    /// Values per row in the ring (the test's channels, then the extra ones).
+    pub row_width: usize,
 }
 
 impl Columns {
-    /// Number of columns (the row width).
+    /// Number of values per row in the ring.
     pub fn width(&self) -> usize {
-        self.names.len()
+        self.row_width
     }
 }
 
-fn format_row(out: &mut Vec<u8>, row: &[f64], integer: &[bool]) {
-    for (i, (&v, &int)) in row.iter().zip(integer).enumerate() {
-        if i > 0 {
-            out.push(b',');
-        }
-        // Writing into a Vec<u8> cannot fail.
-        let _ = if v.is_nan() {
-            out.write_all(b"nan")
-        } else if int && v.is_finite() {
-            write!(out, "{}", v as i64)
-        } else {
-            write!(out, "{v:.9e}")
-        };
-    }
-    out.push(b'\n');
+/// The buffer of whole CSV lines the logger writes from.
+pub type LineBuffer = CsvWriter<Spool>;
+
+/// A line buffer for `columns`, holding the header line.
+pub fn line_buffer(columns: &Columns) -> std::io::Result<LineBuffer> {
+    dss::table::for_schema(Spool::with_capacity(1 << 19), &columns.schema)
+}
+
+/// Format one row of the ring (`columns.width()` values) as a CSV line into `out`.
+pub fn format_row(out: &mut LineBuffer, row: &[f64], columns: &Columns) -> std::io::Result<()> {
+    out.schema_row(&columns.schema, row)
 }
 
 /// Run the logger until the producer is gone and the ring is empty. Call it on its own thread.
@@ -83,25 +83,24 @@ pub fn run(
     let width = columns.width();
     let mut record = Record::for_test(keep.layout, keep.capacity);
     let record_width = record.width();
-    let mut out: Vec<u8> = Vec::with_capacity(1 << 19);
-    out.extend_from_slice(columns.names.join(",").as_bytes());
-    out.push(b'\n');
     let mut row = vec![0.0; width];
     let mut rows = 0u64;
     let mut bytes = 0u64;
     let mut error: Option<String> = None;
+    // Formatting into memory cannot fail.
+    let mut out = line_buffer(columns).ok();
     let mut last_write = Instant::now();
-    let mut write = |out: &mut Vec<u8>, error: &mut Option<String>| {
-        if out.is_empty() {
-            return;
-        }
-        if error.is_none() {
-            match file.write_all(out) {
-                Ok(()) => bytes += out.len() as u64,
+    let mut write = |out: &mut Option<LineBuffer>, error: &mut Option<String>| {
+        let Some(out) = out else { return };
+        out.drain(|lines| {
+            if lines.is_empty() || error.is_some() {
+                return;
+            }
+            match file.write_all(lines) {
+                Ok(()) => bytes += lines.len() as u64,
                 Err(e) => *error = Some(format!("writing the log: {e}")),
             }
-        }
-        out.clear();
+        });
     };
     loop {
         let available = consumer.slots() / width;
@@ -128,14 +127,17 @@ pub fn run(
             for v in row.iter_mut() {
                 *v = it.next().unwrap_or(f64::NAN);
             }
-            format_row(&mut out, &row, &columns.integer);
+            if let Some(out) = &mut out {
+                let _ = format_row(out, &row, columns);
+            }
             rows += 1;
             if row[keep.phase_column] == 0.0 {
                 record.push_row(&row[..record_width]);
             }
         }
         chunk.commit_all();
-        if out.len() >= 1 << 18 || last_write.elapsed() >= Duration::from_millis(100) {
+        let gathered = out.as_mut().map_or(0, LineBuffer::pending_len);
+        if gathered >= 1 << 18 || last_write.elapsed() >= Duration::from_millis(100) {
             write(&mut out, &mut error);
             last_write = Instant::now();
         }
@@ -155,6 +157,7 @@ pub fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dss::engine::schema::Kind;
 
     #[test]
     fn every_row_pushed_is_written_and_the_test_phase_kept() {
@@ -163,12 +166,21 @@ mod tests {
             storeys: 1,
         };
         let test_width = Record::for_test(layout, 0).width();
-        let mut names: Vec<String> = Record::for_test(layout, 0).names().to_vec();
-        names.push("phase".into());
-        names.push("count".into());
-        let mut integer = vec![false; names.len()];
-        integer[test_width + 1] = true;
-        let columns = Columns { names, integer };
+        // The LSC channels (no σ, no truth), then two extra columns.
+        let mut schema = Schema::for_test(
+            layout,
+            dss::engine::Computed {
+                sigma: false,
+                truth: false,
+            },
+            1e-3,
+        );
+        schema.push("phase", Kind::Integer, test_width);
+        schema.push("count", Kind::Integer, test_width + 1);
+        let columns = Columns {
+            schema,
+            row_width: test_width + 2,
+        };
         let width = columns.width();
         let (mut p, c) = rtrb::RingBuffer::new(7 * width); // small: wraps around many times
         let dir = tempfile::tempdir().unwrap();
@@ -205,13 +217,11 @@ mod tests {
         assert_eq!(lines.len(), 1001);
         assert!(text.ends_with('\n'));
         assert!(lines[0].starts_with("t_s,"));
-        assert!(
-            lines[1000].ends_with(",1.000000000e0,999"),
-            "{}",
-            lines[1000]
-        );
+        assert!(!lines[0].contains("sigma") && !lines[0].contains("_true"));
+        assert!(lines[1000].starts_with("0.999,"), "{}", lines[1000]);
+        assert!(lines[1000].ends_with(",0.999,1,999"), "{}", lines[1000]);
         for l in &lines {
-            assert_eq!(l.split(',').count(), width);
+            assert_eq!(l.split(',').count(), columns.schema.len());
         }
     }
 }

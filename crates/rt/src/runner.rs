@@ -36,7 +36,8 @@ use std::time::{Duration, Instant};
 
 use dss::config::DivergenceLimits;
 use dss::controller::Controller;
-use dss::engine::{Record, RunOutcome, Stepper, ch, metrics};
+use dss::engine::schema::Kind;
+use dss::engine::{Computed, Record, RunOutcome, Schema, Stepper, ch, metrics};
 use dss::{DssError, Scheme, TestConfig};
 use dss_rig::{Measurement, Rig, RigStatus};
 use dss_structure::RealTimeStructure;
@@ -275,16 +276,22 @@ pub fn run(
         dofs: numerical.dofs(),
         storeys: numerical.storey_drifts().len(),
     };
-    let test_names = Record::for_test(layout, 0).names().to_vec();
-    let record_width = test_names.len();
-    let mut names = test_names;
-    let mut integer = vec![false; record_width];
-    integer[ch::STATUS] = true;
-    for (name, int) in EXTRA {
-        names.push(name.to_string());
-        integer.push(int);
+    let record_width = Record::for_test(layout, 0).width();
+    let map = rig.channel_map();
+    let computed = Computed::of(
+        cfg.controller.scheme,
+        cfg.controller.nlsc_form,
+        map.x_p_true.is_some() && map.f_p_true.is_some(),
+    );
+    let mut schema = Schema::for_test(layout, computed, ts);
+    for (i, (name, int)) in EXTRA.into_iter().enumerate() {
+        let kind = if int { Kind::Integer } else { Kind::Real };
+        schema.push(name, kind, record_width + i);
     }
-    let columns = Columns { names, integer };
+    let columns = Columns {
+        schema,
+        row_width: record_width + EXTRA.len(),
+    };
     let width = columns.width();
     let csv = opts.out_dir.join("timeseries.csv");
     let file =

@@ -3,7 +3,7 @@
 //! next instant before the controller needs it, so measurement k+1 is the response to u[0..k] as
 //! in `engine::run`, and the same numerical substructure, controller and checks run on the same
 //! numbers. Stated tolerance: none — every test channel of every sample is the same to the last
-//! printed digit (9 significant digits in the CSV) up to the first sample that missed its
+//! printed digit (the shortest round-trip decimal in the CSV: the same f64) up to the first sample that missed its
 //! deadline (none on an idle machine). A missed sample stands in for a measurement (or the rig holds a
 //! command) and the records part from there: on a loaded machine the test then checks that the
 //! numerical interface displacement stays within 0.1 mm of the virtual test's.
@@ -32,15 +32,25 @@ fn a_clean_link_reproduces_the_virtual_test() {
     let test_rows: Vec<usize> = (0..csv.rows.len()).filter(|&i| phase[i] == 0.0).collect();
     assert_eq!(test_rows.len(), 3001);
 
-    let mut offline_csv = Vec::new();
-    offline.outcome.record.write_csv(&mut offline_csv).unwrap();
+    // The offline record in the log's format: the channels the scheme computes, with the truth
+    // if the rig sent it.
+    let record = &offline.outcome.record;
+    let computed = dss::engine::Computed::of(
+        cfg.controller.scheme,
+        cfg.controller.nlsc_form,
+        csv.names.iter().any(|n| n == "x_p_true_m"),
+    );
+    let schema = dss::engine::Schema::for_test(record.layout().unwrap(), computed, ts);
+    let offline_csv = record
+        .write_csv(&schema, Vec::new(), &mut |_, _| {})
+        .unwrap();
     let offline_csv = String::from_utf8(offline_csv).unwrap();
     let offline_rows: Vec<Vec<&str>> = offline_csv
         .lines()
         .skip(1)
         .map(|l| l.split(',').collect())
         .collect();
-    let names = offline.outcome.record.names();
+    let names: Vec<&str> = schema.names().collect();
     assert_eq!(
         &csv.names[..names.len()],
         names,

@@ -1,24 +1,28 @@
 //! The identification record: command, measured displacement and force at the sample instants,
-//! and its CSV form.
+//! and its CSV form, `record.csv` (written by [`dss::table`], read by `pandas.read_csv` with no
+//! options) with its description in `record.json` beside it:
 //!
 //! ```text
-//! # dss rig identify-test: band-limited white noise 0.02–100 Hz, 120 s, RMS 5 mm, seed 2016
-//! # sample_time_s = 0.001
-//! # interpolation = quadratic
 //! t_s,u_m,x_p_m,f_p_N
 //! 0,0,0,0
 //! 0.001,1.2e-7,0,0.3
 //! ```
 //!
+//! ```text
+//! {"sample_time_s": 0.001, "interpolation": "quadratic",
+//!  "description": "dss rig identify-test: band-limited white noise 0.02–100 Hz, …"}
+//! ```
+//!
 //! Row k holds the command `u[k]` sent at `t_k` and the measurement at `t_k`, which answers the
-//! commands before it (`u[0..k−1]`), as in the engine. Lines starting with `#` are comments;
-//! `# key = value` comments carry the sample time and the rig's command interpolation. The columns
-//! are found by name (`u`, `x_p`, `f_p`, with or without a unit suffix); the sample time comes from
-//! the header or the `t` column.
+//! commands before it (`u[0..k−1]`), as in the engine. The columns are found by name (`u`, `x_p`,
+//! `f_p`, with or without a unit suffix); the sample time comes from the JSON file, or the `t`
+//! column. Files of earlier versions (and of other tools) may carry the description in comment
+//! lines instead, which are still read: lines starting with `#` are comments, and `# key = value`
+//! comments carry the sample time and the rig's command interpolation.
 
-use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
+use dss::engine::schema::Kind;
 use dss_rig::Interpolation;
 
 use crate::error::{AnalysisError, Result};
@@ -34,6 +38,19 @@ pub fn interpolation_from_name(name: &str) -> Result<Interpolation> {
             format!("`{other}`: expected hold, linear or quadratic"),
         )),
     }
+}
+
+/// The description of an identification record: `record.json` beside `record.csv`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct IdMetadata {
+    /// Sample time T (s).
+    pub sample_time_s: f64,
+    /// The rig's command interpolation (`hold`, `linear`, `quadratic`), when known.
+    #[serde(default)]
+    pub interpolation: Option<String>,
+    /// Free text: how the record was made.
+    #[serde(default)]
+    pub description: String,
 }
 
 /// An identification record.
@@ -64,42 +81,91 @@ impl IdRecord {
         self.u.is_empty()
     }
 
-    /// The CSV text.
+    /// The CSV text (no comment lines: the description is [`metadata`](Self::metadata)).
     pub fn to_csv(&self) -> String {
-        let mut s = String::with_capacity(64 * self.len() + 256);
-        for line in self.description.lines() {
-            let _ = writeln!(s, "# {line}");
-        }
-        let _ = writeln!(s, "# sample_time_s = {}", self.ts);
-        if let Some(i) = self.interpolation {
-            let _ = writeln!(s, "# interpolation = {}", i.name());
-        }
-        let _ = writeln!(s, "t_s,u_m,x_p_m,f_p_N");
-        for k in 0..self.len() {
-            let _ = writeln!(
-                s,
-                "{},{:e},{:e},{:e}",
-                k as f64 * self.ts,
-                self.u[k],
-                self.x_p[k],
-                self.f_p[k]
-            );
-        }
-        s
+        // Writing into memory cannot fail, and the writer writes UTF-8.
+        self.csv_bytes()
+            .ok()
+            .and_then(|b| String::from_utf8(b).ok())
+            .unwrap_or_default()
     }
 
-    /// Write the CSV file.
+    fn csv_bytes(&self) -> std::io::Result<Vec<u8>> {
+        let mut w = dss::table::CsvWriter::new(
+            Vec::with_capacity(40 * self.len() + 64),
+            ["t_s", "u_m", "x_p_m", "f_p_N"],
+            Some(self.ts),
+        )?;
+        for k in 0..self.len() {
+            w.value(k as f64 * self.ts, Kind::Time)?;
+            w.reals(&[self.u[k], self.x_p[k], self.f_p[k]])?;
+        }
+        w.into_inner()
+    }
+
+    /// What `record.json` holds: the sample time, the interpolation and the description.
+    pub fn metadata(&self) -> IdMetadata {
+        IdMetadata {
+            sample_time_s: self.ts,
+            interpolation: self.interpolation.map(|i| i.name().to_string()),
+            description: self.description.clone(),
+        }
+    }
+
+    /// The JSON file beside a CSV file (`record.csv` → `record.json`).
+    pub fn metadata_path(csv: &Path) -> PathBuf {
+        csv.with_extension("json")
+    }
+
+    /// Write the CSV file, and its metadata beside it ([`metadata_path`](Self::metadata_path)).
     pub fn write(&self, path: &Path) -> Result<()> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|e| AnalysisError::io(dir, e))?;
         }
-        std::fs::write(path, self.to_csv()).map_err(|e| AnalysisError::io(path, e))
+        std::fs::write(path, self.to_csv()).map_err(|e| AnalysisError::io(path, e))?;
+        let meta = Self::metadata_path(path);
+        let text = serde_json::to_string_pretty(&self.metadata())
+            .map_err(|e| AnalysisError::Numerical(e.to_string()))?;
+        std::fs::write(&meta, text + "\n").map_err(|e| AnalysisError::io(&meta, e))
     }
 
-    /// Read a CSV file.
+    /// Read a CSV file, with its metadata when the JSON file beside it exists.
     pub fn read(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| AnalysisError::io(path, e))?;
-        Self::parse(&text, &path.display().to_string())
+        let mut rec = Self::parse(&text, &path.display().to_string())?;
+        let meta = Self::metadata_path(path);
+        if meta.exists() {
+            let text = std::fs::read_to_string(&meta).map_err(|e| AnalysisError::io(&meta, e))?;
+            let m: IdMetadata = serde_json::from_str(&text).map_err(|e| AnalysisError::Data {
+                path: meta.display().to_string(),
+                msg: format!("not the metadata of an identification record: {e}"),
+            })?;
+            rec.apply(&m, &meta.display().to_string())?;
+        }
+        Ok(rec)
+    }
+
+    /// Take the sample time, interpolation and description of `m` (read from `origin`).
+    pub fn apply(&mut self, m: &IdMetadata, origin: &str) -> Result<()> {
+        let err = |msg: String| AnalysisError::Data {
+            path: origin.to_string(),
+            msg,
+        };
+        if !(m.sample_time_s > 0.0 && m.sample_time_s.is_finite()) {
+            return Err(err(format!(
+                "sample_time_s = {}: not a positive time",
+                m.sample_time_s
+            )));
+        }
+        self.ts = m.sample_time_s;
+        if let Some(i) = &m.interpolation {
+            self.interpolation =
+                Some(interpolation_from_name(i).map_err(|e| err(format!("interpolation: {e}")))?);
+        }
+        if !m.description.is_empty() {
+            self.description = m.description.clone();
+        }
+        Ok(())
     }
 
     /// Parse CSV text; `origin` names it in errors.
@@ -258,9 +324,28 @@ mod tests {
             interpolation: Some(Interpolation::Quadratic),
             description: "test record".to_string(),
         };
-        let back = IdRecord::parse(&r.to_csv(), "mem").unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("record.csv");
+        r.write(&path).unwrap();
+        let back = IdRecord::read(&path).unwrap();
         assert_eq!(back.interpolation, Some(Interpolation::Quadratic));
         assert_eq!(back.ts, 1e-3);
+        assert_eq!(back.description, "test record");
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.starts_with("t_s,u_m,x_p_m,f_p_N\n0,"), "{text}");
+        assert!(!text.contains('#'));
+        assert!(text.lines().nth(10).unwrap().starts_with("0.009,"));
+        // Without the JSON file the sample time comes from the t column.
+        let plain = IdRecord::parse(&text, "mem").unwrap();
+        assert!((plain.ts - 1e-3).abs() < 1e-15 && plain.interpolation.is_none());
+        // The layout of earlier versions: comment lines before the header.
+        let old = format!("# old record\n# sample_time_s = 0.001\n# interpolation = hold\n{text}");
+        let back_old = IdRecord::parse(&old, "old").unwrap();
+        assert_eq!(back_old.interpolation, Some(Interpolation::Hold));
+        assert_eq!(
+            (back_old.ts, back_old.description.as_str()),
+            (1e-3, "old record")
+        );
         for k in 0..n {
             assert!((back.u[k] - r.u[k]).abs() <= 1e-15 * r.u[k].abs().max(1e-300));
             assert_eq!(back.f_p[k], r.f_p[k]);

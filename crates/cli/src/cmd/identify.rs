@@ -23,7 +23,9 @@ use dss_analysis::identification::{IdentifyOptions, identify};
     after_help = "EXAMPLES:\n  dss identify out/id/record.csv --out out/id\n  dss identify out/id/record.csv --config examples/enokida2016.toml --out out/id && dss design out/id/config.toml\n  dss identify rig.csv --interpolation hold --band-transfer 0.5:40 --servo-valve"
 )]
 pub struct Args {
-    /// The record (CSV with columns t_s, u_m, x_p_m, f_p_N; see `dss rig identify-test`).
+    /// The record (CSV with columns t_s, u_m, x_p_m, f_p_N; see `dss rig identify-test`). The
+    /// sample time and interpolation are read from the JSON file beside it (record.json), from
+    /// `# sample_time_s = …` / `# interpolation = …` comment lines of older files, or the t_s column.
     pub data: PathBuf,
     /// Output directory.
     #[arg(long, default_value = "out/identify", value_name = "DIR")]

@@ -15,9 +15,10 @@ use crate::common::{Overrides, load_config};
 /// is about 3 kN RMS per mm of command RMS with the paper's rig (peaks near 15 kN at 1 mm against
 /// its +/-25 kN rating); the test stops with an error if the rig reports its stroke or force limit.
 ///
-/// Writes the CSV of the command u (m), the measured displacement x_p (m) and force f_p (N) at
-/// every sample, with the sample time and the rig's command interpolation in the header, for
-/// `dss identify`.
+/// Writes FILE.csv, the command u (m), the measured displacement x_p (m) and force f_p (N) at
+/// every sample (header t_s,u_m,x_p_m,f_p_N; pandas.read_csv reads it with no options), and
+/// FILE.json beside it with the sample time, the rig's command interpolation and how the record
+/// was made, for `dss identify`.
 #[derive(clap::Args, Debug)]
 #[command(
     after_help = "EXAMPLES:\n  dss rig identify-test examples/enokida2016.toml --out out/id/record.csv\n  dss identify out/id/record.csv --out out/id --config examples/enokida2016.toml\n  dss rig identify-test examples/enokida2016.toml --rms 0.002 --duration 60 --band 0.1:50"
@@ -73,6 +74,11 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     for line in rec.description.lines() {
         println!("{line}");
     }
-    println!("wrote {} ({} samples)", args.out.display(), rec.len());
+    println!(
+        "wrote {} ({} samples) and {}",
+        args.out.display(),
+        rec.len(),
+        dss_analysis::identification::record::IdRecord::metadata_path(&args.out).display()
+    );
     Ok(crate::EXIT_OK)
 }

@@ -6,9 +6,12 @@ use crate::common::{MotionArgs, Overrides, load_config, progress_bar};
 
 /// Run a substructured test against the virtual rig, offline and faster than real time.
 ///
-/// Writes DIR/timeseries.csv (every channel, units in the header), DIR/summary.json (verdict,
-/// max |e|, J1-J3, peaks, the monolithic reference) and figures (time-history.png/svg,
-/// hysteresis.png/svg). Exit status 3 if the test diverged.
+/// Writes DIR/timeseries.csv (every channel the scheme computes, units in the header names;
+/// pandas.read_csv reads it with no options; docs/outputs.md lists the channels), or
+/// DIR/timeseries.npy with --format npy (numpy.load; a structured array with the same column
+/// names), DIR/summary.json (verdict, max |e|, J1-J3, peaks, the monolithic reference, the
+/// sample time) and figures (time-history.png/svg, hysteresis.png/svg). Exit status 3 if the test
+/// diverged.
 #[derive(clap::Args, Debug)]
 #[command(
     after_help = "EXAMPLES:\n  dss simulate examples/enokida2016.toml\n  dss simulate examples/enokida2016-poor.toml --scheme lsc --out out/lsc-poor\n  dss simulate examples/enokida2016.toml --ground-motion ../shared/ground-motions/kobe.txt --column 1 --units cm/s2 --scale 0.3\n  dss simulate examples/enokida2016.toml --set rig.delay=0.010 --set controller.beta=60"
@@ -29,6 +32,10 @@ pub struct Args {
     /// Do not draw figures.
     #[arg(long)]
     pub no_plots: bool,
+    /// Format of the time series: csv (timeseries.csv) or npy (timeseries.npy, binary: smaller
+    /// and faster for long records).
+    #[arg(long, default_value = "csv", value_parser = ["csv", "npy"], value_name = "FORMAT")]
+    pub format: String,
     /// No progress bar, only the final line.
     #[arg(long, short)]
     pub quiet: bool,
@@ -50,7 +57,11 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         pb.set_position(k as u64);
     })?;
     pb.finish_and_clear();
-    let files = dss::output::write_all(&sim, &args.out, !args.no_plots)?;
+    let format = match args.format.as_str() {
+        "npy" => dss::output::Format::Npy,
+        _ => dss::output::Format::Csv,
+    };
+    let files = dss::output::write_all_as(&sim, &args.out, !args.no_plots, format)?;
     let s = &sim.summary;
     println!("{}", dss::simulation::one_line(s));
     if !args.quiet {

@@ -70,17 +70,23 @@ pub fn j1_ms(target: &[f64], measured: &[f64], ts: f64, max_lag_s: f64) -> f64 {
             })
             .sum()
     };
-    let lags: Vec<isize> = (-(max_lag as isize)..=max_lag as isize).collect();
-    let values: Vec<f64> = lags.iter().map(|&l| cost(l)).collect();
+    let values: Vec<f64> = (-(max_lag as isize)..=max_lag as isize).map(cost).collect();
+    j1_from_costs(&values, ts)
+}
+
+/// The delay (ms) at the least of `values[i]` = cost of the lag `i − max_lag` samples, refined by
+/// a parabola through the minimum (NaN if a cost is not finite).
+fn j1_from_costs(values: &[f64], ts: f64) -> f64 {
     if values.iter().any(|v| !v.is_finite()) {
         return f64::NAN;
     }
+    let max_lag = (values.len() / 2) as f64;
     let (imin, _) =
         values.iter().enumerate().fold(
             (0, f64::INFINITY),
             |(bi, bv), (i, &v)| if v < bv { (i, v) } else { (bi, bv) },
         );
-    let mut lag = lags[imin] as f64;
+    let mut lag = imin as f64 - max_lag;
     if imin > 0 && imin + 1 < values.len() {
         let (y0, y1, y2) = (values[imin - 1], values[imin], values[imin + 1]);
         let den = y0 - 2.0 * y1 + y2;
@@ -98,6 +104,182 @@ pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
         .map(|(x, y)| (x - y).abs())
         .filter(|v| !v.is_nan())
         .fold(0.0_f64, f64::max)
+}
+
+/// [`j1_ms`] one sample at a time: the costs of every lag, summed in the same order over the
+/// same window as the record-based function, from a ring of the last `2·max_lag + 1` measured
+/// and `max_lag + 1` target values. Each sample costs `2·max_lag + 1` multiply-adds; the buffers
+/// are allocated once.
+#[derive(Debug, Clone)]
+pub struct StreamingJ1 {
+    max_lag: usize,
+    ts: f64,
+    /// The measured values, each stored twice (at `j mod N` and `j mod N + N`), so that the
+    /// last N are one contiguous slice.
+    measured: Vec<f64>,
+    target: Vec<f64>,
+    costs: Vec<f64>,
+    n: usize,
+}
+
+impl StreamingJ1 {
+    /// Search within `±max_lag_s` at the sample time `ts`.
+    pub fn new(ts: f64, max_lag_s: f64) -> Self {
+        let max_lag = (max_lag_s / ts).round() as usize;
+        let width = 2 * max_lag + 1;
+        Self {
+            max_lag,
+            ts,
+            measured: vec![0.0; 2 * width],
+            target: vec![0.0; max_lag + 1],
+            costs: vec![0.0; width],
+            n: 0,
+        }
+    }
+
+    /// Feed sample j (`target[j]`, `measured[j]`).
+    pub fn push(&mut self, target: f64, measured: f64) {
+        let (l, j) = (self.max_lag, self.n);
+        let width = 2 * l + 1;
+        self.measured[j % width] = measured;
+        self.measured[j % width + width] = measured;
+        self.target[j % (l + 1)] = target;
+        self.n += 1;
+        if j >= 2 * l {
+            // The term k = j − l: measured[k + lag] for lag = −l..=l is measured[j − 2l..=j].
+            let k = j - l;
+            let tk = self.target[k % (l + 1)];
+            let start = (j - 2 * l) % width;
+            for (c, &m) in self
+                .costs
+                .iter_mut()
+                .zip(&self.measured[start..start + width])
+            {
+                let d = m - tk;
+                *c += d * d;
+            }
+        }
+    }
+
+    /// J1 (ms) of the samples fed so far (NaN for fewer than `2·max_lag + 3`).
+    pub fn value(&self) -> f64 {
+        if self.n < 2 * self.max_lag + 3 {
+            return f64::NAN;
+        }
+        j1_from_costs(&self.costs, self.ts)
+    }
+}
+
+/// The evaluation criteria of a test, accumulated one row at a time (a
+/// [`RowSink`](super::RowSink) for [`run_into`](super::run_into)): max |e|, J2, J3, the peaks of
+/// x_n, x_p, f_p, u and the storey drifts, and J1 when asked for. The same values as the
+/// record-based functions of this module on the full record, without keeping it.
+#[derive(Debug, Clone)]
+pub struct Streaming {
+    drift_at: usize,
+    steps: usize,
+    max_abs_e: f64,
+    j2_num: f64,
+    j2_den: f64,
+    max_abs_diff: f64,
+    peak_x_n: f64,
+    peak_x_p: f64,
+    peak_f_p: f64,
+    peak_u: f64,
+    peak_drift: Vec<f64>,
+    j1: Option<StreamingJ1>,
+}
+
+fn peak(m: &mut f64, v: f64) {
+    if !v.is_nan() {
+        *m = m.max(v.abs());
+    }
+}
+
+impl Streaming {
+    /// An accumulator for the rows of a test of `layout`; `j1 = Some((ts, max_lag_s))` also
+    /// accumulates J1 (costs `2·max_lag + 1` multiply-adds per sample).
+    pub fn new(layout: super::Layout, j1: Option<(f64, f64)>) -> Self {
+        Self {
+            drift_at: super::record::FIXED.len() + 2 * layout.dofs,
+            steps: 0,
+            max_abs_e: 0.0,
+            j2_num: 0.0,
+            j2_den: 0.0,
+            max_abs_diff: 0.0,
+            peak_x_n: 0.0,
+            peak_x_p: 0.0,
+            peak_f_p: 0.0,
+            peak_u: 0.0,
+            peak_drift: vec![0.0; layout.storeys],
+            j1: j1.map(|(ts, lag)| StreamingJ1::new(ts, lag)),
+        }
+    }
+
+    /// Rows taken.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// max |e| (m), as [`max_abs`] of the `e_m` channel.
+    pub fn max_abs_error_m(&self) -> f64 {
+        self.max_abs_e
+    }
+
+    /// [`j1_ms`] of x_p behind x_n (NaN without J1).
+    pub fn j1_ms(&self) -> f64 {
+        self.j1.as_ref().map_or(f64::NAN, StreamingJ1::value)
+    }
+
+    /// [`j2_percent`] of x_p against x_n.
+    pub fn j2_percent(&self) -> f64 {
+        if self.j2_den > 0.0 {
+            100.0 * (self.j2_num / self.j2_den).sqrt()
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// [`j3_percent`] of x_p against x_n.
+    pub fn j3_percent(&self) -> f64 {
+        if self.peak_x_n > 0.0 {
+            100.0 * self.max_abs_diff / self.peak_x_n
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// Peaks |x_n|, |x_p| (m), |f_p| (N), |u| (m).
+    pub fn peaks(&self) -> [f64; 4] {
+        [self.peak_x_n, self.peak_x_p, self.peak_f_p, self.peak_u]
+    }
+
+    /// Peak |drift| of each storey (m).
+    pub fn peak_drift_m(&self) -> &[f64] {
+        &self.peak_drift
+    }
+}
+
+impl super::RowSink for Streaming {
+    fn push_row(&mut self, row: &[f64]) {
+        use super::ch;
+        let (x_n, x_p) = (row[ch::X_N], row[ch::X_P]);
+        self.steps += 1;
+        peak(&mut self.max_abs_e, row[ch::E]);
+        self.j2_num += (x_p - x_n) * (x_p - x_n);
+        self.j2_den += x_n * x_n;
+        self.max_abs_diff = self.max_abs_diff.max((x_p - x_n).abs());
+        peak(&mut self.peak_x_n, x_n);
+        peak(&mut self.peak_x_p, x_p);
+        peak(&mut self.peak_f_p, row[ch::F_P]);
+        peak(&mut self.peak_u, row[ch::U]);
+        for (p, &d) in self.peak_drift.iter_mut().zip(&row[self.drift_at..]) {
+            peak(p, d);
+        }
+        if let Some(j1) = &mut self.j1 {
+            j1.push(x_n, x_p);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -130,6 +312,26 @@ mod tests {
         assert!((j2 - want).abs() < 1e-12);
         assert!((j3_percent(&target, &measured) - 100.0 * 0.3 / 4.0).abs() < 1e-12);
         assert!(j2_percent(&[0.0; 3], &[1.0; 3]).is_nan());
+    }
+
+    #[test]
+    fn streaming_j1_sums_the_same_costs() {
+        let ts = 1e-3;
+        let f = |t: f64| (2.0 * t).sin() + 0.3 * (11.0 * t).sin();
+        for n in [150, 203, 204, 5000] {
+            let target: Vec<f64> = (0..n).map(|k| f(k as f64 * ts)).collect();
+            let measured: Vec<f64> = (0..n).map(|k| f(k as f64 * ts - 0.0042)).collect();
+            let mut s = StreamingJ1::new(ts, 0.1);
+            for (t, m) in target.iter().zip(&measured) {
+                s.push(*t, *m);
+            }
+            let full = j1_ms(&target, &measured, ts, 0.1);
+            assert!(
+                full.to_bits() == s.value().to_bits() || (full.is_nan() && s.value().is_nan()),
+                "n = {n}: {full} vs {}",
+                s.value()
+            );
+        }
     }
 
     #[test]

@@ -19,9 +19,11 @@
 pub mod metrics;
 pub mod monitor;
 pub mod record;
+pub mod schema;
 pub mod stepper;
 
-pub use record::{Layout, Record, ch};
+pub use record::{Layout, Record, RowSink, ch};
+pub use schema::{Computed, Schema};
 pub use stepper::{SampleOutcome, Stepper};
 
 use dss_rig::{Rig, RigError};
@@ -44,9 +46,10 @@ pub struct Verdict {
 
 /// The result of running a test.
 #[derive(Debug, Clone)]
-pub struct RunOutcome {
-    /// Every sample recorded (up to and including the one that stopped the test).
-    pub record: Record,
+pub struct RunOutcome<R = Record> {
+    /// Every sample recorded (up to and including the one that stopped the test), or what the
+    /// sink of [`run_into`] kept of them.
+    pub record: R,
     /// Stable or not, when, why.
     pub verdict: Verdict,
     /// Samples stepped.
@@ -71,7 +74,8 @@ pub enum EngineError {
     },
 }
 
-/// Run one substructured test over `ground_acc` (m/s², one value per sample).
+/// Run one substructured test over `ground_acc` (m/s², one value per sample), recording every
+/// channel of every sample.
 ///
 /// `progress(k, n)` is called every 1000 samples and at the end.
 pub fn run(
@@ -83,11 +87,36 @@ pub fn run(
     limits: &DivergenceLimits,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<RunOutcome, EngineError> {
+    run_into(
+        numerical,
+        controller,
+        rig,
+        clock,
+        ground_acc,
+        limits,
+        progress,
+        Record::for_test,
+    )
+}
+
+/// [`run`], with the rows going into the sink `make_sink(layout, samples)` makes (a [`Record`],
+/// or a streaming accumulator that keeps only what its caller needs, as `dss sweep`'s cells do).
+#[allow(clippy::too_many_arguments)]
+pub fn run_into<S: RowSink>(
+    numerical: &mut dyn RealTimeStructure,
+    controller: &mut dyn Controller,
+    rig: &mut dyn Rig,
+    clock: &mut dyn Clock,
+    ground_acc: &[f64],
+    limits: &DivergenceLimits,
+    progress: &mut dyn FnMut(usize, usize),
+    make_sink: impl FnOnce(Layout, usize) -> S,
+) -> Result<RunOutcome<S>, EngineError> {
     let ts = rig.sample_time();
     let started = std::time::Instant::now();
     let mut stepper = Stepper::new(numerical, controller, limits, ts, ground_acc)?;
     let n = ground_acc.len();
-    let mut record = Record::for_test(stepper.layout(), n);
+    let mut record = make_sink(stepper.layout(), n);
     let mut row = vec![0.0; stepper.width()];
     let mut meas = rig.start().map_err(EngineError::RigStart)?;
     let mut verdict = Verdict {

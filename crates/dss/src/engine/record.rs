@@ -2,16 +2,19 @@
 
 use std::io::Write;
 
+use super::schema::Schema;
+
 /// Column-oriented record of a test. Columns are allocated for the whole test before it starts,
 /// so recording a sample never allocates.
 #[derive(Debug, Clone, Default)]
 pub struct Record {
     names: Vec<String>,
     columns: Vec<Vec<f64>>,
+    layout: Option<Layout>,
 }
 
 /// Indices of the fixed channels in a [`Record`] made by [`Record::for_test`].
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Layout {
     /// Number of numerical DOFs.
     pub dofs: usize,
@@ -19,23 +22,7 @@ pub struct Layout {
     pub storeys: usize,
 }
 
-/// Fixed channels, in order.
-pub const FIXED: [&str; 14] = [
-    "t_s",
-    "ground_acc_m_s2",
-    "x_n_m",
-    "v_n_m_s",
-    "a_n_m_s2",
-    "x_p_m",
-    "f_p_N",
-    "u_m",
-    "e_m",
-    "sigma_m",
-    "sigma_dd_m_s2",
-    "x_p_true_m",
-    "f_p_true_N",
-    "rig_status",
-];
+pub use super::schema::FIXED;
 
 /// Channel indices of the fixed channels.
 pub mod ch {
@@ -73,26 +60,27 @@ impl Record {
     /// Empty record with the given channel names.
     pub fn new(names: Vec<String>, capacity: usize) -> Self {
         let columns = names.iter().map(|_| Vec::with_capacity(capacity)).collect();
-        Self { names, columns }
+        Self {
+            names,
+            columns,
+            layout: None,
+        }
     }
 
-    /// The channels of a substructured test: the fixed ones, then `x_<j>_m` and `a_<j>_m_s2` for
-    /// every numerical DOF, then `drift_<j>_m` and `storey_force_<j>_N` for every storey.
+    /// The channels of a substructured test, in the order of the engine's row
+    /// ([`schema::row_names`](super::schema::row_names)): the fixed ones, then `x_<j>_m` and
+    /// `a_<j>_m_s2` for every numerical DOF, then `drift_<j>_m` and `storey_force_<j>_N` for every
+    /// storey.
     pub fn for_test(layout: Layout, capacity: usize) -> Self {
-        let mut names: Vec<String> = FIXED.iter().map(|s| s.to_string()).collect();
-        for j in 0..layout.dofs {
-            names.push(format!("x_{j}_m"));
+        Self {
+            layout: Some(layout),
+            ..Self::new(super::schema::row_names(layout), capacity)
         }
-        for j in 0..layout.dofs {
-            names.push(format!("a_{j}_m_s2"));
-        }
-        for j in 0..layout.storeys {
-            names.push(format!("drift_{j}_m"));
-        }
-        for j in 0..layout.storeys {
-            names.push(format!("storey_force_{j}_N"));
-        }
-        Self::new(names, capacity)
+    }
+
+    /// The test's layout, for a record made by [`for_test`](Self::for_test).
+    pub fn layout(&self) -> Option<Layout> {
+        self.layout
     }
 
     /// Channel names.
@@ -150,28 +138,39 @@ impl Record {
         }
     }
 
-    /// Write as CSV (header = channel names with units).
-    pub fn write_csv(&self, w: &mut impl Write) -> std::io::Result<()> {
-        writeln!(w, "{}", self.names.join(","))?;
-        let n = self.len();
-        let mut line = String::with_capacity(32 * self.names.len());
-        for k in 0..n {
-            line.clear();
-            for (i, col) in self.columns.iter().enumerate() {
-                if i > 0 {
-                    line.push(',');
-                }
-                let v = col[k];
-                if i == ch::STATUS && self.names[i] == "rig_status" {
-                    line.push_str(&format!("{}", v as u32));
-                } else if v.is_nan() {
-                    line.push_str("nan");
-                } else {
-                    line.push_str(&format!("{v:.9e}"));
-                }
+    /// Write the columns of `schema` as CSV ([`crate::table`]: header = names with units, one
+    /// row per sample), with `extra(k)` appended to sample k's row (the values of the columns
+    /// whose source is at or beyond [`width`](Self::width), in order; empty: none).
+    pub fn write_csv<W: Write>(
+        &self,
+        schema: &Schema,
+        w: W,
+        extra: &mut dyn FnMut(usize, &mut [f64]),
+    ) -> std::io::Result<W> {
+        let mut out = crate::table::for_schema(w, schema)?;
+        let mut row = vec![0.0; schema.row_width().max(self.width())];
+        for k in 0..self.len() {
+            for (v, col) in row.iter_mut().zip(&self.columns) {
+                *v = col[k];
             }
-            writeln!(w, "{line}")?;
+            extra(k, &mut row[self.width()..]);
+            out.schema_row(schema, &row)?;
         }
-        Ok(())
+        out.into_inner()
+    }
+}
+
+/// Where the engine puts the rows of a test ([`run_into`](super::run_into)): a [`Record`] keeps
+/// every channel, a [`metrics::Streaming`](super::metrics::Streaming) accumulator only the
+/// evaluation criteria.
+pub trait RowSink {
+    /// Take one sample's row (the engine's row layout, [`Record::for_test`]). Must not allocate
+    /// while the test runs within the capacity it was made for.
+    fn push_row(&mut self, row: &[f64]);
+}
+
+impl RowSink for Record {
+    fn push_row(&mut self, row: &[f64]) {
+        Record::push_row(self, row);
     }
 }

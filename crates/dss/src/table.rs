@@ -1,0 +1,353 @@
+//! The one CSV writer of dss: every CSV file dss writes (`timeseries.csv` of `dss simulate` and
+//! `dss run`, the tests of `dss reproduce`, `sweep.csv`, the identification record) goes through
+//! [`CsvWriter`], on the [`csv`] crate, so that `pandas.read_csv(path)` reads each with no
+//! options:
+//!
+//! * the first line is the header, one name per column with the unit as suffix (`f_p_N`); there
+//!   are no comment lines — what describes the file (sample time, interpolation, the command that
+//!   made it) is in the JSON file beside it;
+//! * every row has as many fields as the header;
+//! * numbers are the shortest decimal that reads back to the same `f64` (`zmij`, the algorithm of
+//!   Rust's own `Display`), `-0` is written `0`, NaN `NaN`, infinities `inf` and `-inf` (pandas and
+//!   Rust's `str::parse::<f64>` read all three); integers (flags, counters) are written as
+//!   integers;
+//! * times `k·T` are the exact decimal of the integer sample index `k` times the decimal sample
+//!   time `T` ([`DecimalTime`]): `0.009`, never `0.009000000000000001`;
+//! * text fields are quoted where they need it (RFC 4180).
+//!
+//! Formatting allocates nothing per value; the writer is buffered.
+
+use std::io::Write;
+
+use crate::engine::schema::{Kind, Schema};
+
+/// Format `v` as the shortest round-trip decimal into `buf`; `-0` is `0`, NaN `NaN`, infinities
+/// `inf`/`-inf`.
+pub fn format_f64(buf: &mut zmij::Buffer, v: f64) -> &str {
+    if v == 0.0 {
+        // Both zeros; "0" reads back as +0.
+        "0"
+    } else {
+        buf.format(v)
+    }
+}
+
+/// Times `k·T` written as exact decimals: `T` is taken as the decimal it prints as (`0.001`,
+/// `0.0005`, `0.0009765625`), and `k·T` is that decimal times the integer `k`, printed without
+/// trailing zeros.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DecimalTime {
+    ts: f64,
+    /// `T = step · 10^-digits`.
+    step: u128,
+    digits: u32,
+}
+
+impl DecimalTime {
+    /// The time format of a sample time `ts` (s); `None` for a non-positive or non-finite one, or
+    /// one that does not fit (more than 30 decimals).
+    pub fn new(ts: f64) -> Option<Self> {
+        if !(ts > 0.0 && ts.is_finite()) {
+            return None;
+        }
+        // `Display` of f64 is the shortest round-trip decimal, in positional notation.
+        let s = ts.to_string();
+        let (int, frac) = s.split_once('.').unwrap_or((&s, ""));
+        let digits = u32::try_from(frac.len()).ok().filter(|&d| d <= 30)?;
+        let step: u128 = format!("{int}{frac}").parse().ok()?;
+        Some(Self { ts, step, digits })
+    }
+
+    /// The sample time.
+    pub fn sample_time(&self) -> f64 {
+        self.ts
+    }
+
+    /// Write `k·T` into `out`.
+    pub fn write_index(&self, k: u64, out: &mut Vec<u8>) {
+        let Some(v) = self.step.checked_mul(u128::from(k)) else {
+            // Beyond 3·10^38 steps: not a time dss records; fall back to the float.
+            let mut b = zmij::Buffer::new();
+            out.extend_from_slice(format_f64(&mut b, k as f64 * self.ts).as_bytes());
+            return;
+        };
+        let mut b = itoa::Buffer::new();
+        let s = b.format(v).as_bytes();
+        let d = self.digits as usize;
+        if d == 0 {
+            out.extend_from_slice(s);
+            return;
+        }
+        // v = int · 10^d + frac, frac having `lead` leading zeros before its digits.
+        let (int, lead, frac): (&[u8], usize, &[u8]) = if s.len() > d {
+            (&s[..s.len() - d], 0, &s[s.len() - d..])
+        } else {
+            (b"0", d - s.len(), s)
+        };
+        out.extend_from_slice(int);
+        if let Some(last) = frac.iter().rposition(|&c| c != b'0') {
+            out.push(b'.');
+            out.extend(std::iter::repeat_n(b'0', lead));
+            out.extend_from_slice(&frac[..=last]);
+        }
+    }
+
+    /// Write the time `t` into `out`: the exact decimal when `t` is `k·T` as the engine computes
+    /// it (`k as f64 * T`), otherwise the shortest round-trip decimal of `t`.
+    pub fn write(&self, t: f64, out: &mut Vec<u8>) {
+        let k = (t / self.ts).round();
+        if (0.0..1e15).contains(&k) && k * self.ts == t {
+            self.write_index(k as u64, out);
+        } else {
+            let mut b = zmij::Buffer::new();
+            out.extend_from_slice(format_f64(&mut b, t).as_bytes());
+        }
+    }
+}
+
+/// A CSV file: a header of names, then rows of numbers (or text) in the format of the module
+/// documentation.
+pub struct CsvWriter<W: Write> {
+    csv: csv::Writer<W>,
+    width: usize,
+    field: Vec<u8>,
+    float: zmij::Buffer,
+    time: Option<DecimalTime>,
+}
+
+/// A CSV error as an I/O error (the writer only fails on I/O).
+fn io(e: csv::Error) -> std::io::Error {
+    match e.into_kind() {
+        csv::ErrorKind::Io(e) => e,
+        other => std::io::Error::other(format!("{other:?}")),
+    }
+}
+
+impl<W: Write> CsvWriter<W> {
+    /// A writer of the columns `names` into `w` (buffered); writes the header. `sample_time`
+    /// gives the format of [`Kind::Time`] values (`None`: plain numbers).
+    pub fn new<S: AsRef<str>>(
+        w: W,
+        names: impl IntoIterator<Item = S>,
+        sample_time: Option<f64>,
+    ) -> std::io::Result<Self> {
+        let mut me = Self::headerless(w, 0, sample_time);
+        for n in names {
+            me.csv.write_field(n.as_ref()).map_err(io)?;
+            me.width += 1;
+        }
+        me.csv.write_record(None::<&[u8]>).map_err(io)?;
+        Ok(me)
+    }
+
+    /// A writer of rows of `width` fields, without a header (appending to a file that has one).
+    pub fn headerless(w: W, width: usize, sample_time: Option<f64>) -> Self {
+        Self {
+            csv: csv::WriterBuilder::new()
+                .has_headers(false)
+                .buffer_capacity(1 << 16)
+                .from_writer(w),
+            width,
+            field: Vec::with_capacity(64),
+            float: zmij::Buffer::new(),
+            time: sample_time.and_then(DecimalTime::new),
+        }
+    }
+
+    /// Number of columns.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Write one field of the current row.
+    pub fn value(&mut self, v: f64, kind: Kind) -> std::io::Result<()> {
+        self.field.clear();
+        match kind {
+            Kind::Time => match &self.time {
+                Some(t) => t.write(v, &mut self.field),
+                None => self
+                    .field
+                    .extend_from_slice(format_f64(&mut self.float, v).as_bytes()),
+            },
+            Kind::Integer if v.is_finite() && v.fract() == 0.0 && v.abs() < 9.0e15 => {
+                let mut b = itoa::Buffer::new();
+                self.field.extend_from_slice(b.format(v as i64).as_bytes());
+            }
+            _ => self
+                .field
+                .extend_from_slice(format_f64(&mut self.float, v).as_bytes()),
+        }
+        self.csv.write_field(&self.field).map_err(io)
+    }
+
+    /// Write one text field of the current row (quoted where it needs it).
+    pub fn text(&mut self, s: &str) -> std::io::Result<()> {
+        self.csv.write_field(s).map_err(io)
+    }
+
+    /// An empty field (an absent value).
+    pub fn empty(&mut self) -> std::io::Result<()> {
+        self.csv.write_field([]).map_err(io)
+    }
+
+    /// End the current row.
+    pub fn end_row(&mut self) -> std::io::Result<()> {
+        self.csv.write_record(None::<&[u8]>).map_err(io)
+    }
+
+    /// Write a row of reals.
+    pub fn reals(&mut self, values: &[f64]) -> std::io::Result<()> {
+        for &v in values {
+            self.value(v, Kind::Real)?;
+        }
+        self.end_row()
+    }
+
+    /// Write the columns of `schema` taken from `row` (the engine's row and any appended values).
+    ///
+    /// # Panics
+    /// If `row` is shorter than [`Schema::row_width`] (a programming error).
+    pub fn schema_row(&mut self, schema: &Schema, row: &[f64]) -> std::io::Result<()> {
+        for c in schema.columns() {
+            self.value(row[c.source], c.kind)?;
+        }
+        self.end_row()
+    }
+
+    /// Flush the buffered rows into the inner writer.
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        self.csv.flush()
+    }
+
+    /// The inner writer (after flushing it).
+    pub fn get_ref(&self) -> &W {
+        self.csv.get_ref()
+    }
+
+    /// Flush and return the inner writer.
+    pub fn into_inner(self) -> std::io::Result<W> {
+        self.csv.into_inner().map_err(|e| e.into_error())
+    }
+}
+
+/// An in-memory sink for a [`CsvWriter`] whose complete lines can be taken out without giving up
+/// the writer ([`CsvWriter::drain`]): the real-time logger formats into one and writes whole
+/// lines to its file.
+#[derive(Debug, Default)]
+pub struct Spool(std::cell::RefCell<Vec<u8>>);
+
+impl Spool {
+    /// An empty spool of `capacity` bytes.
+    pub fn with_capacity(capacity: usize) -> Self {
+        Self(std::cell::RefCell::new(Vec::with_capacity(capacity)))
+    }
+}
+
+impl Write for Spool {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.get_mut().extend_from_slice(buf);
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl CsvWriter<Spool> {
+    /// Bytes of complete lines formatted and not yet drained.
+    pub fn pending_len(&mut self) -> usize {
+        // Flushing into memory cannot fail.
+        let _ = self.csv.flush();
+        self.csv.get_ref().0.borrow().len()
+    }
+
+    /// Hand the complete lines formatted so far to `f`, then forget them.
+    pub fn drain(&mut self, f: impl FnOnce(&[u8])) {
+        let _ = self.csv.flush();
+        let mut lines = self.csv.get_ref().0.borrow_mut();
+        f(&lines);
+        lines.clear();
+    }
+}
+
+/// A writer for the columns of `schema`, its header written.
+pub fn for_schema<W: Write>(w: W, schema: &Schema) -> std::io::Result<CsvWriter<W>> {
+    CsvWriter::new(w, schema.names(), Some(schema.sample_time()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn time(ts: f64, k: u64) -> String {
+        let mut out = Vec::new();
+        DecimalTime::new(ts).unwrap().write(k as f64 * ts, &mut out);
+        String::from_utf8(out).unwrap()
+    }
+
+    #[test]
+    fn times_are_exact_decimals() {
+        assert_eq!(time(1e-3, 9), "0.009");
+        assert_eq!(9.0 * 1e-3, 0.009000000000000001);
+        assert_eq!(time(1e-3, 0), "0");
+        assert_eq!(time(1e-3, 1000), "1");
+        assert_eq!(time(1e-3, 40_000), "40");
+        assert_eq!(time(5e-4, 3), "0.0015");
+        assert_eq!(time(0.01, 123_456), "1234.56");
+        assert_eq!(time(1.0 / 1024.0, 3), "0.0029296875");
+        assert_eq!(time(2.5, 3), "7.5");
+        // Every index of a long test at two sample times reads back as the decimal k·T.
+        for ts in [1e-3, 5e-4, 2e-4] {
+            let f = DecimalTime::new(ts).unwrap();
+            let digits = f.digits as i32;
+            for k in (0..200_000u64).step_by(7) {
+                let mut out = Vec::new();
+                f.write_index(k, &mut out);
+                let s = String::from_utf8(out).unwrap();
+                let back: f64 = s.parse().unwrap();
+                let want = k as f64 / 10f64.powi(digits) * (ts * 10f64.powi(digits)).round();
+                assert!((back - want).abs() <= 1e-12 * want.max(1.0), "{s}");
+                assert!(!s.ends_with('0') || !s.contains('.'), "{s}");
+            }
+        }
+        // A time that is not a sample instant is written as it is.
+        let mut out = Vec::new();
+        DecimalTime::new(1e-3).unwrap().write(0.0015, &mut out);
+        assert_eq!(out, b"0.0015");
+        assert!(DecimalTime::new(0.0).is_none() && DecimalTime::new(f64::NAN).is_none());
+    }
+
+    #[test]
+    fn numbers_in_one_format() {
+        let mut b = zmij::Buffer::new();
+        assert_eq!(format_f64(&mut b, -0.0), "0");
+        assert_eq!(format_f64(&mut b, 0.0), "0");
+        assert_eq!(format_f64(&mut b, f64::NAN), "NaN");
+        assert_eq!(format_f64(&mut b, f64::INFINITY), "inf");
+        assert_eq!(format_f64(&mut b, f64::NEG_INFINITY), "-inf");
+        for v in [0.1, -1.5e-7, 158.4e3, 1e300, f64::MIN_POSITIVE, 1.0 / 3.0] {
+            let s = format_f64(&mut b, v).to_string();
+            assert_eq!(s.parse::<f64>().unwrap(), v, "{s}");
+        }
+        for s in ["NaN", "inf", "-inf"] {
+            assert!(s.parse::<f64>().is_ok());
+        }
+    }
+
+    #[test]
+    fn rows_text_and_integers() {
+        let mut w =
+            CsvWriter::new(Vec::new(), ["t_s", "x_m", "flags", "note"], Some(1e-3)).unwrap();
+        w.value(3.0 * 1e-3, Kind::Time).unwrap();
+        w.value(-0.0, Kind::Real).unwrap();
+        w.value(5.0, Kind::Integer).unwrap();
+        w.text("a, \"quoted\" reason").unwrap();
+        w.end_row().unwrap();
+        let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        assert_eq!(
+            text,
+            "t_s,x_m,flags,note\n0.003,0,5,\"a, \"\"quoted\"\" reason\"\n"
+        );
+    }
+}
