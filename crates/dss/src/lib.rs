@@ -37,8 +37,10 @@ pub mod controller;
 pub mod design;
 pub mod engine;
 pub mod outcome;
+pub mod npy;
 pub mod output;
 pub mod simulation;
+pub mod table;
 
 pub use config::{Scheme, TestConfig};
 pub use outcome::{LinearVerdict, Outcome, OutcomeKind};

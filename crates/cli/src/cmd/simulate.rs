@@ -6,10 +6,12 @@ use crate::common::{MotionArgs, Overrides, load_config, progress_bar};
 
 /// Run a substructured test against the virtual rig, offline and faster than real time.
 ///
-/// Writes DIR/timeseries.csv (every channel, units in the header), DIR/summary.json (the outcome,
-/// the linear verdict of the loop and the remarks, max |e|, J1-J3, the tracking check's worst
-/// window, peaks, the monolithic reference) and figures (time-history.png/svg,
-/// hysteresis.png/svg).
+/// Writes DIR/timeseries.csv (every channel the scheme computes, units in the header names;
+/// pandas.read_csv reads it with no options; docs/outputs.md lists the channels), or
+/// DIR/timeseries.npy with --format npy (numpy.load; a structured array with the same column
+/// names), DIR/summary.json (the outcome, the linear verdict of the loop and the remarks, max |e|,
+/// J1-J3, the tracking check's worst window, peaks, the monolithic reference, the sample time) and
+/// figures (time-history.png/svg, hysteresis.png/svg).
 ///
 /// Outcomes and exit status: completed 0; diverged or tracking lost 3; sensor fault 4; rig limit
 /// (stroke or force) 5. A completed test is qualified by the linear analysis of its loop
@@ -34,6 +36,10 @@ pub struct Args {
     /// Do not draw figures.
     #[arg(long)]
     pub no_plots: bool,
+    /// Format of the time series: csv (timeseries.csv) or npy (timeseries.npy, binary: smaller
+    /// and faster for long records).
+    #[arg(long, default_value = "csv", value_parser = ["csv", "npy"], value_name = "FORMAT")]
+    pub format: String,
     /// No progress bar, only the final line.
     #[arg(long, short)]
     pub quiet: bool,
@@ -60,7 +66,11 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         Ok(l) => sim.summary.set_linear(l),
         Err(e) => eprintln!("warning: no linear verdict beside the outcome: {e}"),
     }
-    let files = dss::output::write_all(&sim, &args.out, !args.no_plots)?;
+    let format = match args.format.as_str() {
+        "npy" => dss::output::Format::Npy,
+        _ => dss::output::Format::Csv,
+    };
+    let files = dss::output::write_all_as(&sim, &args.out, !args.no_plots, format)?;
     let s = &sim.summary;
     println!("{}", dss::simulation::one_line(s));
     if !args.quiet {

@@ -22,9 +22,11 @@
 pub mod metrics;
 pub mod monitor;
 pub mod record;
+pub mod schema;
 pub mod stepper;
 
-pub use record::{Layout, Record, ch};
+pub use record::{Layout, Record, RowSink, ch};
+pub use schema::{Computed, Schema};
 pub use stepper::{SampleOutcome, Stepper};
 
 use dss_rig::{Rig, RigError};
@@ -37,10 +39,10 @@ use crate::outcome::{AbortCause, DivergenceCause, Outcome, OutcomeKind, Tracking
 
 /// The result of running a test.
 #[derive(Debug, Clone)]
-pub struct RunOutcome {
+pub struct RunOutcome<R = Record> {
     /// Every sample recorded (up to and including the one that stopped the test, unless that
-    /// one had a non-finite value).
-    pub record: Record,
+    /// one had a non-finite value), or what the sink of [`run_into`] kept of them.
+    pub record: R,
     /// How it ended: kind, when, why.
     pub outcome: Outcome,
     /// The tracking check's figure (the worst window it judged).
@@ -67,7 +69,8 @@ pub enum EngineError {
     },
 }
 
-/// Run one substructured test over `ground_acc` (m/s², one value per sample).
+/// Run one substructured test over `ground_acc` (m/s², one value per sample), recording every
+/// channel of every sample.
 ///
 /// `progress(k, n)` is called every 1000 samples and at the end.
 pub fn run(
@@ -79,11 +82,36 @@ pub fn run(
     limits: &DivergenceLimits,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<RunOutcome, EngineError> {
+    run_into(
+        numerical,
+        controller,
+        rig,
+        clock,
+        ground_acc,
+        limits,
+        progress,
+        Record::for_test,
+    )
+}
+
+/// [`run`], with the rows going into the sink `make_sink(layout, samples)` makes (a [`Record`],
+/// or a streaming accumulator that keeps only what its caller needs, as `dss sweep`'s cells do).
+#[allow(clippy::too_many_arguments)]
+pub fn run_into<S: RowSink>(
+    numerical: &mut dyn RealTimeStructure,
+    controller: &mut dyn Controller,
+    rig: &mut dyn Rig,
+    clock: &mut dyn Clock,
+    ground_acc: &[f64],
+    limits: &DivergenceLimits,
+    progress: &mut dyn FnMut(usize, usize),
+    make_sink: impl FnOnce(Layout, usize) -> S,
+) -> Result<RunOutcome<S>, EngineError> {
     let ts = rig.sample_time();
     let started = std::time::Instant::now();
     let mut stepper = Stepper::new(numerical, controller, limits, ts, ground_acc)?;
     let n = ground_acc.len();
-    let mut record = Record::for_test(stepper.layout(), n);
+    let mut record = make_sink(stepper.layout(), n);
     let mut row = vec![0.0; stepper.width()];
     let mut meas = rig.start().map_err(EngineError::RigStart)?;
     let mut outcome = Outcome::completed((n.max(1) - 1) as f64 * ts);
