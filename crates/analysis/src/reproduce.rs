@@ -126,8 +126,8 @@ pub struct CaseAnalysis {
     pub linear_storey_test: Option<Summary>,
 }
 
-/// Linear analysis options of the reproduction: the exact-delay analysis and the sampled loop,
-/// without the critical-delay searches of the Padé and sampled loops.
+/// Linear analysis options of the reproduction: the exact-delay analysis and the sampled loop (whose
+/// verdict and critical delay are the headline), without the Padé loop's critical-delay search.
 fn analysis_options(kind: SchemeKind, numerical_stiffness: f64) -> StabilityOptions {
     StabilityOptions {
         schemes: Some(vec![kind]),
@@ -186,29 +186,32 @@ fn fmt_pole(p: Option<&num_complex::Complex64>) -> String {
 
 fn linear_sentence(a: &SchemeStability) -> String {
     let dom = a.poles.iter().find(|p| p.im >= 0.0);
-    let tau = match a.tau_cr_s {
-        Some(0.0) => "unstable even without delay (τ_cr = 0)".to_string(),
-        Some(t) => format!("τ_cr = {:.2} ms", 1e3 * t),
-        None => "stable for every delay searched".to_string(),
-    };
-    let sampled = a.sampled.as_ref().map_or(String::new(), |s| {
-        format!(
-            "; sampled loop {} (spectral radius {:.6})",
-            if s.stable {
-                "stable"
-            } else if s.bounded {
-                "marginal"
+    let head = a.verdict();
+    let c = &a.continuous;
+    let stable = |b: bool| if b { "stable" } else { "unstable" };
+    match &a.sampled {
+        Some(s) => format!(
+            "{} as sampled (spectral radius {:.6}{}), {}; the continuous idealisation {} \
+             (dominant pole {}), {}",
+            stable(a.stable),
+            s.spectral_radius,
+            if s.bounded && !s.stable {
+                ", marginal"
             } else {
-                "unstable"
+                ""
             },
-            s.spectral_radius
-        )
-    });
-    format!(
-        "{} (dominant pole {}), {tau}{sampled}",
-        if a.stable { "stable" } else { "unstable" },
-        fmt_pole(dom)
-    )
+            head.tau_cr_text(),
+            stable(c.stable),
+            fmt_pole(dom),
+            c.tau_cr_text()
+        ),
+        None => format!(
+            "{} (continuous loop, dominant pole {}), {}",
+            stable(c.stable),
+            fmt_pole(dom),
+            c.tau_cr_text()
+        ),
+    }
 }
 
 /// The description of one case.

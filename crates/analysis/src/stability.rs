@@ -2,15 +2,20 @@
 //!
 //! For each scheme the loop is built from the true substructures ([`TrueSubstructures`]) and the
 //! controller designed from the description's estimates ([`crate::loops::DelayLoop`]), then analysed three
-//! ways that must agree where they overlap:
+//! ways that must agree where they overlap. The headline — `stable`, `tau_cr_s`, the margins and
+//! the text — is the **sampled** loop's, the loop that runs ([`LoopVerdict::sampled`]); the
+//! continuous idealisation's stands beside it as `continuous` (and is the headline, said so, when
+//! the sampled loop is not analysed):
 //!
 //! 1. **exact delay** ([`delay`]): gain crossovers of the delay-free loop, the critical delays at
 //!    which roots reach the imaginary axis, the count of unstable roots for every delay — stability
 //!    at the configured delay, `τ_cr`, the delay margin, gain and phase margins;
 //! 2. **Padé** ([`pade`]): the closed-loop poles with the delay replaced by its `[n/n]` Padé
 //!    approximant (the verdict and the Padé `τ_cr`, by bisection, are compared with 1);
-//! 3. **sampled** ([`sampled`]): the z-domain poles of the loop as it runs at T, and the sampled
-//!    critical delay.
+//! 3. **sampled** ([`sampled`]): the z-domain poles of the loop as it runs at T, the delays at which
+//!    its spectral radius exceeds 1 (scan and bisection: the sampled critical delay, the delay
+//!    margin), its gain margin (the factor on the command into the rig at which it grows) and
+//!    phase margin (the discrete loop gain's crossovers) ([`margins`]).
 //!
 //! For HS the report adds the classical approximation `τ_cr ≈ 2ζ_p/ω_p = c_p/k_p` and the exact
 //! `τ_cr` with the transfer system replaced by a pure delay (`a → ∞`), the situation that
@@ -34,6 +39,7 @@ use crate::error::{AnalysisError, Result};
 use crate::loops::{DelayLoop, OutsideFilter, SchemeKind};
 use crate::models::{Linearisation, TrueSubstructures};
 use crate::pade;
+use crate::sampled::margins::{self, SampledCrossover};
 use crate::sampled::{self, SampledLoop, UNIT_CIRCLE_TOL, z_to_s};
 
 /// Options of the stability analysis.
@@ -45,7 +51,8 @@ pub struct StabilityOptions {
     pub linearisation: Linearisation,
     /// Analyse the sampled loop.
     pub sampled: bool,
-    /// Search the critical delays of the Padé and sampled loops (a few ms each).
+    /// Search the critical delay of the Padé loop (a cross-check of the exact-delay analysis; the
+    /// sampled loop's, which is the headline, is always searched).
     pub critical_delays: bool,
     /// The frequency search.
     pub search: SearchOptions,
@@ -110,7 +117,8 @@ pub struct PadeSummary {
 pub struct SampledSummary {
     /// Every eigenvalue strictly inside the unit circle.
     pub stable: bool,
-    /// No eigenvalue outside the unit circle (eigenvalues on it are bounded, not decaying).
+    /// No eigenvalue outside the unit circle (eigenvalues on it are bounded, not decaying): the
+    /// loop does not grow. The headline verdict.
     pub bounded: bool,
     /// The largest `|z|`.
     pub spectral_radius: f64,
@@ -123,14 +131,127 @@ pub struct SampledSummary {
     /// Eigenvalues on the unit circle (within 1e-9).
     #[serde(serialize_with = "crate::ser::complex_list")]
     pub on_unit_circle: Vec<Complex64>,
-    /// The smallest rig delay at which the sampled loop grows (s); the rig's smallest delay if
-    /// it grows there; `None` if not searched or bounded up to the search limit.
+    /// The smallest rig delay at which the sampled loop grows (s), when it is bounded at the
+    /// rig's smallest delay `tau_min_s`; `None` if it grows there (`unstable_at_every_delay`, or
+    /// bounded only at larger delays) or is bounded up to the search limit.
     #[serde(serialize_with = "crate::ser::opt_finite")]
     pub tau_cr_s: Option<f64>,
+    /// It grows at every delay from `tau_min_s` to `tau_limit_s`.
+    pub unstable_at_every_delay: bool,
+    /// It is bounded at every delay from `tau_min_s` to `tau_limit_s`.
+    pub stable_at_every_delay: bool,
+    /// Delay intervals `[from, to]` in which it is bounded (`to` = null: up to the limit) (s),
+    /// from a scan of 200 steps bisected at every change (narrower intervals may be missed).
+    pub stable_intervals_s: Vec<(f64, Option<f64>)>,
     /// The smallest delay the rig's interpolation allows (s).
     pub tau_min_s: f64,
+    /// The largest delay searched (s).
+    pub tau_limit_s: f64,
+    /// Extra delay the sampled loop takes at the configured delay before it grows (s; `null`:
+    /// it grows already, or not up to the limit).
+    #[serde(serialize_with = "crate::ser::opt_finite")]
+    pub delay_margin_s: Option<f64>,
+    /// The factor on the command into the rig at which the sampled loop grows (`null`: it grows
+    /// already, or not up to ×1000).
+    #[serde(serialize_with = "crate::ser::opt_finite")]
+    pub gain_margin: Option<f64>,
+    /// Phase margin at the discrete loop gain's crossovers, smallest in magnitude (degrees).
+    #[serde(serialize_with = "crate::ser::opt_finite")]
+    pub phase_margin_deg: Option<f64>,
+    /// The gain crossovers of `L(e^{jωT})`.
+    pub crossovers: Vec<SampledCrossover>,
     /// State sizes: rig, command history, integrator, controller.
     pub states: [usize; 4],
+}
+
+/// The verdict and margins of one loop (sampled or continuous), in the form of the headline.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LoopVerdict {
+    /// Does not grow at the configured delay.
+    pub stable: bool,
+    /// The smallest delay at which the loop grows (s), when it is stable at the smallest delay
+    /// (0 for the continuous loop, `tau_min_s` sampled); `null` otherwise: see the two flags.
+    #[serde(serialize_with = "crate::ser::opt_finite")]
+    pub tau_cr_s: Option<f64>,
+    /// Unstable at every delay from the smallest to the search limit, even the smallest.
+    pub unstable_at_every_delay: bool,
+    /// Stable at every delay from the smallest to the search limit.
+    pub stable_at_every_delay: bool,
+    /// The smallest delay analysed (s).
+    pub tau_min_s: f64,
+    /// The largest delay searched (s).
+    pub tau_limit_s: f64,
+    /// Gain margin (factor; `null` where unstable or without a limit).
+    #[serde(serialize_with = "crate::ser::opt_finite")]
+    pub gain_margin: Option<f64>,
+    /// The same in dB.
+    #[serde(serialize_with = "crate::ser::opt_finite")]
+    pub gain_margin_db: Option<f64>,
+    /// Phase margin (degrees, signed).
+    #[serde(serialize_with = "crate::ser::opt_finite")]
+    pub phase_margin_deg: Option<f64>,
+    /// Delay margin at the configured delay (s).
+    #[serde(serialize_with = "crate::ser::opt_finite")]
+    pub delay_margin_s: Option<f64>,
+}
+
+impl LoopVerdict {
+    /// The continuous loop's verdict from its exact-delay analysis.
+    pub fn continuous(exact: &DelayAnalysis, tau_limit: f64) -> Self {
+        let iv = &exact.stable_intervals_s;
+        let stable_at_zero = iv.first().is_some_and(|(a, _)| *a == 0.0);
+        LoopVerdict {
+            stable: exact.stable,
+            tau_cr_s: if stable_at_zero { exact.tau_cr_s } else { None },
+            unstable_at_every_delay: iv.is_empty(),
+            stable_at_every_delay: stable_at_zero && iv.len() == 1 && iv[0].1.is_none(),
+            tau_min_s: 0.0,
+            tau_limit_s: tau_limit,
+            gain_margin: exact.gain_margin,
+            gain_margin_db: exact.gain_margin.map(|g| 20.0 * g.log10()),
+            phase_margin_deg: exact.phase_margin_deg,
+            delay_margin_s: exact.delay_margin_s,
+        }
+    }
+
+    /// The sampled loop's verdict.
+    pub fn sampled(s: &SampledSummary) -> Self {
+        LoopVerdict {
+            stable: s.bounded,
+            tau_cr_s: s.tau_cr_s,
+            unstable_at_every_delay: s.unstable_at_every_delay,
+            stable_at_every_delay: s.stable_at_every_delay,
+            tau_min_s: s.tau_min_s,
+            tau_limit_s: s.tau_limit_s,
+            gain_margin: s.gain_margin,
+            gain_margin_db: s.gain_margin.map(|g| 20.0 * g.log10()),
+            phase_margin_deg: s.phase_margin_deg,
+            delay_margin_s: s.delay_margin_s,
+        }
+    }
+
+    /// The critical delay in words: `τ_cr = 13.178 ms`, `unstable at every delay up to …, even
+    /// τ = 0`, `stable for all τ ≤ 120.000 ms`, or `unstable at τ = 0, stable only at larger
+    /// delays`.
+    pub fn tau_cr_text(&self) -> String {
+        let ms = |t: f64| format!("{:.3} ms", 1e3 * t);
+        let least = if self.tau_min_s == 0.0 {
+            "τ = 0".to_string()
+        } else {
+            format!("τ = {} (the smallest the rig allows)", ms(self.tau_min_s))
+        };
+        match self.tau_cr_s {
+            Some(t) => format!("τ_cr = {}", ms(t)),
+            None if self.unstable_at_every_delay => format!(
+                "unstable at every delay up to {}, even {least}",
+                ms(self.tau_limit_s)
+            ),
+            None if self.stable_at_every_delay => {
+                format!("stable for all τ ≤ {}", ms(self.tau_limit_s))
+            }
+            None => format!("unstable at {least}, stable only at larger delays"),
+        }
+    }
 }
 
 /// One scheme's analysis.
@@ -140,36 +261,53 @@ pub struct SchemeStability {
     pub scheme: String,
     /// The NLSC form (`reduced`, `block`).
     pub form: Option<String>,
-    /// Stable at the configured delay (exact delay, continuous loop).
+    /// Which loop the headline (`stable`, `tau_cr_s`, the two flags and the margins) is of:
+    /// `sampled` (the loop that runs at T; the default) or `continuous` (the sampled loop was not
+    /// analysed, `--no-sampled`).
+    pub verdict_of: String,
+    /// Stable at the configured delay: the sampled loop does not grow (no eigenvalue outside the
+    /// unit circle; `sampled.stable` tells whether every one is strictly inside).
     pub stable: bool,
-    /// The critical delay: the smallest delay at which the loop is unstable (0: unstable without
-    /// delay; `null`: stable for every delay up to the search limit) (s).
+    /// The critical delay: the smallest delay at which the loop grows (s); `null` when it grows
+    /// at every delay (`unstable_at_every_delay`), is stable at every delay up to the search limit
+    /// (`stable_at_every_delay`), or grows at the smallest delay but not at some larger ones.
     #[serde(serialize_with = "crate::ser::opt_finite")]
     pub tau_cr_s: Option<f64>,
+    /// Unstable at every delay up to the search limit, even the smallest.
+    pub unstable_at_every_delay: bool,
+    /// Stable at every delay up to the search limit `tau_limit_s`.
+    pub stable_at_every_delay: bool,
+    /// The largest delay searched (s).
+    pub tau_limit_s: f64,
     /// HS: the approximation `2ζ_p/ω_p` (s).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tau_cr_approx_s: Option<f64>,
-    /// HS: the exact `τ_cr` with the transfer system replaced by a pure delay (s).
+    /// HS: the exact `τ_cr` of the continuous loop with the transfer system replaced by a pure
+    /// delay (s).
     #[serde(
         skip_serializing_if = "Option::is_none",
         serialize_with = "crate::ser::opt_finite"
     )]
     pub tau_cr_pure_delay_s: Option<f64>,
-    /// Closed-loop poles at the configured delay (Padé), dominant first, `[re, im]`.
+    /// Closed-loop poles of the continuous loop at the configured delay (Padé), dominant first,
+    /// `[re, im]`.
     #[serde(serialize_with = "crate::ser::complex_list")]
     pub poles: Vec<Complex64>,
-    /// Gain margin (factor; `null` without a phase crossover above 1).
+    /// Gain margin: the factor on the command into the rig at which the loop grows (`null`:
+    /// unstable, or no limit).
     #[serde(serialize_with = "crate::ser::opt_finite")]
     pub gain_margin: Option<f64>,
     /// The same in dB.
     #[serde(serialize_with = "crate::ser::opt_finite")]
     pub gain_margin_db: Option<f64>,
-    /// Phase margin (degrees).
+    /// Phase margin (degrees, signed).
     #[serde(serialize_with = "crate::ser::opt_finite")]
     pub phase_margin_deg: Option<f64>,
     /// Delay margin at the configured delay (s).
     #[serde(serialize_with = "crate::ser::opt_finite")]
     pub delay_margin_s: Option<f64>,
+    /// The continuous loop's verdict and margins (exact delay), beside the headline.
+    pub continuous: LoopVerdict,
     /// The exact-delay analysis in full.
     pub exact: DelayAnalysis,
     /// The Padé check.
@@ -218,6 +356,8 @@ pub struct StabilityReport {
     pub truth: TruthSummary,
     /// `β`, `b`, `a` of the design (when designed).
     pub design: Option<DesignSummary>,
+    /// The scheme the description runs (`hs`, `hs-compensated`, `lsc`, `nlsc`).
+    pub configured_scheme: String,
     /// One entry per scheme.
     pub schemes: Vec<SchemeStability>,
 }
@@ -233,7 +373,23 @@ pub struct DesignSummary {
     pub a: f64,
 }
 
+impl SchemeStability {
+    /// The headline (the loop `verdict_of` names) as a [`LoopVerdict`].
+    pub fn verdict(&self) -> LoopVerdict {
+        match (&self.sampled, self.verdict_of.as_str()) {
+            (Some(x), "sampled") => LoopVerdict::sampled(x),
+            _ => self.continuous.clone(),
+        }
+    }
+}
+
 impl StabilityReport {
+    /// The entry of the scheme the description runs (`controller.scheme`; HS with its
+    /// compensation where one is configured), if it was analysed.
+    pub fn configured(&self) -> Option<&SchemeStability> {
+        self.scheme(&self.configured_scheme)
+    }
+
     /// The entry of a scheme by name.
     pub fn scheme(&self, name: &str) -> Option<&SchemeStability> {
         self.schemes.iter().find(|s| s.scheme == name)
@@ -290,8 +446,21 @@ pub fn analyse(cfg: &TestConfig, opts: &StabilityOptions) -> Result<StabilityRep
             b: d.b,
             a: d.a,
         }),
+        configured_scheme: configured_kind(cfg).name().to_string(),
         schemes,
     })
+}
+
+/// The loop the description runs: its `controller.scheme`, HS with its compensation where one is
+/// configured, NLSC in its configured form.
+pub fn configured_kind(cfg: &TestConfig) -> SchemeKind {
+    let hs = &cfg.controller.hs;
+    match cfg.controller.scheme {
+        Scheme::Hs if hs.order > 0 || hs.inverse_actuator.is_some() => SchemeKind::HsCompensated,
+        Scheme::Hs => SchemeKind::Hs,
+        Scheme::Lsc => SchemeKind::Lsc,
+        Scheme::Nlsc => SchemeKind::nlsc(cfg.controller.nlsc_form),
+    }
 }
 
 /// Near cancellations between the roots of `p₀` and `p₁` (relative separation below `tol`).
@@ -457,7 +626,13 @@ fn analyse_scheme(
         None
     };
     let sampled = if opts.sampled {
-        Some(sampled_summary(kind, cfg, truth, design, opts, limit)?)
+        Some(sampled_summary(
+            kind,
+            cfg,
+            truth,
+            design,
+            sampled_limit(&exact, lp.tau, cfg.sample_time, limit),
+        )?)
     } else {
         None
     };
@@ -474,7 +649,25 @@ fn analyse_scheme(
             ));
         }
     }
-    let gm_db = exact.gain_margin.map(|g| 20.0 * g.log10());
+    let continuous = LoopVerdict::continuous(&exact, limit);
+    let (verdict_of, head) = match &sampled {
+        Some(x) => ("sampled", LoopVerdict::sampled(x)),
+        None => ("continuous", continuous.clone()),
+    };
+    if let Some(x) = &sampled {
+        if x.bounded != exact.stable {
+            notes.push(format!(
+                "the sampled loop (as it runs at T = {} ms) is {} at τ = {:.3} ms while the continuous \
+                 idealisation is {}: the verdict is the sampled loop's ({}, continuous {})",
+                1e3 * cfg.sample_time,
+                if x.bounded { "stable" } else { "UNSTABLE" },
+                1e3 * lp.tau,
+                if exact.stable { "stable" } else { "unstable" },
+                head.tau_cr_text(),
+                continuous.tau_cr_text()
+            ));
+        }
+    }
     Ok(SchemeStability {
         scheme: kind.name().to_string(),
         form: match kind {
@@ -482,15 +675,20 @@ fn analyse_scheme(
             SchemeKind::NlscBlock => Some("block".to_string()),
             _ => None,
         },
-        stable: exact.stable,
-        tau_cr_s: exact.tau_cr_s,
+        verdict_of: verdict_of.to_string(),
+        stable: head.stable,
+        tau_cr_s: head.tau_cr_s,
+        unstable_at_every_delay: head.unstable_at_every_delay,
+        stable_at_every_delay: head.stable_at_every_delay,
+        tau_limit_s: head.tau_limit_s,
         tau_cr_approx_s: tau_cr_approx,
         tau_cr_pure_delay_s: tau_cr_pure,
         poles,
-        gain_margin: exact.gain_margin,
-        gain_margin_db: gm_db,
-        phase_margin_deg: exact.phase_margin_deg,
-        delay_margin_s: exact.delay_margin_s,
+        gain_margin: head.gain_margin,
+        gain_margin_db: head.gain_margin_db,
+        phase_margin_deg: head.phase_margin_deg,
+        delay_margin_s: head.delay_margin_s,
+        continuous,
         pade: PadeSummary {
             order: n,
             stable: unstable_poles == 0,
@@ -506,12 +704,40 @@ fn analyse_scheme(
     })
 }
 
+/// How far the sampled loop's delays are searched: to twice the larger of the configured delay and
+/// the continuous loop's last stability boundary below `limit` (the continuous analysis counts the
+/// roots exactly at every delay, and the sampled boundaries lie within about a sample of the
+/// continuous ones), at least ten samples beyond the configured delay, at most `limit`; to
+/// `limit` where the continuous loop is stable up to it; beyond it where the continuous loop's
+/// critical delay is (a slow loop).
+fn sampled_limit(exact: &DelayAnalysis, tau: f64, ts: f64, limit: f64) -> f64 {
+    let iv = &exact.stable_intervals_s;
+    if let Some(t) = exact.tau_cr_s.filter(|t| *t > limit) {
+        return 1.5 * t;
+    }
+    if iv.last().is_some_and(|(_, b)| b.is_none()) {
+        return limit;
+    }
+    let last = iv
+        .iter()
+        .flat_map(|(a, b)| [Some(*a), *b])
+        .flatten()
+        .filter(|t| *t <= limit)
+        .fold(0.0_f64, f64::max);
+    (2.0 * last.max(tau)).max(tau + 10.0 * ts).min(limit)
+}
+
+/// Scan steps of the sampled loop's delay search.
+const SAMPLED_DELAY_STEPS: usize = 200;
+/// Bisection tolerance of the sampled loop's critical delays (s): far below what the spectral
+/// radius (to 1e-9) resolves for these loops, so the result is the crossing itself.
+const SAMPLED_DELAY_TOL: f64 = 1e-10;
+
 fn sampled_summary(
     kind: SchemeKind,
     cfg: &TestConfig,
     truth: &TrueSubstructures,
     design: Option<&Design>,
-    opts: &StabilityOptions,
     limit: f64,
 ) -> Result<SampledSummary> {
     let hs = &cfg.controller.hs;
@@ -525,25 +751,55 @@ fn sampled_summary(
         .collect();
     let ts = cfg.sample_time;
     let tau_min = truth.interpolation.delay(ts);
-    let tau_cr = if opts.critical_delays {
-        first_unstable_delay(tau_min, limit, 200, 1e-8, &mut |t| {
+    let scan = margins::delay_intervals(
+        tau_min,
+        limit,
+        SAMPLED_DELAY_STEPS,
+        SAMPLED_DELAY_TOL,
+        &mut |t| {
             let l = SampledLoop::with_delay(kind, truth, design, hs, &cfg.integrator, t)?;
-            Ok(sampled::spectral_radius(&l.poles_z()?) > 1.0 + UNIT_CIRCLE_TOL)
-        })?
-    } else {
-        None
-    };
+            margins::grows(&l.phi)
+        },
+    )?;
+    let bounded = rho <= 1.0 + UNIT_CIRCLE_TOL;
+    let crossovers = margins::phase_crossovers(&sl.open)?;
     Ok(SampledSummary {
         stable: rho < 1.0 - UNIT_CIRCLE_TOL,
-        bounded: rho <= 1.0 + UNIT_CIRCLE_TOL,
+        bounded,
         spectral_radius: rho,
         poles_s: pz.iter().map(|z| z_to_s(*z, ts)).collect(),
         poles_z: pz,
         on_unit_circle: on,
-        tau_cr_s: tau_cr,
+        tau_cr_s: scan.tau_cr(),
+        unstable_at_every_delay: scan.unstable_everywhere(),
+        stable_at_every_delay: scan.stable_everywhere(),
+        stable_intervals_s: scan.intervals.clone(),
         tau_min_s: tau_min,
+        tau_limit_s: scan.limit,
+        delay_margin_s: if bounded {
+            scan.margin_at(truth.delay)
+        } else {
+            None
+        },
+        gain_margin: margins::gain_margin(&sl.open)?,
+        phase_margin_deg: margins::phase_margin(&crossovers),
+        crossovers,
         states: sl.layout,
     })
+}
+
+/// Delay intervals in ms, `open` for an unbounded end.
+fn intervals_ms(iv: &[(f64, Option<f64>)], open: &str) -> String {
+    iv.iter()
+        .map(|(a, b)| {
+            format!(
+                "[{:.3}, {}]",
+                1e3 * a,
+                b.map_or(open.to_string(), |b| format!("{:.3}", 1e3 * b))
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(" ∪ ")
 }
 
 /// `a ± bj` with four significant digits.
@@ -604,45 +860,91 @@ pub fn report_text(r: &StabilityReport, all_poles: bool) -> String {
         );
     }
     let ms = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{:.3}", 1e3 * x));
+    let sampled_head = r.schemes.iter().any(|sc| sc.verdict_of == "sampled");
     let _ = writeln!(
         s,
-        "\n{:<15} {:<8} {:>10} {:>9} {:>9} {:>9} {:>10}  {:<8} {:>10}",
+        "\n{}",
+        if sampled_head {
+            format!(
+                "Verdict, τ_cr and margins of the sampled loop (the loop that runs, at T = {} ms); \
+                 the continuous idealisation beside it.",
+                1e3 * r.sample_time_s
+            )
+        } else {
+            "Verdict, τ_cr and margins of the CONTINUOUS loop: the sampled loop was not analysed \
+             (--no-sampled), and it is the one that runs."
+                .to_string()
+        }
+    );
+    // τ_cr in a table cell: the value, `every τ` (unstable at every delay), `> limit`.
+    let tau_cell = |v: &LoopVerdict| match v.tau_cr_s {
+        Some(t) => format!("{:.3}", 1e3 * t),
+        None if v.unstable_at_every_delay => "every τ".to_string(),
+        None if v.stable_at_every_delay => format!("> {:.0}", 1e3 * v.tau_limit_s),
+        None => "τ_min".to_string(),
+    };
+    let yes = |b: bool| if b { "yes" } else { "NO" };
+    let pm = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.1}"));
+    let gm = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.2}"));
+    let _ = writeln!(
+        s,
+        "\n{:<15} {:<8} {:>10} {:>7} {:>7} {:>8}  | {:<10} {:>10} {:>7} {:>7} {:>8} {:>10}",
         "scheme",
         "stable",
         "τ_cr (ms)",
         "PM (°)",
         "GM (dB)",
         "DM (ms)",
-        "Padé τ_cr",
-        "sampled",
-        "τ_cr,s (ms)"
+        "continuous",
+        "τ_cr (ms)",
+        "PM (°)",
+        "GM (dB)",
+        "DM (ms)",
+        "Padé τ_cr"
     );
     for sc in &r.schemes {
         let name = match &sc.form {
             Some(f) => format!("{} ({f})", sc.scheme),
             None => sc.scheme.clone(),
         };
-        let sampled = sc.sampled.as_ref();
+        let marginal = sc.sampled.as_ref().is_some_and(|x| x.bounded && !x.stable);
+        let c = &sc.continuous;
+        let head = &sc.verdict();
         let _ = writeln!(
             s,
-            "{:<15} {:<8} {:>10} {:>9} {:>9} {:>9} {:>10}  {:<8} {:>10}",
+            "{:<15} {:<8} {:>10} {:>7} {:>7} {:>8}  | {:<10} {:>10} {:>7} {:>7} {:>8} {:>10}",
             name,
-            if sc.stable { "yes" } else { "NO" },
-            ms(sc.tau_cr_s),
-            sc.phase_margin_deg
-                .map_or("—".to_string(), |v| format!("{v:.1}")),
-            sc.gain_margin_db
-                .map_or("—".to_string(), |v| format!("{v:.2}")),
+            if marginal { "marginal" } else { yes(sc.stable) },
+            tau_cell(head),
+            pm(sc.phase_margin_deg),
+            gm(sc.gain_margin_db),
             ms(sc.delay_margin_s),
-            ms(sc.pade.tau_cr_s),
-            sampled.map_or("—", |x| if x.stable {
-                "yes"
-            } else if x.bounded {
-                "marginal"
+            if sc.verdict_of == "sampled" {
+                yes(c.stable)
             } else {
-                "NO"
-            }),
-            ms(sampled.and_then(|x| x.tau_cr_s)),
+                "(headline)"
+            },
+            tau_cell(c),
+            pm(c.phase_margin_deg),
+            gm(c.gain_margin_db),
+            ms(c.delay_margin_s),
+            match sc.pade.tau_cr_s {
+                Some(0.0) => "at τ = 0".to_string(),
+                t => ms(t),
+            },
+        );
+    }
+    if let Some(sc) = r.configured() {
+        let v = sc.verdict();
+        let _ = writeln!(
+            s,
+            "\nThe description runs {}: {} at τ = {:.3} ms ({} loop: {}; continuous: {}).",
+            sc.scheme,
+            if sc.stable { "stable" } else { "UNSTABLE" },
+            1e3 * r.truth.delay_s,
+            sc.verdict_of,
+            v.tau_cr_text(),
+            sc.continuous.tau_cr_text()
         );
     }
     for sc in &r.schemes {
@@ -681,23 +983,33 @@ pub fn report_text(r: &StabilityReport, all_poles: bool) -> String {
                 x.spectral_radius,
                 shown.join(", ")
             );
-        }
-        if !sc.exact.stable_intervals_s.is_empty() {
-            let iv: Vec<String> = sc
-                .exact
-                .stable_intervals_s
-                .iter()
-                .map(|(a, b)| {
+            let v = LoopVerdict::sampled(x);
+            let _ = writeln!(
+                s,
+                "  sampled loop: {}{}",
+                v.tau_cr_text(),
+                if x.stable_intervals_s.is_empty() {
+                    String::new()
+                } else {
                     format!(
-                        "[{:.3}, {}]",
-                        1e3 * a,
-                        b.map_or("∞".to_string(), |b| format!("{:.3}", 1e3 * b))
+                        "; stable for delays (ms): {}",
+                        intervals_ms(&x.stable_intervals_s, "limit")
                     )
-                })
-                .collect();
-            let _ = writeln!(s, "  stable for delays (ms): {}", iv.join(" ∪ "));
+                }
+            );
+        }
+        let _ = writeln!(s, "  continuous loop: {}", sc.continuous.tau_cr_text());
+        if !sc.exact.stable_intervals_s.is_empty() {
+            let _ = writeln!(
+                s,
+                "  continuous loop stable for delays (ms): {}",
+                intervals_ms(&sc.exact.stable_intervals_s, "∞")
+            );
         } else {
-            let _ = writeln!(s, "  stable for no delay up to the search limit");
+            let _ = writeln!(
+                s,
+                "  continuous loop stable for no delay up to the search limit"
+            );
         }
         if !sc.pade.agrees {
             let _ = writeln!(

@@ -5,15 +5,17 @@
 //! `design.physical.stiffness`, log-spaced from 0.1× to 10×) and over the rig's delay. For every
 //! cell and scheme:
 //!
-//! * the **linear verdict**: the exact-delay stability of the continuous loop and the spectral
-//!   radius of the sampled loop ([`crate::stability`], without the critical-delay searches);
+//! * the **linear verdict**: the sampled loop's (the loop that runs at T: its spectral radius does
+//!   not exceed 1), as in `dss analyze stability`; beside it the exact-delay stability and critical
+//!   delay of the continuous idealisation ([`crate::stability`], without the sampled loop's delay
+//!   search);
 //! * the **virtual test**: the full nonlinear test against the virtual rig (the trilinear storey,
 //!   sensor noise, the rig's limits and the divergence monitor), its verdict and max |e|. The
 //!   monolithic reference is not computed per cell, and the ground motion is prepared once.
 //!
 //! Cells run in parallel (rayon). The result is a CSV of every cell and one heat map per scheme:
-//! colour = log₁₀ of max |e| in mm, hatched = the virtual test diverged, dots = the linear analysis
-//! says unstable.
+//! colour = log₁₀ of max |e| in mm, hatched = the virtual test diverged, dots = the linear verdict
+//! (the sampled loop's) is unstable.
 //!
 //! # Reference
 //! Enokida, R., Stoten, D., Kajiwara, K. (2016), J. Phys.: Conf. Ser. 744, 012039 (the poor-
@@ -39,6 +41,7 @@ use crate::loops::{DelayLoop, SchemeKind};
 use crate::models::{Linearisation, TrueSubstructures};
 use crate::pade;
 use crate::sampled::{self, SampledLoop};
+use crate::stability::LoopVerdict;
 
 /// Options of a sweep.
 #[derive(Debug, Clone, PartialEq)]
@@ -116,16 +119,20 @@ pub struct Cell {
     pub y_multiplier: f64,
     /// Value of the second key (NaN for a one-key sweep).
     pub y_value: f64,
-    /// Linear verdict, continuous loop with the exact delay.
+    /// The linear verdict, that of `dss analyze stability`: the sampled loop (the loop that runs)
+    /// does not grow, no |z| > 1.
     pub linear_stable: Option<bool>,
-    /// Largest real part of the Padé closed-loop poles (1/s).
+    /// The continuous loop with the exact delay is stable.
+    pub continuous_stable: Option<bool>,
+    /// Largest real part of the continuous loop's Padé closed-loop poles (1/s).
     pub spectral_abscissa_1_s: Option<f64>,
-    /// Linear verdict of the sampled loop (every |z| < 1).
+    /// Every |z| of the sampled loop strictly below 1 (`false` with `linear_stable` true: marginal).
     pub sampled_stable: Option<bool>,
     /// Spectral radius of the sampled loop.
     pub sampled_spectral_radius: Option<f64>,
-    /// Critical delay of the continuous loop (s).
-    pub tau_cr_s: Option<f64>,
+    /// Critical delay of the continuous loop (s; empty where it is unstable at τ = 0 or stable up to
+    /// the search limit).
+    pub continuous_tau_cr_s: Option<f64>,
     /// The virtual test ran to the end.
     pub virtual_stable: Option<bool>,
     /// Its max |x_n − x_p| (m).
@@ -354,10 +361,11 @@ fn run_cell(
         y_multiplier: ym,
         y_value: yv,
         linear_stable: None,
+        continuous_stable: None,
         spectral_abscissa_1_s: None,
         sampled_stable: None,
         sampled_spectral_radius: None,
-        tau_cr_s: None,
+        continuous_tau_cr_s: None,
         virtual_stable: None,
         max_abs_error_m: None,
         unstable_at_s: None,
@@ -392,8 +400,9 @@ fn run_cell(
                 ..SearchOptions::default()
             };
             let exact = delay::analyse(&lp, opts.pade_order, &search)?;
-            cell.linear_stable = Some(exact.stable);
-            cell.tau_cr_s = exact.tau_cr_s;
+            let continuous = LoopVerdict::continuous(&exact, search.tau_limit(lp.tau));
+            cell.continuous_stable = Some(continuous.stable);
+            cell.continuous_tau_cr_s = continuous.tau_cr_s;
             let poles = pade::closed_loop_poles(&lp, lp.tau, opts.pade_order)?;
             cell.spectral_abscissa_1_s = poles.first().map(|p| p.re);
             let sl = SampledLoop::new(
@@ -406,6 +415,7 @@ fn run_cell(
             let rho = sampled::spectral_radius(&sl.poles_z()?);
             cell.sampled_spectral_radius = Some(rho);
             cell.sampled_stable = Some(rho < 1.0 - sampled::UNIT_CIRCLE_TOL);
+            cell.linear_stable = Some(rho <= 1.0 + sampled::UNIT_CIRCLE_TOL);
         }
         if let Some(m) = motion {
             let mut controller = dss::simulation::build_controller(&c, design.as_ref())?;
@@ -468,12 +478,12 @@ impl SweepResult {
         );
         let _ = writeln!(
             s,
-            "scheme,delay_s,ix,iy,x_multiplier,x_value,y_multiplier,y_value,linear_stable,spectral_abscissa_1_s,sampled_stable,sampled_spectral_radius,tau_cr_s,virtual_stable,max_abs_error_m,unstable_at_s,reason,error"
+            "scheme,delay_s,ix,iy,x_multiplier,x_value,y_multiplier,y_value,linear_stable,continuous_stable,spectral_abscissa_1_s,sampled_stable,sampled_spectral_radius,continuous_tau_cr_s,virtual_stable,max_abs_error_m,unstable_at_s,reason,error"
         );
         for c in &self.cells {
             let _ = writeln!(
                 s,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 c.scheme,
                 c.delay_s,
                 c.ix,
@@ -487,10 +497,11 @@ impl SweepResult {
                     c.y_value.to_string()
                 },
                 opt(&c.linear_stable),
+                opt(&c.continuous_stable),
                 opt(&c.spectral_abscissa_1_s),
                 opt(&c.sampled_stable),
                 opt(&c.sampled_spectral_radius),
-                opt(&c.tau_cr_s),
+                opt(&c.continuous_tau_cr_s),
                 opt(&c.virtual_stable),
                 opt(&c.max_abs_error_m),
                 opt(&c.unstable_at_s),
@@ -674,11 +685,11 @@ impl SweepResult {
                 let count = |f: &dyn Fn(&Cell) -> bool| cells.iter().filter(|c| f(c)).count();
                 let _ = writeln!(
                     s,
-                    "{sc:<5} τ = {:.3} ms: {} cells; linear stable {}, sampled stable {}, virtual test stable {}, errors {}",
+                    "{sc:<5} τ = {:.3} ms: {} cells; linear stable {} (the sampled loop; continuous idealisation {}), virtual test stable {}, errors {}",
                     1e3 * d,
                     cells.len(),
                     count(&|c| c.linear_stable == Some(true)),
-                    count(&|c| c.sampled_stable == Some(true)),
+                    count(&|c| c.continuous_stable == Some(true)),
                     count(&|c| c.virtual_stable == Some(true)),
                     count(&|c| c.error.is_some()),
                 );

@@ -29,14 +29,44 @@ fn the_paper_cases_as_the_linear_analysis_sees_them() {
     let s = lsc.sampled.as_ref().unwrap();
     assert!(s.stable && s.spectral_radius < 1.0);
     // The sampled loop loses stability about half a sample earlier than the continuous one (the
-    // hold), at a delay it can be set to (the rig's interpolation needs τ ≥ T).
-    let (tc, ts) = (lsc.tau_cr_s.unwrap(), s.tau_cr_s.unwrap());
+    // hold), at a delay it can be set to (the rig's interpolation needs τ ≥ T). The headline is
+    // the sampled loop's; the continuous τ_cr is the closed form of the error loop.
+    assert_eq!(lsc.verdict_of, "sampled");
+    let (tc, ts) = (lsc.continuous.tau_cr_s.unwrap(), s.tau_cr_s.unwrap());
+    assert_eq!(lsc.tau_cr_s, Some(ts));
+    assert!((tc - 13.654e-3).abs() < 1e-6, "{tc}");
     assert!(tc - ts > 0.2e-3 && tc - ts < 1.0e-3, "{tc} vs {ts}");
+    // Delay margin of each loop: its τ_cr minus the configured 6 ms.
+    assert!((lsc.delay_margin_s.unwrap() - (ts - 6e-3)).abs() < 1e-9);
+    assert!((lsc.continuous.delay_margin_s.unwrap() - (tc - 6e-3)).abs() < 1e-9);
+    // The sampled phase margin is the continuous one less the hold's half sample at the crossover
+    // (ω_c T/2 = 2.9° at 101.7 rad/s), to within the sampled controllers' own phase.
+    let (pc, ps) = (
+        lsc.continuous.phase_margin_deg.unwrap(),
+        lsc.phase_margin_deg.unwrap(),
+    );
+    let hold = (101.69 * 0.5e-3_f64).to_degrees();
+    assert!((pc - hold - ps).abs() < 1.0, "{pc} − {hold} vs {ps}");
+    // The gain margins agree to a fraction of a dB.
+    let (gc, gs) = (
+        lsc.continuous.gain_margin_db.unwrap(),
+        lsc.gain_margin_db.unwrap(),
+    );
+    assert!(gs < gc && gc - gs < 1.0, "{gc} vs {gs}");
     // HS: unstable with the actuator lag even without delay; 3.1 ms with a pure delay, against
     // the 2ζ_p/ω_p = 2.24 ms estimate.
     let hs = acc.scheme("hs").unwrap();
     assert!(!hs.stable);
-    assert_eq!(hs.tau_cr_s, Some(0.0));
+    // Unstable at every delay: no τ_cr, said so (not the search's lower bound).
+    assert_eq!(hs.tau_cr_s, None);
+    assert!(hs.unstable_at_every_delay && !hs.stable_at_every_delay);
+    assert!(hs.continuous.unstable_at_every_delay && hs.continuous.tau_cr_s.is_none());
+    assert_eq!(hs.exact.tau_cr_s, Some(0.0));
+    assert!(
+        hs.verdict()
+            .tau_cr_text()
+            .contains("unstable at every delay")
+    );
     assert!((hs.tau_cr_approx_s.unwrap() - 354.6 / 158.4e3).abs() < 1e-12);
     assert!((hs.tau_cr_pure_delay_s.unwrap() - 3.1073e-3).abs() < 1e-6);
     assert!(near(&hs.poles, Complex64::new(0.0600, 6.4299), 1e-3));
@@ -63,7 +93,8 @@ fn the_paper_cases_as_the_linear_analysis_sees_them() {
     assert!(!l.sampled.as_ref().unwrap().bounded);
     let n = soft.scheme("nlsc").unwrap();
     assert!(n.stable && n.sampled.as_ref().unwrap().stable);
-    assert!((n.tau_cr_s.unwrap() - 13.649e-3).abs() < 1e-5);
+    assert!((n.continuous.tau_cr_s.unwrap() - 13.649e-3).abs() < 1e-5);
+    assert!((n.tau_cr_s.unwrap() - 13.173e-3).abs() < 1e-5);
 }
 
 #[test]
@@ -170,9 +201,25 @@ fn json_has_the_documented_keys() {
         .map(|s| s["scheme"].as_str().unwrap())
         .collect();
     assert_eq!(names, ["hs", "lsc", "nlsc"]);
+    assert_eq!(v["configured_scheme"], "nlsc");
     for s in schemes {
         assert!(s["stable"].is_boolean());
         assert!(s.get("tau_cr_s").is_some());
+        assert_eq!(s["verdict_of"], "sampled");
+        for k in ["unstable_at_every_delay", "stable_at_every_delay"] {
+            assert!(s[k].is_boolean() && s["continuous"][k].is_boolean(), "{k}");
+        }
+        for k in [
+            "stable",
+            "tau_cr_s",
+            "gain_margin",
+            "gain_margin_db",
+            "phase_margin_deg",
+            "delay_margin_s",
+            "tau_limit_s",
+        ] {
+            assert!(s["continuous"].get(k).is_some(), "continuous.{k}");
+        }
         let p = s["poles"].as_array().unwrap();
         assert!(p.iter().all(|z| z.as_array().unwrap().len() == 2));
         assert!(s["sampled"]["poles_z"].is_array());

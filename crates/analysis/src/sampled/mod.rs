@@ -26,6 +26,7 @@
 
 pub mod controller;
 pub mod integrator;
+pub mod margins;
 pub mod rig;
 
 use dss::TestConfig;
@@ -63,6 +64,37 @@ pub struct SampledLoop {
     pub ts: f64,
     /// State sizes: rig, command history, integrator, controller.
     pub layout: [usize; 4],
+    /// The same loop broken at the command into the rig.
+    pub open: OpenLoop,
+}
+
+/// The sampled loop broken at the command into the rig (the actuator's input, where the continuous
+/// analysis's loop gain `L = p₁e^{−sτ}/p₀` acts):
+///
+/// ```text
+///   ξ[k+1] = A ξ[k] + B v[k],   u[k] = C ξ[k],
+/// ```
+///
+/// `v` the command the rig receives, `u` the controller's. `v = u` closes the loop
+/// (`Φ_cl = A + B C`); `v = k u` multiplies the loop gain by `k`; the loop gain in the usual
+/// negative-feedback sign is `L(z) = −C (zI − A)⁻¹ B`.
+#[derive(Debug, Clone)]
+pub struct OpenLoop {
+    /// `A`.
+    pub a: DMatrix<f64>,
+    /// `B`.
+    pub b: DVector<f64>,
+    /// `C` (the controller's command).
+    pub c: DVector<f64>,
+    /// Sample time (s).
+    pub ts: f64,
+}
+
+impl OpenLoop {
+    /// The closed loop with the loop gain multiplied by `k`: `A + k B Cᵀ`.
+    pub fn closed(&self, k: f64) -> DMatrix<f64> {
+        &self.a + &self.b * self.c.transpose() * k
+    }
 }
 
 struct Parts {
@@ -77,8 +109,9 @@ impl Parts {
         self.rig.order() + self.hist + self.integ.order() + self.ctrl.order()
     }
 
-    /// One sample: next state and the outputs.
-    fn step(&self, xi: &DVector<f64>, ground: f64) -> (DVector<f64>, [f64; 5]) {
+    /// One sample: next state and the outputs. `drive`: the command the rig receives (`None`: the
+    /// controller's own `u`, the closed loop; `Some(v)`: the loop broken at the command).
+    fn step(&self, xi: &DVector<f64>, ground: f64, drive: Option<f64>) -> (DVector<f64>, [f64; 5]) {
         let nr = self.rig.order();
         let nh = self.hist;
         let nn = self.integ.order();
@@ -99,12 +132,13 @@ impl Parts {
             x_p,
         };
         let (u, c_next) = self.ctrl.step(&c, &inputs);
+        let v = drive.unwrap_or(u);
         let nu_next = self.integ.advance(&nu, &done);
-        let z_next = self.rig.advance(&z, u, &hist);
+        let z_next = self.rig.advance(&z, v, &hist);
         let mut next = DVector::zeros(self.order());
         next.rows_mut(0, nr).copy_from(&z_next);
         if nh > 0 {
-            next[nr] = u;
+            next[nr] = v;
             for m in 1..nh {
                 next[nr + m] = hist[m - 1];
             }
@@ -152,16 +186,24 @@ impl SampledLoop {
         let n = parts.order();
         let mut phi = DMatrix::zeros(n, n);
         let mut c = DMatrix::zeros(OUTPUTS.len(), n);
+        let mut open_a = DMatrix::zeros(n, n);
         for j in 0..n {
             let mut e = DVector::zeros(n);
             e[j] = 1.0;
-            let (next, y) = parts.step(&e, 0.0);
+            let (next, y) = parts.step(&e, 0.0, None);
             phi.set_column(j, &next);
             for (r, v) in y.iter().enumerate() {
                 c[(r, j)] = *v;
             }
+            open_a.set_column(j, &parts.step(&e, 0.0, Some(0.0)).0);
         }
-        let (gamma, y) = parts.step(&DVector::zeros(n), 1.0);
+        let (gamma, y) = parts.step(&DVector::zeros(n), 1.0, None);
+        let open = OpenLoop {
+            a: open_a,
+            b: parts.step(&DVector::zeros(n), 0.0, Some(1.0)).0,
+            c: c.row(2).transpose(),
+            ts,
+        };
         if phi.iter().chain(gamma.iter()).any(|v| !v.is_finite()) {
             return Err(AnalysisError::Numerical(format!(
                 "the sampled {} loop has non-finite coefficients",
@@ -181,6 +223,7 @@ impl SampledLoop {
                 parts.integ.order(),
                 parts.ctrl.order(),
             ],
+            open,
         })
     }
 

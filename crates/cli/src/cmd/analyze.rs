@@ -30,19 +30,28 @@ pub enum AnalyzeCommand {
 /// rig's specimen, transfer system and delay) with the controller designed from the estimates in
 /// [design].
 ///
-/// The delay is exact in the frequency domain (gain crossovers, critical delays τ_k = (arg L + π +
-/// 2πk)/ω_c, stability intervals, τ_cr, margins); the closed-loop poles use a Padé approximant of
-/// the delay (checked against the exact result); the sampled loop (rig with its hold, interpolation
-/// and fractional delay, the integrator, the Tustin controllers) gives the z-domain poles.
+/// The verdict, τ_cr and margins are the sampled loop's: the loop that runs (rig with its hold,
+/// interpolation and fractional delay, the integrator, the Tustin controllers), its z-domain poles,
+/// the delay at which its spectral radius crosses 1, its gain margin (factor on the command into
+/// the rig) and phase margin (discrete loop gain). The continuous idealisation stands beside it:
+/// the delay exact in the frequency domain (gain crossovers, critical delays τ_k = (arg L + π +
+/// 2πk)/ω_c, stability intervals, τ_cr, margins), the closed-loop poles with a Padé approximant of
+/// the delay (checked against the exact result). A loop unstable at every delay, or stable up to
+/// the search limit, is said so.
 #[derive(clap::Args, Debug)]
 #[command(
-    after_help = "EXAMPLES:\n  dss analyze stability examples/enokida2016.toml\n  dss analyze stability examples/enokida2016-poor.toml --numerical-stiffness 0.5\n  dss analyze stability examples/enokida2016.toml --json > stability.json\n  dss analyze stability examples/enokida2016.toml --set rig.delay=0.012 --pade-order 12"
+    after_help = "EXAMPLES:\n  dss analyze stability examples/enokida2016.toml\n  dss analyze stability examples/enokida2016-poor.toml --numerical-stiffness 0.5\n  dss analyze stability examples/enokida2016.toml --json > stability.json\n  dss analyze stability examples/enokida2016.toml --set rig.delay=0.012 --pade-order 12\n\n\
+EXIT STATUS:\n  0  the loop the description runs (controller.scheme) is stable at its delay\n  \
+1  bad input or error\n  3  that loop is linearly unstable (the report is printed all the same)"
 )]
 pub struct StabilityArgs {
     /// The test description (TOML).
     pub config: PathBuf,
-    /// Print one JSON object (keys: config, sample_time_s, truth, design, schemes[]: scheme,
-    /// stable, tau_cr_s, tau_cr_approx_s (HS), poles [[re, im]], margins, exact, pade, sampled, …).
+    /// Print one JSON object (keys: config, sample_time_s, truth, design, configured_scheme,
+    /// schemes[]: scheme, verdict_of ("sampled"), stable, tau_cr_s, unstable_at_every_delay,
+    /// stable_at_every_delay, tau_limit_s, gain_margin, gain_margin_db, phase_margin_deg,
+    /// delay_margin_s, continuous {the same for the continuous loop}, tau_cr_approx_s (HS), poles
+    /// [[re, im]], exact, pade, sampled, …).
     #[arg(long)]
     pub json: bool,
     /// Order n of the [n/n] Padé approximant of the delay for the closed-loop poles.
@@ -55,7 +64,8 @@ pub struct StabilityArgs {
     /// Factor on the true specimen's stiffness.
     #[arg(long, default_value_t = 1.0, value_name = "X")]
     pub specimen_stiffness: f64,
-    /// Skip the sampled (z-domain) loop.
+    /// Skip the sampled (z-domain) loop: the verdict, τ_cr and margins are then the continuous
+    /// idealisation's, and the report says so.
     #[arg(long)]
     pub no_sampled: bool,
     /// Print every closed-loop pole, not only the dominant ones.
@@ -117,7 +127,10 @@ fn stability(args: StabilityArgs) -> anyhow::Result<u8> {
     } else {
         print!("{}", report_text(&report, args.all_poles));
     }
-    Ok(crate::EXIT_OK)
+    Ok(match report.configured() {
+        Some(s) if !s.stable => crate::EXIT_UNSTABLE,
+        _ => crate::EXIT_OK,
+    })
 }
 
 fn rlocus(args: RlocusArgs) -> anyhow::Result<u8> {

@@ -12,12 +12,13 @@ use crate::common::{Overrides, load_config, progress_bar};
 ///
 /// A grid over multipliers of one or two values of the description (default: the estimated c_p
 /// and k_p, 0.1× to 10×, log-spaced) and over the rig's delay. For every cell and scheme: the
-/// linear verdict (exact-delay continuous loop, sampled loop) and the full nonlinear virtual test
-/// (verdict, max |e|), in parallel.
+/// linear verdict (that of `dss analyze stability`: the sampled loop, the loop that runs; the
+/// continuous idealisation beside it as continuous_stable, continuous_tau_cr_s) and the full
+/// nonlinear virtual test (verdict, max |e|), in parallel.
 ///
 /// Writes DIR/sweep.csv (every cell), DIR/sweep.json and DIR/sweep-<scheme>.png/.svg (heat map of
-/// log10 max|e|, hatched where the virtual test diverged, dots where the linear analysis says
-/// unstable). The monolithic reference is not computed per cell.
+/// log10 max|e|, hatched where the virtual test diverged, dots where the linear verdict, the
+/// sampled loop's, is unstable). The monolithic reference is not computed per cell.
 #[derive(clap::Args, Debug)]
 #[command(
     after_help = "EXAMPLES:\n  dss sweep examples/enokida2016.toml --out out/sweep\n  dss sweep examples/enokida2016.toml --n 20 --delays 0.004,0.006,0.010\n  dss sweep examples/enokida2016.toml --param design.transfer.a --range 0.5:2 --delays 0.002:0.014:13\n  dss sweep examples/enokida2016.toml --no-virtual --n 80"

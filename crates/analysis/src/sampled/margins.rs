@@ -1,0 +1,386 @@
+//! Margins of the sampled loop: the delays at which it grows, its gain margin and its phase margin.
+//!
+//! All three are properties of the loop that runs, defined without reference to the continuous
+//! idealisation:
+//!
+//! * **stable delays** ([`delay_intervals`]): the rig delays in `[τ_min, limit]` at which the
+//!   spectral radius of `Φ_cl(τ)` does not exceed 1, found on a scan and bisected at every change
+//!   (the sampled model handles any delay, not only multiples of T); the critical delay is the end
+//!   of the first interval, the delay margin the end of the interval holding the configured delay
+//!   minus that delay;
+//! * **gain margin** ([`gain_margin`]): the smallest factor `k > 1` on the command into the rig (the
+//!   point where the continuous analysis's loop gain acts) at which `A + k B C` grows — the
+//!   definition of a gain margin, not read off a frequency response;
+//! * **phase margin** ([`phase_crossovers`]): at the gain crossovers of the discrete loop gain
+//!   `L(e^{jωT}) = −C (e^{jωT} I − A)⁻¹ B` on `0 < ω < π/T`, `arg L + 180°` wrapped to
+//!   (−180°, 180°] (Franklin, Powell & Workman, ch. 6); evaluated on the Hessenberg form of `A`
+//!   (one reduction, then `O(n²)` per frequency).
+//!
+//! # Reference
+//! Franklin, G. F., Powell, J. D., Workman, M. L. (1998), *Digital Control of Dynamic Systems*,
+//! 3rd ed., §6.2 (discrete Nyquist, gain and phase margins); Golub, G. H., Van Loan, C. F. (2013),
+//! *Matrix Computations*, 4th ed., §7.4 (Hessenberg reduction), §3.4 (elimination with pivoting).
+
+use std::f64::consts::PI;
+
+use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
+use serde::Serialize;
+
+use super::{OpenLoop, UNIT_CIRCLE_TOL, spectral_radius, z_to_s};
+use crate::delay::wrap;
+use crate::error::Result;
+
+/// The loop grows: its spectral radius exceeds `1 + UNIT_CIRCLE_TOL`.
+pub fn grows(phi: &DMatrix<f64>) -> Result<bool> {
+    Ok(spectral_radius(&crate::pade::eigenvalues(phi)?) > 1.0 + UNIT_CIRCLE_TOL)
+}
+
+/// Delay intervals `[from, to]` in which a loop does not grow (`to = None`: up to the limit).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DelayScan {
+    /// The intervals, ascending.
+    pub intervals: Vec<(f64, Option<f64>)>,
+    /// The smallest delay scanned (s).
+    pub lo: f64,
+    /// The largest delay scanned (s).
+    pub limit: f64,
+}
+
+impl DelayScan {
+    /// Bounded at the smallest delay.
+    pub fn stable_at_lo(&self) -> bool {
+        self.intervals.first().is_some_and(|(a, _)| *a == self.lo)
+    }
+
+    /// The smallest delay at which the loop grows, if it is bounded at the smallest delay and
+    /// grows somewhere below the limit.
+    pub fn tau_cr(&self) -> Option<f64> {
+        if self.stable_at_lo() {
+            self.intervals.first().and_then(|(_, b)| *b)
+        } else {
+            None
+        }
+    }
+
+    /// Grows at every delay scanned.
+    pub fn unstable_everywhere(&self) -> bool {
+        self.intervals.is_empty()
+    }
+
+    /// Bounded at every delay scanned.
+    pub fn stable_everywhere(&self) -> bool {
+        self.intervals == [(self.lo, None)]
+    }
+
+    /// How much more delay than `tau` the loop takes before it grows (`None`: it grows at `tau`,
+    /// or it is bounded up to the limit).
+    pub fn margin_at(&self, tau: f64) -> Option<f64> {
+        self.intervals
+            .iter()
+            .find(|(a, b)| *a <= tau && b.is_none_or(|b| b > tau))
+            .and_then(|(_, b)| b.map(|b| b - tau))
+    }
+}
+
+/// Scan `[lo, limit]` with `n` steps for the delays at which `grows(τ)` holds, and bisect every
+/// change to `tol` (s). Intervals narrower than a scan step may be missed.
+pub fn delay_intervals(
+    lo: f64,
+    limit: f64,
+    n: usize,
+    tol: f64,
+    grows: &mut dyn FnMut(f64) -> Result<bool>,
+) -> Result<DelayScan> {
+    let n = n.max(1);
+    let limit = limit.max(lo);
+    let mut intervals = Vec::new();
+    let mut prev_t = lo;
+    let mut prev = grows(lo)?;
+    let mut start = (!prev).then_some(lo);
+    for i in 1..=n {
+        let t = lo + (limit - lo) * i as f64 / n as f64;
+        let g = grows(t)?;
+        if g != prev {
+            // Bisect for the change in (prev_t, t].
+            let (mut a, mut b) = (prev_t, t);
+            while b - a > tol {
+                let m = 0.5 * (a + b);
+                if m <= a || m >= b {
+                    break;
+                }
+                if grows(m)? == prev {
+                    a = m;
+                } else {
+                    b = m;
+                }
+            }
+            let edge = 0.5 * (a + b);
+            if g {
+                intervals.push((start.take().unwrap_or(lo), Some(edge)));
+            } else {
+                start = Some(edge);
+            }
+            prev = g;
+        }
+        prev_t = t;
+    }
+    if let Some(s) = start {
+        intervals.push((s, None));
+    }
+    Ok(DelayScan {
+        intervals,
+        lo,
+        limit,
+    })
+}
+
+/// The largest gain factor searched by [`gain_margin`].
+pub const GAIN_MARGIN_MAX: f64 = 1e3;
+
+/// The smallest factor `k > 1` on the command into the rig at which the loop grows (bisected to a
+/// relative 1e-9), `None` if it grows already at `k = 1` or not up to [`GAIN_MARGIN_MAX`].
+pub fn gain_margin(open: &OpenLoop) -> Result<Option<f64>> {
+    if grows(&open.closed(1.0))? {
+        return Ok(None);
+    }
+    let per_decade = 20;
+    let n = (GAIN_MARGIN_MAX.log10() * per_decade as f64).round() as usize;
+    let mut prev = 0.0_f64; // ln k
+    for i in 1..=n {
+        let lk = GAIN_MARGIN_MAX.ln() * i as f64 / n as f64;
+        if grows(&open.closed(lk.exp()))? {
+            let (mut a, mut b) = (prev, lk);
+            while b - a > 1e-9 {
+                let m = 0.5 * (a + b);
+                if grows(&open.closed(m.exp()))? {
+                    b = m;
+                } else {
+                    a = m;
+                }
+            }
+            return Ok(Some((0.5 * (a + b)).exp()));
+        }
+        prev = lk;
+    }
+    Ok(None)
+}
+
+/// One gain crossover `|L(e^{jωT})| = 1` of the sampled loop.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SampledCrossover {
+    /// `ω_c` (rad/s).
+    pub omega_rad_s: f64,
+    /// `arg L + 180°` wrapped to (−180°, 180°].
+    pub phase_margin_deg: f64,
+}
+
+/// `L(e^{jωT})` on the Hessenberg form `A = Q H Qᵀ`.
+struct FreqResponse {
+    h: DMatrix<f64>,
+    qb: DVector<f64>,
+    cq: DVector<f64>,
+    ts: f64,
+}
+
+impl FreqResponse {
+    fn new(open: &OpenLoop) -> Self {
+        let (q, h) = nalgebra::linalg::Hessenberg::new(open.a.clone()).unpack();
+        FreqResponse {
+            qb: q.transpose() * &open.b,
+            cq: q.transpose() * &open.c,
+            h,
+            ts: open.ts,
+        }
+    }
+
+    /// `L = −Cᵀ Q (zI − H)⁻¹ Qᵀ B` at `z = e^{jωT}` (non-finite at a pole).
+    fn eval(&self, omega: f64) -> Complex64 {
+        let n = self.h.nrows();
+        if n == 0 {
+            return Complex64::new(0.0, 0.0);
+        }
+        let z = Complex64::from_polar(1.0, omega * self.ts);
+        // Dense copy of zI − H (upper Hessenberg) and the right-hand side.
+        let mut m = vec![Complex64::new(0.0, 0.0); n * n];
+        for i in 0..n {
+            for j in i.saturating_sub(1)..n {
+                m[i * n + j] = Complex64::new(-self.h[(i, j)], 0.0);
+            }
+            m[i * n + i] += z;
+        }
+        let mut r: Vec<Complex64> = self.qb.iter().map(|v| Complex64::new(*v, 0.0)).collect();
+        // Elimination of the subdiagonal with partial pivoting between adjacent rows.
+        for k in 0..n - 1 {
+            if m[(k + 1) * n + k].norm() > m[k * n + k].norm() {
+                for j in k..n {
+                    m.swap(k * n + j, (k + 1) * n + j);
+                }
+                r.swap(k, k + 1);
+            }
+            let p = m[k * n + k];
+            if p.norm() == 0.0 {
+                continue;
+            }
+            let f = m[(k + 1) * n + k] / p;
+            if f.norm() != 0.0 {
+                for j in k..n {
+                    let v = m[k * n + j];
+                    m[(k + 1) * n + j] -= f * v;
+                }
+                let v = r[k];
+                r[k + 1] -= f * v;
+            }
+        }
+        let mut y = vec![Complex64::new(0.0, 0.0); n];
+        for i in (0..n).rev() {
+            let mut acc = r[i];
+            for j in i + 1..n {
+                acc -= m[i * n + j] * y[j];
+            }
+            y[i] = acc / m[i * n + i];
+        }
+        -y.iter()
+            .zip(self.cq.iter())
+            .map(|(yi, ci)| yi * *ci)
+            .sum::<Complex64>()
+    }
+}
+
+/// The frequency grid on `(0, π/T)`: logarithmic from a hundredth of the slowest open-loop pole,
+/// refined around lightly damped poles (as `ln z / T`).
+fn grid(open: &OpenLoop, poles_z: &[Complex64], per_decade: usize) -> Vec<f64> {
+    let nyq = PI / open.ts;
+    let hi = nyq * (1.0 - 1e-4);
+    let s: Vec<Complex64> = poles_z
+        .iter()
+        .filter(|z| z.norm() > 0.0)
+        .map(|z| z_to_s(*z, open.ts))
+        .collect();
+    let slowest = s
+        .iter()
+        .map(|p| p.norm())
+        .filter(|m| *m > 1e-6 && m.is_finite())
+        .fold(f64::INFINITY, f64::min);
+    let lo = if slowest.is_finite() {
+        (1e-2 * slowest).clamp(1e-4, 1e-2 * hi)
+    } else {
+        1e-3
+    };
+    let decades = (hi / lo).log10();
+    let n = ((decades * per_decade as f64).ceil() as usize).max(10);
+    let mut w: Vec<f64> = (0..=n)
+        .map(|i| lo * 10f64.powf(decades * i as f64 / n as f64))
+        .collect();
+    for p in &s {
+        if p.im <= 0.0 || !p.re.is_finite() {
+            continue;
+        }
+        let m = p.norm();
+        let width = p.re.abs().max(1e-9 * m);
+        if width < 0.2 * m {
+            for k in [
+                -16.0, -8.0, -4.0, -2.0, -1.0, -0.5, -0.25, 0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0,
+                16.0,
+            ] {
+                let x = p.im + k * width;
+                if x > lo && x < hi {
+                    w.push(x);
+                }
+            }
+        }
+    }
+    w.sort_by(f64::total_cmp);
+    w.dedup();
+    w
+}
+
+/// The gain crossovers of the sampled loop gain with their phase margins.
+pub fn phase_crossovers(open: &OpenLoop) -> Result<Vec<SampledCrossover>> {
+    let poles = crate::pade::eigenvalues(&open.a)?;
+    let fr = FreqResponse::new(open);
+    let w = grid(open, &poles, 200);
+    let g = |x: f64| fr.eval(x).norm().ln();
+    let gs: Vec<f64> = w.iter().map(|&x| g(x)).collect();
+    let mut out = Vec::new();
+    for i in 0..w.len() - 1 {
+        let (g0, g1) = (gs[i], gs[i + 1]);
+        if !(g0.is_finite() && g1.is_finite()) || (g0 > 0.0) == (g1 > 0.0) {
+            continue;
+        }
+        let (mut a, mut b, mut ga) = (w[i], w[i + 1], g0);
+        for _ in 0..100 {
+            let m = 0.5 * (a + b);
+            if m <= a || m >= b {
+                break;
+            }
+            let gm = g(m);
+            if (gm > 0.0) == (ga > 0.0) {
+                a = m;
+                ga = gm;
+            } else {
+                b = m;
+            }
+        }
+        let wc = 0.5 * (a + b);
+        out.push(SampledCrossover {
+            omega_rad_s: wc,
+            phase_margin_deg: wrap(fr.eval(wc).arg() + PI).to_degrees(),
+        });
+    }
+    Ok(out)
+}
+
+/// The phase margin of smallest magnitude over the crossovers, signed.
+pub fn phase_margin(cross: &[SampledCrossover]) -> Option<f64> {
+    cross
+        .iter()
+        .map(|c| c.phase_margin_deg)
+        .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A first-order plant `x[k+1] = p x[k] + v[k]` with the controller `u = −g x`: the closed
+    /// loop `p − g` grows for `g > p + 1`, so the gain margin is `(p + 1)/g`; the loop gain
+    /// `L(z) = g/(z − p)` crosses `|L| = 1` at `cos ωT = (1 + p² − g²)/(2p)`.
+    #[test]
+    fn first_order_loop_margins_are_the_closed_forms() {
+        let (p, g, ts) = (0.9, 0.5, 1e-3);
+        let open = OpenLoop {
+            a: DMatrix::from_element(1, 1, p),
+            b: DVector::from_element(1, 1.0),
+            c: DVector::from_element(1, -g),
+            ts,
+        };
+        let gm = gain_margin(&open).unwrap().unwrap();
+        assert!((gm - (p + 1.0) / g).abs() < 1e-7 * gm, "{gm}");
+        let cross = phase_crossovers(&open).unwrap();
+        assert_eq!(cross.len(), 1, "{cross:?}");
+        let wt: f64 = ((1.0 + p * p - g * g) / (2.0 * p)).acos();
+        assert!((cross[0].omega_rad_s * ts - wt).abs() < 1e-9, "{cross:?}");
+        let z = Complex64::from_polar(1.0, wt);
+        let l = Complex64::new(g, 0.0) / (z - p);
+        let pm = wrap(l.arg() + PI).to_degrees();
+        assert!((cross[0].phase_margin_deg - pm).abs() < 1e-6);
+    }
+
+    #[test]
+    fn delay_intervals_find_every_change() {
+        // Bounded on [0, 0.3) ∪ [0.5, 0.7), growing elsewhere.
+        let mut f = |t: f64| Ok(!((0.0..0.3).contains(&t) || (0.5..0.7).contains(&t)));
+        let s = delay_intervals(0.0, 1.0, 40, 1e-12, &mut f).unwrap();
+        assert_eq!(s.intervals.len(), 2);
+        assert!((s.intervals[0].1.unwrap() - 0.3).abs() < 1e-11);
+        assert!((s.intervals[1].0 - 0.5).abs() < 1e-11);
+        assert!((s.tau_cr().unwrap() - 0.3).abs() < 1e-11);
+        assert!((s.margin_at(0.55).unwrap() - 0.15).abs() < 1e-11);
+        assert!(s.margin_at(0.4).is_none());
+        let s = delay_intervals(0.0, 1.0, 40, 1e-12, &mut |_| Ok(true)).unwrap();
+        assert!(s.unstable_everywhere() && s.tau_cr().is_none());
+        let s = delay_intervals(0.0, 1.0, 40, 1e-12, &mut |_| Ok(false)).unwrap();
+        assert!(s.stable_everywhere() && s.tau_cr().is_none());
+    }
+}

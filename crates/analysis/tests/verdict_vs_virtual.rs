@@ -1,0 +1,239 @@
+//! The linear verdict is the virtual test's: across the sampled loop's critical delay, for HS, LSC
+//! and NLSC, with a slow servo-valve and with a fast actuator, `dss analyze stability` says
+//! "unstable" exactly where the virtual test (the engine with the real controller, integrator and
+//! virtual rig) grows — and the continuous idealisation, which used to be the headline, does not.
+//!
+//! The substructures are linear (the storey's hysteresis replaced by its initial stiffness) and the
+//! sensors ideal, so that a linearly unstable loop cannot be held bounded by hysteresis or hidden
+//! by quantisation: the comparison is of the same loop.
+//!
+//! **The virtual test's verdict.** The test is excited by one short acceleration pulse (a 20 ms
+//! Hann pulse, broadband up to ~100 Hz: every mode of the loop is excited) and then vibrates
+//! freely for [`FREE_S`] seconds. It is *unstable* if the engine stopped it (error, displacement or
+//! rig limit, error growth), or if its error grows: the largest |e| over the last
+//! [`WINDOW_S`] seconds exceeds twice that over [`WINDOW_S`] seconds early in the free vibration.
+//! For a linear loop in free vibration this is the eigenvalue question itself: a stable loop's
+//! response is a sum of decaying modes (the windows are longer than the slowest structural period,
+//! 2.6 s, so beating cannot double a window's peak), an unstable one contains a growing mode that
+//! overtakes everything; the growth rates at ±0.1 ms from the boundary (about ±0.3 1/s and more,
+//! printed below) give factors of e^{±3} and more over the free vibration, far from the threshold.
+
+use std::path::Path;
+
+use dss::TestConfig;
+use dss::clock::VirtualClock;
+use dss::engine::{self, ch};
+use dss_analysis::reproduce::ACCURATE;
+use dss_analysis::stability::{SchemeStability, StabilityOptions, analyse, configured_kind};
+use dss_rig::VirtualRig;
+use dss_structure::build_realtime;
+
+/// Free vibration after the pulse (s).
+const FREE_S: f64 = 24.0;
+/// Length of the windows compared (s).
+const WINDOW_S: f64 = 3.0;
+
+/// The linear paper test with ideal sensors, a scheme and rig overrides.
+fn config(scheme: &str, rig: &[&str], delay: Option<f64>) -> TestConfig {
+    let mut o: Vec<String> = vec![
+        "numerical.storeys=[{ damping = 354.6, hysteresis = { model = \"linear\", k = 158400.0 } }]"
+            .to_string(),
+        "rig.sensors.lvdt={ range = 0.12, bits = 0, noise_std = 0.0, offset = 0.0 }".to_string(),
+        "rig.sensors.load_cell={ range = 25000.0, bits = 0, noise_std = 0.0, offset = 0.0 }"
+            .to_string(),
+        format!("controller.scheme={scheme}"),
+        "reference.enabled=false".to_string(),
+        format!("duration={FREE_S}"),
+    ];
+    o.extend(rig.iter().map(|s| s.to_string()));
+    if let Some(d) = delay {
+        o.push(format!("rig.delay={d:e}"));
+    }
+    TestConfig::from_toml(ACCURATE, "linear", Path::new("."), &o).unwrap()
+}
+
+/// The description's own scheme, analysed (the headline and the continuous figures).
+fn analysis(cfg: &TestConfig) -> SchemeStability {
+    let opts = StabilityOptions {
+        schemes: Some(vec![configured_kind(cfg)]),
+        critical_delays: false,
+        ..StabilityOptions::default()
+    };
+    analyse(cfg, &opts).unwrap().schemes.remove(0)
+}
+
+/// One 20 ms Hann pulse of ground acceleration, then rest.
+fn pulse(ts: f64, total_s: f64) -> Vec<f64> {
+    let n = (total_s / ts).round() as usize;
+    let w = (0.02 / ts).round() as usize;
+    (0..n)
+        .map(|k| {
+            if k < w {
+                let x = std::f64::consts::PI * k as f64 / w as f64;
+                0.1 * x.sin().powi(2)
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+/// The virtual test: `Some(why)` if unstable (stopped by the engine, or its error grows).
+fn virtual_verdict(cfg: &TestConfig) -> (bool, String) {
+    let design = match cfg.controller.scheme {
+        dss::config::Scheme::Hs => None,
+        _ => Some(dss::simulation::design(cfg).unwrap()),
+    };
+    let ts = cfg.sample_time;
+    let ground = pulse(ts, FREE_S);
+    let mut controller = dss::simulation::build_controller(cfg, design.as_ref()).unwrap();
+    let mut numerical = build_realtime(&cfg.numerical, &cfg.integrator, ts).unwrap();
+    let mut rig = VirtualRig::new(&cfg.rig).unwrap();
+    let out = engine::run(
+        numerical.as_mut(),
+        controller.as_mut(),
+        &mut rig,
+        &mut VirtualClock::new(),
+        &ground,
+        &cfg.limits,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    if out.steps < ground.len() {
+        return (
+            true,
+            format!(
+                "stopped at {:.2} s: {:?}",
+                out.steps as f64 * ts,
+                out.verdict
+            ),
+        );
+    }
+    let e = out.record.column(ch::E);
+    let w = (WINDOW_S / ts).round() as usize;
+    let start = (1.0 / ts).round() as usize;
+    let peak = |v: &[f64]| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let early = peak(&e[start..start + w]);
+    let late = peak(&e[e.len() - w..]);
+    let ratio = late / early;
+    (
+        !ratio.is_finite() || ratio > 2.0,
+        format!("max |e|: {early:.3e} m early, {late:.3e} m late (ratio {ratio:.3e})"),
+    )
+}
+
+struct Case {
+    name: &'static str,
+    rig: &'static [&'static str],
+}
+
+/// A 30 Hz servo-valve stage behind the paper's first-order actuator.
+const SERVO_VALVE: Case = Case {
+    name: "30 Hz servo-valve",
+    rig: &[
+        "rig.transfer={ model = \"first-order\", a = 75.0, servo_valve = { frequency = 30.0, damping = 0.7 } }",
+    ],
+};
+
+/// A fast actuator, a = 3000 1/s (the design knows it), with a gentler error loop so that its
+/// boundary lies above the rig's smallest delay.
+const FAST: Case = Case {
+    name: "fast actuator a = 3000 1/s",
+    rig: &[
+        "rig.transfer={ model = \"first-order\", a = 3000.0 }",
+        "design.transfer={ a = 3000.0 }",
+        "controller.b=18.75",
+    ],
+};
+
+/// The delays compared: 2 ms apart across the sampled boundary, and 0.1 ms either side of it.
+const OFFSETS: [f64; 4] = [-1e-3, 1e-3, -1e-4, 1e-4];
+
+/// Check one scheme on one rig at the offsets around its sampled critical delay; the number of
+/// delays at which the continuous verdict would have been wrong.
+fn check(case: &Case, scheme: &str) -> usize {
+    let base = analysis(&config(scheme, case.rig, None));
+    let mut wrong_continuous = 0;
+    let delays: Vec<f64> = match base.tau_cr_s {
+        Some(t) => OFFSETS.iter().map(|d| t + d).collect(),
+        // No boundary: two delays a loop unstable at every delay is unstable at.
+        None => {
+            assert!(
+                base.unstable_at_every_delay,
+                "{} {scheme}: no critical delay, and not unstable everywhere: {}",
+                case.name,
+                base.verdict().tau_cr_text()
+            );
+            let lo = base.sampled.as_ref().unwrap().tau_min_s;
+            vec![lo, lo + 5e-3]
+        }
+    };
+    for tau in delays {
+        let cfg = config(scheme, case.rig, Some(tau));
+        let a = analysis(&cfg);
+        let (unstable, why) = virtual_verdict(&cfg);
+        let s = a.sampled.as_ref().unwrap();
+        let sigma = s
+            .poles_s
+            .iter()
+            .map(|p| p.re)
+            .fold(f64::NEG_INFINITY, f64::max);
+        eprintln!(
+            "{} {scheme} τ = {:.4} ms: analysis {} (ρ = {:.6}, Re s = {sigma:+.3} 1/s; continuous {}, {}), virtual test {} ({why})",
+            case.name,
+            1e3 * tau,
+            if a.stable { "stable" } else { "unstable" },
+            s.spectral_radius,
+            if a.continuous.stable {
+                "stable"
+            } else {
+                "unstable"
+            },
+            a.continuous.tau_cr_text(),
+            if unstable { "unstable" } else { "stable" },
+        );
+        assert_eq!(
+            a.stable, !unstable,
+            "{} {scheme} at τ = {tau}: the analysis says stable = {}, the virtual test {why}",
+            case.name, a.stable
+        );
+        if a.continuous.stable != a.stable {
+            wrong_continuous += 1;
+        }
+    }
+    wrong_continuous
+}
+
+#[test]
+fn servo_valve_verdicts_are_the_virtual_tests() {
+    let mut wrong = 0;
+    for scheme in ["hs", "lsc", "nlsc"] {
+        wrong += check(&SERVO_VALVE, scheme);
+    }
+    // Between the sampled and the continuous boundary the continuous idealisation says stable
+    // while the test grows (at least at +0.1 ms for LSC and NLSC).
+    assert!(wrong >= 2, "{wrong}");
+}
+
+#[test]
+fn fast_actuator_verdicts_are_the_virtual_tests() {
+    let mut wrong = 0;
+    for scheme in ["hs", "lsc", "nlsc"] {
+        wrong += check(&FAST, scheme);
+    }
+    assert!(wrong >= 2, "{wrong}");
+}
+
+/// The paper's rig with the paper's design at 13.2 ms: the case. The continuous loop says
+/// stable (τ_cr 13.65 ms), the sampled loop and the virtual test do not.
+#[test]
+fn the_paper_rig_at_13_2_ms_is_unstable_as_the_test_is() {
+    for scheme in ["lsc", "nlsc"] {
+        let cfg = config(scheme, &[], Some(0.0132));
+        let a = analysis(&cfg);
+        assert!(a.continuous.stable, "{scheme}");
+        assert!(!a.stable, "{scheme}");
+        let (unstable, why) = virtual_verdict(&cfg);
+        assert!(unstable, "{scheme}: {why}");
+    }
+}
