@@ -135,10 +135,21 @@ const SERVO_VALVE: Case = Case {
     ],
 };
 
-/// A fast actuator, a = 3000 1/s (the design knows it), with a gentler error loop so that its
-/// boundary lies above the rig's smallest delay.
+/// The fast actuator: a = 3000 1/s, and the design knows it (b = a/4 = 750 1/s). HS has a
+/// boundary (2.27 ms sampled, 2.77 ms continuous); LSC and NLSC, stable to 1.28 ms as continuous
+/// loops, are unstable at every delay as they run (the rig's smallest delay is 1 ms).
 const FAST: Case = Case {
     name: "fast actuator a = 3000 1/s",
+    rig: &[
+        "rig.transfer={ model = \"first-order\", a = 3000.0 }",
+        "design.transfer={ a = 3000.0 }",
+    ],
+};
+
+/// The fast actuator with the paper's error loop (b = 18.75 1/s), whose boundary lies above the
+/// rig's smallest delay (13.18 ms sampled).
+const FAST_PAPER_LOOP: Case = Case {
+    name: "fast actuator a = 3000 1/s, b = 18.75 1/s",
     rig: &[
         "rig.transfer={ model = \"first-order\", a = 3000.0 }",
         "design.transfer={ a = 3000.0 }",
@@ -217,9 +228,15 @@ fn servo_valve_verdicts_are_the_virtual_tests() {
 
 #[test]
 fn fast_actuator_verdicts_are_the_virtual_tests() {
+    // LSC and NLSC at 1 ms: the continuous loop says stable, wrongly (the case).
     let mut wrong = 0;
     for scheme in ["hs", "lsc", "nlsc"] {
         wrong += check(&FAST, scheme);
+    }
+    assert!(wrong >= 2, "{wrong}");
+    let mut wrong = 0;
+    for scheme in ["lsc", "nlsc"] {
+        wrong += check(&FAST_PAPER_LOOP, scheme);
     }
     assert!(wrong >= 2, "{wrong}");
 }
