@@ -175,9 +175,14 @@ fn block_form_nlsc_is_the_reduced_form_plus_hidden_modes() {
         assert!(p.re < 0.0);
     }
     assert_eq!(
-        r.tau_cr_s.map(|t| (1e9 * t).round()),
-        b.tau_cr_s.map(|t| (1e9 * t).round())
+        r.continuous.tau_cr_s.map(|t| (1e9 * t).round()),
+        b.continuous.tau_cr_s.map(|t| (1e9 * t).round())
     );
+    // Sampled, the two forms are different discrete controllers (the block form's Tustin
+    // parallel model is not the reduced form discretised): their critical delays agree to a
+    // microsecond, not exactly.
+    let (rs, bs) = (r.tau_cr_s.unwrap(), b.tau_cr_s.unwrap());
+    assert!((rs - bs).abs() < 1e-6, "{rs} vs {bs}");
     // Sampled: the Tustin differentiator of the parallel model's improper path puts an
     // eigenvalue at z = −1 — bounded, never decaying.
     let sb = b.sampled.as_ref().unwrap();
