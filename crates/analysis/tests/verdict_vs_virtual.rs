@@ -15,8 +15,10 @@
 //! For a linear loop in free vibration this is the eigenvalue question itself: a stable loop's
 //! response is a sum of decaying modes (the windows are longer than the slowest structural period,
 //! 2.6 s, so beating cannot double a window's peak), an unstable one contains a growing mode that
-//! overtakes everything; the growth rates at ±0.1 ms from the boundary (about ±0.3 1/s and more,
-//! printed below) give factors of e^{±3} and more over the free vibration, far from the threshold.
+//! overtakes everything. The growth rates at ±0.1 ms from the boundary (printed with
+//! `--nocapture`: about ±0.37 1/s for LSC and NLSC, which the engine's own growth check stops at
+//! 14 s) give factors of e^{±8} over the free vibration; HS, whose boundary is in a structural mode
+//! of 20 t, is checked on a light structure with a longer record (see [`FAST_HS_LIGHT`]).
 
 use std::path::Path;
 
@@ -28,13 +30,13 @@ use dss_analysis::stability::{SchemeStability, StabilityOptions, analyse, config
 use dss_rig::VirtualRig;
 use dss_structure::build_realtime;
 
-/// Free vibration after the pulse (s).
+/// Free vibration after the pulse (s), unless a case says otherwise.
 const FREE_S: f64 = 24.0;
 /// Length of the windows compared (s).
 const WINDOW_S: f64 = 3.0;
 
 /// The linear paper test with ideal sensors, a scheme and rig overrides.
-fn config(scheme: &str, rig: &[&str], delay: Option<f64>) -> TestConfig {
+fn config(scheme: &str, rig: &[&str], delay: Option<f64>, free_s: f64) -> TestConfig {
     let mut o: Vec<String> = vec![
         "numerical.storeys=[{ damping = 354.6, hysteresis = { model = \"linear\", k = 158400.0 } }]"
             .to_string(),
@@ -43,7 +45,7 @@ fn config(scheme: &str, rig: &[&str], delay: Option<f64>) -> TestConfig {
             .to_string(),
         format!("controller.scheme={scheme}"),
         "reference.enabled=false".to_string(),
-        format!("duration={FREE_S}"),
+        format!("duration={free_s}"),
     ];
     o.extend(rig.iter().map(|s| s.to_string()));
     if let Some(d) = delay {
@@ -85,7 +87,7 @@ fn virtual_verdict(cfg: &TestConfig) -> (bool, String) {
         _ => Some(dss::simulation::design(cfg).unwrap()),
     };
     let ts = cfg.sample_time;
-    let ground = pulse(ts, FREE_S);
+    let ground = pulse(ts, cfg.duration.unwrap_or(FREE_S));
     let mut controller = dss::simulation::build_controller(cfg, design.as_ref()).unwrap();
     let mut numerical = build_realtime(&cfg.numerical, &cfg.integrator, ts).unwrap();
     let mut rig = VirtualRig::new(&cfg.rig).unwrap();
@@ -125,6 +127,7 @@ fn virtual_verdict(cfg: &TestConfig) -> (bool, String) {
 struct Case {
     name: &'static str,
     rig: &'static [&'static str],
+    free_s: f64,
 }
 
 /// A 30 Hz servo-valve stage behind the paper's first-order actuator.
@@ -133,6 +136,7 @@ const SERVO_VALVE: Case = Case {
     rig: &[
         "rig.transfer={ model = \"first-order\", a = 75.0, servo_valve = { frequency = 30.0, damping = 0.7 } }",
     ],
+    free_s: FREE_S,
 };
 
 /// The fast actuator: a = 3000 1/s, and the design knows it (b = a/4 = 750 1/s). HS has a
@@ -144,6 +148,7 @@ const FAST: Case = Case {
         "rig.transfer={ model = \"first-order\", a = 3000.0 }",
         "design.transfer={ a = 3000.0 }",
     ],
+    free_s: FREE_S,
 };
 
 /// The fast actuator with the paper's error loop (b = 18.75 1/s), whose boundary lies above the
@@ -155,6 +160,22 @@ const FAST_PAPER_LOOP: Case = Case {
         "design.transfer={ a = 3000.0 }",
         "controller.b=18.75",
     ],
+    free_s: FREE_S,
+};
+
+/// HS on the fast actuator. With the paper's 20 t structure HS loses stability in its isolation
+/// mode, whose growth rate changes by only about 0.002 1/s per ms of delay (the specimen's
+/// negative damping k_p Δτ against 20 t of modal mass): a growth the virtual test shows only
+/// after thousands of seconds at ±0.1 ms. A light numerical substructure (2 × 300 kg; lighter ones are stabilised by the delay) makes the
+/// same boundary show within four minutes of simulated time (±0.006 1/s at ±0.1 ms: factors
+/// of 4.6 and 0.2 over the record).
+const FAST_HS_LIGHT: Case = Case {
+    name: "fast actuator a = 3000 1/s, HS on a 2 × 300 kg structure",
+    rig: &[
+        "rig.transfer={ model = \"first-order\", a = 3000.0 }",
+        "numerical.masses=[300.0, 300.0]",
+    ],
+    free_s: 240.0,
 };
 
 /// The delays compared: 2 ms apart across the sampled boundary, and 0.1 ms either side of it.
@@ -163,7 +184,7 @@ const OFFSETS: [f64; 4] = [-1e-3, 1e-3, -1e-4, 1e-4];
 /// Check one scheme on one rig at the offsets around its sampled critical delay; the number of
 /// delays at which the continuous verdict would have been wrong.
 fn check(case: &Case, scheme: &str) -> usize {
-    let base = analysis(&config(scheme, case.rig, None));
+    let base = analysis(&config(scheme, case.rig, None, case.free_s));
     let mut wrong_continuous = 0;
     let delays: Vec<f64> = match base.tau_cr_s {
         Some(t) => OFFSETS.iter().map(|d| t + d).collect(),
@@ -180,7 +201,7 @@ fn check(case: &Case, scheme: &str) -> usize {
         }
     };
     for tau in delays {
-        let cfg = config(scheme, case.rig, Some(tau));
+        let cfg = config(scheme, case.rig, Some(tau), case.free_s);
         let a = analysis(&cfg);
         let (unstable, why) = virtual_verdict(&cfg);
         let s = a.sampled.as_ref().unwrap();
@@ -230,7 +251,7 @@ fn servo_valve_verdicts_are_the_virtual_tests() {
 fn fast_actuator_verdicts_are_the_virtual_tests() {
     // LSC and NLSC at 1 ms: the continuous loop says stable, wrongly (the case).
     let mut wrong = 0;
-    for scheme in ["hs", "lsc", "nlsc"] {
+    for scheme in ["lsc", "nlsc"] {
         wrong += check(&FAST, scheme);
     }
     assert!(wrong >= 2, "{wrong}");
@@ -239,6 +260,8 @@ fn fast_actuator_verdicts_are_the_virtual_tests() {
         wrong += check(&FAST_PAPER_LOOP, scheme);
     }
     assert!(wrong >= 2, "{wrong}");
+    // HS between its sampled and continuous boundaries at +0.1 ms.
+    assert!(check(&FAST_HS_LIGHT, "hs") >= 1);
 }
 
 /// The paper's rig with the paper's design at 13.2 ms: the case. The continuous loop says
@@ -246,7 +269,7 @@ fn fast_actuator_verdicts_are_the_virtual_tests() {
 #[test]
 fn the_paper_rig_at_13_2_ms_is_unstable_as_the_test_is() {
     for scheme in ["lsc", "nlsc"] {
-        let cfg = config(scheme, &[], Some(0.0132));
+        let cfg = config(scheme, &[], Some(0.0132), FREE_S);
         let a = analysis(&cfg);
         assert!(a.continuous.stable, "{scheme}");
         assert!(!a.stable, "{scheme}");
