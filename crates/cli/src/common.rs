@@ -89,3 +89,31 @@ pub fn progress_bar(quiet: bool, len: u64, what: &str) -> ProgressBar {
     pb.set_message(what.to_string());
     pb
 }
+
+/// Claim a command's output folder (`dss::out_dir`): the files of an earlier dss run there are
+/// removed; a folder with other files is refused unless `force`. `inputs`: files the command
+/// reads, which may lie in the folder.
+pub fn claim_out(
+    dir: &std::path::Path,
+    command: &str,
+    inputs: &[&std::path::Path],
+    force: bool,
+) -> anyhow::Result<dss::out_dir::OutDir> {
+    let (out, notes) = dss::out_dir::OutDir::claim(dir, command, inputs, force)?;
+    for n in notes {
+        eprintln!("warning: {n}");
+    }
+    Ok(out)
+}
+
+/// Record the files of this run in its output folder's manifest (whatever the command's
+/// result); a failure is a warning (the next run into the folder will then ask for --force).
+pub fn finish_out(out: &dss::out_dir::OutDir, irreplaceable: bool) {
+    if let Err(e) = out.finish(irreplaceable) {
+        eprintln!(
+            "warning: the files of this run could not be recorded in {}/{}: {e}",
+            out.path().display(),
+            dss::out_dir::MANIFEST
+        );
+    }
+}

@@ -16,7 +16,8 @@
 //! * [`engine`]: the loop that steps numerical substructure, controller and rig
 //!   ([`dss_rig::Rig`]), records every channel and stops a diverging test with a verdict;
 //! * [`simulation`]: a complete virtual test from a description, with the monolithic reference
-//!   and the evaluation criteria; [`output`]: CSV, JSON and figures.
+//!   and the evaluation criteria; [`output`]: CSV, JSON and figures; [`out_dir`]: an output
+//!   folder holds the files of its own run only.
 //!
 //! It builds on `dss-lti` (transfer functions and runtime filters), `dss-structure` (hysteresis,
 //! shear buildings, integrators), `dss-motion` (ground motions), `dss-rig` (the virtual rig) and
@@ -34,6 +35,7 @@ pub mod config;
 pub mod controller;
 pub mod design;
 pub mod engine;
+pub mod out_dir;
 pub mod output;
 pub mod simulation;
 

@@ -1,6 +1,7 @@
 //! The machine's own timing, without dss: a cyclictest-like loop that only waits for absolute
-//! deadlines at 1 kHz ([`dss_rt::RealTimeClock`], sleep + final spin) on a SCHED_FIFO thread pinned
-//! to the last CPU, and reports the lateness and the sleep latency. The floor under the loop
+//! deadlines at 1 kHz ([`dss_rt::clock::probe`]: sleep + final spin, what the dry run of
+//! `dss run` measures for `realtime.latency_probe` s) on a SCHED_FIFO thread pinned to the last
+//! CPU, and reports the lateness and the sleep latency. The floor under the loop
 //! figures of `examples/loopback.rs`.
 //!
 //! ```text
@@ -8,9 +9,9 @@
 //! cargo run --release -p dss-rt --example clock_latency -- 60 0        # no spin
 //! ```
 
-use dss_rt::RealTimeClock;
-use dss_rt::clock::now_ns;
-use dss_rt::histogram::Histogram;
+use std::sync::atomic::AtomicBool;
+
+use dss_rt::clock::probe;
 use dss_rt::sched::{self, ThreadSetup, online_cpus};
 
 /// Jiffies the hypervisor gave to others while this VM wanted to run (`steal` of /proc/stat), and
@@ -39,20 +40,10 @@ fn main() {
             cpu: Some(online_cpus() - 1),
             lock_memory: true,
         });
-        let clock = RealTimeClock::starting_at(now_ns() + 10_000_000, spin);
-        let (mut late, mut sleep) = (Histogram::new(), Histogram::new());
-        let n = (seconds * 1000.0) as i64;
-        let mut over_100us = 0;
-        for k in 0..n {
-            let w = clock.wait_until_ns(clock.origin_ns() + k * 1_000_000);
-            late.record(w.lateness_ns);
-            if w.slept {
-                sleep.record(w.sleep_latency_ns);
-            }
-            if w.lateness_ns > 100_000 {
-                over_100us += 1;
-            }
-        }
+        let n = (seconds * 1000.0) as u64;
+        let p = probe(1_000_000, n, spin, &AtomicBool::new(false));
+        let over_100us = p.lateness.count_above(100_000);
+        let (late, sleep) = (p.lateness, p.sleep);
         (r, late, sleep, over_100us)
     });
     let (r, late, sleep, over) = h.join().expect("the timing thread");

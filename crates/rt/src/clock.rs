@@ -14,7 +14,11 @@
 //! IEEE Std 1003.1 (POSIX), `clock_nanosleep` with `TIMER_ABSTIME`; the "cyclictest" measurement
 //! method of the Linux real-time community (Gleixner, T., *cyclictest*, rt-tests).
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use dss::clock::Clock;
+
+use crate::histogram::Histogram;
 
 /// Now, on `CLOCK_MONOTONIC` (ns).
 #[inline]
@@ -148,6 +152,43 @@ impl Clock for RealTimeClock {
     }
 }
 
+/// What [`probe`] measured.
+#[derive(Clone, Debug)]
+pub struct Probe {
+    /// How late each deadline was reached ([`Wake::lateness_ns`]).
+    pub lateness: Histogram,
+    /// How late each sleep returned ([`Wake::sleep_latency_ns`], the samples that slept).
+    pub sleep: Histogram,
+    /// Samples waited for.
+    pub samples: u64,
+}
+
+/// The machine's wake-up lateness as the loop sees it: wait for `samples` absolute deadlines
+/// `period_ns` apart with a [`RealTimeClock`] spinning the last `spin` s, doing nothing else (the
+/// cyclictest method), on the calling thread and with its scheduling. Returns early, with what
+/// it has, when `stop` is set (checked once per sample).
+pub fn probe(period_ns: i64, samples: u64, spin: f64, stop: &AtomicBool) -> Probe {
+    // The first deadline one period away, so that the first wait is a real one.
+    let clock = RealTimeClock::starting_at(now_ns() + period_ns, spin);
+    let mut p = Probe {
+        lateness: Histogram::new(),
+        sleep: Histogram::new(),
+        samples: 0,
+    };
+    for k in 0..samples {
+        if stop.load(Ordering::Relaxed) {
+            break;
+        }
+        let w = clock.wait_until_ns(clock.origin_ns() + k as i64 * period_ns);
+        p.lateness.record(w.lateness_ns);
+        if w.slept {
+            p.sleep.record(w.sleep_latency_ns);
+        }
+        p.samples += 1;
+    }
+    p
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -168,5 +209,20 @@ mod tests {
         // A past deadline returns at once with its lateness.
         let w = c.wait_until_ns(c.origin_ns());
         assert!(!w.slept && w.lateness_ns >= 20_000_000);
+    }
+
+    #[test]
+    fn the_probe_waits_every_deadline_and_stops_when_asked() {
+        let stop = AtomicBool::new(false);
+        let t0 = now_ns();
+        let p = probe(1_000_000, 50, 100e-6, &stop);
+        let elapsed = now_ns() - t0;
+        assert_eq!(p.samples, 50);
+        assert_eq!(p.lateness.count(), 50);
+        // 50 deadlines 1 ms apart, the first 1 ms away: at least 50 ms.
+        assert!(elapsed >= 50_000_000, "{elapsed} ns");
+        stop.store(true, Ordering::Relaxed);
+        let p = probe(1_000_000, 1000, 100e-6, &stop);
+        assert_eq!(p.samples, 0);
     }
 }

@@ -19,6 +19,9 @@
 //! truth_channels = true    # ask a virtual rig for its noise-free x_p, f_p (recorded as *_true)
 //! missing = "extrapolate"  # a measurement not in time: the line through the last two, or "hold"
 //! log_buffer = 30.0        # s of samples the ring buffer to the logging thread holds
+//! preallocate = true       # dry run: reserve the whole log's space on disk (fallocate)
+//! latency_probe = 1.0      # dry run: s of measuring this machine's wake-up lateness (0: skip)
+//! # max_wake_lateness      # dry run fails if that lateness's p99 is above (s; default: one T)
 //! # the rig server (dss rig serve):
 //! tick_phase = 0.5         # fraction of T after t_k at which the rig applies command k
 //! watchdog = 0.05          # s without a command after which the rig trips and ramps to rest
@@ -116,6 +119,16 @@ pub struct RealtimeSpec {
     /// Seconds of samples the log ring buffer holds.
     #[serde(default = "d_log")]
     pub log_buffer: f64,
+    /// Reserve the whole log's space before the test (`fallocate`).
+    #[serde(default = "d_true")]
+    pub preallocate: bool,
+    /// Seconds of wake-up lateness measured in the dry run (0: none).
+    #[serde(default = "d_probe")]
+    pub latency_probe: f64,
+    /// The dry run fails if the measured wake-up lateness's 99th percentile is above this (s);
+    /// `None`: one sample time.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_wake_lateness: Option<f64>,
     /// Rig server: tick phase (fraction of T).
     #[serde(default = "d_phase")]
     pub tick_phase: f64,
@@ -157,6 +170,9 @@ fn d_max_rtt() -> f64 {
 fn d_log() -> f64 {
     30.0
 }
+fn d_probe() -> f64 {
+    1.0
+}
 fn d_phase() -> f64 {
     0.5
 }
@@ -184,6 +200,9 @@ impl Default for RealtimeSpec {
             truth_channels: true,
             missing: Missing::Extrapolate,
             log_buffer: d_log(),
+            preallocate: true,
+            latency_probe: d_probe(),
+            max_wake_lateness: None,
             tick_phase: d_phase(),
             watchdog: d_watchdog(),
             session_timeout: d_session(),
@@ -256,6 +275,19 @@ impl RtSettings {
                     format!("must be ≥ 0 and below the sample time ({ts} s), got {v}"),
                 ));
             }
+        }
+        if !(r.latency_probe.is_finite() && (0.0..=60.0).contains(&r.latency_probe)) {
+            return Err(RtError::config(
+                origin,
+                "realtime.latency_probe",
+                format!(
+                    "must be a time from 0 (no measurement) to 60 s, got {}",
+                    r.latency_probe
+                ),
+            ));
+        }
+        if let Some(v) = r.max_wake_lateness {
+            positive("max_wake_lateness", v)?;
         }
         if r.watchdog < ts {
             return Err(RtError::config(

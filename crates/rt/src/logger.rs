@@ -9,9 +9,21 @@
 //! the logger drains the ring, writes the rest and `fsync`s the file. A full ring (the disk
 //! stalled for longer than the ring holds) does not block the loop: the row is counted as an
 //! overflow and lost — the summary says how many.
-
+//!
+//! **A write that fails** (disk full, I/O error) is not retried: the logger raises the lock-free
+//! flag it was given (the loop polls it once per sample and stops the test the controlled way),
+//! cuts the file back to the last complete row it had written ([`LogSink::finish`]: a failed
+//! write may have left part of a buffer behind), and goes on draining the ring, so that the loop
+//! never blocks and the test's channels are still kept in memory for the summary.
+//!
+//! **The space** of the whole log is reserved before the test where the filesystem can
+//! ([`LogFile::create`]: `fallocate` with `FALLOC_FL_KEEP_SIZE`, which allocates the blocks
+//! without changing the file's length); the reserve beyond the last row is given back at the end.
+//! [`row_bytes_bound`] bounds a row's size for that estimate.
 use std::fs::File;
-use std::io::Write;
+use std::io::{self, Seek, Write};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use dss::engine::{Layout, Record};
@@ -56,6 +68,137 @@ impl Columns {
     }
 }
 
+/// Where the log goes: written in whole rows, cut back to a length on failure.
+pub trait LogSink: Write + Send {
+    /// End the log at `len` bytes (the end of the last complete row written), give back any
+    /// space reserved beyond it, and make it durable (`fsync`).
+    ///
+    /// # Errors
+    /// The system call that failed.
+    fn finish(&mut self, len: u64) -> io::Result<()>;
+}
+
+/// Whether the log's space could be reserved before the test.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Reservation {
+    /// `fallocate` reserved this many bytes.
+    Reserved(u64),
+    /// Nothing was asked (`realtime.preallocate = false`).
+    NotAsked,
+    /// The filesystem cannot (e.g. `EOPNOTSUPP`): only the free space was checked.
+    Unsupported(String),
+}
+
+/// The log file: a [`File`] with its reserved space.
+#[derive(Debug)]
+pub struct LogFile {
+    file: File,
+    reserved: u64,
+}
+
+impl LogFile {
+    /// Create (truncate) `path` and, if `reserve > 0`, reserve that many bytes for it without
+    /// changing its length (`fallocate(FALLOC_FL_KEEP_SIZE)`).
+    ///
+    /// # Errors
+    /// Creating the file, or the reservation when the filesystem supports it but refuses it
+    /// (`ENOSPC`: not enough room for the whole log; `EDQUOT`; an I/O error).
+    pub fn create(path: &Path, reserve: u64) -> io::Result<(LogFile, Reservation)> {
+        let file = File::create(path)?;
+        if reserve == 0 {
+            return Ok((LogFile { file, reserved: 0 }, Reservation::NotAsked));
+        }
+        let len = libc::off_t::try_from(reserve).unwrap_or(libc::off_t::MAX);
+        // SAFETY: a valid open file descriptor; offsets within off_t.
+        let rc = unsafe {
+            use std::os::fd::AsRawFd;
+            libc::fallocate(file.as_raw_fd(), libc::FALLOC_FL_KEEP_SIZE, 0, len)
+        };
+        if rc == 0 {
+            return Ok((
+                LogFile {
+                    file,
+                    reserved: reserve,
+                },
+                Reservation::Reserved(reserve),
+            ));
+        }
+        let e = io::Error::last_os_error();
+        match e.raw_os_error() {
+            Some(libc::EOPNOTSUPP) | Some(libc::ENOSYS) => Ok((
+                LogFile { file, reserved: 0 },
+                Reservation::Unsupported(e.to_string()),
+            )),
+            _ => Err(e),
+        }
+    }
+}
+
+impl Write for LogFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.file.write(buf)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        self.file.flush()
+    }
+}
+
+impl LogSink for LogFile {
+    fn finish(&mut self, len: u64) -> io::Result<()> {
+        self.file.set_len(len)?;
+        self.file.seek(io::SeekFrom::Start(len))?;
+        if self.reserved > len {
+            // Blocks allocated beyond the end stay allocated after a truncation on some
+            // filesystems (tmpfs): punch them out. Failure only wastes the space.
+            let (off, n) = (
+                libc::off_t::try_from(len).unwrap_or(libc::off_t::MAX),
+                libc::off_t::try_from(self.reserved - len).unwrap_or(libc::off_t::MAX),
+            );
+            // SAFETY: a valid open file descriptor; offsets within off_t.
+            unsafe {
+                use std::os::fd::AsRawFd;
+                libc::fallocate(
+                    self.file.as_raw_fd(),
+                    libc::FALLOC_FL_PUNCH_HOLE | libc::FALLOC_FL_KEEP_SIZE,
+                    off,
+                    n,
+                );
+            }
+            self.reserved = 0;
+        }
+        self.file.sync_all()
+    }
+}
+
+/// An upper bound of the bytes of one row of `columns` as [`format_row`] writes it, integers up
+/// to `max_int` in magnitude: the widest of a few worst-case values (long mantissas, three-digit
+/// exponents, negative signs), formatted by the same function.
+pub fn row_bytes_bound(columns: &Columns, max_int: u64) -> u64 {
+    let floats = [
+        -1.234_567_890_123_456_7e-300,
+        -f64::MAX,
+        -f64::MIN_POSITIVE,
+        -0.123_456_789_012_345_67,
+        f64::NAN,
+        f64::NEG_INFINITY,
+    ];
+    let int = -(max_int.min(i64::MAX as u64) as f64);
+    let mut widest = 0;
+    let mut buf = Vec::new();
+    for f in floats {
+        let row: Vec<f64> = columns
+            .integer
+            .iter()
+            .map(|&i| if i { int } else { f })
+            .collect();
+        buf.clear();
+        format_row(&mut buf, &row, &columns.integer);
+        widest = widest.max(buf.len());
+    }
+    widest as u64
+}
+
+/// One row as a CSV line (with its newline) at the end of `out`.
 fn format_row(out: &mut Vec<u8>, row: &[f64], integer: &[bool]) {
     for (i, (&v, &int)) in row.iter().zip(integer).enumerate() {
         if i > 0 {
@@ -74,11 +217,15 @@ fn format_row(out: &mut Vec<u8>, row: &[f64], integer: &[bool]) {
 }
 
 /// Run the logger until the producer is gone and the ring is empty. Call it on its own thread.
-pub fn run(
+///
+/// On the first failed write `failed` is set (and stays set) and nothing more is written; the
+/// file is cut back to its last complete row.
+pub fn run<W: LogSink>(
     mut consumer: rtrb::Consumer<f64>,
     columns: &Columns,
-    mut file: File,
+    mut file: W,
     keep: Keep,
+    failed: &AtomicBool,
 ) -> LogOutcome {
     let width = columns.width();
     let mut record = Record::for_test(keep.layout, keep.capacity);
@@ -98,7 +245,19 @@ pub fn run(
         if error.is_none() {
             match file.write_all(out) {
                 Ok(()) => bytes += out.len() as u64,
-                Err(e) => *error = Some(format!("writing the log: {e}")),
+                Err(e) => {
+                    failed.store(true, Ordering::Release);
+                    // Cut back now: a write that failed half-way may have left part of a row.
+                    let cut = match file.finish(bytes) {
+                        Ok(()) => "the file was cut back to its last complete row".to_string(),
+                        Err(e2) => format!(
+                            "cutting the file back to its last complete row failed too: {e2}"
+                        ),
+                    };
+                    *error = Some(format!(
+                        "writing the log failed after {bytes} bytes: {e}; {cut}"
+                    ));
+                }
             }
         }
         out.clear();
@@ -141,8 +300,9 @@ pub fn run(
         }
     }
     write(&mut out, &mut error);
-    if let Err(e) = file.flush().and_then(|_| file.sync_all()) {
-        error.get_or_insert(format!("syncing the log: {e}"));
+    if let Err(e) = file.flush().and_then(|_| file.finish(bytes)) {
+        failed.store(true, Ordering::Release);
+        error.get_or_insert(format!("ending the log at {bytes} bytes: {e}"));
     }
     LogOutcome {
         rows,
@@ -154,10 +314,11 @@ pub fn run(
 
 #[cfg(test)]
 mod tests {
+    use std::sync::{Arc, Mutex};
+
     use super::*;
 
-    #[test]
-    fn every_row_pushed_is_written_and_the_test_phase_kept() {
+    fn columns() -> (Columns, usize) {
         let layout = Layout {
             dofs: 1,
             storeys: 1,
@@ -168,19 +329,26 @@ mod tests {
         names.push("count".into());
         let mut integer = vec![false; names.len()];
         integer[test_width + 1] = true;
-        let columns = Columns { names, integer };
+        (Columns { names, integer }, test_width)
+    }
+
+    /// Push 1000 rows (900 of the test phase) through a small ring into `sink` on a logging
+    /// thread; returns the outcome and whether the failure flag was raised.
+    fn log_1000<W: LogSink + 'static>(sink: W) -> (LogOutcome, bool) {
+        let (columns, test_width) = columns();
         let width = columns.width();
         let (mut p, c) = rtrb::RingBuffer::new(7 * width); // small: wraps around many times
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("log.csv");
-        let file = File::create(&path).unwrap();
         let keep = Keep {
-            layout,
+            layout: Layout {
+                dofs: 1,
+                storeys: 1,
+            },
             capacity: 100,
             phase_column: test_width,
         };
-        let cols = columns.clone();
-        let h = std::thread::spawn(move || run(c, &cols, file, keep));
+        let failed = Arc::new(AtomicBool::new(false));
+        let f = failed.clone();
+        let h = std::thread::spawn(move || run(c, &columns, sink, keep, &f));
         for k in 0..1000 {
             let mut row = vec![k as f64 * 1e-3; width];
             row[test_width] = if k < 900 { 0.0 } else { 1.0 };
@@ -194,13 +362,28 @@ mod tests {
                     Err(_) => std::thread::yield_now(),
                 }
             }
+            if k % 50 == 0 {
+                // Let the logger write in several pieces.
+                std::thread::sleep(Duration::from_millis(1));
+            }
         }
         drop(p);
-        let out = h.join().unwrap();
+        (h.join().unwrap(), failed.load(Ordering::Acquire))
+    }
+
+    #[test]
+    fn every_row_pushed_is_written_and_the_test_phase_kept() {
+        let (columns, _) = columns();
+        let width = columns.width();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("log.csv");
+        let (file, reservation) = LogFile::create(&path, 1 << 20).unwrap();
+        let (out, failed) = log_1000(file);
         assert_eq!(out.rows, 1000);
-        assert!(out.error.is_none());
+        assert!(out.error.is_none() && !failed);
         assert_eq!(out.record.len(), 900);
         let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(out.bytes, text.len() as u64);
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines.len(), 1001);
         assert!(text.ends_with('\n'));
@@ -213,5 +396,94 @@ mod tests {
         for l in &lines {
             assert_eq!(l.split(',').count(), width);
         }
+        // The bound holds for every row, and the reserve beyond the end was given back.
+        let bound = row_bytes_bound(&columns, 1000);
+        assert!(lines.iter().skip(1).all(|l| l.len() as u64 + 1 <= bound));
+        if let Reservation::Reserved(n) = reservation {
+            use std::os::unix::fs::MetadataExt;
+            let allocated = std::fs::metadata(&path).unwrap().blocks() * 512;
+            assert!(
+                allocated < n,
+                "{allocated} bytes still allocated of the {n} reserved"
+            );
+        }
+    }
+
+    /// A sink that takes `room` bytes and then fails like a full disk, after writing what fits
+    /// of the failing buffer (a short write).
+    struct FullDisk {
+        data: Arc<Mutex<Vec<u8>>>,
+        room: usize,
+        finished_at: Arc<Mutex<Vec<u64>>>,
+    }
+
+    impl Write for FullDisk {
+        fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+            let mut d = self.data.lock().unwrap();
+            let n = buf.len().min(self.room - d.len());
+            if n == 0 {
+                return Err(io::Error::from_raw_os_error(libc::ENOSPC));
+            }
+            d.extend_from_slice(&buf[..n]);
+            Ok(n)
+        }
+        fn flush(&mut self) -> io::Result<()> {
+            Ok(())
+        }
+    }
+
+    impl LogSink for FullDisk {
+        fn finish(&mut self, len: u64) -> io::Result<()> {
+            self.data.lock().unwrap().truncate(len as usize);
+            self.finished_at.lock().unwrap().push(len);
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_full_disk_raises_the_flag_and_leaves_whole_rows_only() {
+        let (columns, _) = columns();
+        let width = columns.width();
+        let data = Arc::new(Mutex::new(Vec::new()));
+        let finished_at = Arc::new(Mutex::new(Vec::new()));
+        let room = 40_000; // about a third of the log
+        let sink = FullDisk {
+            data: data.clone(),
+            room,
+            finished_at: finished_at.clone(),
+        };
+        let (out, failed) = log_1000(sink);
+        assert!(failed, "the loop is told");
+        let err = out.error.as_deref().expect("the error is reported");
+        assert!(
+            err.contains("No space left") && err.contains("cut back"),
+            "{err}"
+        );
+        // Every row was still drained, and the test phase kept for the summary.
+        assert_eq!(out.rows, 1000);
+        assert_eq!(out.record.len(), 900);
+        let text = String::from_utf8(data.lock().unwrap().clone()).unwrap();
+        assert_eq!(out.bytes, text.len() as u64);
+        assert!(
+            text.len() < room,
+            "something was cut ({} bytes)",
+            text.len()
+        );
+        assert!(text.ends_with('\n'), "no partial line at the end");
+        let lines: Vec<&str> = text.lines().collect();
+        assert!(lines.len() > 10, "the rows before the failure are kept");
+        assert!(lines[0].starts_with("t_s,"));
+        for (i, l) in lines.iter().enumerate() {
+            assert_eq!(l.split(',').count(), width, "line {i} is complete: {l}");
+        }
+        // The rows kept are the first ones, in order.
+        let counts: Vec<i64> = lines[1..]
+            .iter()
+            .map(|l| l.rsplit(',').next().unwrap().parse().unwrap())
+            .collect();
+        assert!(counts.iter().enumerate().all(|(i, &c)| c == i as i64));
+        // Cut back at once, and at the end to the same length.
+        let f = finished_at.lock().unwrap();
+        assert!(f.len() >= 2 && f.iter().all(|&l| l == out.bytes), "{f:?}");
     }
 }

@@ -42,10 +42,10 @@ use dss_rig::{Measurement, Rig, RigStatus};
 use dss_structure::RealTimeStructure;
 
 use crate::RtError;
-use crate::clock::{RealTimeClock, now_ns};
+use crate::clock::{self, RealTimeClock, now_ns};
 use crate::config::RtSettings;
 use crate::histogram::Histogram;
-use crate::logger::{self, Columns, Keep};
+use crate::logger::{self, Columns, Keep, LogFile, Reservation};
 use crate::protocol::ByeReason;
 use crate::ramp::Ramp;
 use crate::safety::{Interlock, Safety};
@@ -98,6 +98,19 @@ pub struct RunReport {
     pub summary: RtSummary,
     /// The files written.
     pub files: Vec<PathBuf>,
+    /// `summary.json` could not be written into the output directory: where it went instead.
+    pub summary_fallback: Option<Fallback>,
+}
+
+/// Where `summary.json` went when the output directory could not take it (disk full, I/O
+/// error).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Fallback {
+    /// Why the output directory's copy failed.
+    pub error: String,
+    /// Where it was written instead (the system's temporary directory, else `$HOME`); `None`:
+    /// nowhere — the caller must show it.
+    pub path: Option<PathBuf>,
 }
 
 /// Parse `udp://HOST:PORT` (the host may be a name, an IPv4 or a bracketed IPv6 address).
@@ -159,6 +172,7 @@ struct LoopInput<'a> {
     producer: rtrb::Producer<f64>,
     width: usize,
     stop: &'a AtomicBool,
+    log_failed: &'a AtomicBool,
     progress: &'a AtomicUsize,
     alloc_probe: Option<fn() -> u64>,
 }
@@ -168,9 +182,14 @@ struct LoopInput<'a> {
 /// `progress(k, n)` is called from the calling thread about ten times a second while the loop
 /// runs.
 ///
+/// `opts.stop` (Ctrl-C) is honoured at every stage: during the dry run it ends the run at once,
+/// before the rig is started (verdict *aborted*, interlock `interrupted`).
+///
 /// # Errors
 /// What prevents the test from running at all: the description, the rig's address, the session
-/// (timeout, rejection), the output directory. Faults during the test are verdicts.
+/// (timeout, rejection). Faults during the test are verdicts; an output directory that cannot
+/// hold the log fails the dry run; a `summary.json` that cannot be written there goes to a
+/// fallback location ([`RunReport::summary_fallback`]).
 pub fn run(
     cfg: &TestConfig,
     settings: &RtSettings,
@@ -188,13 +207,47 @@ pub fn run(
     let mut controller = dss::simulation::build_controller(cfg, design.as_ref())?;
     let mut numerical = dss_structure::build_realtime(&cfg.numerical, &cfg.integrator, ts)
         .map_err(DssError::from)?;
+    let n = motion.acc.len();
+    let layout = dss::engine::Layout {
+        dofs: numerical.dofs(),
+        storeys: numerical.storey_drifts().len(),
+    };
+    let (columns, record_width) = log_columns(layout);
+    let csv = opts.out_dir.join("timeseries.csv");
 
     let mut checks = Vec::new();
     let mut warnings = Vec::new();
+    // The log's room first: a test that cannot be recorded is not run.
+    let (storage, log_file) = storage_check(opts, settings, &columns, n, ts, &csv);
+    checks.push(storage);
     if settings.realtime.rehearse {
         checks.push(rehearse(cfg, settings));
     }
-    let mut rig = UdpRig::connect(opts.rig, settings.link_options(ts))?;
+    let stop: &AtomicBool = &opts.stop;
+    if settings.realtime.latency_probe > 0.0 && !stop.load(Ordering::Relaxed) {
+        checks.push(wake_check(settings, ts, stop, &mut warnings));
+    }
+    let no_rig = RigSummary {
+        address: opts.rig.to_string(),
+        ..RigSummary::default()
+    };
+    // The log file created for the reservation is not left behind by a run that ends here.
+    let drop_log = |log_file: &Option<LogFile>| {
+        if log_file.is_some() {
+            let _ = std::fs::remove_file(&csv);
+        }
+    };
+    if stop.load(Ordering::Relaxed) {
+        drop_log(&log_file);
+        return interrupted(opts, no_rig, checks, LinkSummary::default(), warnings);
+    }
+    let mut rig = match UdpRig::connect(opts.rig, settings.link_options(ts)) {
+        Ok(r) => r,
+        Err(e) => {
+            drop_log(&log_file);
+            return Err(e);
+        }
+    };
     let w = rig.welcome().clone();
     let rig_summary = RigSummary {
         address: opts.rig.to_string(),
@@ -207,27 +260,41 @@ pub fn run(
         channels: w.measurements.clone(),
         rest: w.rest.clone(),
     };
-    // The round trip is measured from a thread scheduled as the loop will be.
+    // The round trip is measured from a thread scheduled as the loop will be, one heartbeat at a
+    // time so that Ctrl-C is seen at once.
     let mut setup = settings.thread_setup();
     setup.lock_memory = false;
     let count = settings.realtime.ping_count.max(1);
     let (granted, answered) = std::thread::scope(|s| {
         s.spawn(|| {
             let r = sched::apply(&setup);
-            let answered = rig.ping(count, 0.05);
+            let mut answered = 0;
+            for _ in 0..count {
+                if stop.load(Ordering::Relaxed) {
+                    break;
+                }
+                answered += rig.ping(1, 0.05);
+            }
             (r, answered)
         })
         .join()
         .unwrap_or_default()
     });
+    if stop.load(Ordering::Relaxed) {
+        rig.close(ByeReason::Aborted, "interrupted during the dry run", 0.5);
+        drop_log(&log_file);
+        let link = LinkSummary {
+            stats: *rig.stats(),
+            rtt_s: rig.rtt().quantiles(),
+        };
+        return interrupted(opts, rig_summary, checks, link, warnings);
+    }
     checks.extend(link_checks(&mut rig, settings, ts, answered));
     checks.push(scheduling_check(granted, &mut warnings));
     let dry_run = DryRun {
         passed: checks.iter().all(|c| c.ok),
         checks,
     };
-    std::fs::create_dir_all(&opts.out_dir)
-        .map_err(|e| RtError::io(format!("create {}", opts.out_dir.display()), e))?;
 
     if opts.dry_run || !dry_run.passed {
         rig.close(ByeReason::DryRun, "dry run ended", 0.5);
@@ -245,50 +312,33 @@ pub fn run(
                 .collect();
             format!("dry-run checks failed: {}", failed.join("; "))
         });
-        let summary = RtSummary {
+        let link = LinkSummary {
+            stats: *rig.stats(),
+            rtt_s: rig.rtt().quantiles(),
+        };
+        drop_log(&log_file);
+        return Ok(without_test(
+            opts,
             verdict,
             reason,
-            interlock: None,
-            stopped_at_s: None,
-            rig: rig_summary,
+            None,
+            rig_summary,
             dry_run,
-            timing: None,
-            link: LinkSummary {
-                stats: *rig.stats(),
-                rtt_s: rig.rtt().quantiles(),
-            },
-            stop: None,
-            log: None,
-            evaluation: None,
+            link,
             warnings,
-        };
-        let path = write_summary(&opts.out_dir, &summary)?;
-        return Ok(RunReport {
-            summary,
-            files: vec![path],
-        });
+        ));
     }
 
     // The test.
-    let n = motion.acc.len();
-    let layout = dss::engine::Layout {
-        dofs: numerical.dofs(),
-        storeys: numerical.storey_drifts().len(),
-    };
-    let test_names = Record::for_test(layout, 0).names().to_vec();
-    let record_width = test_names.len();
-    let mut names = test_names;
-    let mut integer = vec![false; record_width];
-    integer[ch::STATUS] = true;
-    for (name, int) in EXTRA {
-        names.push(name.to_string());
-        integer.push(int);
-    }
-    let columns = Columns { names, integer };
     let width = columns.width();
-    let csv = opts.out_dir.join("timeseries.csv");
-    let file =
-        File::create(&csv).map_err(|e| RtError::io(format!("create {}", csv.display()), e))?;
+    let file = match log_file {
+        Some(f) => f,
+        None => {
+            LogFile::create(&csv, 0)
+                .map_err(|e| RtError::io(format!("create {}", csv.display()), e))?
+                .0
+        }
+    };
     let rows = (settings.realtime.log_buffer / ts).ceil() as usize + 16;
     let (mut producer, mut consumer) = rtrb::RingBuffer::<f64>::new(rows * width);
     // Touch every page of the ring now, so that the loop never takes a first-touch page fault.
@@ -304,6 +354,8 @@ pub fn run(
         phase_column: record_width,
     };
     let position = AtomicUsize::new(0);
+    // Raised by the logger when a write fails; the loop then stops the test.
+    let log_failed = AtomicBool::new(false);
     // This thread (progress, then the results) keeps off the loop's CPU while the loop runs.
     let saved = sched::SavedAffinity::save();
     if let Some(c) = settings.thread_setup().cpu {
@@ -311,12 +363,13 @@ pub fn run(
     }
     let (out, logged) = std::thread::scope(|s| {
         let columns = &columns;
+        let log_failed = &log_failed;
         let loop_cpu = settings.thread_setup().cpu;
         let logger = s.spawn(move || {
             if let Some(c) = loop_cpu {
                 sched::avoid_cpu(c);
             }
-            logger::run(consumer, columns, file, keep)
+            logger::run(consumer, columns, file, keep, log_failed)
         });
         let input = LoopInput {
             numerical: numerical.as_mut(),
@@ -328,6 +381,7 @@ pub fn run(
             producer,
             width,
             stop: &opts.stop,
+            log_failed,
             progress: &position,
             alloc_probe: opts.alloc_probe,
         };
@@ -434,7 +488,9 @@ pub fn run(
         evaluation: Some(evaluation.clone()),
         warnings,
     };
-    let mut files = vec![csv, write_summary(&opts.out_dir, &summary)?];
+    let mut summary = summary;
+    let mut files = vec![csv];
+    let summary_fallback = save_summary(&opts.out_dir, &summary, &mut files);
     if opts.figures && outcome.steps > 1 {
         let sim = dss::Simulation {
             config: cfg.clone(),
@@ -448,14 +504,401 @@ pub fn run(
         match dss::output::write_figures(&sim, &opts.out_dir, "") {
             Ok(f) => files.extend(f),
             Err(e) => {
-                let mut s = summary.clone();
-                s.warnings.push(format!("figures: {e}"));
-                write_summary(&opts.out_dir, &s)?;
-                return Ok(RunReport { summary: s, files });
+                summary.warnings.push(format!("figures: {e}"));
+                if summary_fallback.is_none() {
+                    // Only a better copy replaces the one written: on failure it stays as it was.
+                    let _ = write_summary(&opts.out_dir, &summary);
+                }
             }
         }
     }
-    Ok(RunReport { summary, files })
+    Ok(RunReport {
+        summary,
+        files,
+        summary_fallback,
+    })
+}
+
+/// The end of a run without a test (a dry run, a failed check, Ctrl-C during the dry run):
+/// `summary.json` with the checks.
+#[allow(clippy::too_many_arguments)]
+fn without_test(
+    opts: &RunOptions,
+    verdict: Verdict,
+    reason: Option<String>,
+    interlock: Option<String>,
+    rig: RigSummary,
+    dry_run: DryRun,
+    link: LinkSummary,
+    warnings: Vec<String>,
+) -> RunReport {
+    let summary = RtSummary {
+        verdict,
+        reason,
+        interlock,
+        stopped_at_s: None,
+        rig,
+        dry_run,
+        timing: None,
+        link,
+        stop: None,
+        log: None,
+        evaluation: None,
+        warnings,
+    };
+    let mut files = Vec::new();
+    let summary_fallback = save_summary(&opts.out_dir, &summary, &mut files);
+    RunReport {
+        summary,
+        files,
+        summary_fallback,
+    }
+}
+
+/// Ctrl-C during the dry run: the run ends at once, the rig never started.
+fn interrupted(
+    opts: &RunOptions,
+    rig: RigSummary,
+    checks: Vec<Check>,
+    link: LinkSummary,
+    warnings: Vec<String>,
+) -> Result<RunReport, RtError> {
+    let dry_run = DryRun {
+        passed: false,
+        checks,
+    };
+    Ok(without_test(
+        opts,
+        Verdict::Aborted,
+        Some(format!(
+            "{} during the dry run: the rig was not started",
+            Interlock::Interrupted
+        )),
+        Some(Interlock::Interrupted.code().to_string()),
+        rig,
+        dry_run,
+        link,
+        warnings,
+    ))
+}
+
+/// The columns of the log: the test's channels, then [`EXTRA`]; and the test's width.
+fn log_columns(layout: dss::engine::Layout) -> (Columns, usize) {
+    let mut names = Record::for_test(layout, 0).names().to_vec();
+    let record_width = names.len();
+    let mut integer = vec![false; record_width];
+    integer[ch::STATUS] = true;
+    for (name, int) in EXTRA {
+        names.push(name.to_string());
+        integer.push(int);
+    }
+    (Columns { names, integer }, record_width)
+}
+
+/// Room for the whole log beside the summary and figures: a quarter more than the log's bound,
+/// and 1 MB.
+fn storage_needed(log_bytes: u64) -> u64 {
+    log_bytes
+        .saturating_add(log_bytes / 4)
+        .saturating_add(1 << 20)
+}
+
+/// Bytes free to an unprivileged user, and free inodes, on the filesystem of `dir`
+/// (`statvfs`).
+fn free_space(dir: &Path) -> std::io::Result<(u64, u64)> {
+    use std::os::unix::ffi::OsStrExt;
+    let c = std::ffi::CString::new(dir.as_os_str().as_bytes())
+        .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, e))?;
+    // SAFETY: a zeroed statvfs is a valid out-buffer; `c` is a NUL-terminated path.
+    let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
+    if unsafe { libc::statvfs(c.as_ptr(), &mut st) } != 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    Ok((
+        u64::from(st.f_bavail).saturating_mul(u64::from(st.f_frsize)),
+        u64::from(st.f_favail),
+    ))
+}
+
+/// The output directory can hold the whole log: it exists (or is created) and is writable, its
+/// filesystem has room for the log's bound (rows of the test and of a controlled stop from the
+/// end of the stroke × [`logger::row_bytes_bound`]) and a margin, and — for a test, where the filesystem can —
+/// the log's space is reserved ([`LogFile::create`]); the file is handed back for the test.
+fn storage_check(
+    opts: &RunOptions,
+    settings: &RtSettings,
+    columns: &Columns,
+    n: usize,
+    ts: f64,
+    csv: &Path,
+) -> (Check, Option<LogFile>) {
+    let name = "storage".to_string();
+    let dir = &opts.out_dir;
+    let fail = |detail: String| {
+        (
+            Check {
+                name: name.clone(),
+                ok: false,
+                detail,
+            },
+            None,
+        )
+    };
+    if let Err(e) = std::fs::create_dir_all(dir) {
+        return fail(format!(
+            "cannot create the output directory {}: {e}",
+            dir.display()
+        ));
+    }
+    // Writable: a probe file written, synced and removed.
+    let probe = dir.join(format!(".dss-write-probe-{}", std::process::id()));
+    let written = File::create(&probe).and_then(|mut f| {
+        use std::io::Write;
+        f.write_all(b"dss\n")?;
+        f.sync_all()
+    });
+    let _ = std::fs::remove_file(&probe);
+    if let Err(e) = written {
+        return fail(format!("cannot write into {}: {e}", dir.display()));
+    }
+    let sp = &settings.safety;
+    let settle = (sp.settle / ts).round() as u64;
+    // A controlled stop from the end of the stroke, at rest (one moving fast takes longer, but
+    // its extra samples fit in the margin; a log that outgrows it fails the controlled way).
+    let stop_rows = [sp.stroke, -sp.stroke]
+        .iter()
+        .map(|&from| {
+            Ramp::bound_samples(
+                from,
+                0.0,
+                sp.safe_position,
+                sp.ramp_velocity,
+                sp.ramp_acceleration,
+                ts,
+            )
+        })
+        .max()
+        .unwrap_or(0)
+        + settle
+        + 10;
+    let rows = (n as u64).saturating_add(stop_rows);
+    let row = logger::row_bytes_bound(columns, rows);
+    let header = columns.names.join(",").len() as u64 + 1;
+    let log = rows.saturating_mul(row).saturating_add(header);
+    let need = storage_needed(log);
+    let mb = |b: u64| b as f64 / 1e6;
+    let (free, inodes) = match free_space(dir) {
+        Ok(f) => f,
+        Err(e) => {
+            return fail(format!(
+                "cannot read the free space of {}: {e}",
+                dir.display()
+            ));
+        }
+    };
+    let estimate = format!(
+        "the log needs at most {:.1} MB ({rows} rows of at most {row} bytes), {:.1} MB with the summary and figures; {:.1} MB free on the filesystem of {}",
+        mb(log),
+        mb(need),
+        mb(free),
+        dir.display()
+    );
+    if free < need || inodes < 8 {
+        return fail(format!(
+            "{estimate}{}: free space or choose another --out",
+            if inodes < 8 { ", no free inodes" } else { "" }
+        ));
+    }
+    if opts.dry_run {
+        return (
+            Check {
+                name,
+                ok: true,
+                detail: format!("{estimate}; writable"),
+            },
+            None,
+        );
+    }
+    let reserve = if settings.realtime.preallocate {
+        log
+    } else {
+        0
+    };
+    match LogFile::create(csv, reserve) {
+        Ok((file, r)) => {
+            let how = match r {
+                Reservation::Reserved(b) => {
+                    format!("{:.1} MB reserved for {}", mb(b), csv.display())
+                }
+                Reservation::NotAsked => "no space reserved (realtime.preallocate = false)".into(),
+                Reservation::Unsupported(e) => {
+                    format!(
+                        "the filesystem cannot reserve space ({e}): only the free space was checked"
+                    )
+                }
+            };
+            (
+                Check {
+                    name,
+                    ok: true,
+                    detail: format!("{estimate}; {how}"),
+                },
+                Some(file),
+            )
+        }
+        Err(e) => {
+            let _ = std::fs::remove_file(csv);
+            fail(format!(
+                "{estimate}; reserving {:.1} MB for {} failed: {e}",
+                mb(log),
+                csv.display()
+            ))
+        }
+    }
+}
+
+/// The machine's wake-up lateness, measured as the loop will wait (same scheduling, same spin)
+/// for `realtime.latency_probe` s: fails when its 99th percentile is above
+/// `realtime.max_wake_lateness` (default one sample time: the loop could not keep up); warns when
+/// wake-ups would miss the command's deadline or trip `safety.max_lateness`.
+fn wake_check(
+    settings: &RtSettings,
+    ts: f64,
+    stop: &AtomicBool,
+    warnings: &mut Vec<String>,
+) -> Check {
+    let rt = &settings.realtime;
+    let mut setup = settings.thread_setup();
+    setup.lock_memory = false;
+    let samples = (rt.latency_probe / ts).ceil().max(1.0) as u64;
+    let period = (ts * 1e9).round() as i64;
+    let probe = std::thread::scope(|s| {
+        s.spawn(|| {
+            sched::apply(&setup);
+            clock::probe(period, samples, rt.spin, stop)
+        })
+        .join()
+        .ok()
+    });
+    let Some(p) = probe else {
+        return Check {
+            name: "wake-up latency".into(),
+            ok: false,
+            detail: "the measurement thread failed".into(),
+        };
+    };
+    wake_verdict(settings, ts, &p, warnings)
+}
+
+/// Judge a wake-up measurement (see [`wake_check`]).
+fn wake_verdict(
+    settings: &RtSettings,
+    ts: f64,
+    p: &clock::Probe,
+    warnings: &mut Vec<String>,
+) -> Check {
+    let rt = &settings.realtime;
+    let q = p.lateness.quantiles();
+    let sleep = p.sleep.quantiles();
+    let limit = rt.max_wake_lateness.unwrap_or(ts);
+    let budget = rt.tick_phase * ts;
+    let us = |s: f64| 1e6 * s;
+    let late = p.lateness.count_above((budget * 1e9) as u64);
+    let ok = q.p99 <= limit;
+    let mut problems = Vec::new();
+    if !ok {
+        problems.push(format!(
+            "1 % of the wake-ups are more than {:.0} µs late, beyond realtime.max_wake_lateness = {:.0} µs{}: this machine cannot hold the sample time",
+            us(q.p99),
+            us(limit),
+            if rt.max_wake_lateness.is_none() { " (one sample time)" } else { "" }
+        ));
+    }
+    if late > 0 {
+        problems.push(format!(
+            "{late} of {} wake-ups came after the command's deadline (tick_phase·T = {:.0} µs): the rig would hold those commands",
+            p.samples,
+            us(budget)
+        ));
+    }
+    if q.max > settings.safety.max_lateness {
+        problems.push(format!(
+            "the latest wake-up ({:.0} µs) would stop the test as lost real time (safety.max_lateness = {:.0} µs)",
+            us(q.max),
+            us(settings.safety.max_lateness)
+        ));
+    }
+    let mut detail = format!(
+        "{} deadlines {:.0} µs apart, waited for as the loop will (spin {:.0} µs): lateness p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; sleep latency p99 {:.1} µs",
+        p.samples,
+        us(ts),
+        us(rt.spin),
+        us(q.p50),
+        us(q.p99),
+        us(q.p999),
+        us(q.max),
+        us(sleep.p99)
+    );
+    if !problems.is_empty() {
+        let mut advice = vec![
+            "a real-time kernel (PREEMPT_RT)".to_string(),
+            "an isolated CPU for the loop (isolcpus=N nohz_full=N on the kernel command line, realtime.cpu = N)".to_string(),
+            "SCHED_FIFO (realtime.priority, as root or with CAP_SYS_NICE)".to_string(),
+        ];
+        if sleep.p99 > rt.spin {
+            advice.push(format!(
+                "a longer realtime.spin (the sleeps return {:.0} µs late at p99, spin is {:.0} µs)",
+                us(sleep.p99),
+                us(rt.spin)
+            ));
+        }
+        advice.push("a longer sample time".to_string());
+        let text = format!(
+            "{}; to do better: {}",
+            problems.join("; "),
+            advice.join(", ")
+        );
+        if ok {
+            warnings.push(format!("wake-up latency: {text}"));
+        }
+        detail = format!("{detail}: {text}");
+    }
+    Check {
+        name: "wake-up latency".into(),
+        ok,
+        detail,
+    }
+}
+
+/// Write `summary.json` into `dir`; if that fails, into the system's temporary directory or
+/// `$HOME` (named `dss-run-summary-SECONDS-PID.json`). The path written is pushed onto `files`;
+/// `Some` says where it went instead, and why.
+fn save_summary(dir: &Path, s: &RtSummary, files: &mut Vec<PathBuf>) -> Option<Fallback> {
+    let error = match write_summary(&dir.join("summary.json"), s) {
+        Ok(p) => {
+            files.push(p);
+            return None;
+        }
+        Err(e) => e.to_string(),
+    };
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let name = format!("dss-run-summary-{secs}-{}.json", std::process::id());
+    let mut places = vec![std::env::temp_dir()];
+    if let Some(home) = std::env::var_os("HOME") {
+        places.push(PathBuf::from(home));
+    }
+    for place in places {
+        if let Ok(p) = write_summary(&place.join(&name), s) {
+            files.push(p.clone());
+            return Some(Fallback {
+                error,
+                path: Some(p),
+            });
+        }
+    }
+    Some(Fallback { error, path: None })
 }
 
 fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
@@ -465,13 +908,25 @@ fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
         .unwrap_or_else(|| "panic".to_string())
 }
 
-fn write_summary(dir: &Path, s: &RtSummary) -> Result<PathBuf, RtError> {
-    let path = dir.join("summary.json");
+/// Write `s` to `path` whole or not at all: into a temporary file beside it, synced, then
+/// renamed (a full disk leaves no truncated JSON behind).
+fn write_summary(path: &Path, s: &RtSummary) -> Result<PathBuf, RtError> {
+    use std::io::Write;
     let text = serde_json::to_string_pretty(s)
         .map_err(|e| RtError::Protocol(format!("summary.json: {e}")))?;
-    std::fs::write(&path, text + "\n")
-        .map_err(|e| RtError::io(format!("write {}", path.display()), e))?;
-    Ok(path)
+    let tmp = path.with_extension("json.partial");
+    let written = File::create(&tmp)
+        .and_then(|mut f| {
+            f.write_all(text.as_bytes())?;
+            f.write_all(b"\n")?;
+            f.sync_all()
+        })
+        .and_then(|()| std::fs::rename(&tmp, path));
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(RtError::io(format!("write {}", path.display()), e));
+    }
+    Ok(path.to_path_buf())
 }
 
 /// The offline rehearsal: `dss simulate` on the description's virtual rig; its peaks against the
@@ -692,6 +1147,7 @@ fn realtime_loop(inp: LoopInput<'_>) -> LoopOutput {
         mut producer,
         width,
         stop,
+        log_failed,
         progress,
         alloc_probe,
     } = inp;
@@ -728,6 +1184,13 @@ fn realtime_loop(inp: LoopInput<'_>) -> LoopOutput {
     let mut row = vec![0.0; width];
     let mut safety = Safety::new(sp, ts);
     let started = Instant::now();
+    if stop.load(Ordering::Relaxed) {
+        // Ctrl-C after the dry run but before the start: the rig is never started.
+        out.end = End::Interlock(Interlock::Interrupted);
+        out.stopped_at_s = Some(0.0);
+        rig.close(ByeReason::Aborted, "interrupted before the start", 0.5);
+        return out;
+    }
     let m0 = match rig.start() {
         Ok(m) => m,
         Err(e) => {
@@ -778,6 +1241,8 @@ fn realtime_loop(inp: LoopInput<'_>) -> LoopOutput {
             let mut stop_now: Option<End> = None;
             if stop.load(Ordering::Relaxed) {
                 stop_now = Some(End::Interlock(Interlock::Interrupted));
+            } else if log_failed.load(Ordering::Relaxed) {
+                stop_now = Some(End::Interlock(Interlock::LogFailed));
             } else if let Some(i) = safety.check_lateness(wake.lateness_ns as f64 * 1e-9) {
                 stop_now = Some(End::Interlock(i));
             } else if rig.peer_bye().is_some() {
@@ -950,4 +1415,170 @@ fn realtime_loop(inp: LoopInput<'_>) -> LoopOutput {
     out.stop = Some(stop_report);
     drop(producer);
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn settings() -> RtSettings {
+        RtSettings::default()
+    }
+
+    fn probe_of(lateness_ns: &[i64], sleep_ns: &[i64]) -> clock::Probe {
+        let mut p = clock::Probe {
+            lateness: Histogram::new(),
+            sleep: Histogram::new(),
+            samples: lateness_ns.len() as u64,
+        };
+        for &l in lateness_ns {
+            p.lateness.record(l);
+        }
+        for &l in sleep_ns {
+            p.sleep.record(l);
+        }
+        p
+    }
+
+    #[test]
+    fn a_machine_that_wakes_in_time_passes_quietly() {
+        let mut warnings = Vec::new();
+        let p = probe_of(&[2_000; 1000], &[30_000; 1000]);
+        let c = wake_verdict(&settings(), 1e-3, &p, &mut warnings);
+        assert!(c.ok, "{}", c.detail);
+        assert!(warnings.is_empty(), "{warnings:?}");
+        assert!(c.detail.contains("p99 2.0 µs"), "{}", c.detail);
+    }
+
+    #[test]
+    fn a_machine_late_by_more_than_a_sample_fails_and_says_what_to_change() {
+        let mut warnings = Vec::new();
+        // 5 % of the wake-ups 3 ms late at T = 1 ms, sleeps returning 300 µs late (spin 100 µs).
+        let mut late = vec![5_000; 950];
+        late.extend([3_000_000; 50]);
+        let p = probe_of(&late, &[300_000; 1000]);
+        let c = wake_verdict(&settings(), 1e-3, &p, &mut warnings);
+        assert!(!c.ok);
+        for want in [
+            "cannot hold the sample time",
+            "PREEMPT_RT",
+            "isolcpus",
+            "realtime.spin",
+            "longer sample time",
+            "50 of 1000 wake-ups came after the command's deadline",
+        ] {
+            assert!(c.detail.contains(want), "{want}: {}", c.detail);
+        }
+        // A failure is the check's; it is not repeated as a warning.
+        assert!(warnings.is_empty());
+        // The threshold is a key: a lab that accepts this lateness says so.
+        let mut s = settings();
+        s.realtime.max_wake_lateness = Some(0.01);
+        s.safety.max_lateness = 0.01;
+        let c = wake_verdict(&s, 1e-3, &p, &mut warnings);
+        assert!(c.ok, "{}", c.detail);
+        assert_eq!(warnings.len(), 1, "still a warning: {warnings:?}");
+        assert!(warnings[0].contains("deadline"));
+    }
+
+    #[test]
+    fn a_rare_late_wake_up_that_would_trip_max_lateness_is_a_warning() {
+        let mut warnings = Vec::new();
+        let mut late = vec![5_000; 999];
+        late.push(8_000_000); // one 8 ms stall: beyond safety.max_lateness = 5 ms
+        let p = probe_of(&late, &[]);
+        let c = wake_verdict(&settings(), 1e-3, &p, &mut warnings);
+        assert!(c.ok, "{}", c.detail);
+        assert_eq!(warnings.len(), 1);
+        assert!(
+            warnings[0].contains("safety.max_lateness"),
+            "{}",
+            warnings[0]
+        );
+    }
+
+    fn storage(dir: &Path, n: usize, dry_run: bool) -> (Check, Option<LogFile>) {
+        let opts = RunOptions {
+            rig: "127.0.0.1:9".parse().unwrap(),
+            out_dir: dir.to_path_buf(),
+            dry_run,
+            figures: false,
+            stop: Arc::new(AtomicBool::new(false)),
+            alloc_probe: None,
+        };
+        let (columns, _) = log_columns(dss::engine::Layout {
+            dofs: 2,
+            storeys: 2,
+        });
+        storage_check(
+            &opts,
+            &settings(),
+            &columns,
+            n,
+            1e-3,
+            &dir.join("timeseries.csv"),
+        )
+    }
+
+    #[test]
+    fn the_log_is_given_room_before_the_test_or_the_dry_run_fails() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("out");
+        // A dry run creates the folder and checks, but writes no log.
+        let (c, f) = storage(&dir, 40_000, true);
+        assert!(c.ok && f.is_none(), "{}", c.detail);
+        assert!(dir.is_dir() && std::fs::read_dir(&dir).unwrap().next().is_none());
+        // A test gets its log file, its space reserved where the filesystem can.
+        let (c, f) = storage(&dir, 40_000, false);
+        assert!(c.ok && f.is_some(), "{}", c.detail);
+        assert!(dir.join("timeseries.csv").exists());
+        assert!(
+            c.detail.contains("reserved") || c.detail.contains("cannot reserve"),
+            "{}",
+            c.detail
+        );
+        // No filesystem has room for 10¹⁵ samples.
+        let (c, f) = storage(&dir, 1_000_000_000_000_000, false);
+        assert!(!c.ok && f.is_none());
+        assert!(c.detail.contains("MB free"), "{}", c.detail);
+        // A folder that cannot be created.
+        let file = tmp.path().join("a-file");
+        std::fs::write(&file, "").unwrap();
+        let (c, _) = storage(&file.join("out"), 10, true);
+        assert!(!c.ok && c.detail.contains("cannot create"), "{}", c.detail);
+    }
+
+    #[test]
+    fn a_summary_that_cannot_go_into_the_folder_goes_to_the_fallback() {
+        let tmp = tempfile::tempdir().unwrap();
+        let missing = tmp.path().join("gone");
+        let s = RtSummary {
+            verdict: Verdict::Aborted,
+            reason: Some("test".into()),
+            interlock: None,
+            stopped_at_s: None,
+            rig: RigSummary::default(),
+            dry_run: DryRun::default(),
+            timing: None,
+            link: LinkSummary::default(),
+            stop: None,
+            log: None,
+            evaluation: None,
+            warnings: Vec::new(),
+        };
+        let mut files = Vec::new();
+        let fb = save_summary(&missing, &s, &mut files).expect("a fallback");
+        assert!(fb.error.contains("gone"), "{}", fb.error);
+        let p = fb.path.expect("written somewhere");
+        assert_eq!(files, [p.clone()]);
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+        assert_eq!(v["verdict"], "aborted");
+        std::fs::remove_file(&p).unwrap();
+        // Into the folder when it can.
+        let mut files = Vec::new();
+        assert!(save_summary(tmp.path(), &s, &mut files).is_none());
+        assert_eq!(files, [tmp.path().join("summary.json")]);
+        assert!(!tmp.path().join("summary.json.partial").exists());
+    }
 }

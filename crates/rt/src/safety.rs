@@ -349,6 +349,9 @@ pub enum Interlock {
     RigClosed,
     /// The command could not be sent.
     SendFailed,
+    /// The log could not be written (disk full, I/O error): the test stops rather than run on
+    /// unrecorded.
+    LogFailed,
 }
 
 impl Interlock {
@@ -371,6 +374,7 @@ impl Interlock {
             Interlock::RigLimit { .. } => "rig_limit",
             Interlock::RigClosed => "rig_closed",
             Interlock::SendFailed => "send_failed",
+            Interlock::LogFailed => "log_failed",
         }
     }
 
@@ -393,6 +397,7 @@ impl Interlock {
             Interlock::RigClosed => 14,
             Interlock::SendFailed => 15,
             Interlock::Overrun { .. } => 16,
+            Interlock::LogFailed => 17,
         }
     }
 }
@@ -475,6 +480,10 @@ impl fmt::Display for Interlock {
             }
             Interlock::RigClosed => write!(f, "the rig ended the session"),
             Interlock::SendFailed => write!(f, "the command could not be sent to the rig"),
+            Interlock::LogFailed => write!(
+                f,
+                "the log could not be written (see log.error in summary.json): the test was stopped rather than run on unrecorded"
+            ),
         }
     }
 }

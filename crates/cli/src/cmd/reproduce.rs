@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use dss_analysis::reproduce::{ReproduceOptions, reproduce};
 
-use crate::common::{MotionArgs, Overrides, progress_bar};
+use crate::common::{MotionArgs, Overrides, claim_out, finish_out, progress_bar};
 
 /// The paper's scaling of the Kobe record (section 2.3: "scaled to 30 % of the original").
 const PAPER_SCALE: f64 = 0.3;
@@ -31,6 +31,11 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "out/reproduce", value_name = "DIR")]
     pub out: PathBuf,
+    /// Write into DIR even if it holds files that dss did not write there (they are kept), or
+    /// the record of an earlier real-time test (it is replaced). Without it such a folder is
+    /// refused; the files of an earlier dss run there are always replaced.
+    #[arg(long)]
+    pub force: bool,
     /// Do not draw figures.
     #[arg(long)]
     pub no_plots: bool,
@@ -48,8 +53,15 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         ground_motion,
         overrides: args.overrides.set.clone(),
     };
+    let out = claim_out(&args.out, "reproduce", &[], args.force)?;
+    let result = reproduce_into(&args, &opts);
+    finish_out(&out, false);
+    result
+}
+
+fn reproduce_into(args: &Args, opts: &ReproduceOptions) -> anyhow::Result<u8> {
     let pb = progress_bar(args.quiet, 5, "reproduce");
-    let rep = reproduce(&opts, &|k, _| pb.set_position(k as u64))?;
+    let rep = reproduce(opts, &|k, _| pb.set_position(k as u64))?;
     pb.finish_and_clear();
     let files = rep.write(&args.out, !args.no_plots)?;
     for (case, sim) in &rep.runs {

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use dss_rt::Verdict;
 
-use crate::common::{MotionArgs, Overrides, progress_bar};
+use crate::common::{MotionArgs, Overrides, claim_out, finish_out, progress_bar};
 
 /// Run the test in real time against a rig reached over UDP (docs/protocol.md), e.g. the virtual
 /// rig of `dss rig serve`: the dry run's checks (an offline rehearsal, the link, the channel map,
@@ -18,8 +18,22 @@ use crate::common::{MotionArgs, Overrides, progress_bar};
 /// reason and time, dry-run checks, lateness quantiles, missed deadlines, link statistics, the
 /// evaluation of `dss simulate`) and, unless --no-plots, its figures.
 ///
+/// Before the rig moves, the dry run also checks that DIR can hold the whole log (free space for
+/// its bound, reserved with fallocate where the filesystem can: realtime.preallocate) and
+/// measures this machine's wake-up lateness for realtime.latency_probe s (it fails when the 99th
+/// percentile is above realtime.max_wake_lateness, one sample time by default, and says what to
+/// change). Ctrl-C during the dry run ends it at once; the rig is not started. If the log cannot
+/// be written during the test (disk full, I/O error), the test stops the controlled way, the log
+/// ends at its last complete row, and the verdict and summary go to stderr and, if DIR cannot
+/// take summary.json, to the system's temporary directory (the path is printed).
+///
+/// DIR holds only this run's files: those of an earlier dss run there are removed, other files
+/// refuse the folder unless --force; the record of an earlier real-time test is replaced only
+/// with --force.
+///
 /// Exit status: 0 completed (or dry run passed), 1 the dry run failed or an error, 3 the test
-/// diverged, 4 the test was aborted.
+/// diverged, 4 the test was aborted (an interlock, a fault, the log failing, or Ctrl-C, also
+/// during the dry run).
 #[derive(clap::Args, Debug)]
 #[command(
     after_help = "EXAMPLES:\n  dss rig serve examples/realtime-loopback.toml --listen 127.0.0.1:9000 &\n  dss run examples/realtime-loopback.toml --rig udp://127.0.0.1:9000 --dry-run\n  dss run examples/realtime-loopback.toml --rig udp://127.0.0.1:9000 --out out/run\n  dss run examples/realtime-loopback.toml --rig udp://127.0.0.1:9000 --set duration=60 --set safety.stroke=0.1"
@@ -49,6 +63,11 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "out/run", value_name = "DIR")]
     pub out: PathBuf,
+    /// Write into DIR even if it holds files that dss did not write there (they are kept), or
+    /// the record of an earlier real-time test (it is replaced). Without it such a folder is
+    /// refused; the files of an earlier dss run there are always replaced.
+    #[arg(long)]
+    pub force: bool,
     /// Do not draw figures.
     #[arg(long)]
     pub no_plots: bool,
@@ -78,6 +97,24 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         cfg.ground_motion = spec;
     }
     let rig = dss_rt::parse_rig_url(&args.rig)?;
+    let out = claim_out(&args.out, "run", &[], args.force)?;
+    let result = run_into(&args, &cfg, &rt, rig);
+    // A test that moved the rig cannot be made again: its record is not replaced unless forced.
+    let ran = match &result {
+        Ok((_, ran)) => *ran,
+        Err(_) => args.out.join("timeseries.csv").exists(),
+    };
+    finish_out(&out, ran);
+    result.map(|(code, _)| code)
+}
+
+/// The run; returns the exit status and whether the rig was started.
+fn run_into(
+    args: &Args,
+    cfg: &dss::TestConfig,
+    rt: &dss_rt::RtSettings,
+    rig: std::net::SocketAddr,
+) -> anyhow::Result<(u8, bool)> {
     let opts = dss_rt::RunOptions {
         rig,
         out_dir: args.out.clone(),
@@ -87,7 +124,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         alloc_probe: None,
     };
     let pb = progress_bar(args.quiet || args.dry_run, 0, "real time");
-    let report = dss_rt::run(&cfg, &rt, &opts, &|k, n| {
+    let report = dss_rt::run(cfg, rt, &opts, &|k, n| {
         pb.set_length(n as u64);
         pb.set_position(k as u64);
     })?;
@@ -153,6 +190,30 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         ),
     };
     println!("{verdict}");
+    // When the log or the summary could not be written, the verdict and the summary must not
+    // vanish with them: both go to stderr, the summary also to a fallback file.
+    let log_error = s.log.as_ref().and_then(|l| l.error.as_deref());
+    if let Some(e) = log_error {
+        eprintln!("error: {e}");
+    }
+    if let Some(fb) = &report.summary_fallback {
+        eprintln!(
+            "error: summary.json could not be written into {}: {}",
+            args.out.display(),
+            fb.error
+        );
+        match &fb.path {
+            Some(p) => eprintln!("the summary was written to {} instead", p.display()),
+            None => eprintln!("the summary could not be written anywhere; here it is:"),
+        }
+        match serde_json::to_string_pretty(s) {
+            Ok(j) => eprintln!("{j}"),
+            Err(e) => eprintln!("(the summary could not be formatted: {e})"),
+        }
+    }
+    if log_error.is_some() || report.summary_fallback.is_some() {
+        eprintln!("{verdict}");
+    }
     if let Some(stop) = &s.stop {
         println!(
             "  controlled stop: {:.2} mm -> {:.2} mm in {:.3} s (peak {:.3} m/s){}",
@@ -172,10 +233,11 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
             println!("  wrote {}", f.display());
         }
     }
-    Ok(match s.verdict {
+    let code = match s.verdict {
         Verdict::Completed | Verdict::DryRunPassed => crate::EXIT_OK,
         Verdict::Aborted => crate::EXIT_ABORTED,
         Verdict::Unstable => crate::EXIT_UNSTABLE,
         Verdict::DryRunFailed => crate::EXIT_ERROR,
-    })
+    };
+    Ok((code, s.timing.is_some()))
 }

@@ -2,13 +2,14 @@
 
 use std::path::PathBuf;
 
-use crate::common::{MotionArgs, Overrides, load_config, progress_bar};
+use crate::common::{MotionArgs, Overrides, claim_out, finish_out, load_config, progress_bar};
 
 /// Run a substructured test against the virtual rig, offline and faster than real time.
 ///
 /// Writes DIR/timeseries.csv (every channel, units in the header), DIR/summary.json (verdict,
 /// max |e|, J1-J3, peaks, the monolithic reference) and figures (time-history.png/svg,
-/// hysteresis.png/svg). Exit status 3 if the test diverged.
+/// hysteresis.png/svg). DIR holds only this run's files: those of an earlier dss run there are
+/// removed, other files refuse the folder unless --force (DIR/.dss-run.json lists the run's files). Exit status 3 if the test diverged.
 #[derive(clap::Args, Debug)]
 #[command(
     after_help = "EXAMPLES:\n  dss simulate examples/enokida2016.toml\n  dss simulate examples/enokida2016-poor.toml --scheme lsc --out out/lsc-poor\n  dss simulate examples/enokida2016.toml --ground-motion ../shared/ground-motions/kobe.txt --column 1 --units cm/s2 --scale 0.3\n  dss simulate examples/enokida2016.toml --set rig.delay=0.010 --set controller.beta=60"
@@ -26,6 +27,11 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "out/simulate", value_name = "DIR")]
     pub out: PathBuf,
+    /// Write into DIR even if it holds files that dss did not write there (they are kept), or
+    /// the record of an earlier real-time test (it is replaced). Without it such a folder is
+    /// refused; the files of an earlier dss run there are always replaced.
+    #[arg(long)]
+    pub force: bool,
     /// Do not draw figures.
     #[arg(long)]
     pub no_plots: bool,
@@ -43,9 +49,16 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     if let Some(spec) = args.motion.spec()? {
         cfg.ground_motion = spec;
     }
+    let out = claim_out(&args.out, "simulate", &[], args.force)?;
+    let result = simulate_into(&args, &cfg);
+    finish_out(&out, false);
+    result
+}
+
+fn simulate_into(args: &Args, cfg: &dss::TestConfig) -> anyhow::Result<u8> {
     let n = (cfg.duration.unwrap_or(40.0) / cfg.sample_time) as u64;
     let pb = progress_bar(args.quiet, n, cfg.controller.scheme.name());
-    let sim = dss::simulate(&cfg, &mut |k, total| {
+    let sim = dss::simulate(cfg, &mut |k, total| {
         pb.set_length(total as u64);
         pb.set_position(k as u64);
     })?;

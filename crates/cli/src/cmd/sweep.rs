@@ -6,7 +6,7 @@ use anyhow::Context;
 use dss::config::Scheme;
 use dss_analysis::sweep::{SweepOptions, sweep};
 
-use crate::common::{Overrides, load_config, progress_bar};
+use crate::common::{Overrides, claim_out, finish_out, load_config, progress_bar};
 
 /// Robustness map: linear verdict and nonlinear virtual test over estimate multipliers and delays.
 ///
@@ -62,6 +62,11 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "out/sweep", value_name = "DIR")]
     pub out: PathBuf,
+    /// Write into DIR even if it holds files that dss did not write there (they are kept), or
+    /// the record of an earlier real-time test (it is replaced). Without it such a folder is
+    /// refused; the files of an earlier dss run there are always replaced.
+    #[arg(long)]
+    pub force: bool,
     /// Do not draw figures.
     #[arg(long)]
     pub no_plots: bool,
@@ -154,8 +159,15 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         },
         ..SweepOptions::default()
     };
+    let out = claim_out(&args.out, "sweep", &[], args.force)?;
+    let result = sweep_into(&args, &cfg, &opts);
+    finish_out(&out, false);
+    result
+}
+
+fn sweep_into(args: &Args, cfg: &dss::TestConfig, opts: &SweepOptions) -> anyhow::Result<u8> {
     let pb = progress_bar(args.quiet, 1, "sweep");
-    let result = sweep(&cfg, &opts, &|k, n| {
+    let result = sweep(cfg, opts, &|k, n| {
         pb.set_length(n as u64);
         pb.set_position(k as u64);
     })?;
