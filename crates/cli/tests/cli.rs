@@ -435,6 +435,11 @@ fn run_against(port: u16, out: &Path) -> std::process::Output {
             // the dry run's round-trip check (400 µs at p99) measures the load of the test machine
             "--set",
             "realtime.max_rtt=1.0",
+            // and so does its wake-up measurement
+            "--set",
+            "realtime.latency_probe=0.2",
+            "--set",
+            "realtime.max_wake_lateness=1.0",
             "--rig",
         ])
         .arg(format!("udp://127.0.0.1:{port}"))

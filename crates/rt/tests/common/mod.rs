@@ -19,7 +19,9 @@ use dss_rt::{RigServer, RtSettings, RunOptions, RunReport, SessionReport};
 /// stops a test after a second, and the dry run's round trip is not judged, for the same
 /// reason; nor do the velocity and force-spike interlocks fire on what such a stall does to the
 /// command — the extrapolated measurements and the rig's held command make the plate jerk; no
-/// test here is about those two interlocks, whose own tests are in `src/safety.rs`).
+/// test here is about those two interlocks, whose own tests are in `src/safety.rs`); the dry
+/// run's wake-up measurement is short and its lateness not judged, for the same reason (its
+/// verdict has its own tests in `src/runner.rs`).
 pub fn config(overrides: &[&str]) -> (TestConfig, RtSettings) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/enokida2016.toml");
     let mut o: Vec<String> = [
@@ -32,6 +34,8 @@ pub fn config(overrides: &[&str]) -> (TestConfig, RtSettings) {
         "realtime.max_rtt=1.0",
         "safety.velocity=100",
         "safety.spike_force=1e9",
+        "realtime.latency_probe=0.2",
+        "realtime.max_wake_lateness=1.0",
     ]
     .iter()
     .map(|s| s.to_string())
