@@ -407,47 +407,51 @@ fn serve(port: u16, extra: &[&str]) -> std::process::Child {
 /// beside the other tests would measure the machine, not dss.
 static REAL_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-fn run_against(port: u16, out: &Path) -> std::process::Output {
+/// `dss run` against the rig server on `port`, with the relaxations of a loaded test machine.
+fn run_command(port: u16, out: &Path) -> Command {
     // Interlocks that a stall of a loaded test machine would trip are relaxed (as for the 60 s
     // measurements in docs/benchmarks.md); the sensor's NaN still stops the test.
-    dss()
-        .args([
-            "run",
-            "--no-plots",
-            "--set",
-            "duration=2",
-            "--set",
-            "realtime.priority=0",
-            "--set",
-            "safety.max_lateness=10",
-            "--set",
-            "safety.link_loss=1000000",
-            "--set",
-            "safety.spike_force=1e9",
-            "--set",
-            "safety.spike_displacement=1",
-            "--set",
-            "safety.velocity=100",
-            "--set",
-            "safety.tracking_error=1",
-            "--set",
-            "realtime.watchdog=1.0",
-            // the dry run's round-trip check (400 µs at p99) measures the load of the test machine
-            "--set",
-            "realtime.max_rtt=1.0",
-            // and so does its wake-up measurement
-            "--set",
-            "realtime.latency_probe=0.2",
-            "--set",
-            "realtime.max_wake_lateness=1.0",
-            "--rig",
-        ])
-        .arg(format!("udp://127.0.0.1:{port}"))
-        .arg("--out")
-        .arg(out)
-        .arg(example("realtime-loopback.toml"))
-        .output()
-        .unwrap()
+    let mut c = dss();
+    c.args([
+        "run",
+        "--no-plots",
+        "--set",
+        "duration=2",
+        "--set",
+        "realtime.priority=0",
+        "--set",
+        "safety.max_lateness=10",
+        "--set",
+        "safety.link_loss=1000000",
+        "--set",
+        "safety.spike_force=1e9",
+        "--set",
+        "safety.spike_displacement=1",
+        "--set",
+        "safety.velocity=100",
+        "--set",
+        "safety.tracking_error=1",
+        "--set",
+        "realtime.watchdog=1.0",
+        // the dry run's round-trip check (400 µs at p99) measures the load of the test machine
+        "--set",
+        "realtime.max_rtt=1.0",
+        // and so does its wake-up measurement
+        "--set",
+        "realtime.latency_probe=0.2",
+        "--set",
+        "realtime.max_wake_lateness=1.0",
+        "--rig",
+    ])
+    .arg(format!("udp://127.0.0.1:{port}"))
+    .arg("--out")
+    .arg(out)
+    .arg(example("realtime-loopback.toml"));
+    c
+}
+
+fn run_against(port: u16, out: &Path) -> std::process::Output {
+    run_command(port, out).output().unwrap()
 }
 
 fn csv_rows(path: &Path) -> (Vec<String>, usize) {
@@ -515,4 +519,107 @@ fn a_sensor_fault_aborts_with_exit_4_and_a_valid_log() {
         .expect("a CSV log");
     let (_, rows) = csv_rows(&csv);
     assert!(rows > 900, "the samples before the fault are kept ({rows})");
+}
+
+/// Ctrl-C (a real SIGINT) during the dry run of `dss run`: it ends at once with exit 4, and the
+/// rig server never sees a start.
+#[test]
+fn ctrl_c_during_the_dry_run_exits_4_and_the_rig_never_starts() {
+    let _turn = REAL_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let port = free_port();
+    let mut server = dss()
+        .args(["rig", "serve", "--once", "--json", "--priority", "0"])
+        .args(["--set", "realtime.session_timeout=60"])
+        .arg("--listen")
+        .arg(format!("127.0.0.1:{port}"))
+        .arg(example("realtime-loopback.toml"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let dir = tempfile::tempdir().unwrap();
+    // A dry run of a million heartbeats: minutes, unless the interrupt ends it.
+    let run = run_command(port, dir.path())
+        .args(["--set", "realtime.ping_count=1000000"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(3000));
+    // SAFETY: kill(2) on the child's pid.
+    assert_eq!(unsafe { libc::kill(run.id() as i32, libc::SIGINT) }, 0);
+    let out = run.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(4),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("the rig was not started"), "{stdout}");
+    let s = json_file(&dir.path().join("summary.json"));
+    assert_eq!(s["verdict"], "aborted");
+    assert_eq!(s["interlock"], "interrupted");
+    assert!(s["timing"].is_null(), "no test ran");
+    assert!(!dir.path().join("timeseries.csv").exists());
+    // The server's session, if the interrupt came after the handshake, was never started.
+    std::thread::sleep(std::time::Duration::from_millis(1000));
+    if server.try_wait().unwrap().is_none() {
+        let _ = server.kill(); // interrupted before the handshake: no session at all
+    }
+    let served = server.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&served.stdout);
+    for line in text.lines().filter(|l| l.starts_with('{')) {
+        let r: serde_json::Value = serde_json::from_str(line).unwrap();
+        assert_eq!(r["started"], false, "{line}");
+        assert_eq!(r["commands"], 0, "{line}");
+    }
+}
+
+/// An output folder holds the files of its own run only: an earlier run's figures go, a file that
+/// dss did not write refuses the folder (named, exit 1) unless --force, which keeps it.
+#[test]
+fn an_output_folder_keeps_only_the_files_of_its_own_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sim");
+    let simulate = |extra: &[&str]| {
+        dss()
+            .args(["simulate", "--quiet", "--set", "duration=1"])
+            .args(["--set", "reference.enabled=false", "--out"])
+            .arg(&out)
+            .args(extra)
+            .arg(example("enokida2016.toml"))
+            .output()
+            .unwrap()
+    };
+    assert_ok(&simulate(&[]));
+    let figures = |d: &Path| -> Vec<String> {
+        std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.ends_with(".png") || n.ends_with(".svg"))
+            .collect()
+    };
+    assert!(!figures(&out).is_empty());
+    assert_ok(&simulate(&["--no-plots"]));
+    assert!(
+        figures(&out).is_empty(),
+        "the earlier run's figures are gone: {:?}",
+        figures(&out)
+    );
+    assert!(out.join("timeseries.csv").exists() && out.join(".dss-run.json").exists());
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let refused = simulate(&["--no-plots"]);
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert_eq!(refused.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("notes.txt") && stderr.contains("--force"),
+        "{stderr}"
+    );
+    assert_ok(&simulate(&["--no-plots", "--force"]));
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
 }

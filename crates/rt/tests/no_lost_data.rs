@@ -7,12 +7,19 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use common::{Csv, config, options, serve, timeseries};
 use dss_rt::Verdict;
+
+/// The real-time tests take turns (a loaded two-core machine).
+static SERIAL: Mutex<()> = Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
 
 /// A tmpfs of `size` on a fresh temporary folder, unmounted on drop.
 struct Tmpfs {
@@ -54,6 +61,7 @@ impl Drop for Tmpfs {
 
 #[test]
 fn ctrl_c_during_the_dry_run_ends_it_at_once_and_the_rig_is_never_started() {
+    let _turn = serial();
     // A dry run of a million heartbeats: minutes, unless the interrupt ends it.
     let (cfg, rt) = config(&["realtime.ping_count=1000000"]);
     let server = serve(&cfg, &rt, 1);
@@ -98,6 +106,7 @@ fn ctrl_c_during_the_dry_run_ends_it_at_once_and_the_rig_is_never_started() {
 
 #[test]
 fn a_folder_without_room_for_the_log_fails_the_dry_run_before_the_rig_starts() {
+    let _turn = serial();
     let Some(fs) = Tmpfs::mount("200k") else {
         return;
     };
@@ -145,6 +154,7 @@ fn fill_when_running(log: PathBuf, dir: PathBuf, after: u64, done: Arc<AtomicBoo
 
 #[test]
 fn a_disk_that_fills_up_stops_the_test_with_a_valid_log_and_the_summary_kept() {
+    let _turn = serial();
     let Some(fs) = Tmpfs::mount("16m") else {
         return;
     };
@@ -187,6 +197,10 @@ fn a_disk_that_fills_up_stops_the_test_with_a_valid_log_and_the_summary_kept() {
     // The evaluation still covers the test (the logger kept the channels in memory).
     assert!(s.evaluation.is_some());
     // summary.json went where there was room, whole.
+    eprintln!(
+        "log: {n} rows, {err}; summary fallback: {:?}",
+        report.summary_fallback
+    );
     let path = match &report.summary_fallback {
         Some(fb) => fb.path.clone().expect("a fallback file"),
         None => out.join("summary.json"),
