@@ -398,7 +398,8 @@ mod tests {
         }
         // The bound holds for every row, and the reserve beyond the end was given back.
         let bound = row_bytes_bound(&columns, 1000);
-        assert!(lines.iter().skip(1).all(|l| l.len() as u64 + 1 <= bound));
+        // (a line and its newline)
+        assert!(lines.iter().skip(1).all(|l| (l.len() as u64) < bound));
         if let Reservation::Reserved(n) = reservation {
             use std::os::unix::fs::MetadataExt;
             let allocated = std::fs::metadata(&path).unwrap().blocks() * 512;

@@ -3,11 +3,14 @@
 //! 1. **Preparation** (before anything is timed): the ground motion at the controller rate, the
 //!    design, the controller and the numerical substructure, exactly as `dss simulate` builds them
 //!    (`dss::simulation`).
-//! 2. **Dry run** (always; `--dry-run` stops after it): an offline rehearsal on the description's
-//!    virtual rig, its peaks against `[safety]`; the session with the rig (handshake, channel
-//!    map); the link's round trip (heartbeats); the initial offsets (the rig's measurement at
-//!    rest); the limits (ours within the rig's); the scheduling the system grants. A failed check
-//!    refuses the test.
+//! 2. **Dry run** (always; `--dry-run` stops after it): the output directory's room for the whole
+//!    log (created, written to, enough free space; for a test the log's space reserved); an
+//!    offline rehearsal on the description's virtual rig, its peaks against `[safety]`; this
+//!    machine's wake-up lateness, measured as the loop will wait ([`clock::probe`]); the session
+//!    with the rig (handshake, channel map); the link's round trip (heartbeats); the initial
+//!    offsets (the rig's measurement at rest); the limits (ours within the rig's); the scheduling
+//!    the system grants. A failed check refuses the test. Ctrl-C ends the dry run at once, before
+//!    the rig is started.
 //! 3. **The loop**, on its own thread with real-time priority and pinned where permitted. Per
 //!    sample k: sleep to the absolute deadline t_k with a final spin ([`RealTimeClock`]); the
 //!    measurement of t_k (received during the previous sample) through the safety checks; the
@@ -16,16 +19,19 @@
 //!    into the lock-free ring to the logging thread; advance the numerical substructure; wait for
 //!    the measurement of t_{k+1} until t_{k+1} − `receive_guard`. Nothing allocates or locks.
 //! 4. **Controlled stop** — at the end of the test, or at once on an interlock, a divergence, a
-//!    lost link, a sensor fault, the rig's interlock or Ctrl-C: the command ramps from where it
-//!    was to `safety.safe_position` with limited velocity and acceleration ([`Ramp`]) and is held
-//!    there for `safety.settle`; then the session is closed. The samples of the stop are logged
-//!    (phase 1).
-//! 5. **Results**: the log is drained, flushed and fsynced; `summary.json` gets the verdict, the
-//!    reason and time, the timing (lateness quantiles, missed deadlines), the link's statistics
-//!    and the same evaluation as `dss simulate` (`dss::simulation::summarise` on the test phase).
+//!    lost link, a sensor fault, the rig's interlock, a log that cannot be written or Ctrl-C: the
+//!    command ramps from where it was to `safety.safe_position` with limited velocity and
+//!    acceleration ([`Ramp`]) and is held there for `safety.settle`; then the session is closed.
+//!    The samples of the stop are logged (phase 1).
+//! 5. **Results**: the log is drained, flushed and fsynced (after a failed write: cut back to its
+//!    last complete row, see [`logger`]); `summary.json` (or, when the directory cannot take
+//!    it, a fallback file in the temporary directory: [`RunReport::summary_fallback`]) gets the
+//!    verdict, the reason and time, the timing (lateness quantiles, missed deadlines), the link's
+//!    statistics and the same evaluation as `dss simulate` (`dss::simulation::summarise` on the
+//!    test phase).
 //!
-//! Verdicts: *completed*; *aborted* (an interlock, a fault or Ctrl-C); *unstable* (the engine's
-//! divergence checks: non-finite values, `[limits]`, the monitor).
+//! Verdicts: *completed*; *aborted* (an interlock, a fault, the log, or Ctrl-C); *unstable* (the
+//! engine's divergence checks: non-finite values, `[limits]`, the monitor).
 
 use std::fs::File;
 use std::net::{SocketAddr, ToSocketAddrs};
@@ -605,6 +611,8 @@ fn storage_needed(log_bytes: u64) -> u64 {
 
 /// Bytes free to an unprivileged user, and free inodes, on the filesystem of `dir`
 /// (`statvfs`).
+// The fields are u32 on some 32-bit targets.
+#[allow(clippy::useless_conversion)]
 fn free_space(dir: &Path) -> std::io::Result<(u64, u64)> {
     use std::os::unix::ffi::OsStrExt;
     let c = std::ffi::CString::new(dir.as_os_str().as_bytes())
@@ -1570,7 +1578,7 @@ mod tests {
         let fb = save_summary(&missing, &s, &mut files).expect("a fallback");
         assert!(fb.error.contains("gone"), "{}", fb.error);
         let p = fb.path.expect("written somewhere");
-        assert_eq!(files, [p.clone()]);
+        assert_eq!(files, std::slice::from_ref(&p));
         let v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
         assert_eq!(v["verdict"], "aborted");

@@ -398,7 +398,9 @@ fn a_failed_dry_run_refuses_the_test_and_a_dry_run_stops_after_the_checks() {
     assert_eq!(
         names,
         [
+            "storage",
             "rehearsal",
+            "wake-up latency",
             "link",
             "channel map",
             "round trip",
