@@ -170,7 +170,7 @@ impl LogSink for LogFile {
     }
 }
 
-/// An upper bound of the bytes of one row of `columns` as [`format_row`] writes it, integers up
+/// An upper bound of the bytes of one row of `columns` as the logger writes it, integers up
 /// to `max_int` in magnitude: the widest of a few worst-case values (long mantissas, three-digit
 /// exponents, negative signs), formatted by the same function.
 pub fn row_bytes_bound(columns: &Columns, max_int: u64) -> u64 {
