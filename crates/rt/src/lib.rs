@@ -85,6 +85,7 @@ pub mod histogram;
 pub mod interrupt;
 pub mod link;
 pub mod logger;
+mod preflight;
 pub mod protocol;
 pub mod ramp;
 pub mod runner;
