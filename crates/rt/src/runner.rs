@@ -6,10 +6,10 @@
 //! 2. **Dry run** (always; `--dry-run` stops after it): the output directory's room for the whole
 //!    log (created, written to, enough free space; for a test the log's space reserved); an
 //!    offline rehearsal on the description's virtual rig, its peaks against `[safety]`; this
-//!    machine's wake-up lateness, measured as the loop will wait ([`clock::probe`]); the session
-//!    with the rig (handshake, channel map); the link's round trip (heartbeats); the initial
-//!    offsets (the rig's measurement at rest); the limits (ours within the rig's); the scheduling
-//!    the system grants. A failed check refuses the test. Ctrl-C ends the dry run at once, before
+//!    machine's wake-up lateness, measured as the loop will wait ([`crate::clock::probe`]); the
+//!    session with the rig (handshake, channel map); the link's round trip (heartbeats); the
+//!    initial offsets (the rig's measurement at rest); the limits (ours within the rig's); the
+//!    scheduling the system grants. A failed check refuses the test. Ctrl-C ends the dry run at once, before
 //!    the rig is started.
 //! 3. **The loop**, on its own thread with real-time priority and pinned where permitted. Per
 //!    sample k: sleep to the absolute deadline t_k with a final spin ([`RealTimeClock`]); the
