@@ -18,7 +18,8 @@
 //! * [`outcome`]: how a test ended ([`Outcome`]: completed, diverged, tracking lost, rig limit,
 //!   sensor fault, aborted), the linear verdict beside it and the exit status of each;
 //! * [`simulation`]: a complete virtual test from a description, with the monolithic reference
-//!   and the evaluation criteria; [`output`]: CSV, JSON and figures.
+//!   and the evaluation criteria; [`output`]: CSV, JSON and figures; [`out_dir`]: an output
+//!   folder holds the files of its own run only.
 //!
 //! It builds on `dss-lti` (transfer functions and runtime filters), `dss-structure` (hysteresis,
 //! shear buildings, integrators), `dss-motion` (ground motions), `dss-rig` (the virtual rig) and
@@ -36,8 +37,9 @@ pub mod config;
 pub mod controller;
 pub mod design;
 pub mod engine;
-pub mod outcome;
 pub mod npy;
+pub mod out_dir;
+pub mod outcome;
 pub mod output;
 pub mod simulation;
 pub mod table;

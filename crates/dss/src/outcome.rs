@@ -108,6 +108,9 @@ pub enum AbortCause {
     RigFault,
     /// The test could not start.
     StartFailed,
+    /// The log could not be written (disk full, I/O error): a test that cannot be recorded is
+    /// stopped.
+    LogFailed,
 }
 
 /// What kind of end, with its typed cause.
@@ -174,6 +177,7 @@ impl OutcomeKind {
                 AbortCause::RealTimeLost => "real-time-lost",
                 AbortCause::RigFault => "rig-fault",
                 AbortCause::StartFailed => "start-failed",
+                AbortCause::LogFailed => "log-failed",
             },
         })
     }

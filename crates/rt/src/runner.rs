@@ -3,11 +3,14 @@
 //! 1. **Preparation** (before anything is timed): the ground motion at the controller rate, the
 //!    design, the controller and the numerical substructure, exactly as `dss simulate` builds them
 //!    (`dss::simulation`).
-//! 2. **Dry run** (always; `--dry-run` stops after it): an offline rehearsal on the description's
-//!    virtual rig, its peaks against `[safety]`; the session with the rig (handshake, channel
-//!    map); the link's round trip (heartbeats); the initial offsets (the rig's measurement at
-//!    rest); the limits (ours within the rig's); the scheduling the system grants. A failed check
-//!    refuses the test.
+//! 2. **Dry run** (always; `--dry-run` stops after it): the output directory's room for the whole
+//!    log (created, written to, enough free space; for a test the log's space reserved); an
+//!    offline rehearsal on the description's virtual rig, its peaks against `[safety]`; this
+//!    machine's wake-up lateness, measured as the loop will wait ([`crate::clock::probe`]); the
+//!    session with the rig (handshake, channel map); the link's round trip (heartbeats); the
+//!    initial offsets (the rig's measurement at rest); the limits (ours within the rig's); the
+//!    scheduling the system grants. A failed check refuses the test. Ctrl-C ends the dry run at once, before
+//!    the rig is started.
 //! 3. **The loop**, on its own thread with real-time priority and pinned where permitted. Per
 //!    sample k: sleep to the absolute deadline t_k with a final spin ([`RealTimeClock`]); the
 //!    measurement of t_k (received during the previous sample) through the safety checks; the
@@ -16,20 +19,23 @@
 //!    into the lock-free ring to the logging thread; advance the numerical substructure; wait for
 //!    the measurement of t_{k+1} until t_{k+1} − `receive_guard`. Nothing allocates or locks.
 //! 4. **Controlled stop** — at the end of the test, or at once on an interlock, a divergence, a
-//!    lost link, a sensor fault, the rig's interlock or Ctrl-C: the command ramps from where it
-//!    was to `safety.safe_position` with limited velocity and acceleration ([`Ramp`]) and is held
-//!    there for `safety.settle`; then the session is closed. The samples of the stop are logged
-//!    (phase 1).
-//! 5. **Results**: the log is drained, flushed and fsynced; `summary.json` gets the outcome (kind,
-//!    time, reason), the timing (lateness quantiles, missed deadlines), the link's statistics
-//!    and the same evaluation as `dss simulate` (`dss::simulation::summarise` on the test phase).
+//!    lost link, a sensor fault, the rig's interlock, a log that cannot be written or Ctrl-C: the
+//!    command ramps from where it was to `safety.safe_position` with limited velocity and
+//!    acceleration ([`Ramp`]) and is held there for `safety.settle`; then the session is closed.
+//!    The samples of the stop are logged (phase 1).
+//! 5. **Results**: the log is drained, flushed and fsynced (after a failed write: cut back to its
+//!    last complete row, see [`logger`]); `summary.json` (or, when the directory cannot take
+//!    it, a fallback file in the temporary directory: [`RunReport::summary_fallback`]) gets the
+//!    outcome (kind, time, reason), the timing (lateness quantiles, missed deadlines), the link's
+//!    statistics and the same evaluation as `dss simulate` (`dss::simulation::summarise` on the
+//!    test phase).
 //!
 //! Outcomes, in the vocabulary of `dss simulate` ([`dss::outcome`]): *completed*; *diverged* or
 //! *tracking lost* (the engine's checks: non-finite values, `[limits]`, the monitor); *rig limit*
 //! (the rig reported its stroke or force limit); *sensor fault* (a clipped, non-finite, stuck or
 //! spiking reading); *aborted* (an interlock of `[safety]`, the rig's interlock, the link, lost
-//! real time, Ctrl-C). A dry run has no outcome: `summary.json` says `mode = "dry-run"` and the
-//! checks.
+//! real time, a log that cannot be written, Ctrl-C — also during the dry run, before the rig is
+//! started). A dry run has no outcome: `summary.json` says `mode = "dry-run"` and the checks.
 
 use std::fs::File;
 use std::net::{SocketAddr, ToSocketAddrs};
@@ -51,7 +57,8 @@ use crate::RtError;
 use crate::clock::{RealTimeClock, now_ns};
 use crate::config::RtSettings;
 use crate::histogram::Histogram;
-use crate::logger::{self, Columns, Keep};
+use crate::logger::{self, Columns, Keep, LogFile};
+use crate::preflight::{storage_check, wake_check};
 use crate::protocol::ByeReason;
 use crate::ramp::Ramp;
 use crate::safety::{self, Interlock, Safety};
@@ -104,6 +111,19 @@ pub struct RunReport {
     pub summary: RtSummary,
     /// The files written.
     pub files: Vec<PathBuf>,
+    /// `summary.json` could not be written into the output directory: where it went instead.
+    pub summary_fallback: Option<Fallback>,
+}
+
+/// Where `summary.json` went when the output directory could not take it (disk full, I/O
+/// error).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Fallback {
+    /// Why the output directory's copy failed.
+    pub error: String,
+    /// Where it was written instead (the system's temporary directory, else `$HOME`); `None`:
+    /// nowhere — the caller must show it.
+    pub path: Option<PathBuf>,
 }
 
 /// Parse `udp://HOST:PORT` (the host may be a name, an IPv4 or a bracketed IPv6 address).
@@ -162,6 +182,7 @@ fn interlock_kind(i: &Interlock) -> OutcomeKind {
         Interlock::SensorStuck { sensor: s, .. } => fault(oc::SensorFault::Stuck, s),
         Interlock::SensorSpike { sensor: s, .. } => fault(oc::SensorFault::Spike, s),
         Interlock::RigInterlock => OutcomeKind::Aborted(AbortCause::RigInterlock),
+        Interlock::LogFailed => OutcomeKind::Aborted(AbortCause::LogFailed),
         Interlock::RigLimit { status } => {
             OutcomeKind::RigLimit(if status.contains(RigStatus::STROKE_LIMIT) {
                 oc::RigLimit::Stroke
@@ -218,6 +239,7 @@ struct LoopInput<'a> {
     producer: rtrb::Producer<f64>,
     width: usize,
     stop: &'a AtomicBool,
+    log_failed: &'a AtomicBool,
     progress: &'a AtomicUsize,
     alloc_probe: Option<fn() -> u64>,
 }
@@ -227,9 +249,14 @@ struct LoopInput<'a> {
 /// `progress(k, n)` is called from the calling thread about ten times a second while the loop
 /// runs.
 ///
+/// `opts.stop` (Ctrl-C) is honoured at every stage: during the dry run it ends the run at once,
+/// before the rig is started (verdict *aborted*, interlock `interrupted`).
+///
 /// # Errors
 /// What prevents the test from running at all: the description, the rig's address, the session
-/// (timeout, rejection), the output directory. Faults during the test are verdicts.
+/// (timeout, rejection). Faults during the test are verdicts; an output directory that cannot
+/// hold the log fails the dry run; a `summary.json` that cannot be written there goes to a
+/// fallback location ([`RunReport::summary_fallback`]).
 pub fn run(
     cfg: &TestConfig,
     settings: &RtSettings,
@@ -247,13 +274,53 @@ pub fn run(
     let mut controller = dss::simulation::build_controller(cfg, design.as_ref())?;
     let mut numerical = dss_structure::build_realtime(&cfg.numerical, &cfg.integrator, ts)
         .map_err(DssError::from)?;
+    let n = motion.acc.len();
+    let layout = dss::engine::Layout {
+        dofs: numerical.dofs(),
+        storeys: numerical.storey_drifts().len(),
+    };
+    // Every channel, for the bound of the log's size; the log's own columns follow once the rig
+    // has said whether it reports the truth.
+    let every = Computed {
+        sigma: true,
+        truth: true,
+    };
+    let (columns, record_width) = log_columns(layout, every, ts);
+    let csv = opts.out_dir.join("timeseries.csv");
 
     let mut checks = Vec::new();
     let mut warnings = Vec::new();
+    // The log's room first: a test that cannot be recorded is not run.
+    let (storage, log_file) = storage_check(opts, settings, &columns, n, ts, &csv);
+    checks.push(storage);
     if settings.realtime.rehearse {
         checks.push(rehearse(cfg, settings));
     }
-    let mut rig = UdpRig::connect(opts.rig, settings.link_options(ts))?;
+    let stop: &AtomicBool = &opts.stop;
+    if settings.realtime.latency_probe > 0.0 && !stop.load(Ordering::Relaxed) {
+        checks.push(wake_check(settings, ts, stop, &mut warnings));
+    }
+    let no_rig = RigSummary {
+        address: opts.rig.to_string(),
+        ..RigSummary::default()
+    };
+    // The log file created for the reservation is not left behind by a run that ends here.
+    let drop_log = |log_file: &Option<LogFile>| {
+        if log_file.is_some() {
+            let _ = std::fs::remove_file(&csv);
+        }
+    };
+    if stop.load(Ordering::Relaxed) {
+        drop_log(&log_file);
+        return interrupted(opts, no_rig, checks, LinkSummary::default(), warnings);
+    }
+    let mut rig = match UdpRig::connect(opts.rig, settings.link_options(ts)) {
+        Ok(r) => r,
+        Err(e) => {
+            drop_log(&log_file);
+            return Err(e);
+        }
+    };
     let w = rig.welcome().clone();
     let rig_summary = RigSummary {
         address: opts.rig.to_string(),
@@ -266,79 +333,79 @@ pub fn run(
         channels: w.measurements.clone(),
         rest: w.rest.clone(),
     };
-    // The round trip is measured from a thread scheduled as the loop will be.
+    // The round trip is measured from a thread scheduled as the loop will be, one heartbeat at a
+    // time so that Ctrl-C is seen at once.
     let mut setup = settings.thread_setup();
     setup.lock_memory = false;
     let count = settings.realtime.ping_count.max(1);
     let (granted, answered) = std::thread::scope(|s| {
         s.spawn(|| {
             let r = sched::apply(&setup);
-            let answered = rig.ping(count, 0.05);
+            let mut answered = 0;
+            for _ in 0..count {
+                if stop.load(Ordering::Relaxed) {
+                    break;
+                }
+                answered += rig.ping(1, 0.05);
+            }
             (r, answered)
         })
         .join()
         .unwrap_or_default()
     });
+    if stop.load(Ordering::Relaxed) {
+        rig.close(ByeReason::Aborted, "interrupted during the dry run", 0.5);
+        drop_log(&log_file);
+        let link = LinkSummary {
+            stats: *rig.stats(),
+            rtt_s: rig.rtt().quantiles(),
+        };
+        return interrupted(opts, rig_summary, checks, link, warnings);
+    }
     checks.extend(link_checks(&mut rig, settings, ts, answered));
     checks.push(scheduling_check(granted, &mut warnings));
     let dry_run = DryRun {
         passed: checks.iter().all(|c| c.ok),
         checks,
     };
-    std::fs::create_dir_all(&opts.out_dir)
-        .map_err(|e| RtError::io(format!("create {}", opts.out_dir.display()), e))?;
 
     if opts.dry_run || !dry_run.passed {
         rig.close(ByeReason::DryRun, "dry run ended", 0.5);
-        let summary = RtSummary {
-            mode: RunMode::DryRun,
-            outcome: None,
-            interlock: None,
-            rig: rig_summary,
-            dry_run,
-            timing: None,
-            link: LinkSummary {
-                stats: *rig.stats(),
-                rtt_s: rig.rtt().quantiles(),
-            },
-            stop: None,
-            log: None,
-            evaluation: None,
-            warnings,
+        let link = LinkSummary {
+            stats: *rig.stats(),
+            rtt_s: rig.rtt().quantiles(),
         };
-        let path = write_summary(&opts.out_dir, &summary)?;
-        return Ok(RunReport {
-            summary,
-            files: vec![path],
-        });
+        drop_log(&log_file);
+        return Ok(without_test(
+            opts,
+            None,
+            None,
+            rig_summary,
+            dry_run,
+            link,
+            warnings,
+        ));
     }
 
     // The test.
-    let n = motion.acc.len();
-    let layout = dss::engine::Layout {
-        dofs: numerical.dofs(),
-        storeys: numerical.storey_drifts().len(),
-    };
-    let record_width = Record::for_test(layout, 0).width();
+    // The columns of the log, now that the rig has said whether it reports the truth (the
+    // storage check bounded the log with every channel).
     let map = rig.channel_map();
     let computed = Computed::of(
         cfg.controller.scheme,
         cfg.controller.nlsc_form,
         map.x_p_true.is_some() && map.f_p_true.is_some(),
     );
-    let mut schema = Schema::for_test(layout, computed, ts);
-    for (i, (name, int)) in EXTRA.into_iter().enumerate() {
-        let kind = if int { Kind::Integer } else { Kind::Real };
-        schema.push(name, kind, record_width + i);
-    }
-    let columns = Columns {
-        schema,
-        row_width: record_width + EXTRA.len(),
-    };
+    let (columns, _) = log_columns(layout, computed, ts);
     let width = columns.width();
-    let csv = opts.out_dir.join("timeseries.csv");
-    let file =
-        File::create(&csv).map_err(|e| RtError::io(format!("create {}", csv.display()), e))?;
+    let file = match log_file {
+        Some(f) => f,
+        None => {
+            LogFile::create(&csv, 0)
+                .map_err(|e| RtError::io(format!("create {}", csv.display()), e))?
+                .0
+        }
+    };
     let rows = (settings.realtime.log_buffer / ts).ceil() as usize + 16;
     let (mut producer, mut consumer) = rtrb::RingBuffer::<f64>::new(rows * width);
     // Touch every page of the ring now, so that the loop never takes a first-touch page fault.
@@ -354,6 +421,8 @@ pub fn run(
         phase_column: record_width,
     };
     let position = AtomicUsize::new(0);
+    // Raised by the logger when a write fails; the loop then stops the test.
+    let log_failed = AtomicBool::new(false);
     // This thread (progress, then the results) keeps off the loop's CPU while the loop runs.
     let saved = sched::SavedAffinity::save();
     if let Some(c) = settings.thread_setup().cpu {
@@ -361,12 +430,13 @@ pub fn run(
     }
     let (out, logged) = std::thread::scope(|s| {
         let columns = &columns;
+        let log_failed = &log_failed;
         let loop_cpu = settings.thread_setup().cpu;
         let logger = s.spawn(move || {
             if let Some(c) = loop_cpu {
                 sched::avoid_cpu(c);
             }
-            logger::run(consumer, columns, file, keep)
+            logger::run(consumer, columns, file, keep, log_failed)
         });
         let input = LoopInput {
             numerical: numerical.as_mut(),
@@ -378,6 +448,7 @@ pub fn run(
             producer,
             width,
             stop: &opts.stop,
+            log_failed,
             progress: &position,
             alloc_probe: opts.alloc_probe,
         };
@@ -473,7 +544,9 @@ pub fn run(
         evaluation: Some(evaluation.clone()),
         warnings,
     };
-    let mut files = vec![csv, write_summary(&opts.out_dir, &summary)?];
+    let mut summary = summary;
+    let mut files = vec![csv];
+    let summary_fallback = save_summary(&opts.out_dir, &summary, &mut files);
     if opts.figures && outcome.steps > 1 {
         let sim = dss::Simulation {
             config: cfg.clone(),
@@ -487,14 +560,136 @@ pub fn run(
         match dss::output::write_figures(&sim, &opts.out_dir, "") {
             Ok(f) => files.extend(f),
             Err(e) => {
-                let mut s = summary.clone();
-                s.warnings.push(format!("figures: {e}"));
-                write_summary(&opts.out_dir, &s)?;
-                return Ok(RunReport { summary: s, files });
+                summary.warnings.push(format!("figures: {e}"));
+                if summary_fallback.is_none() {
+                    // Only a better copy replaces the one written: on failure it stays as it was.
+                    let _ = write_summary(&opts.out_dir, &summary);
+                }
             }
         }
     }
-    Ok(RunReport { summary, files })
+    Ok(RunReport {
+        summary,
+        files,
+        summary_fallback,
+    })
+}
+
+/// The end of a run without a test (a dry run, a failed check, Ctrl-C during the dry run):
+/// `summary.json` with the checks.
+#[allow(clippy::too_many_arguments)]
+fn without_test(
+    opts: &RunOptions,
+    outcome: Option<dss::Outcome>,
+    interlock: Option<String>,
+    rig: RigSummary,
+    dry_run: DryRun,
+    link: LinkSummary,
+    warnings: Vec<String>,
+) -> RunReport {
+    let summary = RtSummary {
+        mode: RunMode::DryRun,
+        outcome,
+        interlock,
+        rig,
+        dry_run,
+        timing: None,
+        link,
+        stop: None,
+        log: None,
+        evaluation: None,
+        warnings,
+    };
+    let mut files = Vec::new();
+    let summary_fallback = save_summary(&opts.out_dir, &summary, &mut files);
+    RunReport {
+        summary,
+        files,
+        summary_fallback,
+    }
+}
+
+/// Ctrl-C during the dry run: the run ends at once, the rig never started.
+fn interrupted(
+    opts: &RunOptions,
+    rig: RigSummary,
+    checks: Vec<Check>,
+    link: LinkSummary,
+    warnings: Vec<String>,
+) -> Result<RunReport, RtError> {
+    let dry_run = DryRun {
+        passed: false,
+        checks,
+    };
+    Ok(without_test(
+        opts,
+        Some(Outcome::stopped(
+            OutcomeKind::Aborted(AbortCause::Interrupted),
+            0.0,
+            format!(
+                "{} during the dry run: the rig was not started",
+                Interlock::Interrupted
+            ),
+        )),
+        Some(Interlock::Interrupted.code().to_string()),
+        rig,
+        dry_run,
+        link,
+        warnings,
+    ))
+}
+
+/// The columns of the log: the test's channels that `computed` says are computed, then
+/// [`EXTRA`]; and the width of the test's part of a row.
+pub(crate) fn log_columns(
+    layout: dss::engine::Layout,
+    computed: Computed,
+    ts: f64,
+) -> (Columns, usize) {
+    let record_width = Record::for_test(layout, 0).width();
+    let mut schema = Schema::for_test(layout, computed, ts);
+    for (i, (name, int)) in EXTRA.into_iter().enumerate() {
+        let kind = if int { Kind::Integer } else { Kind::Real };
+        schema.push(name, kind, record_width + i);
+    }
+    (
+        Columns {
+            schema,
+            row_width: record_width + EXTRA.len(),
+        },
+        record_width,
+    )
+}
+
+/// Write `summary.json` into `dir`; if that fails, into the system's temporary directory or
+/// `$HOME` (named `dss-run-summary-SECONDS-PID.json`). The path written is pushed onto `files`;
+/// `Some` says where it went instead, and why.
+fn save_summary(dir: &Path, s: &RtSummary, files: &mut Vec<PathBuf>) -> Option<Fallback> {
+    let error = match write_summary(&dir.join("summary.json"), s) {
+        Ok(p) => {
+            files.push(p);
+            return None;
+        }
+        Err(e) => e.to_string(),
+    };
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let name = format!("dss-run-summary-{secs}-{}.json", std::process::id());
+    let mut places = vec![std::env::temp_dir()];
+    if let Some(home) = std::env::var_os("HOME") {
+        places.push(PathBuf::from(home));
+    }
+    for place in places {
+        if let Ok(p) = write_summary(&place.join(&name), s) {
+            files.push(p.clone());
+            return Some(Fallback {
+                error,
+                path: Some(p),
+            });
+        }
+    }
+    Some(Fallback { error, path: None })
 }
 
 fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
@@ -504,13 +699,25 @@ fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
         .unwrap_or_else(|| "panic".to_string())
 }
 
-fn write_summary(dir: &Path, s: &RtSummary) -> Result<PathBuf, RtError> {
-    let path = dir.join("summary.json");
+/// Write `s` to `path` whole or not at all: into a temporary file beside it, synced, then
+/// renamed (a full disk leaves no truncated JSON behind).
+fn write_summary(path: &Path, s: &RtSummary) -> Result<PathBuf, RtError> {
+    use std::io::Write;
     let text = serde_json::to_string_pretty(s)
         .map_err(|e| RtError::Protocol(format!("summary.json: {e}")))?;
-    std::fs::write(&path, text + "\n")
-        .map_err(|e| RtError::io(format!("write {}", path.display()), e))?;
-    Ok(path)
+    let tmp = path.with_extension("json.partial");
+    let written = File::create(&tmp)
+        .and_then(|mut f| {
+            f.write_all(text.as_bytes())?;
+            f.write_all(b"\n")?;
+            f.sync_all()
+        })
+        .and_then(|()| std::fs::rename(&tmp, path));
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(RtError::io(format!("write {}", path.display()), e));
+    }
+    Ok(path.to_path_buf())
 }
 
 /// The offline rehearsal: `dss simulate` on the description's virtual rig; its peaks against the
@@ -731,6 +938,7 @@ fn realtime_loop(inp: LoopInput<'_>) -> LoopOutput {
         mut producer,
         width,
         stop,
+        log_failed,
         progress,
         alloc_probe,
     } = inp;
@@ -768,6 +976,13 @@ fn realtime_loop(inp: LoopInput<'_>) -> LoopOutput {
     let mut row = vec![0.0; width];
     let mut safety = Safety::new(sp, ts);
     let started = Instant::now();
+    if stop.load(Ordering::Relaxed) {
+        // Ctrl-C after the dry run but before the start: the rig is never started.
+        out.end = End::Interlock(Interlock::Interrupted);
+        out.stopped_at_s = Some(0.0);
+        rig.close(ByeReason::Aborted, "interrupted before the start", 0.5);
+        return out;
+    }
     let m0 = match rig.start() {
         Ok(m) => m,
         Err(e) => {
@@ -818,6 +1033,8 @@ fn realtime_loop(inp: LoopInput<'_>) -> LoopOutput {
             let mut stop_now: Option<End> = None;
             if stop.load(Ordering::Relaxed) {
                 stop_now = Some(End::Interlock(Interlock::Interrupted));
+            } else if log_failed.load(Ordering::Relaxed) {
+                stop_now = Some(End::Interlock(Interlock::LogFailed));
             } else if let Some(i) = safety.check_lateness(wake.lateness_ns as f64 * 1e-9) {
                 stop_now = Some(End::Interlock(i));
             } else if rig.peer_bye().is_some() {
@@ -997,4 +1214,46 @@ fn realtime_loop(inp: LoopInput<'_>) -> LoopOutput {
     out.stop = Some(stop_report);
     drop(producer);
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_summary_that_cannot_go_into_the_folder_goes_to_the_fallback() {
+        let tmp = tempfile::tempdir().unwrap();
+        let missing = tmp.path().join("gone");
+        let s = RtSummary {
+            mode: RunMode::Test,
+            outcome: Some(Outcome::stopped(
+                OutcomeKind::Aborted(AbortCause::LogFailed),
+                1.0,
+                "test",
+            )),
+            interlock: None,
+            rig: RigSummary::default(),
+            dry_run: DryRun::default(),
+            timing: None,
+            link: LinkSummary::default(),
+            stop: None,
+            log: None,
+            evaluation: None,
+            warnings: Vec::new(),
+        };
+        let mut files = Vec::new();
+        let fb = save_summary(&missing, &s, &mut files).expect("a fallback");
+        assert!(fb.error.contains("gone"), "{}", fb.error);
+        let p = fb.path.expect("written somewhere");
+        assert_eq!(files, std::slice::from_ref(&p));
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+        assert_eq!(v["outcome"]["kind"], "aborted");
+        std::fs::remove_file(&p).unwrap();
+        // Into the folder when it can.
+        let mut files = Vec::new();
+        assert!(save_summary(tmp.path(), &s, &mut files).is_none());
+        assert_eq!(files, [tmp.path().join("summary.json")]);
+        assert!(!tmp.path().join("summary.json.partial").exists());
+    }
 }

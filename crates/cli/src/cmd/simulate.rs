@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use crate::common::{MotionArgs, Overrides, load_config, progress_bar};
+use crate::common::{MotionArgs, Overrides, claim_out, finish_out, load_config, progress_bar};
 
 /// Run a substructured test against the virtual rig, offline and faster than real time.
 ///
@@ -11,7 +11,9 @@ use crate::common::{MotionArgs, Overrides, load_config, progress_bar};
 /// DIR/timeseries.npy with --format npy (numpy.load; a structured array with the same column
 /// names), DIR/summary.json (the outcome, the linear verdict of the loop and the remarks, max |e|,
 /// J1-J3, the tracking check's worst window, peaks, the monolithic reference, the sample time) and
-/// figures (time-history.png/svg, hysteresis.png/svg).
+/// figures (time-history.png/svg, hysteresis.png/svg). DIR holds only this run's files: those of
+/// an earlier dss run there are removed, other files refuse the folder unless --force
+/// (DIR/.dss-run.json lists the run's files).
 ///
 /// Outcomes and exit status: completed 0; diverged or tracking lost 3; sensor fault 4; rig limit
 /// (stroke or force) 5. A completed test is qualified by the linear analysis of its loop
@@ -33,6 +35,11 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "out/simulate", value_name = "DIR")]
     pub out: PathBuf,
+    /// Write into DIR even if it holds files that dss did not write there (they are kept), or
+    /// the record of an earlier real-time test (it is replaced). Without it such a folder is
+    /// refused; the files of an earlier dss run there are always replaced.
+    #[arg(long)]
+    pub force: bool,
     /// Do not draw figures.
     #[arg(long)]
     pub no_plots: bool,
@@ -54,9 +61,16 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     if let Some(spec) = args.motion.spec()? {
         cfg.ground_motion = spec;
     }
+    let out = claim_out(&args.out, "simulate", &[], args.force)?;
+    let result = simulate_into(&args, &cfg);
+    finish_out(&out, false);
+    result
+}
+
+fn simulate_into(args: &Args, cfg: &dss::TestConfig) -> anyhow::Result<u8> {
     let n = (cfg.duration.unwrap_or(40.0) / cfg.sample_time) as u64;
     let pb = progress_bar(args.quiet, n, cfg.controller.scheme.name());
-    let sim = dss::simulate(&cfg, &mut |k, total| {
+    let sim = dss::simulate(cfg, &mut |k, total| {
         pb.set_length(total as u64);
         pb.set_position(k as u64);
     })?;
