@@ -107,7 +107,7 @@ fn virtual_verdict(cfg: &TestConfig) -> (bool, String) {
             format!(
                 "stopped at {:.2} s: {:?}",
                 out.steps as f64 * ts,
-                out.verdict
+                out.outcome
             ),
         );
     }

@@ -12,7 +12,8 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use common::{Csv, config, options, serve, timeseries};
-use dss_rt::Verdict;
+use dss::OutcomeKind;
+use dss::outcome::AbortCause;
 
 /// The real-time tests take turns (a loaded two-core machine).
 static SERIAL: Mutex<()> = Mutex::new(());
@@ -77,13 +78,10 @@ fn ctrl_c_during_the_dry_run_ends_it_at_once_and_the_rig_is_never_started() {
     server.stop.store(true, Ordering::SeqCst);
     let session = server.handle.join().unwrap();
     let s = &report.summary;
-    assert_eq!(s.verdict, Verdict::Aborted);
+    let o = s.outcome.as_ref().expect("an outcome");
+    assert_eq!(o.kind, OutcomeKind::Aborted(AbortCause::Interrupted));
     assert_eq!(s.interlock.as_deref(), Some("interrupted"));
-    assert!(
-        s.reason.as_deref().unwrap().contains("not started"),
-        "{:?}",
-        s.reason
-    );
+    assert!(o.reason.contains("not started"), "{:?}", o.reason);
     assert!(s.timing.is_none() && s.stop.is_none(), "no test ran");
     assert!(
         s.link.stats.heartbeats_sent < 1_000_000,
@@ -116,7 +114,7 @@ fn a_folder_without_room_for_the_log_fails_the_dry_run_before_the_rig_starts() {
     let report = dss_rt::run(&cfg, &rt, &options(server.addr, &out), &|_, _| {}).unwrap();
     let session = server.finish();
     let s = &report.summary;
-    assert_eq!(s.verdict, Verdict::DryRunFailed);
+    assert!(s.outcome.is_none() && !s.dry_run.passed, "the dry run failed");
     let storage = s
         .dry_run
         .checks
@@ -125,11 +123,8 @@ fn a_folder_without_room_for_the_log_fails_the_dry_run_before_the_rig_starts() {
         .expect("a storage check");
     assert!(!storage.ok);
     assert!(storage.detail.contains("MB free"), "{}", storage.detail);
-    assert!(
-        s.reason.as_deref().unwrap().contains("storage"),
-        "{:?}",
-        s.reason
-    );
+    let why = s.dry_run.failure().expect("a failed check");
+    assert!(why.contains("storage"), "{why}");
     assert!(!session.started, "the rig was started");
     assert!(!timeseries(&out).exists());
 }
@@ -172,7 +167,8 @@ fn a_disk_that_fills_up_stops_the_test_with_a_valid_log_and_the_summary_kept() {
     filler.join().unwrap();
     let session = server.finish();
     let s = &report.summary;
-    assert_eq!(s.verdict, Verdict::Aborted, "{:?}", s.reason);
+    let o = s.outcome.as_ref().expect("an outcome");
+    assert_eq!(o.kind, OutcomeKind::Aborted(AbortCause::LogFailed), "{o:?}");
     assert_eq!(s.interlock.as_deref(), Some("log_failed"));
     let log = s.log.as_ref().unwrap();
     let err = log.error.as_deref().expect("the log's error");

@@ -76,7 +76,7 @@ fn simulate_into(args: &Args, cfg: &dss::TestConfig) -> anyhow::Result<u8> {
     })?;
     pb.finish_and_clear();
     let mut sim = sim;
-    match dss_analysis::reproduce::analyse_linear(&cfg) {
+    match dss_analysis::reproduce::analyse_linear(cfg) {
         Ok(l) => sim.summary.set_linear(l),
         Err(e) => eprintln!("warning: no linear verdict beside the outcome: {e}"),
     }
