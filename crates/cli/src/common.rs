@@ -1,4 +1,4 @@
-//! Options shared by several subcommands, and progress reporting.
+//! Options shared by several subcommands, progress reporting, and printing to stdout.
 
 use std::path::PathBuf;
 
@@ -88,4 +88,48 @@ pub fn progress_bar(quiet: bool, len: u64, what: &str) -> ProgressBar {
     );
     pb.set_message(what.to_string());
     pb
+}
+
+/// Write to stdout. A write error (a full disk: `> /dev/full`) is returned as an error naming
+/// stdout instead of panicking as `print!` does; a closed pipe ends the process quietly through
+/// the default SIGPIPE disposition that `main` restores.
+pub fn write_stdout(args: std::fmt::Arguments<'_>) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_fmt(args)
+        .and_then(|()| out.flush())
+        .map_err(|e| anyhow::anyhow!("cannot write to standard output: {e}"))
+}
+
+/// `print!` that returns a write error from the enclosing function (see [`write_stdout`]).
+macro_rules! out {
+    ($($t:tt)*) => {
+        $crate::common::write_stdout(format_args!($($t)*))?
+    };
+}
+
+/// `println!` that returns a write error from the enclosing function (see [`write_stdout`]).
+macro_rules! outln {
+    ($($t:tt)*) => {
+        $crate::common::write_stdout(format_args!("{}\n", format_args!($($t)*)))?
+    };
+}
+
+/// Whether an error is a command-line usage error (a malformed `--set`), exit status 2.
+pub fn is_usage_error(e: &anyhow::Error) -> bool {
+    use dss::DssError;
+    use dss::config::ConfigError;
+    e.chain().any(|c| {
+        let cfg = c
+            .downcast_ref::<ConfigError>()
+            .or_else(|| match c.downcast_ref::<DssError>() {
+                Some(DssError::Config(x)) => Some(x),
+                _ => None,
+            })
+            .or_else(|| match c.downcast_ref::<dss_rt::RtError>() {
+                Some(dss_rt::RtError::Dss(DssError::Config(x))) => Some(x),
+                _ => None,
+            });
+        cfg.is_some_and(ConfigError::is_usage)
+    })
 }

@@ -5,8 +5,9 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-mod cmd;
+#[macro_use]
 mod common;
+mod cmd;
 
 /// Exit status: the command did its job (and the test, if any, was stable).
 pub const EXIT_OK: u8 = 0;
@@ -93,7 +94,11 @@ fn main() -> ExitCode {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
             eprintln!("error: {}", describe(&e));
-            ExitCode::from(EXIT_ERROR)
+            ExitCode::from(if common::is_usage_error(&e) {
+                EXIT_USAGE
+            } else {
+                EXIT_ERROR
+            })
         }
     }
 }

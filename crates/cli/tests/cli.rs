@@ -511,3 +511,159 @@ fn a_sensor_fault_aborts_with_exit_4_and_a_valid_log() {
     let (_, rows) = csv_rows(&csv);
     assert!(rows > 900, "the samples before the fault are kept ({rows})");
 }
+
+/// `dss ARGS… DESCRIPTION`: exit status and stderr.
+fn run_on(args: &[&str], config: &Path) -> (Option<i32>, String, Vec<u8>) {
+    let out = dss().args(args).arg(config).output().unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+        out.stdout,
+    )
+}
+
+#[test]
+fn non_physical_set_values_are_refused_with_their_key() {
+    let cfg = example("enokida2016.toml");
+    for (set, key) in [
+        // NaN used to pass every comparison of the tracking check: an unstable test "stable".
+        ("limits.max_relative_error=nan", "limits.max_relative_error"),
+        ("limits.window=-1", "limits.window"),
+        ("controller.beta=inf", "controller.beta"),
+        ("rig.delay=nan", "rig.delay"),
+    ] {
+        let (code, err, _) = run_on(&["design", "--set", set], &cfg);
+        assert_eq!(code, Some(1), "--set {set}: {err}");
+        assert!(
+            err.contains(key) && err.contains(&format!("--set {set}")),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn a_test_too_long_for_memory_is_refused_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dss()
+        .args(["simulate", "--no-plots", "--set", "duration=1e9", "--out"])
+        .arg(dir.path())
+        .arg(example("enokida2016.toml"))
+        .output()
+        .unwrap();
+    // Exit 1 with the limit stated, not an allocation abort (134).
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("duration") && err.contains("10000000 samples"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn set_reaches_array_elements() {
+    let cfg = example("enokida2016.toml");
+    let design = |sets: &[&str]| -> serde_json::Value {
+        let mut args = vec!["design", "--json"];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let (code, err, out) = run_on(&args, &cfg);
+        assert_eq!(code, Some(0), "{sets:?}: {err}");
+        serde_json::from_slice(&out).unwrap()
+    };
+    let base = design(&[]);
+    let indexed = design(&["design.numerical.storeys.0.damping=400"]);
+    // The same storey written out whole, as the file would.
+    let whole = design(&[
+        "design.numerical.storeys=[{ damping = 400.0, hysteresis = { model = \"linear\", k = 160e3 } }]",
+    ]);
+    assert_ne!(indexed["G1"], base["G1"], "the override had no effect");
+    assert_eq!(indexed["G1"], whole["G1"]);
+    assert_eq!(indexed["K_dd"], whole["K_dd"]);
+    // The simulated numerical substructure's storey, too (its damping is in the summary's
+    // description of the test, checked here through the loaded description).
+    let (code, err, _) = run_on(
+        &["design", "--set", "numerical.storeys.0.damping=400"],
+        &cfg,
+    );
+    assert_eq!(code, Some(0), "{err}");
+    let (code, err, _) = run_on(
+        &["design", "--set", "numerical.storeys.0.damping=-400"],
+        &cfg,
+    );
+    assert_eq!(code, Some(1));
+    assert!(err.contains("numerical.storeys[0].damping"), "{err}");
+}
+
+#[test]
+fn an_error_in_the_file_after_a_set_names_the_files_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    let text = std::fs::read_to_string(example("enokida2016.toml"))
+        .unwrap()
+        .replace("delay = 0.006 ", "delay = \"six\" ");
+    let line = text.lines().position(|l| l.contains("\"six\"")).unwrap() + 1;
+    std::fs::write(&bad, &text).unwrap();
+    let (code, err, _) = run_on(
+        &[
+            "design",
+            "--set",
+            "controller.beta=80",
+            "--set",
+            "reference.enabled=false",
+        ],
+        &bad,
+    );
+    assert_eq!(code, Some(1));
+    assert!(
+        err.contains("bad.toml") && err.contains(&format!("line {line}")),
+        "line {line}: {err}"
+    );
+}
+
+#[test]
+fn a_malformed_set_is_a_usage_error() {
+    let cfg = example("enokida2016.toml");
+    for set in ["foo", "=1", "a..b=1", "numerical.storeys[x].damping=1"] {
+        let (code, err, _) = run_on(&["design", "--set", set], &cfg);
+        assert_eq!(code, Some(2), "--set {set}: {err}");
+        assert!(err.contains("--set"), "{err}");
+    }
+    // Well-formed, but a key the description does not have: bad input, named.
+    let (code, err, _) = run_on(&["design", "--set", "controller.betta=3"], &cfg);
+    assert_eq!(code, Some(1));
+    assert!(
+        err.contains("betta") && err.contains("unknown field"),
+        "{err}"
+    );
+}
+
+#[test]
+fn design_prints_with_any_digits() {
+    let cfg = example("enokida2016.toml");
+    for digits in ["0", "1", "17", "400"] {
+        let (code, err, out) = run_on(&["design", "--digits", digits], &cfg);
+        assert_eq!(code, Some(0), "--digits {digits}: {err}");
+        assert!(String::from_utf8_lossy(&out).contains("K_dd"));
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_full_stdout_is_an_error_not_a_panic() {
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let out = dss()
+        .arg("design")
+        .arg(example("enokida2016.toml"))
+        .stdout(full)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("standard output"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}

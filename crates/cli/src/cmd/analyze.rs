@@ -113,9 +113,9 @@ fn stability(args: StabilityArgs) -> anyhow::Result<u8> {
     };
     let report = analyse(&cfg, &opts)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        print!("{}", report_text(&report, args.all_poles));
+        out!("{}", report_text(&report, args.all_poles));
     }
     Ok(crate::EXIT_OK)
 }
@@ -129,9 +129,9 @@ fn rlocus(args: RlocusArgs) -> anyhow::Result<u8> {
     };
     let loci = root_loci(&cfg, &opts)?;
     let files = loci.write(&args.out)?;
-    print!("{}", loci.summary());
+    out!("{}", loci.summary());
     for f in files {
-        println!("  wrote {}", f.display());
+        outln!("  wrote {}", f.display());
     }
     Ok(crate::EXIT_OK)
 }

@@ -21,7 +21,8 @@ pub struct Args {
     /// filters as scipy-layout second-order sections).
     #[arg(long)]
     pub json: bool,
-    /// Significant digits in the text output (the paper prints 4).
+    /// Significant digits in the text output (the paper prints 4); 1 to 17, smaller values print
+    /// one digit, larger ones 17 (all an f64 holds).
     #[arg(long, default_value_t = 4)]
     pub digits: usize,
     #[command(flatten)]
@@ -34,12 +35,12 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     let discrete = design.discretise(cfg.sample_time)?;
     if args.json {
         let v = dss::design::design_json(&design, &discrete);
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         if let Some(t) = &cfg.title {
-            println!("{t}\n");
+            outln!("{t}\n");
         }
-        print!(
+        out!(
             "{}",
             dss::design::design_text(&design, &discrete, args.digits)
         );

@@ -78,7 +78,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         ..IdentifyOptions::default()
     };
     let id = identify(&rec, &args.data.display().to_string(), &opts)?;
-    print!("{}", id.text());
+    // The files first, then the text: a closed or full stdout loses no result.
     let mut files = id.write(&args.out, !args.no_plots)?;
     if let Some(base) = &args.config {
         let text = std::fs::read_to_string(base).with_context(|| base.display().to_string())?;
@@ -91,8 +91,9 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         std::fs::write(&p, merged).with_context(|| p.display().to_string())?;
         files.push(p);
     }
+    out!("{}", id.text());
     for f in files {
-        println!("  wrote {}", f.display());
+        outln!("  wrote {}", f.display());
     }
     Ok(crate::EXIT_OK)
 }

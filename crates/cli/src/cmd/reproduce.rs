@@ -53,14 +53,14 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     pb.finish_and_clear();
     let files = rep.write(&args.out, !args.no_plots)?;
     for (case, sim) in &rep.runs {
-        println!(
+        outln!(
             "{:<14} {}",
             case.name,
             dss::simulation::one_line(&sim.summary)
         );
     }
     if !args.quiet {
-        println!("wrote {} files to {}", files.len(), args.out.display());
+        outln!("wrote {} files to {}", files.len(), args.out.display());
     }
     Ok(crate::EXIT_OK)
 }

@@ -71,8 +71,8 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     let rec = run_test(&cfg.rig, &opts)?;
     rec.write(&args.out)?;
     for line in rec.description.lines() {
-        println!("{line}");
+        outln!("{line}");
     }
-    println!("wrote {} ({} samples)", args.out.display(), rec.len());
+    outln!("wrote {} ({} samples)", args.out.display(), rec.len());
     Ok(crate::EXIT_OK)
 }

@@ -152,9 +152,9 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     let opts = rt.server_options(cfg.sample_time);
     let mut server = dss_rt::RigServer::bind(addr, &cfg.rig, opts.clone())?;
     let local = server.local_addr()?;
-    println!("dss rig serve: listening on udp://{local}");
-    println!("  {}", server.description());
-    println!(
+    outln!("dss rig serve: listening on udp://{local}");
+    outln!("  {}", server.description());
+    outln!(
         "  T = {} s, tick at {:.0} % of T, watchdog {} samples{}",
         cfg.sample_time,
         100.0 * opts.tick_phase,
@@ -169,7 +169,11 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     let served = server.serve(&stop, args.once.then_some(1), &mut |r| {
         if json {
             match serde_json::to_string(r) {
-                Ok(s) => println!("{s}"),
+                Ok(s) => {
+                    if let Err(e) = crate::common::write_stdout(format_args!("{s}\n")) {
+                        eprintln!("error: {e}");
+                    }
+                }
                 Err(e) => eprintln!("error: session report: {e}"),
             }
         } else {
@@ -182,7 +186,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
                     f.dropped, f.delayed, f.duplicated, f.reordered, f.corrupted, f.sensor_samples, f.silenced
                 )
             };
-            println!(
+            let line = format!(
                 "session {} from {}: {} samples, {} commands ({} late, {} held), {} datagrams rejected{}{}; {}",
                 r.session,
                 r.peer,
@@ -196,6 +200,9 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
                 injected,
                 r.end
             );
+            if let Err(e) = crate::common::write_stdout(format_args!("{line}\n")) {
+                eprintln!("error: {e}");
+            }
         }
     })?;
     if stop.load(Ordering::Relaxed) {

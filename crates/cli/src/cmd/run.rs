@@ -93,9 +93,9 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     })?;
     pb.finish_and_clear();
     let s = &report.summary;
-    println!("rig: {} ({})", s.rig.address, s.rig.description);
+    outln!("rig: {} ({})", s.rig.address, s.rig.description);
     for c in &s.dry_run.checks {
-        println!(
+        outln!(
             "  {} {}: {}",
             if c.ok { "ok  " } else { "FAIL" },
             c.name,
@@ -110,12 +110,12 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
             let line = dss::simulation::one_line(e);
             // dss's line calls every early stop unstable; an interlock's is an abort.
             if s.verdict == Verdict::Aborted {
-                println!("{}", line.replacen(": UNSTABLE at ", ": aborted at ", 1));
+                outln!("{}", line.replacen(": UNSTABLE at ", ": aborted at ", 1));
             } else {
-                println!("{line}");
+                outln!("{line}");
             }
         }
-        println!(
+        outln!(
             "loop: {} samples, lateness p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; {} missed deadlines (> {:.0} µs), {} overruns; SCHED_FIFO {}, CPU {}",
             t.samples,
             1e6 * t.lateness_s.p50,
@@ -129,7 +129,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
             t.thread.cpu.map_or("-".to_string(), |c| c.to_string()),
         );
         let l = &s.link.stats;
-        println!(
+        outln!(
             "link: round trip p50 {:.1} µs, p99 {:.1} µs; {} measurements missed (longest run {}), {} late, {} duplicates, {} out of order, {} rejected",
             1e6 * s.link.rtt_s.p50,
             1e6 * s.link.rtt_s.p99,
@@ -152,9 +152,9 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
             s.reason.as_deref().unwrap_or("?")
         ),
     };
-    println!("{verdict}");
+    outln!("{verdict}");
     if let Some(stop) = &s.stop {
-        println!(
+        outln!(
             "  controlled stop: {:.2} mm -> {:.2} mm in {:.3} s (peak {:.3} m/s){}",
             1e3 * stop.from_m,
             1e3 * stop.to_m,
@@ -169,7 +169,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     }
     if !args.quiet {
         for f in &report.files {
-            println!("  wrote {}", f.display());
+            outln!("  wrote {}", f.display());
         }
     }
     Ok(match s.verdict {

@@ -52,10 +52,10 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     pb.finish_and_clear();
     let files = dss::output::write_all(&sim, &args.out, !args.no_plots)?;
     let s = &sim.summary;
-    println!("{}", dss::simulation::one_line(s));
+    outln!("{}", dss::simulation::one_line(s));
     if !args.quiet {
         for f in files {
-            println!("  wrote {}", f.display());
+            outln!("  wrote {}", f.display());
         }
     }
     Ok(if s.stable {

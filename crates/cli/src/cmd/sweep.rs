@@ -161,10 +161,10 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     })?;
     pb.finish_and_clear();
     let files = result.write(&args.out, !args.no_plots)?;
-    print!("{}", result.summary());
+    out!("{}", result.summary());
     if !args.quiet {
         for f in files {
-            println!("  wrote {}", f.display());
+            outln!("  wrote {}", f.display());
         }
     }
     Ok(crate::EXIT_OK)

@@ -366,7 +366,9 @@ impl PaperForm {
 }
 
 /// Format a number with `digits` significant digits, trailing zeros removed (`32.00` → `32`).
+/// `digits` is taken within 1…17 (0 prints one digit; beyond 17 an `f64` has no more).
 pub fn sig(x: f64, digits: usize) -> String {
+    let digits = digits.clamp(1, 17);
     if x == 0.0 || !x.is_finite() {
         return format!("{x}");
     }
