@@ -11,8 +11,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct Overrides {
     /// Override any value of the description by its dotted key path, e.g.
-    /// `--set controller.beta=80 --set rig.delay=0.004`. The value is read as TOML
-    /// (number, boolean, "string", [array], { inline table }) or else as a bare string.
+    /// `--set controller.beta=80 --set rig.delay=0.004`; array elements by index,
+    /// `--set numerical.storeys.0.damping=400`. The value is read as TOML (number, boolean,
+    /// "string", [array], { inline table }) or else as a bare string. Errors keep the file's line
+    /// numbers; a malformed --set is a usage error (exit 2).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
 }
