@@ -15,7 +15,7 @@ pub enum RigError {
     InvalidSpec {
         /// Full key path, e.g. `rig.specimen.mass`.
         key: String,
-        /// What was wrong and what is expected, e.g. `must be > 0 (got -1)`.
+        /// What was wrong and what is expected, e.g. `must be a positive finite number, got -1`.
         reason: String,
     },
     /// The rig specification could not be parsed (TOML syntax, unknown key, wrong type).

@@ -240,7 +240,7 @@ fn non_physical_values_name_their_key() {
     }
     let err = spec.validate().unwrap_err().to_string();
     assert!(
-        err.starts_with("rig.transfer.valve.damping: must be > 0"),
+        err.starts_with("rig.transfer.valve.damping: must be a positive finite number, got 0"),
         "{err}"
     );
     let mut spec = RigSpec::enokida2016_servo_hydraulic();
