@@ -1,4 +1,4 @@
-//! Options shared by several subcommands, and progress reporting.
+//! Options shared by several subcommands, progress reporting, and printing to stdout.
 
 use std::path::PathBuf;
 
@@ -11,8 +11,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct Overrides {
     /// Override any value of the description by its dotted key path, e.g.
-    /// `--set controller.beta=80 --set rig.delay=0.004`. The value is read as TOML
-    /// (number, boolean, "string", [array], { inline table }) or else as a bare string.
+    /// `--set controller.beta=80 --set rig.delay=0.004`; array elements by index,
+    /// `--set numerical.storeys.0.damping=400`. The value is read as TOML (number, boolean,
+    /// "string", [array], { inline table }) or else as a bare string. Errors keep the file's line
+    /// numbers; a malformed --set is a usage error (exit 2).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
 }
@@ -116,4 +118,48 @@ pub fn finish_out(out: &dss::out_dir::OutDir, irreplaceable: bool) {
             dss::out_dir::MANIFEST
         );
     }
+}
+
+/// Write to stdout. A write error (a full disk: `> /dev/full`) is returned as an error naming
+/// stdout instead of panicking as `print!` does; a closed pipe ends the process quietly through
+/// the default SIGPIPE disposition that `main` restores.
+pub fn write_stdout(args: std::fmt::Arguments<'_>) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_fmt(args)
+        .and_then(|()| out.flush())
+        .map_err(|e| anyhow::anyhow!("cannot write to standard output: {e}"))
+}
+
+/// `print!` that returns a write error from the enclosing function (see [`write_stdout`]).
+macro_rules! out {
+    ($($t:tt)*) => {
+        $crate::common::write_stdout(format_args!($($t)*))?
+    };
+}
+
+/// `println!` that returns a write error from the enclosing function (see [`write_stdout`]).
+macro_rules! outln {
+    ($($t:tt)*) => {
+        $crate::common::write_stdout(format_args!("{}\n", format_args!($($t)*)))?
+    };
+}
+
+/// Whether an error is a command-line usage error (a malformed `--set`), exit status 2.
+pub fn is_usage_error(e: &anyhow::Error) -> bool {
+    use dss::DssError;
+    use dss::config::ConfigError;
+    e.chain().any(|c| {
+        let cfg = c
+            .downcast_ref::<ConfigError>()
+            .or_else(|| match c.downcast_ref::<DssError>() {
+                Some(DssError::Config(x)) => Some(x),
+                _ => None,
+            })
+            .or_else(|| match c.downcast_ref::<dss_rt::RtError>() {
+                Some(dss_rt::RtError::Dss(DssError::Config(x))) => Some(x),
+                _ => None,
+            });
+        cfg.is_some_and(ConfigError::is_usage)
+    })
 }

@@ -5,8 +5,9 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-mod cmd;
+#[macro_use]
 mod common;
+mod cmd;
 
 // The exit status of a test is its outcome's (`dss::outcome::exit`, `Outcome::exit_status`).
 /// Exit status: the command did its job (and the test, if any, completed).
@@ -92,7 +93,11 @@ fn main() -> ExitCode {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
             eprintln!("error: {}", describe(&e));
-            ExitCode::from(EXIT_ERROR)
+            ExitCode::from(if common::is_usage_error(&e) {
+                EXIT_USAGE
+            } else {
+                EXIT_ERROR
+            })
         }
     }
 }

@@ -398,7 +398,6 @@ mod tests {
     #[test]
     fn every_row_pushed_is_written_and_the_test_phase_kept() {
         let (columns, _) = columns();
-        let width = columns.width();
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("log.csv");
         let (file, reservation) = LogFile::create(&path, 1 << 20).unwrap();
@@ -466,7 +465,6 @@ mod tests {
     #[test]
     fn a_full_disk_raises_the_flag_and_leaves_whole_rows_only() {
         let (columns, _) = columns();
-        let width = columns.width();
         let data = Arc::new(Mutex::new(Vec::new()));
         let finished_at = Arc::new(Mutex::new(Vec::new()));
         let room = 40_000; // about a third of the log

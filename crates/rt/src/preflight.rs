@@ -108,7 +108,11 @@ pub(crate) fn storage_check(
         + 10;
     let rows = (n as u64).saturating_add(stop_rows);
     let row = logger::row_bytes_bound(columns, rows);
-    let header = columns.schema.names().map(|n| n.len() as u64 + 1).sum::<u64>();
+    let header = columns
+        .schema
+        .names()
+        .map(|n| n.len() as u64 + 1)
+        .sum::<u64>();
     let log = rows.saturating_mul(row).saturating_add(header);
     let need = storage_needed(log);
     let mb = |b: u64| b as f64 / 1e6;
@@ -388,10 +392,17 @@ mod tests {
             stop: Arc::new(AtomicBool::new(false)),
             alloc_probe: None,
         };
-        let (columns, _) = log_columns(dss::engine::Layout {
-            dofs: 2,
-            storeys: 2,
-        });
+        let (columns, _) = log_columns(
+            dss::engine::Layout {
+                dofs: 2,
+                storeys: 2,
+            },
+            dss::engine::Computed {
+                sigma: true,
+                truth: true,
+            },
+            1e-3,
+        );
         storage_check(
             &opts,
             &settings(),

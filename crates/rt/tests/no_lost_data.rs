@@ -114,7 +114,10 @@ fn a_folder_without_room_for_the_log_fails_the_dry_run_before_the_rig_starts() {
     let report = dss_rt::run(&cfg, &rt, &options(server.addr, &out), &|_, _| {}).unwrap();
     let session = server.finish();
     let s = &report.summary;
-    assert!(s.outcome.is_none() && !s.dry_run.passed, "the dry run failed");
+    assert!(
+        s.outcome.is_none() && !s.dry_run.passed,
+        "the dry run failed"
+    );
     let storage = s
         .dry_run
         .checks

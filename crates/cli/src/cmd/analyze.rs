@@ -128,9 +128,9 @@ fn stability(args: StabilityArgs) -> anyhow::Result<u8> {
     };
     let report = analyse(&cfg, &opts)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        print!("{}", report_text(&report, args.all_poles));
+        out!("{}", report_text(&report, args.all_poles));
     }
     Ok(match report.configured() {
         Some(s) if !s.stable => dss::outcome::exit::DIVERGED,
@@ -149,9 +149,9 @@ fn rlocus(args: RlocusArgs) -> anyhow::Result<u8> {
     let written = root_loci(&cfg, &opts).and_then(|loci| Ok((loci.write(&args.out)?, loci)));
     finish_out(&out, false);
     let (files, loci) = written?;
-    print!("{}", loci.summary());
+    out!("{}", loci.summary());
     for f in files {
-        println!("  wrote {}", f.display());
+        outln!("  wrote {}", f.display());
     }
     Ok(crate::EXIT_OK)
 }

@@ -87,7 +87,6 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         ..IdentifyOptions::default()
     };
     let id = identify(&rec, &args.data.display().to_string(), &opts)?;
-    print!("{}", id.text());
     let mut inputs = vec![args.data.as_path()];
     inputs.extend(args.config.as_deref());
     let out = claim_out(&args.out, "identify", &inputs, args.force)?;
@@ -96,6 +95,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     result
 }
 
+/// The files first, then the text: a closed or full stdout loses no result.
 fn write_results(
     args: &Args,
     id: &dss_analysis::identification::Identification,
@@ -112,8 +112,9 @@ fn write_results(
         std::fs::write(&p, merged).with_context(|| p.display().to_string())?;
         files.push(p);
     }
+    out!("{}", id.text());
     for f in files {
-        println!("  wrote {}", f.display());
+        outln!("  wrote {}", f.display());
     }
     Ok(crate::EXIT_OK)
 }

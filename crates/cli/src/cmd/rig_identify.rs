@@ -72,9 +72,9 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     let rec = run_test(&cfg.rig, &opts)?;
     rec.write(&args.out)?;
     for line in rec.description.lines() {
-        println!("{line}");
+        outln!("{line}");
     }
-    println!(
+    outln!(
         "wrote {} ({} samples) and {}",
         args.out.display(),
         rec.len(),

@@ -129,9 +129,9 @@ fn run_into(
     })?;
     pb.finish_and_clear();
     let s = &report.summary;
-    println!("rig: {} ({})", s.rig.address, s.rig.description);
+    outln!("rig: {} ({})", s.rig.address, s.rig.description);
     for c in &s.dry_run.checks {
-        println!(
+        outln!(
             "  {} {}: {}",
             if c.ok { "ok  " } else { "FAIL" },
             c.name,
@@ -143,9 +143,9 @@ fn run_into(
     }
     if let Some(t) = &s.timing {
         if let Some(e) = &s.evaluation {
-            println!("{}", dss::simulation::one_line(e));
+            outln!("{}", dss::simulation::one_line(e));
         }
-        println!(
+        outln!(
             "loop: {} samples, lateness p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; {} missed deadlines (> {:.0} µs), {} overruns; SCHED_FIFO {}, CPU {}",
             t.samples,
             1e6 * t.lateness_s.p50,
@@ -159,7 +159,7 @@ fn run_into(
             t.thread.cpu.map_or("-".to_string(), |c| c.to_string()),
         );
         let l = &s.link.stats;
-        println!(
+        outln!(
             "link: round trip p50 {:.1} µs, p99 {:.1} µs; {} measurements missed (longest run {}), {} late, {} duplicates, {} out of order, {} rejected",
             1e6 * s.link.rtt_s.p50,
             1e6 * s.link.rtt_s.p99,
@@ -177,9 +177,9 @@ fn run_into(
         (None, None) => "DRY RUN PASSED".to_string(),
         (None, Some(why)) => format!("DRY RUN FAILED: {why}"),
     };
-    println!("{verdict}");
     // When the log or the summary could not be written, the verdict and the summary must not
-    // vanish with them: both go to stderr, the summary also to a fallback file.
+    // vanish with them: both go to stderr (before stdout, which may be failing too), the summary
+    // also to a fallback file.
     let log_error = s.log.as_ref().and_then(|l| l.error.as_deref());
     if let Some(e) = log_error {
         eprintln!("error: {e}");
@@ -202,8 +202,9 @@ fn run_into(
     if log_error.is_some() || report.summary_fallback.is_some() {
         eprintln!("{verdict}");
     }
+    outln!("{verdict}");
     if let Some(stop) = &s.stop {
-        println!(
+        outln!(
             "  controlled stop: {:.2} mm -> {:.2} mm in {:.3} s (peak {:.3} m/s){}",
             1e3 * stop.from_m,
             1e3 * stop.to_m,
@@ -218,7 +219,7 @@ fn run_into(
     }
     if !args.quiet {
         for f in &report.files {
-            println!("  wrote {}", f.display());
+            outln!("  wrote {}", f.display());
         }
     }
     let code = match &s.outcome {

@@ -86,10 +86,10 @@ fn simulate_into(args: &Args, cfg: &dss::TestConfig) -> anyhow::Result<u8> {
     };
     let files = dss::output::write_all_as(&sim, &args.out, !args.no_plots, format)?;
     let s = &sim.summary;
-    println!("{}", dss::simulation::one_line(s));
+    outln!("{}", dss::simulation::one_line(s));
     if !args.quiet {
         for f in files {
-            println!("  wrote {}", f.display());
+            outln!("  wrote {}", f.display());
         }
     }
     Ok(s.outcome.exit_status())

@@ -174,10 +174,10 @@ fn sweep_into(args: &Args, cfg: &dss::TestConfig, opts: &SweepOptions) -> anyhow
     })?;
     pb.finish_and_clear();
     let files = result.write(&args.out, !args.no_plots)?;
-    print!("{}", result.summary());
+    out!("{}", result.summary());
     if !args.quiet {
         for f in files {
-            println!("  wrote {}", f.display());
+            outln!("  wrote {}", f.display());
         }
     }
     Ok(crate::EXIT_OK)
