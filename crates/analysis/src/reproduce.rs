@@ -392,11 +392,7 @@ impl Reproduction {
             let s = &sim.summary;
             let verdict = dss::simulation::verdict_text(s);
             let verdict = match s.outcome.stopped_at_s() {
-                Some(_) => verdict
-                    .split(" (")
-                    .next()
-                    .unwrap_or(&verdict)
-                    .to_lowercase(),
+                Some(_) => s.outcome.headline().to_lowercase(),
                 None => verdict,
             };
             let agrees = virtual_stable(s) == case.paper_stable;

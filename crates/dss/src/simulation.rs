@@ -370,16 +370,17 @@ pub fn summarise(
 /// The outcome in words, with the linear verdict and the remarks: e.g. `completed`,
 /// `completed, but the loop is linearly unstable (τ_cr = 2.31 ms < τ = 6.00 ms) and bounded by
 /// hysteresis; far from the reference (82 % of its peak)`, or
-/// `TRACKING LOST at 20.000 s (tracking lost: …)`.
+/// `TRACKING LOST at 20.000 s — tracking lost: …`.
 pub fn verdict_text(s: &Summary) -> String {
     let o = &s.outcome;
     if !o.is_completed() {
-        return format!("{} ({})", o.headline(), o.reason);
+        return format!("{} — {}", o.headline(), o.reason);
     }
     let mut out = "completed".to_string();
     let linear = s.linear.as_ref();
     if s.remarks.contains(&Remark::LinearlyUnstable) {
         let tau = linear.map_or(String::new(), |l| match l.tau_cr_s {
+            Some(0.0) => " (even without delay)".to_string(),
             Some(t) => format!(
                 " (τ_cr = {:.2} ms < τ = {:.2} ms)",
                 1e3 * t,

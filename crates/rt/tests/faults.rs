@@ -13,7 +13,7 @@ use std::sync::Mutex;
 use std::sync::atomic::Ordering;
 
 use common::*;
-use dss::outcome::{DivergenceCause, OutcomeKind};
+use dss::outcome::{DivergenceCause, OutcomeKind, SensorFault};
 use dss_rt::RunMode;
 
 static SERIAL: Mutex<()> = Mutex::new(());
@@ -481,4 +481,44 @@ fn an_unstable_test_is_stopped_the_controlled_way() {
     assert!(o.reason.contains("max_error"));
     assert!(s.interlock.is_none());
     assert!(s.stop.as_ref().unwrap().reached);
+}
+
+#[test]
+fn a_clipping_sensor_stops_the_test_the_controlled_way() {
+    let _g = serial();
+    // The LVDT's range (10 mm) is reached within the test's 2 s; the controller must not run on
+    // the clipped reading. (The offline rehearsal would stop the same way: off.)
+    let (r, _, csv, _) = faulty(&[
+        "rig.sensors.lvdt.range=0.01",
+        "rig.sensors.allow_clipping=true",
+        "realtime.rehearse=false",
+    ]);
+    let s = &r.summary;
+    let o = s.outcome.as_ref().unwrap();
+    assert_eq!(
+        o.kind,
+        OutcomeKind::SensorFault {
+            fault: SensorFault::Clipped,
+            sensor: None
+        },
+        "{o:?}"
+    );
+    assert_eq!(o.exit_status(), dss::outcome::exit::ABORTED);
+    assert!(o.at_s > 0.1 && o.at_s < 2.0, "{o:?}");
+    assert!(s.interlock.is_none());
+    assert!(s.stop.as_ref().unwrap().reached, "the controlled stop ran");
+    assert_eq!(&s.evaluation.as_ref().unwrap().outcome, o);
+    // The test phase ends at the first clipped reading: no command was computed from one.
+    let phase = csv.values("phase");
+    let status = csv.values("rig_status");
+    let fault = f64::from(dss_rig::RigStatus::SENSOR_FAULT.0);
+    let clipped = |st: f64| (st as u32) & (fault as u32) != 0;
+    assert!(
+        phase
+            .iter()
+            .zip(&status)
+            .all(|(p, st)| *p != 0.0 || !clipped(*st)),
+        "no clipped reading drove the loop"
+    );
+    assert!(status.iter().any(|st| clipped(*st)), "the LVDT clipped");
 }
