@@ -14,8 +14,9 @@ const PAPER_SCALE: f64 = 0.3;
 /// the virtual rig with the paper's parameters.
 ///
 /// Writes DIR/results.json (keyed lsc-accurate, nlsc-accurate, lsc-poor, nlsc-poor, hs; each a
-/// summary as `dss simulate` writes, with the outcome and the linear verdict of its loop), DIR/report.md (a table beside the paper's results, with
-/// explanations where they differ) and each test's figures.
+/// summary as `dss simulate` writes, with the outcome and the linear verdict of its loop),
+/// DIR/report.md (a table beside the paper's results, with explanations where they differ) and
+/// each test's figures.
 #[derive(clap::Args, Debug)]
 #[command(
     after_help = "EXAMPLES:\n  dss reproduce --out results\n  dss reproduce --ground-motion ../shared/ground-motions/kobe.txt --out results-kobe\n\nWith --ground-motion the record is scaled by 0.3 (the paper's Kobe ×0.3) unless --scale says otherwise."

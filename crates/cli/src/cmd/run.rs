@@ -12,7 +12,7 @@ use crate::common::{MotionArgs, Overrides, progress_bar};
 /// Any interlock, a lost link, a sensor fault, the rig's interlock, a divergence or Ctrl-C stops
 /// the test the controlled way: the command ramps to `safety.safe_position` with limited velocity
 /// and acceleration, the data are kept. Writes DIR/timeseries.csv (every sample: all channels of
-/// `dss simulate`, then phase, loop timing and link counters) and DIR/summary.json (verdict,
+/// `dss simulate`, then phase, loop timing and link counters) and DIR/summary.json (mode, outcome,
 /// reason and time, dry-run checks, lateness quantiles, missed deadlines, link statistics, the
 /// evaluation of `dss simulate`) and, unless --no-plots, its figures.
 ///
