@@ -51,6 +51,13 @@ fn sweep_cell(c: &mut Criterion) {
             format!("one cell ({name}, linear + 40 s virtual test)"),
             |b| b.iter(|| sweep(&cfg, &opts, &|_, _| {}).unwrap()),
         );
+        let virtual_only = SweepOptions {
+            linear: false,
+            ..opts.clone()
+        };
+        g.bench_function(format!("one cell ({name}, 40 s virtual test only)"), |b| {
+            b.iter(|| sweep(&cfg, &virtual_only, &|_, _| {}).unwrap())
+        });
         let linear = SweepOptions {
             virtual_tests: false,
             ..opts.clone()
@@ -59,6 +66,30 @@ fn sweep_cell(c: &mut Criterion) {
             b.iter(|| sweep(&cfg, &linear, &|_, _| {}).unwrap())
         });
     }
+    // The engine benchmark's 40 s test (a full record), in the same run, as the yardstick.
+    let motion =
+        dss::simulation::prepare_motion(&cfg.ground_motion, &cfg.base_dir, 1e-3, cfg.duration)
+            .unwrap();
+    let design = dss::simulation::design(&cfg).ok();
+    g.bench_function("engine 40 s test (nlsc, full record)", |b| {
+        b.iter(|| {
+            let mut ctl = dss::simulation::build_controller(&cfg, design.as_ref()).unwrap();
+            let mut ns =
+                dss_structure::build_realtime(&cfg.numerical, &cfg.integrator, 1e-3).unwrap();
+            let mut rig = dss_rig::VirtualRig::new(&cfg.rig).unwrap();
+            dss::engine::run(
+                ns.as_mut(),
+                ctl.as_mut(),
+                &mut rig,
+                &mut dss::clock::VirtualClock::new(),
+                &motion.acc,
+                &cfg.limits,
+                &mut |_, _| {},
+            )
+            .unwrap()
+            .steps
+        })
+    });
     g.finish();
 }
 

@@ -58,6 +58,7 @@ pub struct Locus {
     /// `ideal`, `lsc` or `nlsc`.
     pub name: String,
     /// The β values (1/s).
+    #[serde(rename = "beta_per_s")]
     pub beta: Vec<f64>,
     /// `poles[i]`: the closed-loop poles at `beta[i]`, `[re, im]`, dominant first.
     pub poles: Vec<Vec<[f64; 2]>>,
@@ -65,6 +66,7 @@ pub struct Locus {
     #[serde(serialize_with = "crate::ser::complex_list")]
     pub at_design: Vec<Complex64>,
     /// The β intervals `[from, to]` (grid values) over which the loop is stable.
+    #[serde(rename = "stable_beta_per_s")]
     pub stable_beta: Vec<[f64; 2]>,
 }
 
@@ -72,8 +74,10 @@ pub struct Locus {
 #[derive(Debug, Clone, Serialize)]
 pub struct RootLoci {
     /// The configured β (1/s).
+    #[serde(rename = "beta_per_s")]
     pub beta: f64,
     /// `b` (1/s).
+    #[serde(rename = "b_per_s")]
     pub b: f64,
     /// The ideal locus and the full LSC and NLSC loci.
     pub loci: Vec<Locus>,

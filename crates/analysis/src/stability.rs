@@ -226,10 +226,13 @@ pub struct StabilityReport {
 #[derive(Debug, Clone, Serialize)]
 pub struct DesignSummary {
     /// `β` (1/s).
+    #[serde(rename = "beta_per_s")]
     pub beta: f64,
     /// `b` (1/s).
+    #[serde(rename = "b_per_s")]
     pub b: f64,
     /// `a` of the design's transfer-system model (1/s).
+    #[serde(rename = "a_per_s")]
     pub a: f64,
 }
 

@@ -120,6 +120,7 @@ pub struct Cell {
     /// Linear verdict, continuous loop with the exact delay.
     pub linear_stable: Option<bool>,
     /// Largest real part of the Padé closed-loop poles (1/s).
+    #[serde(rename = "spectral_abscissa_per_s")]
     pub spectral_abscissa_1_s: Option<f64>,
     /// Linear verdict of the sampled loop (every |z| < 1).
     pub sampled_stable: Option<bool>,
@@ -147,6 +148,7 @@ pub struct SweepResult {
     /// The axes (one or two).
     pub axes: Vec<Axis>,
     /// The delays (s).
+    #[serde(rename = "delays_s")]
     pub delays: Vec<f64>,
     /// The schemes.
     pub schemes: Vec<String>,
@@ -450,7 +452,7 @@ pub const CSV_COLUMNS: [&str; 18] = [
     "y_multiplier",
     "y_value",
     "linear_stable",
-    "spectral_abscissa_1_s",
+    "spectral_abscissa_per_s",
     "sampled_stable",
     "sampled_spectral_radius",
     "tau_cr_s",

@@ -65,9 +65,20 @@ fn the_paper_map_lsc_fails_with_stiff_estimates_nlsc_never() {
     assert_eq!(poor.virtual_stable, Some(false), "{poor:?}");
     // ...while its elastic linearisation is stable: the storey's softening does it.
     assert_eq!(poor.linear_stable, Some(true));
-    let csv = r.csv();
-    assert_eq!(csv.lines().count(), 2 + 18);
-    assert!(csv.lines().nth(1).unwrap().starts_with("scheme,delay_s,"));
+    // sweep.csv: read strictly, a header and one row per cell, no comment line.
+    let csv = dss::table::StrictCsv::parse(r.csv().as_bytes()).unwrap();
+    assert_eq!(csv.names, dss_analysis::sweep::CSV_COLUMNS);
+    assert_eq!(csv.rows.len(), 18);
+    let e = csv.column("max_abs_error_m").unwrap();
+    for (row, cell) in csv.rows.iter().zip(&r.cells) {
+        assert_eq!(row[0], cell.scheme);
+        let v: f64 = row[e].parse().unwrap();
+        assert_eq!(
+            Some(v),
+            cell.max_abs_error_m,
+            "round trip of the shortest decimal"
+        );
+    }
     let dir = tempfile::tempdir().unwrap();
     let files = r.write(dir.path(), true).unwrap();
     assert!(files.iter().any(|f| f.ends_with("sweep-lsc.png")));

@@ -137,7 +137,6 @@ fn simulate_writes_csv_json_and_figures() {
         "f_p_N",
         "u_m",
         "e_m",
-        "sigma_m",
         "drift_0_m",
         "storey_force_0_N",
         "x_n_reference_m",
@@ -147,7 +146,12 @@ fn simulate_writes_csv_json_and_figures() {
             "{col} missing in {header}"
         );
     }
+    // NLSC in reduced form computes no σ: the column is absent, not NaN.
+    assert!(!header.contains("sigma"), "{header}");
     assert_eq!(csv.lines().count(), 3001 + 1);
+    let strict = strict_csv(&dir.path().join("timeseries.csv"));
+    assert_eq!(strict.rows[9][0], "0.009");
+    assert_eq!(strict.rows[3000][0], "3");
     let s: serde_json::Value = json_file(&dir.path().join("summary.json"));
     for key in [
         "scheme",
@@ -335,8 +339,12 @@ fn analyze_rlocus_and_a_small_sweep_write_figures() {
         .unwrap();
     assert_ok(&out);
     let csv = std::fs::read_to_string(sweep.join("sweep.csv")).unwrap();
-    // a header and 3 × 3 cells per scheme
+    // a header and 3 × 3 cells per scheme, no comment line
     assert!(csv.lines().count() > 9, "{csv}");
+    assert!(csv.starts_with("scheme,delay_s,"), "{csv}");
+    let strict = strict_csv(&sweep.join("sweep.csv"));
+    let e = strict.column("max_abs_error_m").unwrap();
+    assert!(strict.rows.iter().all(|r| r[e].parse::<f64>().is_ok()));
 }
 
 #[test]
@@ -350,6 +358,13 @@ fn identify_test_then_identify_recovers_the_rig() {
         .output()
         .unwrap();
     assert_ok(&out);
+    // The record reads with no options; its sample time and interpolation are in record.json.
+    let strict = strict_csv(&record);
+    assert_eq!(strict.names, ["t_s", "u_m", "x_p_m", "f_p_N"]);
+    assert_eq!(strict.rows[9][0], "0.009");
+    let meta: serde_json::Value = json_file(&dir.path().join("record.json"));
+    assert_eq!(meta["sample_time_s"].as_f64(), Some(0.001));
+    assert_eq!(meta["interpolation"].as_str(), Some("quadratic"));
     let out = dss()
         .args(["identify", "--out"])
         .arg(dir.path().join("id"))
@@ -365,9 +380,9 @@ fn identify_test_then_identify_recovers_the_rig() {
             .or_else(|| x["value"].as_f64())
             .unwrap_or(f64::NAN)
     };
-    let a = num(&v["transfer"]["a"]);
+    let a = num(&v["transfer"]["a_per_s"]);
     let tau = num(&v["transfer"]["tau_s"]);
-    let k = num(&v["specimen"]["stiffness"]);
+    let k = num(&v["specimen"]["stiffness_N_m"]);
     assert!((a - 75.0).abs() < 0.02 * 75.0, "a = {a}");
     assert!((tau - 0.006).abs() < 0.5e-3, "tau = {tau}");
     assert!((k - 158.4e3).abs() < 0.02 * 158.4e3, "k_p = {k}");
@@ -443,6 +458,37 @@ fn run_against(port: u16, out: &Path) -> std::process::Output {
         .arg(example("realtime-loopback.toml"))
         .output()
         .unwrap()
+}
+
+/// A CSV file read strictly (one header line, equal widths, every field a number or a text the
+/// caller checks), as `pandas.read_csv(path)` reads it with no options.
+fn strict_csv(path: &Path) -> dss::table::StrictCsv {
+    let bytes = std::fs::read(path).unwrap();
+    dss::table::StrictCsv::parse(&bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+#[test]
+fn simulate_writes_npy_on_request() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dss()
+        .args([
+            "simulate",
+            "--quiet",
+            "--no-plots",
+            "--format",
+            "npy",
+            "--set",
+            "duration=1",
+            "--out",
+        ])
+        .arg(dir.path())
+        .arg(example("enokida2016.toml"))
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    let npy = std::fs::read(dir.path().join("timeseries.npy")).unwrap();
+    assert_eq!(&npy[..8], b"\x93NUMPY\x01\x00");
+    assert!(!dir.path().join("timeseries.csv").exists());
 }
 
 fn csv_rows(path: &Path) -> (Vec<String>, usize) {

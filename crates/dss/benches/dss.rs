@@ -1,7 +1,10 @@
 //! Benches: the complete design (with discretisation), one controller step, and a whole 40 s
-//! virtual test at 1 kHz with the paper's 2-DOF structure and the rig's internal substeps.
+//! virtual test at 1 kHz with the paper's 2-DOF structure and the rig's internal substeps; beside
+//! it, in the same group and run, the same test into the streaming metrics of a sweep cell, and
+//! writing every output of the test but the figures (`timeseries.csv` or `.npy`, and
+//! `summary.json`), with the former writer (`format!` per value) as the yardstick.
 //!
-//! `cargo bench -p dss --bench dss`
+//! `cargo bench -p dss --bench dss` (`-- "virtual test 40 s"` for the engine and outputs only)
 
 use std::hint::black_box;
 use std::path::Path;
@@ -80,14 +83,75 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    // The same NLSC test into a sweep cell's sink: max |e| only, no record.
+    let cfg = config(&[]);
+    let motion =
+        simulation::prepare_motion(&cfg.ground_motion, &cfg.base_dir, 1e-3, cfg.duration).unwrap();
+    let design = simulation::design(&cfg).ok();
+    group.bench_function("nlsc, streaming metrics (no record)", |b| {
+        b.iter(|| {
+            let mut ctl = simulation::build_controller(&cfg, design.as_ref()).unwrap();
+            let mut ns = build_realtime(&cfg.numerical, &cfg.integrator, 1e-3).unwrap();
+            let mut rig = VirtualRig::new(&cfg.rig).unwrap();
+            let out = engine::run_into(
+                ns.as_mut(),
+                ctl.as_mut(),
+                &mut rig,
+                &mut VirtualClock::new(),
+                &motion.acc,
+                &cfg.limits,
+                &mut |_, _| {},
+                |layout, _| engine::metrics::Streaming::new(layout, None),
+            )
+            .unwrap();
+            black_box(out.record.max_abs_error_m())
+        })
+    });
+    // Every output of the NLSC test with its reference, figures aside.
+    let sim = dss::simulate(&cfg, &mut |_, _| {}).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    group.bench_function("nlsc, write timeseries.csv + summary.json", |b| {
+        b.iter(|| black_box(dss::output::write_all(&sim, dir.path(), false).unwrap()))
+    });
+    group.bench_function("nlsc, write timeseries.npy + summary.json", |b| {
+        b.iter(|| {
+            black_box(
+                dss::output::write_all_as(&sim, dir.path(), false, dss::output::Format::Npy)
+                    .unwrap(),
+            )
+        })
+    });
+    group.bench_function(
+        "nlsc, former CSV writer (format! per value, yardstick)",
+        |b| b.iter(|| black_box(former_csv(&sim.outcome.record).len())),
+    );
     group.finish();
-
     let mut group = c.benchmark_group("simulate (with monolithic reference)");
     group.sample_size(10);
     group.bench_function("nlsc", |b| {
         b.iter(|| black_box(dss::simulate(&cfg, &mut |_, _| {}).unwrap().summary.steps))
     });
     group.finish();
+}
+
+/// The writer `Record::write_csv` had before the one CSV writer (a `String` per value, 10
+/// significant digits in exponent form), kept here only as the yardstick of the benchmark.
+fn former_csv(r: &engine::Record) -> Vec<u8> {
+    use std::io::Write;
+    let mut w = Vec::new();
+    let _ = writeln!(w, "{}", r.names().join(","));
+    let mut line = String::new();
+    for k in 0..r.len() {
+        line.clear();
+        for i in 0..r.width() {
+            if i > 0 {
+                line.push(',');
+            }
+            line.push_str(&format!("{:.9e}", r.column(i)[k]));
+        }
+        let _ = writeln!(w, "{line}");
+    }
+    w
 }
 
 criterion_group!(benches, bench);

@@ -161,23 +161,23 @@ impl<W: Write> CsvWriter<W> {
 
     /// Write one field of the current row.
     pub fn value(&mut self, v: f64, kind: Kind) -> std::io::Result<()> {
-        self.field.clear();
         match kind {
-            Kind::Time => match &self.time {
-                Some(t) => t.write(v, &mut self.field),
-                None => self
-                    .field
-                    .extend_from_slice(format_f64(&mut self.float, v).as_bytes()),
-            },
+            Kind::Time if self.time.is_some() => {
+                self.field.clear();
+                if let Some(t) = &self.time {
+                    t.write(v, &mut self.field);
+                }
+                self.csv.write_field(&self.field).map_err(io)
+            }
             Kind::Integer if v.is_finite() && v.fract() == 0.0 && v.abs() < 9.0e15 => {
                 let mut b = itoa::Buffer::new();
-                self.field.extend_from_slice(b.format(v as i64).as_bytes());
+                self.csv.write_field(b.format(v as i64)).map_err(io)
             }
             _ => self
-                .field
-                .extend_from_slice(format_f64(&mut self.float, v).as_bytes()),
+                .csv
+                .write_field(format_f64(&mut self.float, v))
+                .map_err(io),
         }
-        self.csv.write_field(&self.field).map_err(io)
     }
 
     /// Write one text field of the current row (quoted where it needs it).
@@ -274,6 +274,61 @@ impl CsvWriter<Spool> {
 /// A writer for the columns of `schema`, its header written.
 pub fn for_schema<W: Write>(w: W, schema: &Schema) -> std::io::Result<CsvWriter<W>> {
     CsvWriter::new(w, schema.names(), Some(schema.sample_time()))
+}
+
+/// A CSV file read strictly, as `pandas.read_csv(path)` with no options reads it: one header
+/// line of names, every row as wide as the header (the [`csv`] crate's reader, not this module's
+/// writer).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StrictCsv {
+    /// The header.
+    pub names: Vec<String>,
+    /// The fields of every row.
+    pub rows: Vec<Vec<String>>,
+}
+
+impl StrictCsv {
+    /// Read `text`; an error says which row is not a CSV row of the header's width.
+    pub fn parse(text: &[u8]) -> Result<Self, String> {
+        let mut r = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .flexible(false)
+            .from_reader(text);
+        let names = r
+            .headers()
+            .map_err(|e| format!("header: {e}"))?
+            .iter()
+            .map(String::from)
+            .collect();
+        let mut rows = Vec::new();
+        for (i, rec) in r.records().enumerate() {
+            let rec = rec.map_err(|e| format!("row {}: {e}", i + 1))?;
+            rows.push(rec.iter().map(String::from).collect());
+        }
+        Ok(Self { names, rows })
+    }
+
+    /// Index of the column `name`.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+
+    /// Every field as a number; an error names the first that is not one.
+    pub fn numbers(&self) -> Result<Vec<Vec<f64>>, String> {
+        self.rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                r.iter()
+                    .zip(&self.names)
+                    .map(|(f, n)| {
+                        f.parse::<f64>()
+                            .map_err(|_| format!("row {}, {n}: `{f}` is not a number", i + 1))
+                    })
+                    .collect()
+            })
+            .collect()
+    }
 }
 
 #[cfg(test)]

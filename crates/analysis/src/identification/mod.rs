@@ -82,7 +82,7 @@ pub fn run_test(spec: &RigSpec, opts: &NoiseOptions) -> Result<IdRecord> {
         ts,
         description: format!(
             "dss rig identify-test: band-limited white noise {}–{} Hz, {} s, T = {} s, RMS {} m, seed {}\n\
-             peaks: |u| = {:.4} m, |x_p| = {:.4} m, |f_p| = {:.1} N; rig flags seen: {:?}",
+             peaks: |u| = {:.4} m, |x_p| = {:.4} m, |f_p| = {:.1} N; rig flags seen: {}",
             opts.f_lo,
             opts.f_hi,
             opts.duration,
@@ -146,6 +146,7 @@ pub struct TransferResult {
     /// Static gain.
     pub gain: Estimate,
     /// `a` (1/s).
+    #[serde(rename = "a_per_s")]
     pub a: Estimate,
     /// `τ` after the hold (s).
     pub tau_s: Estimate,
@@ -165,10 +166,13 @@ pub struct TransferResult {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SpecimenResult {
     /// `m_p` (kg).
+    #[serde(rename = "mass_kg")]
     pub mass: Estimate,
     /// `c_p` (N·s/m).
+    #[serde(rename = "damping_N_s_m")]
     pub damping: Estimate,
     /// `k_p` (N/m).
+    #[serde(rename = "stiffness_N_m")]
     pub stiffness: Estimate,
     /// `ω_p/2π` (Hz).
     pub frequency_hz: f64,
