@@ -126,6 +126,7 @@ pub struct Cell {
     /// The continuous loop with the exact delay is stable.
     pub continuous_stable: Option<bool>,
     /// Largest real part of the continuous loop's Padé closed-loop poles (1/s).
+    #[serde(rename = "spectral_abscissa_per_s")]
     pub spectral_abscissa_1_s: Option<f64>,
     /// Every |z| of the sampled loop strictly below 1 (`false` with `linear_stable` true: marginal).
     pub sampled_stable: Option<bool>,
@@ -154,6 +155,7 @@ pub struct SweepResult {
     /// The axes (one or two).
     pub axes: Vec<Axis>,
     /// The delays (s).
+    #[serde(rename = "delays_s")]
     pub delays: Vec<f64>,
     /// The schemes.
     pub schemes: Vec<String>,
@@ -461,7 +463,7 @@ pub const CSV_COLUMNS: [&str; 19] = [
     "y_value",
     "linear_stable",
     "continuous_stable",
-    "spectral_abscissa_1_s",
+    "spectral_abscissa_per_s",
     "sampled_stable",
     "sampled_spectral_radius",
     "continuous_tau_cr_s",
