@@ -21,21 +21,33 @@ pub struct Overrides {
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct MotionArgs {
     /// Replace the description's ground motion by a record: PEER NGA .AT2, or plain text with one or
-    /// more columns (`%`/`#` comments; dt from the header, a time column, or --dt).
+    /// more columns (`%`/`#` comments; dt from the header, a time column, or --dt). A --dt or --units
+    /// that contradicts the file is refused unless forced; summary.json records the dt and units
+    /// used and where they came from.
     #[arg(long = "ground-motion", value_name = "FILE")]
     pub ground_motion: Option<PathBuf>,
-    /// Column of the acceleration in a text record (1-based).
+    /// Column of the acceleration in a text record (1-based). A time column is never taken for it.
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub column: usize,
+    /// Column of the time in a text record (1-based). Default: a column named t/time, or a first
+    /// column that increases by a constant step.
+    #[arg(long, value_name = "N")]
+    pub time_column: Option<usize>,
     /// Units of the record's values: g, m/s2, cm/s2 (gal). Default: from the file's header.
     #[arg(long, value_name = "UNIT")]
     pub units: Option<String>,
     /// Factor applied to the record (e.g. 0.3 for the paper's Kobe ×0.3).
     #[arg(long, value_name = "X")]
     pub scale: Option<f64>,
-    /// Time step of the record (s), when the file does not say.
+    /// Time step of the record (s), when the file does not say (where it does, it must agree).
     #[arg(long, value_name = "S")]
     pub dt: Option<f64>,
+    /// Use --dt even where the file's header or time column states another time step.
+    #[arg(long, requires = "dt")]
+    pub force_dt: bool,
+    /// Use --units even where the file's header names other units.
+    #[arg(long, requires = "units")]
+    pub force_units: bool,
 }
 
 impl MotionArgs {
@@ -57,9 +69,11 @@ impl MotionArgs {
             source: MotionSource::File {
                 path,
                 column: self.column,
-                time_column: None,
+                time_column: self.time_column,
                 dt: self.dt,
                 units,
+                force_dt: self.force_dt,
+                force_units: self.force_units,
             },
             scale: self.scale,
             pga: None,

@@ -57,10 +57,20 @@ pub struct MotionSummary {
     pub source: String,
     /// Peak ground acceleration (m/s²).
     pub pga_m_s2: f64,
-    /// Sample time (s).
+    /// Sample time of the motion as run, after resampling to the controller rate (s).
     pub dt_s: f64,
     /// Duration (s).
     pub duration_s: f64,
+    /// The record's own time step, as read (s).
+    pub record_dt_s: f64,
+    /// Where `record_dt_s` came from: `header`, `time_column`, `option`, `forced`,
+    /// `builtin`, or `memory` for a record built in code.
+    pub dt_from: String,
+    /// The unit of the record's values (`g`, `m/s2`, `cm/s2`).
+    pub units: String,
+    /// Where `units` came from: `header`, `option`, `forced`, `format` (PEER:
+    /// g), `builtin`, or `memory`.
+    pub units_from: String,
 }
 
 /// `summary.json`.
@@ -314,6 +324,22 @@ pub fn summarise(
             pga_m_s2: motion.pga(),
             dt_s: motion.dt,
             duration_s: motion.duration(),
+            record_dt_s: motion.reading.as_ref().map_or(motion.dt, |r| r.dt_s),
+            dt_from: motion
+                .reading
+                .as_ref()
+                .map_or("memory", |r| r.dt_from.as_str())
+                .to_string(),
+            units: motion
+                .reading
+                .as_ref()
+                .map_or("m/s2", |r| r.units.as_str())
+                .to_string(),
+            units_from: motion
+                .reading
+                .as_ref()
+                .map_or("memory", |r| r.units_from.as_str())
+                .to_string(),
         },
     }
 }

@@ -34,7 +34,7 @@ fn benches(c: &mut Criterion) {
     std::fs::write(&path, text).unwrap();
     let o = TextOptions {
         column: 1,
-        units: AccelUnit::CentimetresPerSecond2,
+        units: Some(AccelUnit::CentimetresPerSecond2),
         ..TextOptions::default()
     };
     c.bench_function("read_text 8001 lines x 2 columns", |b| {

@@ -25,6 +25,10 @@ use std::path::Path;
 
 use crate::error::{MotionError, Result};
 use crate::header::{find_units, parse_number};
+use crate::load::LoadOptions;
+use crate::reading::{
+    HEADER_DT_TOLERANCE, MIN_SAMPLES, Origin, Reading, Stated, resolve_dt, resolve_units, too_short,
+};
 use crate::record::GroundMotion;
 use crate::units::AccelUnit;
 
@@ -33,7 +37,7 @@ use crate::units::AccelUnit;
 pub fn read_at2(path: impl AsRef<Path>) -> Result<GroundMotion> {
     let path = path.as_ref();
     let content = crate::load::read_file(path)?;
-    parse_at2(path, &content, None, 1.0)
+    parse_at2(path, &content, &LoadOptions::default())
 }
 
 fn fail(path: &Path, line: usize, message: String) -> MotionError {
@@ -98,13 +102,10 @@ fn find_word(hay: &str, word: &str) -> Option<usize> {
     None
 }
 
-/// Parses the content of an `.AT2` file; `units` overrides the header's, `scale` multiplies.
-pub(crate) fn parse_at2(
-    path: &Path,
-    content: &str,
-    units: Option<AccelUnit>,
-    scale: f64,
-) -> Result<GroundMotion> {
+/// Parses the content of an `.AT2` file with the `units`, `dt`, their `force_*` flags and the
+/// `scale` of `options` (its columns are not looked at).
+pub(crate) fn parse_at2(path: &Path, content: &str, options: &LoadOptions) -> Result<GroundMotion> {
+    let scale = options.scale;
     let lines: Vec<&str> = content.lines().collect();
     if lines.iter().all(|l| l.trim().is_empty()) {
         return Err(MotionError::File {
@@ -123,26 +124,46 @@ pub(crate) fn parse_at2(
             ),
         });
     }
-    let Some((npts, dt)) = npts_dt(lines[3]) else {
+    let Some((npts, file_dt)) = npts_dt(lines[3]) else {
         return Err(fail(
             path,
             4,
             format!("found \"{}\"; {LINE4_FORMS}", lines[3].trim()),
         ));
     };
-    if !(dt.is_finite() && dt > 0.0) {
+    if !(file_dt.is_finite() && file_dt > 0.0) {
         return Err(fail(
             path,
             4,
-            format!("the time step DT = {dt} is not a positive number of seconds"),
+            format!("the time step DT = {file_dt} is not a positive number of seconds"),
         ));
     }
-    let header_units = {
+    if npts < MIN_SAMPLES {
+        return Err(too_short(path, npts));
+    }
+    let (dt, dt_from) = resolve_dt(
+        path,
+        options.dt,
+        options.force_dt,
+        Some(Stated {
+            value: file_dt,
+            origin: Origin::Header,
+            what: format!("DT = {file_dt} s on line 4 of the record"),
+            tolerance: HEADER_DT_TOLERANCE,
+        }),
+    )?
+    .unwrap_or((file_dt, Origin::Header));
+    let stated_units = {
         let l3 = lines[2].to_uppercase();
         if l3.contains("UNITS OF") || l3.contains("UNITS:") || l3.contains("UNIT:") {
             match find_units(lines[2]) {
-                Some(u) => u,
-                None if units.is_some() => AccelUnit::G,
+                Some(u) => Some(Stated {
+                    value: u,
+                    origin: Origin::Header,
+                    what: format!("line 3 of the record (\"{}\")", lines[2].trim()),
+                    tolerance: 0.0,
+                }),
+                None if options.units.is_some() => None,
                 None => {
                     return Err(fail(
                         path,
@@ -155,12 +176,15 @@ pub(crate) fn parse_at2(
                 }
             }
         } else {
-            AccelUnit::G
+            None
         }
     };
-    let unit = units.unwrap_or(header_units);
+    let (unit, units_from) = resolve_units(path, options.units, options.force_units, stated_units)?
+        .unwrap_or((AccelUnit::G, Origin::Format));
     let factor = unit.to_si() * scale;
-    let mut acc = Vec::with_capacity(npts);
+    // Every value takes at least two characters: a line 4 that announces more cannot be trusted
+    // with the allocation.
+    let mut acc = Vec::with_capacity(npts.min(content.len() / 2 + 1));
     for (idx, line) in lines.iter().enumerate().skip(4) {
         let line_no = idx + 1;
         for (col, tok) in line.split_whitespace().enumerate() {
@@ -216,7 +240,16 @@ pub(crate) fn parse_at2(
         source.push_str(&format!(", scaled by {scale}"));
     }
     source.push_str(&format!("): {}", lines[1].trim()));
-    GroundMotion::new(name, dt, acc, source)
+    let mut g = GroundMotion::new(name, dt, acc, source)?;
+    g.reading = Some(Reading {
+        column: None,
+        time_column: None,
+        dt_s: dt,
+        dt_from,
+        units: unit,
+        units_from,
+    });
+    Ok(g)
 }
 
 #[cfg(test)]
@@ -224,17 +257,25 @@ mod tests {
     use super::*;
 
     const NEW: &str = "PEER NGA STRONG MOTION DATABASE RECORD\nTEST EVENT, STATION, 090\nACCELERATION TIME HISTORY IN UNITS OF G\nNPTS=     7, DT=   .0100 SEC\n  .1000000E+00 -.2000000E+00  .3000000E+00\n  .4000000E-01  .5000000E-01\n -.6000000E+00  .0000000E+00\n";
-    const OLD: &str = "PEER STRONG MOTION DATABASE RECORD. PROCESSING BY PACIFIC ENGINEERING.\nTEST EVENT\nACCELERATION TIME HISTORY IN UNITS OF G\n    3    0.00500    NPTS, DT\n 0.1 0.2 0.3\n";
+    const OLD: &str = "PEER STRONG MOTION DATABASE RECORD. PROCESSING BY PACIFIC ENGINEERING.\nTEST EVENT\nACCELERATION TIME HISTORY IN UNITS OF G\n    4    0.00500    NPTS, DT\n 0.1 0.2 0.3\n -0.1\n";
 
     #[test]
     fn new_and_old_forms() {
-        let g = parse_at2(Path::new("t.AT2"), NEW, None, 1.0).unwrap();
+        let g = parse_at2(Path::new("t.AT2"), NEW, &LoadOptions::default()).unwrap();
         assert_eq!(g.len(), 7);
         assert_eq!(g.dt, 0.01);
         assert!((g.acc[2] - 0.3 * 9.80665).abs() < 1e-12);
         assert!(g.source.contains("TEST EVENT, STATION, 090"));
-        let g = parse_at2(Path::new("t.AT2"), OLD, None, 0.5).unwrap();
-        assert_eq!(g.len(), 3);
+        let g = parse_at2(
+            Path::new("t.AT2"),
+            OLD,
+            &LoadOptions {
+                scale: 0.5,
+                ..LoadOptions::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(g.len(), 4);
         assert_eq!(g.dt, 0.005);
         assert!((g.acc[1] - 0.1 * 9.80665).abs() < 1e-12);
     }
@@ -251,25 +292,117 @@ mod tests {
     #[test]
     fn errors() {
         let p = Path::new("bad.AT2");
-        let e = parse_at2(p, "", None, 1.0).unwrap_err().to_string();
+        let e = parse_at2(p, "", &LoadOptions::default())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("bad.AT2") && e.contains("empty"), "{e}");
         let no_header = "  .1 .2 .3\n .4 .5\n .6\n .7\n";
-        let e = parse_at2(p, no_header, None, 1.0).unwrap_err().to_string();
+        let e = parse_at2(p, no_header, &LoadOptions::default())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("line 4") && e.contains("NPTS"), "{e}");
         let bad_val = NEW.replace("-.6000000E+00", "-.6000O00E+00");
-        let e = parse_at2(p, &bad_val, None, 1.0).unwrap_err().to_string();
+        let e = parse_at2(p, &bad_val, &LoadOptions::default())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("line 7") && e.contains("-.6000O00E+00"), "{e}");
         let short = NEW.replace("NPTS=     7", "NPTS=     9");
-        let e = parse_at2(p, &short, None, 1.0).unwrap_err().to_string();
+        let e = parse_at2(p, &short, &LoadOptions::default())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("NPTS = 9") && e.contains("truncated"), "{e}");
         let long = NEW.replace("NPTS=     7", "NPTS=     6");
-        let e = parse_at2(p, &long, None, 1.0).unwrap_err().to_string();
+        let e = parse_at2(p, &long, &LoadOptions::default())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("line 7") && e.contains("more values"), "{e}");
         let nan = NEW.replace(".5000000E-01", "NaN");
-        let e = parse_at2(p, &nan, None, 1.0).unwrap_err().to_string();
+        let e = parse_at2(p, &nan, &LoadOptions::default())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("line 6") && e.contains("finite"), "{e}");
+        let tiny = NEW.replace("NPTS=     7", "NPTS=     2").replace(
+            "  .3000000E+00\n  .4000000E-01  .5000000E-01\n -.6000000E+00  .0000000E+00\n",
+            "\n",
+        );
+        let e = parse_at2(p, &tiny, &LoadOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("only 2 samples") && e.contains("at least 4"),
+            "{e}"
+        );
         let units = NEW.replace("UNITS OF G", "UNITS OF FURLONGS");
-        let e = parse_at2(p, &units, None, 1.0).unwrap_err().to_string();
+        let e = parse_at2(p, &units, &LoadOptions::default())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("line 3"), "{e}");
+    }
+}
+
+#[cfg(test)]
+mod header_tests {
+    use super::*;
+    use crate::reading::Origin;
+
+    const REC: &str = "PEER NGA STRONG MOTION DATABASE RECORD\nTEST\nACCELERATION TIME HISTORY IN UNITS OF G\nNPTS=     4, DT=   .0100 SEC\n .1 .2 -.1 0\n";
+
+    #[test]
+    fn units_and_dt_that_contradict_lines_3_and_4_are_refused_unless_forced() {
+        let p = Path::new("t.AT2");
+        let g = parse_at2(p, REC, &LoadOptions::default()).unwrap();
+        let r = g.reading.unwrap();
+        assert_eq!((r.dt_s, r.dt_from), (0.01, Origin::Header));
+        assert_eq!((r.units, r.units_from), (AccelUnit::G, Origin::Header));
+        let cms2 = LoadOptions {
+            units: Some(AccelUnit::CentimetresPerSecond2),
+            ..LoadOptions::default()
+        };
+        let e = parse_at2(p, REC, &cms2).unwrap_err().to_string();
+        assert!(e.contains("line 3") && e.contains("--force-units"), "{e}");
+        let g = parse_at2(
+            p,
+            REC,
+            &LoadOptions {
+                force_units: true,
+                ..cms2
+            },
+        )
+        .unwrap();
+        assert!((g.acc[0] - 0.001).abs() < 1e-15);
+        assert_eq!(g.reading.unwrap().units_from, Origin::Forced);
+        let dt = LoadOptions {
+            dt: Some(0.005),
+            ..LoadOptions::default()
+        };
+        let e = parse_at2(p, REC, &dt).unwrap_err().to_string();
+        assert!(
+            e.contains("DT = 0.01 s on line 4") && e.contains("--force-dt"),
+            "{e}"
+        );
+        let g = parse_at2(
+            p,
+            REC,
+            &LoadOptions {
+                force_dt: true,
+                ..dt
+            },
+        )
+        .unwrap();
+        assert_eq!(g.dt, 0.005);
+        // A line 3 without units: g by the format's convention, and a given unit is the option's.
+        let bare = REC.replace(" IN UNITS OF G", "");
+        let g = parse_at2(p, &bare, &LoadOptions::default()).unwrap();
+        assert_eq!(g.reading.unwrap().units_from, Origin::Format);
+        let g = parse_at2(
+            p,
+            &bare,
+            &LoadOptions {
+                units: Some(AccelUnit::MetresPerSecond2),
+                ..LoadOptions::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(g.reading.unwrap().units_from, Origin::Option);
     }
 }

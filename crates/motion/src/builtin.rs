@@ -7,6 +7,7 @@
 
 use crate::error::{MotionError, Result};
 use crate::pulse::{PulseParams, pulse};
+use crate::reading::Reading;
 use crate::record::GroundMotion;
 use crate::synthetic::{DEFAULT_SEED, SyntheticParams, try_synthetic};
 
@@ -21,6 +22,12 @@ pub fn builtin(name: &str) -> Result<GroundMotion> {
 /// A built-in ground motion, with another seed for the stochastic ones (`"default"`); `None`
 /// keeps the documented seed. A seed for a deterministic built-in is an error.
 pub fn builtin_seeded(name: &str, seed: Option<u64>) -> Result<GroundMotion> {
+    let mut g = builtin_unlabelled(name, seed)?;
+    g.reading = Some(Reading::builtin(g.dt));
+    Ok(g)
+}
+
+fn builtin_unlabelled(name: &str, seed: Option<u64>) -> Result<GroundMotion> {
     match name.trim().to_lowercase().as_str() {
         "default" => {
             let seed = seed.unwrap_or(DEFAULT_SEED);

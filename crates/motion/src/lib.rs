@@ -19,7 +19,10 @@
 //!   [`spectrum`]).
 //! * Parsers whose errors name the file and the line: PEER NGA `.AT2` ([`read_at2`]), plain
 //!   text columns ([`read_text`]) and [`load()`](crate::load()) which picks one. [`AccelUnit`] converts g, m/s²
-//!   and cm/s² (gal).
+//!   and cm/s² (gal). A `dt` or unit given as an option that contradicts the file is refused
+//!   unless forced, a time column is never read as an acceleration, a file of fewer than
+//!   [`MIN_SAMPLES`] samples is refused, and the record keeps the Δt and units it was read with
+//!   and where they came from ([`Reading`], [`mod@reading`]).
 //! * Built-in motions so that every command runs without files ([`builtin()`]): `"default"`, a
 //!   seeded Clough–Penzien/Saragoni–Hart stochastic motion ([`synthetic()`], documented in
 //!   [`mod@synthetic`]), and `"pulse"`, a Mavroeidis–Papageorgiou near-fault pulse ([`pulse()`]).
@@ -39,11 +42,13 @@
 pub mod at2;
 pub mod builtin;
 pub mod error;
+pub mod fuzzing;
 mod header;
 pub mod integrate;
 pub mod load;
 pub mod normal;
 pub mod pulse;
+pub mod reading;
 pub mod record;
 pub mod resample;
 pub mod spec;
@@ -56,8 +61,9 @@ pub use at2::read_at2;
 pub use builtin::{BUILTIN_NAMES, builtin, builtin_seeded};
 pub use error::{MotionError, Result};
 pub use integrate::Baseline;
-pub use load::{Format, LoadOptions, detect_format, load};
+pub use load::{Format, LoadOptions, detect_format, load, parse};
 pub use pulse::{PulseParams, pulse};
+pub use reading::{MIN_SAMPLES, Origin, Reading};
 pub use record::GroundMotion;
 pub use resample::Interpolation;
 pub use spec::{GroundMotionSpec, MotionSource};

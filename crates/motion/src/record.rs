@@ -2,6 +2,7 @@
 
 use crate::error::{MotionError, Result, non_negative, positive};
 use crate::integrate::{self, Baseline};
+use crate::reading::Reading;
 use crate::resample;
 use crate::spectrum::{self, SpectralOrdinate};
 use crate::units::STANDARD_GRAVITY;
@@ -20,6 +21,10 @@ pub struct GroundMotion {
     pub acc: Vec<f64>,
     /// Where the record comes from (file path and header, or the model and seed).
     pub source: String,
+    /// How a record read from a file (or a built-in) was read: its own Δt and units and where
+    /// they came from; `None` for a record built in memory.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reading: Option<Reading>,
 }
 
 impl GroundMotion {
@@ -40,6 +45,7 @@ impl GroundMotion {
             dt,
             acc,
             source: source.into(),
+            reading: None,
         })
     }
 
@@ -109,6 +115,7 @@ impl GroundMotion {
             dt: self.dt,
             acc: self.acc.iter().map(|a| a * factor).collect(),
             source: format!("{} scaled by {factor}", self.source),
+            reading: self.reading.clone(),
         }
     }
 
@@ -139,6 +146,7 @@ impl GroundMotion {
             dt: self.dt,
             acc: self.acc[..n_keep].to_vec(),
             source: format!("{} truncated to {duration} s", self.source),
+            reading: self.reading.clone(),
         })
     }
 
@@ -154,6 +162,7 @@ impl GroundMotion {
             dt: self.dt,
             acc,
             source: format!("{} padded with {zeros_s} s of zeros", self.source),
+            reading: self.reading.clone(),
         })
     }
 
@@ -168,6 +177,7 @@ impl GroundMotion {
             dt: dt_new,
             acc,
             source: format!("{} resampled to dt = {dt_new} s", self.source),
+            reading: self.reading.clone(),
         })
     }
 
@@ -193,6 +203,7 @@ impl GroundMotion {
             dt: self.dt,
             acc,
             source: format!("{} baseline-corrected ({baseline:?})", self.source),
+            reading: self.reading.clone(),
         })
     }
 

@@ -15,9 +15,11 @@
 //! ```
 //!
 //! Keys: `builtin` *or* `file` (exactly one); with `builtin`, optionally `seed`; with `file`,
-//! optionally `column` (1-based, default 1), `time_column`, `dt` (s), `units` (default: from the
-//! file's header); for both, optionally `scale` (a factor) *or* `pga` (a target peak in m/s²),
-//! and `duration` (s, truncation). Unknown keys are errors.
+//! optionally `column` (1-based, default 1), `time_column` (default: detected), `dt` (s),
+//! `units` (default: from the file's header), and `force_dt` / `force_units` (`true` to use `dt`
+//! / `units` where they contradict the file; without, a contradiction is an error); for both,
+//! optionally `scale` (a factor) *or* `pga` (a target peak in m/s²), and `duration` (s,
+//! truncation). Unknown keys are errors.
 
 use std::path::{Path, PathBuf};
 
@@ -49,6 +51,10 @@ pub enum MotionSource {
         dt: Option<f64>,
         /// Units of the values (default: from the header).
         units: Option<AccelUnit>,
+        /// Use `dt` even where the file states another time step.
+        force_dt: bool,
+        /// Use `units` even where the file's header names another unit.
+        force_units: bool,
     },
 }
 
@@ -97,6 +103,8 @@ impl GroundMotionSpec {
                 time_column: None,
                 dt: None,
                 units: None,
+                force_dt: false,
+                force_units: false,
             },
             scale: None,
             pga: None,
@@ -121,6 +129,8 @@ impl GroundMotionSpec {
                 time_column,
                 dt,
                 units,
+                force_dt,
+                force_units,
             } => {
                 let full = if path.is_absolute() {
                     path.clone()
@@ -135,6 +145,8 @@ impl GroundMotionSpec {
                         dt: *dt,
                         units: *units,
                         scale: self.scale.unwrap_or(1.0),
+                        force_dt: *force_dt,
+                        force_units: *force_units,
                     },
                 )?
             }
@@ -168,7 +180,31 @@ impl GroundMotionSpec {
                 }
             }
         }
-        if let MotionSource::File { column, dt, .. } = &self.source {
+        if let MotionSource::File {
+            column,
+            time_column,
+            dt,
+            units,
+            force_dt,
+            force_units,
+            ..
+        } = &self.source
+        {
+            if *time_column == Some(*column) {
+                return Err(MotionError::Spec(format!(
+                    "time_column = column = {column}: the time column cannot be the acceleration"
+                )));
+            }
+            if *force_dt && dt.is_none() {
+                return Err(MotionError::Spec(
+                    "force_dt = true needs the time step to force: give dt".to_string(),
+                ));
+            }
+            if *force_units && units.is_none() {
+                return Err(MotionError::Spec(
+                    "force_units = true needs the units to force: give units".to_string(),
+                ));
+            }
             if *column == 0 {
                 return Err(MotionError::Spec(
                     "column = 0: columns are numbered from 1".to_string(),
@@ -210,6 +246,10 @@ struct RawSpec {
     pga: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     duration: Option<f64>,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    force_dt: bool,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    force_units: bool,
 }
 
 impl TryFrom<RawSpec> for GroundMotionSpec {
@@ -234,6 +274,8 @@ impl TryFrom<RawSpec> for GroundMotionSpec {
                     ("time_column", r.time_column.is_some()),
                     ("dt", r.dt.is_some()),
                     ("units", r.units.is_some()),
+                    ("force_dt", r.force_dt),
+                    ("force_units", r.force_units),
                 ];
                 if let Some((k, _)) = file_keys.iter().find(|(_, set)| *set) {
                     return Err(MotionError::Spec(format!(
@@ -254,6 +296,8 @@ impl TryFrom<RawSpec> for GroundMotionSpec {
                     time_column: r.time_column,
                     dt: r.dt,
                     units: r.units,
+                    force_dt: r.force_dt,
+                    force_units: r.force_units,
                 }
             }
         };
@@ -287,12 +331,16 @@ impl From<GroundMotionSpec> for RawSpec {
                 time_column,
                 dt,
                 units,
+                force_dt,
+                force_units,
             } => {
                 r.file = Some(path);
                 r.column = Some(column);
                 r.time_column = time_column;
                 r.dt = dt;
                 r.units = units;
+                r.force_dt = force_dt;
+                r.force_units = force_units;
             }
         }
         r

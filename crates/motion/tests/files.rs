@@ -4,8 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use dss_motion::{
-    AccelUnit, Format, GroundMotionSpec, LoadOptions, MotionError, TextOptions, detect_format,
-    load, read_at2, read_text,
+    AccelUnit, Format, GroundMotionSpec, LoadOptions, MotionError, Origin, TextOptions,
+    detect_format, load, read_at2, read_text,
 };
 
 fn data(name: &str) -> PathBuf {
@@ -26,7 +26,7 @@ fn close(a: &[f64], b: &[f64]) {
 fn text_two_columns_with_header_dt_and_units() {
     let o = TextOptions {
         column: 2,
-        units: AccelUnit::CentimetresPerSecond2,
+        units: Some(AccelUnit::CentimetresPerSecond2),
         ..TextOptions::default()
     };
     let g = read_text(data("two_columns_cms2.txt"), &o).unwrap();
@@ -91,7 +91,71 @@ fn peer_at2_new_and_old_and_sniffed() {
         },
     )
     .unwrap_err();
-    assert!(e.to_string().contains("disagrees"), "{e}");
+    assert!(e.to_string().contains("contradicts"), "{e}");
+    let forced = load(
+        data("new_form.AT2"),
+        &LoadOptions {
+            dt: Some(0.01),
+            force_dt: true,
+            ..LoadOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(forced.dt, 0.01);
+    assert_eq!(forced.reading.unwrap().dt_from, Origin::Forced);
+}
+
+#[test]
+fn spec_keys_force_a_contradicting_dt_or_units() {
+    #[derive(serde::Deserialize)]
+    struct Config {
+        ground_motion: GroundMotionSpec,
+    }
+    let base = data("");
+    let load_spec = |text: &str| {
+        toml::from_str::<Config>(text)
+            .map_err(|e| e.to_string())
+            .and_then(|c| c.ground_motion.load(&base).map_err(|e| e.to_string()))
+    };
+    // The header states cm/s2 and dt = 0.01 s.
+    let e =
+        load_spec(r#"ground_motion = { file = "two_columns_cms2.txt", dt = 0.02 }"#).unwrap_err();
+    assert!(
+        e.contains("contradicts") && e.contains("force_dt = true"),
+        "{e}"
+    );
+    let g = load_spec(
+        r#"ground_motion = { file = "two_columns_cms2.txt", dt = 0.02, force_dt = true }"#,
+    )
+    .unwrap();
+    assert_eq!(g.dt, 0.02);
+    let e =
+        load_spec(r#"ground_motion = { file = "two_columns_cms2.txt", units = "g" }"#).unwrap_err();
+    assert!(
+        e.contains("contradict") && e.contains("force_units = true"),
+        "{e}"
+    );
+    let g = load_spec(
+        r#"ground_motion = { file = "two_columns_cms2.txt", units = "g", force_units = true }"#,
+    )
+    .unwrap();
+    let r = g.reading.unwrap();
+    assert_eq!((r.units, r.units_from), (AccelUnit::G, Origin::Forced));
+    assert_eq!((r.dt_s, r.dt_from), (0.01, Origin::Header));
+    // Forcing nothing, or a key that applies to files only.
+    let e = load_spec(r#"ground_motion = { file = "two_columns_cms2.txt", force_dt = true }"#)
+        .unwrap_err();
+    assert!(e.contains("needs the time step"), "{e}");
+    let e =
+        load_spec(r#"ground_motion = { builtin = "default", force_units = true }"#).unwrap_err();
+    assert!(e.contains("applies to a file"), "{e}");
+    let e =
+        load_spec(r#"ground_motion = { file = "time_column.csv", column = 1, time_column = 1 }"#)
+            .unwrap_err();
+    assert!(e.contains("time column"), "{e}");
+    // A built-in says so.
+    let g = load_spec(r#"ground_motion = { builtin = "pulse" }"#).unwrap();
+    assert_eq!(g.reading.unwrap().dt_from, Origin::Builtin);
 }
 
 fn err_text(name: &str, o: &LoadOptions) -> String {

@@ -60,7 +60,7 @@ fn kobe_times_point_three_at_one_kilohertz() {
     let Some(dir) = records_dir() else { return };
     let o = TextOptions {
         column: 1,
-        units: AccelUnit::CentimetresPerSecond2,
+        units: Some(AccelUnit::CentimetresPerSecond2),
         scale: 0.3,
         ..TextOptions::default()
     };
