@@ -117,8 +117,16 @@ pub fn transfer_frf(
     Ok(out)
 }
 
-/// Levenberg–Marquardt on residuals `r(θ)` with a central-difference Jacobian. Returns θ and the
-/// final cost `Σ r²`.
+/// Iterations over which [`levenberg_marquardt`] measures its progress.
+const STALL_WINDOW: usize = 10;
+/// The relative decrease of the cost over [`STALL_WINDOW`] iterations below which
+/// [`levenberg_marquardt`] stops: near a minimum the cost is quadratic, so the parameters are then
+/// within about √(10⁻⁸) = 10⁻⁴ of their (noise-limited) optimum in units of their spread.
+const STALL_TOLERANCE: f64 = 1e-8;
+
+/// Levenberg–Marquardt on residuals `r(θ)` with a central-difference Jacobian (one-sided where
+/// `r` errs, at a bound). Stops on a relative step below 10⁻¹², on no progress over
+/// [`STALL_WINDOW`] iterations, or after `max_iter`. Returns θ and the final cost `Σ r²`.
 pub fn levenberg_marquardt(
     theta0: &[f64],
     residuals: &dyn Fn(&[f64]) -> Result<Vec<f64>>,
@@ -134,19 +142,33 @@ pub fn levenberg_marquardt(
         ));
     }
     let mut lambda = 1e-3;
+    let mut history = Vec::with_capacity(max_iter);
     for _ in 0..max_iter {
+        // Stalled: less than STALL_TOLERANCE of relative progress over the last STALL_WINDOW
+        // iterations (a fit creeping along a valley of data that do not determine it).
+        history.push(cost);
+        if history.len() > STALL_WINDOW
+            && history[history.len() - 1 - STALL_WINDOW] - cost <= STALL_TOLERANCE * cost
+        {
+            break;
+        }
         let m = r.len();
         let mut jac = DMatrix::zeros(m, np);
         for j in 0..np {
             let h = 1e-6 * theta[j].abs().max(1e-3);
             let mut tp = theta.clone();
             tp[j] += h;
-            let rp = residuals(&tp)?;
             let mut tm = theta.clone();
             tm[j] -= h;
-            let rm = residuals(&tm)?;
+            // At a bound of the parameters (where `residuals` errs) a one-sided difference.
+            let (rp, rm, span) = match (residuals(&tp), residuals(&tm)) {
+                (Ok(rp), Ok(rm)) => (rp, rm, 2.0 * h),
+                (Ok(rp), Err(_)) => (rp, r.clone(), h),
+                (Err(_), Ok(rm)) => (r.clone(), rm, h),
+                (Err(e), Err(_)) => return Err(e),
+            };
             for i in 0..m {
-                jac[(i, j)] = (rp[i] - rm[i]) / (2.0 * h);
+                jac[(i, j)] = (rp[i] - rm[i]) / span;
             }
         }
         let rv = DVector::from_column_slice(&r);
@@ -210,6 +232,62 @@ fn weight(h: Complex64, coh: f64, nd: usize) -> f64 {
     1.0 / var
 }
 
+/// The region the transfer-system fit searches: outside it the model's response is a pure gain, a
+/// pure integrator or a delay longer than the data can show, and each evaluation of a long delay
+/// costs more (the sampled model's depth is τ/T). Without these bounds a fit on a band the data
+/// do not support wandered off (`a` → 10¹⁸ 1/s) for minutes at full CPU. The bounds are wider
+/// than what [`super::checks`] accepts, so that a fit that ends on one is refused.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitBounds {
+    /// `a` (1/s): `[lo, hi]`.
+    pub a: (f64, f64),
+    /// Static gain: `[lo, hi]`.
+    pub gain: (f64, f64),
+    /// Longest `τ` (s).
+    pub tau_max: f64,
+    /// Highest servo-valve frequency (Hz).
+    pub valve_hz_max: f64,
+}
+
+/// Decades beyond the band that `a`'s corner may reach during the fit.
+const FIT_DECADES: f64 = 3.0;
+/// The longest delay the fit considers (s): no hydraulic rig of a real-time test is this slow.
+pub const TAU_MAX_S: f64 = 0.5;
+
+impl FitBounds {
+    /// The bounds for a fit over `band` (Hz) of a record sampled at `ts` (s).
+    pub fn new(band: (f64, f64), ts: f64) -> FitBounds {
+        let span = 10f64.powf(FIT_DECADES);
+        let two_pi = 2.0 * std::f64::consts::PI;
+        FitBounds {
+            a: (two_pi * band.0.max(1e-3) / span, two_pi * band.1 * span),
+            gain: (1e-6, 1e6),
+            tau_max: TAU_MAX_S,
+            valve_hz_max: 10.0 * 0.5 / ts,
+        }
+    }
+
+    fn contains(&self, p: &TransferParams) -> bool {
+        let within = |v: f64, (lo, hi): (f64, f64)| v >= lo && v <= hi;
+        within(p.a, self.a)
+            && within(p.gain, self.gain)
+            && within(p.tau, (0.0, self.tau_max))
+            && p.valve_hz
+                .is_none_or(|f| within(f, (1e-3, self.valve_hz_max)))
+            && p.valve_zeta.is_none_or(|z| within(z, (1e-3, 10.0)))
+    }
+
+    fn clamp(&self, theta: &mut [f64]) {
+        theta[0] = theta[0].clamp(self.gain.0.ln(), self.gain.1.ln());
+        theta[1] = theta[1].clamp(self.a.0.ln(), self.a.1.ln());
+        theta[2] = theta[2].clamp(0.0, 1e3 * self.tau_max);
+        if theta.len() == 5 {
+            theta[3] = theta[3].clamp(1e-3f64.ln(), self.valve_hz_max.ln());
+            theta[4] = theta[4].clamp(1e-3f64.ln(), 10f64.ln());
+        }
+    }
+}
+
 fn unpack(theta: &[f64], valve: bool) -> TransferParams {
     TransferParams {
         gain: theta[0].exp(),
@@ -254,10 +332,18 @@ pub fn fit_transfer_spectra(
         }
         None => initial_guess(&f, &h, ts, opts),
     };
+    let bounds = FitBounds::new(opts.band, ts);
+    let mut theta0 = theta0;
+    bounds.clamp(&mut theta0);
     let interp = opts.interpolation;
     let valve = opts.servo_valve;
     let res = |theta: &[f64]| -> Result<Vec<f64>> {
         let p = unpack(theta, valve);
+        if !bounds.contains(&p) {
+            return Err(AnalysisError::Numerical(format!(
+                "the transfer-system fit left its bounds ({p:?})"
+            )));
+        }
         let m = transfer_frf(&p, ts, interp, &f)?;
         let mut r = Vec::with_capacity(2 * f.len());
         for i in 0..f.len() {
@@ -272,7 +358,8 @@ pub fn fit_transfer_spectra(
 }
 
 /// Starting point: the gain at the lowest bin, `a` from the magnitude roll-off, `τ` from the
-/// low-frequency group delay `τ + 1/a + T/2` (the hold's half sample).
+/// low-frequency group delay `τ + 1/a + T/2` (the hold's half sample), measured below half the
+/// corner `a/2π` and in the lower third of the band.
 fn initial_guess(f: &[f64], h: &[Complex64], ts: f64, opts: &TransferFitOptions) -> Vec<f64> {
     let k0 = h[0].norm().max(1e-6);
     let mut est: Vec<f64> = f
@@ -299,7 +386,16 @@ fn initial_guess(f: &[f64], h: &[Complex64], ts: f64, opts: &TransferFitOptions)
         prev = p + off;
         phase.push(prev);
     }
-    let cut = (h.len() / 3).max(3).min(h.len());
+    // Below half the corner the lag's phase is nearly linear in ω; a wide band's upper bins (noise,
+    // or the valve's roll-off) would make the slope, and the starting τ, arbitrary.
+    let f_cut = 0.5 * a0 / (2.0 * std::f64::consts::PI);
+    let cut = f
+        .iter()
+        .take(h.len() / 3)
+        .take_while(|&&fi| fi <= f_cut)
+        .count()
+        .max(3)
+        .min(h.len());
     let (mut sw2, mut swp) = (0.0, 0.0);
     for i in 0..cut {
         let w = 2.0 * std::f64::consts::PI * f[i];

@@ -23,7 +23,9 @@
 //! identification test); Bendat, J. S., Piersol, A. G. (2010), *Random Data*, 4th ed., Wiley;
 //! Pintelon, R., Schoukens, J. (2012), *System Identification: A Frequency Domain Approach*, 2nd ed.
 
+pub mod checks;
 pub mod fit;
+pub mod fuzzing;
 pub mod record;
 pub mod signal;
 pub mod welch;
@@ -159,6 +161,8 @@ pub struct TransferResult {
     pub interpolation: String,
     /// RMS of `|H1 − H_model| / |H_model|` over the band.
     pub relative_rms_residual: f64,
+    /// Median coherence of `u, x_p` over the band (at least [`checks::MIN_COHERENCE`]).
+    pub median_coherence: f64,
 }
 
 /// The identified specimen.
@@ -176,6 +180,8 @@ pub struct SpecimenResult {
     pub zeta: f64,
     /// Band (Hz).
     pub band_hz: (f64, f64),
+    /// Median coherence of `x_p, f_p` over the band (at least [`checks::MIN_COHERENCE`]).
+    pub median_coherence: f64,
 }
 
 /// The result of an identification.
@@ -219,7 +225,12 @@ pub struct Identification {
 }
 
 /// Identify the transfer system and the specimen from a record.
+///
+/// Refuses bands that reach the record's Nyquist frequency and results that are not physical or
+/// not supported by coherent data ([`checks`]).
 pub fn identify(rec: &IdRecord, source: &str, opts: &IdentifyOptions) -> Result<Identification> {
+    checks::check_band("band-transfer", opts.band_transfer, rec.ts)?;
+    checks::check_band("band-specimen", opts.band_specimen, rec.ts)?;
     let welch = Welch::new(&rec.u, &rec.x_p, &rec.f_p, rec.ts, opts.segment)?;
     let interp = opts
         .interpolation
@@ -234,8 +245,16 @@ pub fn identify(rec: &IdRecord, source: &str, opts: &IdentifyOptions) -> Result<
     let bs = welch.bins(opts.band_specimen.0, opts.band_specimen.1);
     let ns = welch.count();
     let all = welch.average(|_| true);
+    let coh_t: Vec<f64> = bt.iter().map(|&k| all.coh_ux(k)).collect();
+    let coh_s: Vec<f64> = bs.iter().map(|&k| all.coh_xf(k)).collect();
+    let median_coh_t =
+        checks::check_coherence("u, x_p", "--band-transfer", opts.band_transfer, &coh_t)?;
+    let median_coh_s =
+        checks::check_coherence("x_p, f_p", "--band-specimen", opts.band_specimen, &coh_s)?;
     let (tp, _) = fit::fit_transfer_spectra(&all, &welch.freq_hz, &bt, ns, rec.ts, &topts, None)?;
     let sp = fit::fit_specimen_spectra(&all, &welch.freq_hz, &bs, ns)?;
+    checks::check_transfer(&tp, opts.band_transfer)?;
+    checks::check_specimen(&sp)?;
     let t_vec = |p: &TransferParams| {
         let mut v = vec![p.gain, p.a, p.tau];
         if let (Some(f), Some(z)) = (p.valve_hz, p.valve_zeta) {
@@ -296,6 +315,7 @@ pub fn identify(rec: &IdRecord, source: &str, opts: &IdentifyOptions) -> Result<
             band_hz: opts.band_transfer,
             interpolation: interp.name().to_string(),
             relative_rms_residual: rel,
+            median_coherence: median_coh_t,
         },
         specimen: SpecimenResult {
             mass: est(sp.mass, s_std[0]),
@@ -312,6 +332,7 @@ pub fn identify(rec: &IdRecord, source: &str, opts: &IdentifyOptions) -> Result<
                 f64::NAN
             },
             band_hz: opts.band_specimen,
+            median_coherence: median_coh_s,
         },
         h_ux: idx.iter().map(|&k| all.h_ux(k)).collect(),
         coh_ux: idx.iter().map(|&k| all.coh_ux(k)).collect(),

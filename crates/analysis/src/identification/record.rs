@@ -12,9 +12,15 @@
 //!
 //! Row k holds the command `u[k]` sent at `t_k` and the measurement at `t_k`, which answers the
 //! commands before it (`u[0..k−1]`), as in the engine. Lines starting with `#` are comments;
-//! `# key = value` comments carry the sample time and the rig's command interpolation. The columns
-//! are found by name (`u`, `x_p`, `f_p`, with or without a unit suffix); the sample time comes from
-//! the header or the `t` column.
+//! `# key = value` comments carry the sample time and the rig's command interpolation.
+//!
+//! The columns are found by name: `u`, `x_p`, `f_p` and optionally `t`, each with or without a unit
+//! suffix (`x_p_m`, `x_p_mm`, `x_p (mm)`, `x_p[mm]`): lengths in m, cm, mm, um/µm, forces in N, kN,
+//! MN, times in s, ms, us, converted to SI as they are read; no suffix means SI. An unknown unit is
+//! an error naming the column. The sample time comes from the header (`# sample_time_s`), an
+//! option, or the `t` column's mean step; a `t` column must lie on the uniform grid `t₀ + k·T`
+//! within [`TIME_TOLERANCE`]·T (the error names the first line that does not), so that a missing
+//! or repeated sample, or a header that states the wrong sample time, is found.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -98,12 +104,24 @@ impl IdRecord {
 
     /// Read a CSV file.
     pub fn read(path: &Path) -> Result<Self> {
+        Self::read_with(path, None)
+    }
+
+    /// Read a CSV file; `sample_time` (s), if given, must agree with the record's (header and
+    /// `t_s` column) and is used where the record states none.
+    pub fn read_with(path: &Path, sample_time: Option<f64>) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| AnalysisError::io(path, e))?;
-        Self::parse(&text, &path.display().to_string())
+        Self::parse_with(&text, &path.display().to_string(), sample_time)
     }
 
     /// Parse CSV text; `origin` names it in errors.
     pub fn parse(text: &str, origin: &str) -> Result<Self> {
+        Self::parse_with(text, origin, None)
+    }
+
+    /// Parse CSV text; `origin` names it in errors, `sample_time` as in [`IdRecord::read_with`].
+    /// The entry point of the fuzz target `id_csv`.
+    pub fn parse_with(text: &str, origin: &str, sample_time: Option<f64>) -> Result<Self> {
         let err = |line: usize, msg: String| AnalysisError::Data {
             path: origin.to_string(),
             msg: if line > 0 {
@@ -112,12 +130,13 @@ impl IdRecord {
                 msg
             },
         };
-        let mut ts_header: Option<f64> = None;
+        let mut ts_header: Option<(f64, usize)> = None;
         let mut interpolation = None;
         let mut description = Vec::new();
-        let mut cols: Option<[usize; 4]> = None;
+        let mut cols: Option<Columns> = None;
         let mut ncols = 0;
         let (mut t, mut u, mut x, mut f) = (vec![], vec![], vec![], vec![]);
+        let mut lines = Vec::new();
         for (i, raw) in text.lines().enumerate() {
             let line = raw.trim();
             let no = i + 1;
@@ -128,9 +147,17 @@ impl IdRecord {
                 let c = c.trim();
                 match c.split_once('=') {
                     Some((k, v)) if k.trim() == "sample_time_s" => {
-                        ts_header = Some(v.trim().parse().map_err(|_| {
-                            err(no, format!("sample_time_s = {}: not a number", v.trim()))
-                        })?);
+                        let v = v.trim();
+                        let ts: f64 = v
+                            .parse()
+                            .map_err(|_| err(no, format!("sample_time_s = {v}: not a number")))?;
+                        if !(ts > 0.0 && ts.is_finite()) {
+                            return Err(err(
+                                no,
+                                format!("sample_time_s = {v}: expected a time in s > 0"),
+                            ));
+                        }
+                        ts_header = Some((ts, no));
                     }
                     Some((k, v)) if k.trim() == "interpolation" => {
                         interpolation =
@@ -143,64 +170,35 @@ impl IdRecord {
                 continue;
             }
             let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-            match cols {
+            match &cols {
                 None => {
-                    let find = |names: &[&str]| {
-                        fields.iter().position(|h| {
-                            let h = h.to_ascii_lowercase();
-                            names.iter().any(|n| {
-                                h == *n
-                                    || [format!("{n}_"), format!("{n} "), format!("{n}(")]
-                                        .iter()
-                                        .any(|p| h.starts_with(p.as_str()))
-                            })
-                        })
-                    };
-                    let iu = find(&["u"]).ok_or_else(|| {
-                        err(
-                            no,
-                            "no column `u` (the command, m) in the header".to_string(),
-                        )
-                    })?;
-                    let ix = find(&["x_p"]).ok_or_else(|| {
-                        err(
-                            no,
-                            "no column `x_p` (the displacement, m) in the header".to_string(),
-                        )
-                    })?;
-                    let iff = find(&["f_p"]).ok_or_else(|| {
-                        err(
-                            no,
-                            "no column `f_p` (the force, N) in the header".to_string(),
-                        )
-                    })?;
-                    let it = find(&["t"]).unwrap_or(usize::MAX);
-                    cols = Some([it, iu, ix, iff]);
+                    cols = Some(Columns::find(&fields).map_err(|m| err(no, m))?);
                     ncols = fields.len();
                 }
-                Some([it, iu, ix, iff]) => {
+                Some(c) => {
                     if fields.len() != ncols {
                         return Err(err(
                             no,
                             format!("{} fields, the header has {ncols}", fields.len()),
                         ));
                     }
-                    let num = |j: usize| -> Result<f64> {
+                    let num = |(j, factor): (usize, f64)| -> Result<f64> {
                         let v: f64 = fields[j]
                             .parse()
                             .map_err(|_| err(no, format!("`{}` is not a number", fields[j])))?;
                         if v.is_finite() {
-                            Ok(v)
+                            Ok(v * factor)
                         } else {
                             Err(err(no, format!("`{}` is not finite", fields[j])))
                         }
                     };
-                    if it != usize::MAX {
-                        t.push(num(it)?);
+                    if let Some(tc) = c.t {
+                        t.push(num(tc)?);
                     }
-                    u.push(num(iu)?);
-                    x.push(num(ix)?);
-                    f.push(num(iff)?);
+                    u.push(num(c.u)?);
+                    x.push(num(c.x_p)?);
+                    f.push(num(c.f_p)?);
+                    lines.push(no);
                 }
             }
         }
@@ -210,28 +208,16 @@ impl IdRecord {
                 "no header line (expected t_s,u_m,x_p_m,f_p_N)".to_string(),
             ));
         }
-        if u.len() < 64 {
+        if u.len() < MIN_SAMPLES {
             return Err(err(
                 0,
                 format!(
-                    "only {} samples; an identification needs thousands",
+                    "only {} samples; an identification needs at least {MIN_SAMPLES} (and thousands to be useful)",
                     u.len()
                 ),
             ));
         }
-        let ts = match (ts_header, t.len() >= 2) {
-            (Some(v), _) => v,
-            (None, true) => (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64,
-            (None, false) => {
-                return Err(err(
-                    0,
-                    "no sample time: give `# sample_time_s = …` or a `t_s` column".to_string(),
-                ));
-            }
-        };
-        if !(ts > 0.0 && ts.is_finite()) {
-            return Err(err(0, format!("sample time {ts} s is not positive")));
-        }
+        let ts = sample_time_of(&t, &lines, ts_header, sample_time).map_err(|(l, m)| err(l, m))?;
         Ok(IdRecord {
             ts,
             u,
@@ -241,6 +227,185 @@ impl IdRecord {
             description: description.join("\n"),
         })
     }
+}
+
+/// The fewest samples [`IdRecord::parse`] accepts: a Welch segment of the smallest length (16)
+/// four times over.
+pub const MIN_SAMPLES: usize = 64;
+
+/// How far (as a fraction of the sample time) a `t_s` value may lie from the uniform grid
+/// `t₀ + k·T`: enough for times printed with a few digits, far too little for a missing or
+/// repeated sample.
+pub const TIME_TOLERANCE: f64 = 0.1;
+
+/// The sample time: the header's or the option's (which must agree), else the `t` column's mean
+/// step; the `t` column, if any, must lie on the grid `t₀ + k·T`. Errors carry the line (0 for none).
+fn sample_time_of(
+    t: &[f64],
+    lines: &[usize],
+    header: Option<(f64, usize)>,
+    option: Option<f64>,
+) -> std::result::Result<f64, (usize, String)> {
+    if let Some(o) = option {
+        if !(o > 0.0 && o.is_finite()) {
+            return Err((0, format!("the sample time {o} s is not positive")));
+        }
+    }
+    if let (Some((h, line)), Some(o)) = (header, option) {
+        if (h - o).abs() > 1e-9 * h {
+            return Err((
+                line,
+                format!(
+                    "the header's sample_time_s = {h} s contradicts the given sample time {o} s"
+                ),
+            ));
+        }
+    }
+    let stated = header.map(|(h, l)| (h, format!("sample_time_s = {h} s on line {l}")));
+    let stated = stated.or_else(|| option.map(|o| (o, format!("the given sample time {o} s"))));
+    if t.is_empty() {
+        return stated.map(|(ts, _)| ts).ok_or((
+            0,
+            "no sample time: give `# sample_time_s = …` or a `t_s` column".to_string(),
+        ));
+    }
+    let n = t.len();
+    let mean = (t[n - 1] - t[0]) / (n - 1) as f64;
+    let (ts, what) = match stated {
+        Some(s) => s,
+        None => {
+            if !(mean > 0.0 && mean.is_finite()) {
+                return Err((
+                    lines[n - 1],
+                    format!(
+                        "the t_s column does not increase (first {} s, last {} s)",
+                        t[0],
+                        t[n - 1]
+                    ),
+                ));
+            }
+            (
+                mean,
+                format!("the t_s column's mean step {} s", short(mean)),
+            )
+        }
+    };
+    for k in 1..n {
+        let want = t[0] + k as f64 * ts;
+        if (t[k] - want).abs() > TIME_TOLERANCE * ts {
+            return Err((
+                lines[k],
+                format!(
+                    "t_s = {} s, expected {} s (uniform samples at {what}); the step here is {} s \
+                     and {} s on average: a sample is missing or repeated, or the sample time is wrong",
+                    short(t[k]),
+                    short(want),
+                    short(t[k] - t[k - 1]),
+                    short(mean)
+                ),
+            ));
+        }
+    }
+    Ok(ts)
+}
+
+/// `x` to 6 significant digits, without round-off noise (`0.001`, not `0.0010000000000000002`).
+fn short(x: f64) -> String {
+    let rounded: f64 = format!("{x:.5e}").parse().unwrap_or(x);
+    format!("{rounded}")
+}
+
+/// The columns of the record: index and factor to SI of each.
+struct Columns {
+    t: Option<(usize, f64)>,
+    u: (usize, f64),
+    x_p: (usize, f64),
+    f_p: (usize, f64),
+}
+
+/// Units of length accepted as column suffixes, with their factor to m.
+const LENGTH_UNITS: [(&str, f64); 5] = [
+    ("m", 1.0),
+    ("cm", 1e-2),
+    ("mm", 1e-3),
+    ("um", 1e-6),
+    ("µm", 1e-6),
+];
+/// Units of force, with their factor to N.
+const FORCE_UNITS: [(&str, f64); 3] = [("N", 1.0), ("kN", 1e3), ("MN", 1e6)];
+/// Units of time, with their factor to s.
+const TIME_UNITS: [(&str, f64); 3] = [("s", 1.0), ("ms", 1e-3), ("us", 1e-6)];
+
+impl Columns {
+    /// Finds the columns by name in the header `fields`.
+    fn find(fields: &[&str]) -> std::result::Result<Columns, String> {
+        let find = |base: &str,
+                    what: &str,
+                    units: &[(&str, f64)],
+                    si: &str|
+         -> std::result::Result<Option<(usize, f64)>, String> {
+            for (j, h) in fields.iter().enumerate() {
+                if let Some(unit) = unit_suffix(h, base) {
+                    if unit.is_empty() {
+                        return Ok(Some((j, 1.0)));
+                    }
+                    return match units.iter().find(|(n, _)| *n == unit) {
+                        Some((_, f)) => Ok(Some((j, *f))),
+                        None => Err(format!(
+                            "column `{h}` (column {}): unknown unit `{unit}` for {what}; expected {} (none means {si})",
+                            j + 1,
+                            units.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+                        )),
+                    };
+                }
+            }
+            Ok(None)
+        };
+        let need = |c: Option<(usize, f64)>, msg: &str| c.ok_or_else(|| msg.to_string());
+        Ok(Columns {
+            t: find("t", "the time", &TIME_UNITS, "s")?,
+            u: need(
+                find("u", "the command", &LENGTH_UNITS, "m")?,
+                "no column `u` (the command, m) in the header",
+            )?,
+            x_p: need(
+                find("x_p", "the displacement", &LENGTH_UNITS, "m")?,
+                "no column `x_p` (the displacement, m) in the header",
+            )?,
+            f_p: need(
+                find("f_p", "the force", &FORCE_UNITS, "N")?,
+                "no column `f_p` (the force, N) in the header",
+            )?,
+        })
+    }
+}
+
+/// The unit suffix of a column name `h` that names `base` (`x_p`, `x_p_mm`, `x_p (mm)`,
+/// `x_p[mm]`): `Some("")` without a unit, `None` if `h` names something else. The name is matched
+/// case-insensitively, the unit as written.
+fn unit_suffix<'a>(h: &'a str, base: &str) -> Option<&'a str> {
+    let h = h.trim();
+    if h.len() < base.len() || !h.is_char_boundary(base.len()) {
+        return None;
+    }
+    let (head, rest) = h.split_at(base.len());
+    if !head.eq_ignore_ascii_case(base) {
+        return None;
+    }
+    if rest.is_empty() {
+        return Some("");
+    }
+    let unit = if let Some(r) = rest.strip_prefix('_') {
+        r
+    } else {
+        let r = rest.trim_start();
+        let r = r
+            .strip_prefix('(')
+            .and_then(|r| r.strip_suffix(')'))
+            .or_else(|| r.strip_prefix('[').and_then(|r| r.strip_suffix(']')))?;
+        r.trim()
+    };
+    Some(unit)
 }
 
 #[cfg(test)]
@@ -277,5 +442,109 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("line 11") && e.contains("abc"), "{e}");
+    }
+
+    fn sample(n: usize) -> IdRecord {
+        IdRecord {
+            ts: 1e-3,
+            u: (0..n).map(|k| (0.1 * k as f64).sin() * 1e-3).collect(),
+            x_p: (0..n).map(|k| (0.1 * k as f64).cos() * 1e-3).collect(),
+            f_p: (0..n).map(|k| 100.0 * k as f64).collect(),
+            interpolation: None,
+            description: String::new(),
+        }
+    }
+
+    /// The record's CSV with the header `names` and the columns in the units it names.
+    fn csv_in(r: &IdRecord, names: &str, factors: [f64; 4]) -> String {
+        let mut s = format!("# sample_time_s = {}\n{names}\n", r.ts);
+        for k in 0..r.len() {
+            s.push_str(&format!(
+                "{:e},{:e},{:e},{:e}\n",
+                k as f64 * r.ts / factors[0],
+                r.u[k] / factors[1],
+                r.x_p[k] / factors[2],
+                r.f_p[k] / factors[3]
+            ));
+        }
+        s
+    }
+
+    #[test]
+    fn units_in_the_header_are_converted() {
+        let r = sample(100);
+        for (names, factors) in [
+            ("t_ms,u_mm,x_p_mm,f_p_kN", [1e-3, 1e-3, 1e-3, 1e3]),
+            ("t (s),u [cm],x_p(um),f_p [MN]", [1.0, 1e-2, 1e-6, 1e6]),
+            ("T_s,U_m,X_P_m,F_P_N", [1.0, 1.0, 1.0, 1.0]),
+            ("t,u,x_p,f_p", [1.0, 1.0, 1.0, 1.0]),
+        ] {
+            let back = IdRecord::parse(&csv_in(&r, names, factors), "mem").unwrap();
+            for k in 0..r.len() {
+                assert!((back.u[k] - r.u[k]).abs() <= 1e-12 * 1e-3, "{names}");
+                assert!((back.x_p[k] - r.x_p[k]).abs() <= 1e-12 * 1e-3, "{names}");
+                assert!(
+                    (back.f_p[k] - r.f_p[k]).abs() <= 1e-9 * r.f_p[k].abs(),
+                    "{names}"
+                );
+            }
+        }
+        for (names, needle) in [
+            (
+                "t_s,u_m,x_p_in,f_p_N",
+                "column `x_p_in` (column 3): unknown unit `in`",
+            ),
+            (
+                "t_s,u_m,x_p_m,f_p_lbf",
+                "column `f_p_lbf` (column 4): unknown unit `lbf`",
+            ),
+            ("t_min,u_m,x_p_m,f_p_N", "column `t_min`"),
+        ] {
+            let e = IdRecord::parse(&csv_in(&r, names, [1.0; 4]), "mem")
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(needle) && e.contains("line 2"), "{e}");
+        }
+    }
+
+    #[test]
+    fn the_time_column_must_be_uniform_at_the_sample_time() {
+        let r = sample(100);
+        let text = r.to_csv();
+        // A missing sample: the row of t = 0.05 s (line 2 + 50 + 1).
+        let lines: Vec<&str> = text.lines().collect();
+        let header = lines.iter().position(|l| l.starts_with("t_s")).unwrap();
+        let mut gap = lines.clone();
+        gap.remove(header + 1 + 50);
+        let e = IdRecord::parse(&gap.join("\n"), "mem")
+            .unwrap_err()
+            .to_string();
+        let want_line = header + 1 + 50 + 1;
+        assert!(
+            e.contains(&format!("line {want_line}:"))
+                && e.contains("t_s = 0.051 s, expected 0.05 s"),
+            "{e}"
+        );
+        // A header that states another sample time than the column's.
+        let wrong = text.replace("# sample_time_s = 0.001", "# sample_time_s = 0.002");
+        let e = IdRecord::parse(&wrong, "mem").unwrap_err().to_string();
+        assert!(e.contains("sample_time_s = 0.002 s on line"), "{e}");
+        assert!(e.contains("0.001 s on average"), "{e}");
+        // Without a header the column's step is used, and an option must agree with the header.
+        let bare = text.replace("# sample_time_s = 0.001\n", "");
+        assert_eq!(IdRecord::parse(&bare, "mem").unwrap().ts, 1e-3);
+        let e = IdRecord::parse_with(&text, "mem", Some(0.01))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("contradicts the given sample time 0.01 s"),
+            "{e}"
+        );
+        assert!(IdRecord::parse_with(&bare, "mem", Some(0.002)).is_err());
+        // A header sample time that is not positive.
+        let e = IdRecord::parse(&text.replace("= 0.001", "= -1"), "mem")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("expected a time in s > 0"), "{e}");
     }
 }

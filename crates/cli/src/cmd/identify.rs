@@ -14,6 +14,12 @@ use dss_analysis::identification::{IdentifyOptions, identify};
 /// and the rig's interpolation modelled, so τ is the delay after the hold), jackknife standard
 /// errors.
 ///
+/// The record's columns are found by name, with units as suffixes (x_p_mm, f_p_kN, t_ms; none
+/// means SI); the t_s column must be uniform at the header's sample time. Bands must end below
+/// the record's Nyquist frequency. A fit that is not physical (k_p ≤ 0, m_p ≤ 0, c_p < 0, a not
+/// determined by the band, non-finite values) or whose median coherence over its band is below
+/// 0.5 is refused with exit status 1, and nothing is written.
+///
 /// Prints the parameters; writes DIR/identified.toml (a description fragment: [design] physical and
 /// transfer, [rig] delay), DIR/identification.json and Bode plots of data against fit
 /// (bode-transfer, bode-specimen .png/.svg). With --config BASE.toml also DIR/config.toml, the base
@@ -44,6 +50,9 @@ pub struct Args {
     /// else hold.
     #[arg(long, value_name = "MODE")]
     pub interpolation: Option<String>,
+    /// The record's sample time (s), where its header states none; where it does, it must agree.
+    #[arg(long, value_name = "S")]
+    pub sample_time: Option<f64>,
     /// Welch segment length (samples).
     #[arg(long, default_value_t = 8192, value_name = "N")]
     pub segment: usize,
@@ -56,14 +65,15 @@ fn band(s: &str, what: &str) -> anyhow::Result<(f64, f64)> {
     let (a, b) = s
         .split_once(':')
         .with_context(|| format!("--{what} {s}: expected lo:hi in Hz"))?;
-    Ok((
-        a.trim().parse().with_context(|| format!("--{what} {s}"))?,
-        b.trim().parse().with_context(|| format!("--{what} {s}"))?,
-    ))
+    let lo: f64 = a.trim().parse().with_context(|| format!("--{what} {s}"))?;
+    let hi: f64 = b.trim().parse().with_context(|| format!("--{what} {s}"))?;
+    if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi) {
+        anyhow::bail!("--{what} {s}: expected lo:hi in Hz with 0 ≤ lo < hi");
+    }
+    Ok((lo, hi))
 }
 
 pub fn run(args: Args) -> anyhow::Result<u8> {
-    let rec = IdRecord::read(&args.data)?;
     let interpolation = args
         .interpolation
         .as_deref()
@@ -77,6 +87,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         interpolation,
         ..IdentifyOptions::default()
     };
+    let rec = IdRecord::read_with(&args.data, args.sample_time)?;
     let id = identify(&rec, &args.data.display().to_string(), &opts)?;
     print!("{}", id.text());
     let mut files = id.write(&args.out, !args.no_plots)?;
