@@ -34,6 +34,7 @@ pub mod config;
 pub mod controller;
 pub mod design;
 pub mod engine;
+pub mod fuzzing;
 pub mod output;
 pub mod simulation;
 

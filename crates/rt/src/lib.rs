@@ -81,6 +81,7 @@ pub mod clock;
 pub mod config;
 mod error;
 pub mod faults;
+pub mod fuzzing;
 pub mod histogram;
 pub mod interrupt;
 pub mod link;
