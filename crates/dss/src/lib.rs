@@ -37,6 +37,7 @@ pub mod config;
 pub mod controller;
 pub mod design;
 pub mod engine;
+pub mod fuzzing;
 pub mod npy;
 pub mod out_dir;
 pub mod outcome;
