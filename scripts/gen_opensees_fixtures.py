@@ -8,6 +8,7 @@ Debian's libblas3 and liblapack3 (`apt-get install -y libblas3 liblapack3`).
     python3 scripts/gen_opensees_fixtures.py            # writes the fixtures
     python3 scripts/gen_opensees_fixtures.py --kobe      # also prints the Kobe x0.3 comparison
                                                          # (reads $DSS_SHARED_DIR, writes nothing)
+    python3 scripts/gen_opensees_fixtures.py --records   # only (d), from $DSS_SHARED_DIR
 
 Fixtures
 --------
@@ -36,6 +37,11 @@ Fixtures
     resampled to 10 ms: an independent implementation of the Kolay-Ricles scheme (on a linear
     structure OpenSees' displacement interpolation of the restoring force and dss' force
     interpolation coincide). Every 5th step: t, x0, x1.
+
+(d) opensees_records.csv (--records) — the emulated structure (as in (b)) under every shared
+    ground-motion record, first column, x0.15, x0.3 and x0.6, at 1 ms and 0.5 ms, after one zero
+    sample: peaks and final drift per run (see records_fixture). Where Newton fails on a step, the step is retried with
+    ModifiedNewton -initial and then in 2-16 sub-steps (the count is printed).
 """
 
 import argparse
@@ -176,13 +182,38 @@ def emulated_opensees(ag, dt, linear_storey=False, integrator=("Newmark", 0.5, 0
     ops.analysis("Transient")
     rows = [(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)]
     for k in range(1, len(ag)):
-        if ops.analyze(1, dt) != 0:
+        if ops.analyze(1, dt) != 0 and not retry_step(dt, integrator):
             sys.exit(f"OpenSees failed at step {k}")
         if k % every == 0:
             x0, x1 = ops.nodeDisp(1, 1), ops.nodeDisp(2, 1)
             v0, v1 = ops.nodeVel(1, 1), ops.nodeVel(2, 1)
             rows.append((k * dt, x0, x1, v0, v1, x1 - x0))
     return np.array(rows)
+
+
+def retry_step(dt, integrator):
+    """The usual OpenSees fallbacks for a step Newton did not converge on: ModifiedNewton with the
+    initial tangent, then the step in 2, 4, 8, 16 sub-steps. True if one of them converged."""
+    if integrator[0] != "Newmark":
+        return False
+    ok = False
+    ops.algorithm("ModifiedNewton", "-initial")
+    ops.test("NormDispIncr", 1e-12, 200)
+    if ops.analyze(1, dt) == 0:
+        ok = True
+    else:
+        ops.algorithm("Newton")
+        for n in (2, 4, 8, 16):
+            if ops.analyze(n, dt / n) == 0:
+                ok = True
+                break
+    ops.algorithm("Newton")
+    ops.test("NormDispIncr", 1e-12, 50)
+    RETRIES[0] += 1
+    return ok
+
+
+RETRIES = [0]
 
 
 def write(name, header, rows, fmt="%.17g"):
@@ -209,10 +240,65 @@ def kobe_comparison():
           f"peak drift {np.max(np.abs(res[:, 5])) * 1e3:.4f} mm")
 
 
+RECORDS = ["elcentro", "erzikan", "jiji", "kobe", "rinaldi", "sylmar"]
+RECORD_SCALES = [0.15, 0.3, 0.6]
+RECORD_DTS = [1e-3, 5e-4]
+
+
+def record_1st_column(shared, name):
+    """First column of a shared record, cm/s^2 -> m/s^2, at its 5 ms sample time."""
+    path = os.path.join(shared, "ground-motions", f"{name}.txt")
+    rows = [ln.split() for ln in open(path) if ln.strip() and not ln.startswith("%")]
+    return 0.01 * np.array([float(r[0]) for r in rows])
+
+
+def records_fixture():
+    """(d) opensees_records.csv: the emulated structure under every shared record (first
+    column), scaled by 0.15, 0.3 and 0.6, at 1 ms and 0.5 ms (linear interpolation from 5 ms,
+    as OpenSees' Path series does), preceded by one zero sample (OpenSees starts from rest with
+    a = 0, dss from the equation of motion at t = 0: for El Centro, Erzincan and Chi-Chi, whose
+    first samples are not zero, the two starts differ by O(dt)). One row per run: peaks of x0, x1 and the drift, and the drift
+    left at the end of the record (the permanent set, sensitive to the whole yielding history).
+    Reads $DSS_SHARED_DIR; the records themselves are not copied."""
+    shared = os.environ.get("DSS_SHARED_DIR")
+    if not shared:
+        sys.exit("--records needs DSS_SHARED_DIR (the shared ground-motion records)")
+    out = []
+    for name in RECORDS:
+        a5 = record_1st_column(shared, name)
+        t5 = np.arange(len(a5)) * 0.005
+        for scale in RECORD_SCALES:
+            for dt in RECORD_DTS:
+                n = int(round(t5[-1] / dt)) + 1
+                # A zero sample first: OpenSees starts from a = 0, dss in equilibrium with the
+                # first load; with a record that starts at zero both start alike.
+                ag = np.concatenate([[0.0], np.interp(np.arange(n) * dt, t5, scale * a5)])
+                before = RETRIES[0]
+                res = emulated_opensees(ag, dt, every=1)
+                peaks = np.max(np.abs(res[:, 1:]), axis=0)
+                out.append((name, 1, scale, dt, len(ag), peaks[0], peaks[1], peaks[4],
+                            res[-1, 5]))
+                print(f"{name} x{scale} at {dt * 1e3:g} ms: peak drift {peaks[4] * 1e3:.3f} mm, "
+                      f"final drift {res[-1, 5] * 1e3:.3f} mm, {RETRIES[0] - before} retried steps")
+    path = os.path.join(OUT, "opensees_records.csv")
+    with open(path, "w") as f:
+        f.write("record,column,scale,dt_s,samples,peak_x0_m,peak_x1_m,peak_drift_m,"
+                "final_drift_m\n")
+        for r in out:
+            f.write(f"{r[0]},{r[1]},{r[2]:g},{r[3]:g},{r[4]},"
+                    + ",".join(f"{v:.17g}" for v in r[5:]) + "\n")
+    print(f"wrote {os.path.relpath(path)} ({len(out)} rows)")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--kobe", action="store_true", help="also run the Kobe x0.3 comparison")
+    ap.add_argument("--records", action="store_true",
+                    help="only write opensees_records.csv (needs $DSS_SHARED_DIR)")
     args = ap.parse_args()
+    if args.records:
+        records_fixture()
+        return
     os.makedirs(OUT, exist_ok=True)
     rng = np.random.default_rng(SEED)
 

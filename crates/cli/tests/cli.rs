@@ -511,3 +511,108 @@ fn a_sensor_fault_aborts_with_exit_4_and_a_valid_log() {
     let (_, rows) = csv_rows(&csv);
     assert!(rows > 900, "the samples before the fault are kept ({rows})");
 }
+
+#[test]
+fn a_failed_reference_keeps_the_outputs_and_the_tests_own_exit_status() {
+    // An iteration cap of 1 cannot converge (the increment test needs a second iteration):
+    // the reference fails at its first loaded step, the test itself runs and is written in full,
+    // and the exit status is the test's own (0 for a stable test, 3 for the poor design's LSC,
+    // which diverges after a few seconds).
+    for (config, scheme, code) in [
+        ("enokida2016.toml", "nlsc", 0),
+        ("enokida2016-poor.toml", "lsc", 3),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dss()
+            .args(["simulate", "--quiet", "--no-plots", "--scheme", scheme])
+            .args(["--set", "reference.max_iterations=1", "--out"])
+            .arg(dir.path())
+            .arg(example(config))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(out.status.code(), Some(code), "{config}: {err}");
+        assert!(stdout.contains("reference FAILED"), "{stdout}");
+        assert!(err.contains("warning: the monolithic reference"), "{err}");
+        let s = json_file(&dir.path().join("summary.json"));
+        let csv = std::fs::read_to_string(dir.path().join("timeseries.csv")).unwrap();
+        assert_eq!(
+            csv.lines().count(),
+            s["steps"].as_u64().unwrap() as usize + 1
+        );
+        let r = &s["reference"];
+        assert_eq!(r["status"], "failed", "{r}");
+        let at = r["failed_at_s"].as_f64().unwrap();
+        assert!(at > 0.0 && at < 1.0, "{r}");
+        let reason = r["reason"].as_str().unwrap();
+        assert!(
+            reason.contains("monolithic reference")
+                && reason.contains("reference.max_iterations")
+                && reason.contains("reference.enabled=false")
+                && !reason.contains("numerical substructure"),
+            "{reason}"
+        );
+    }
+    // The advice works: with the default cap the reference completes.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dss()
+        .args(["simulate", "--quiet", "--no-plots", "--set", "duration=3"])
+        .args(["--set", "reference.max_iterations=50", "--out"])
+        .arg(dir.path())
+        .arg(example("enokida2016.toml"))
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    let s = json_file(&dir.path().join("summary.json"));
+    assert_eq!(s["reference"]["status"], "completed");
+    assert!(s["reference"]["failed_at_s"].is_null());
+    assert!(s["reference"]["peak_x_n_m"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn reference_keys_are_validated_with_the_key_named() {
+    for (set, key) in [
+        ("reference.tolerance=nan", "reference.tolerance"),
+        ("reference.tolerance=-1e-10", "reference.tolerance"),
+        ("reference.tolerance=0", "reference.tolerance"),
+        ("reference.max_iterations=0", "reference.max_iterations"),
+        ("reference.max_halvings=99", "reference.max_halvings"),
+    ] {
+        let out = dss()
+            .args(["simulate", "--quiet", "--no-plots", "--set", set])
+            .arg(example("enokida2016.toml"))
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1), "{set}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(key), "{set}: {err}");
+    }
+}
+
+#[test]
+fn erzincan_x015_completes_with_a_reference() {
+    // The case: the reference used to stop on a residual test round-off cannot meet.
+    let Some(shared) = std::env::var_os("DSS_SHARED_DIR") else {
+        eprintln!("DSS_SHARED_DIR is not set: skipping the Erzincan ×0.15 CLI test");
+        return;
+    };
+    let record = Path::new(&shared).join("ground-motions/erzikan.txt");
+    for extra in [&[][..], &["--set", "sample_time=0.0005"][..]] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dss()
+            .args(["simulate", "--quiet", "--no-plots", "--ground-motion"])
+            .arg(&record)
+            .args(["--column", "1", "--units", "cm/s2", "--scale", "0.15"])
+            .args(extra)
+            .arg("--out")
+            .arg(dir.path())
+            .arg(example("enokida2016.toml"))
+            .output()
+            .unwrap();
+        let s = json_file(&dir.path().join("summary.json"));
+        assert_eq!(s["reference"]["status"], "completed", "{extra:?}: {s}");
+        let code = if s["stable"] == true { 0 } else { 3 };
+        assert_eq!(out.status.code(), Some(code), "{extra:?}");
+    }
+}

@@ -6,8 +6,8 @@ use std::path::Path;
 use dss_motion::{GroundMotion, GroundMotionSpec};
 use dss_rig::VirtualRig;
 use dss_structure::{
-    HysteresisSpec, NewmarkOptions, PhysicalSpec, Response, ShearBuildingSpec, build_realtime,
-    simulate as simulate_structure,
+    HysteresisSpec, PhysicalSpec, Response, ShearBuildingSpec, StructureError, build_realtime,
+    simulate_partial,
 };
 use serde::Serialize;
 
@@ -29,17 +29,57 @@ pub struct Simulation {
     pub design: Option<Design>,
     /// The run.
     pub outcome: RunOutcome,
-    /// The monolithic emulated system's response (if enabled).
+    /// The monolithic emulated system's response (if enabled; up to its failure if it failed).
     pub reference: Option<Response>,
+    /// Why and when the monolithic reference stopped early, if it did.
+    pub reference_failure: Option<ReferenceFailure>,
     /// The emulated structure's description.
     pub emulated: ShearBuildingSpec,
     /// Evaluation criteria.
     pub summary: Summary,
 }
 
-/// Peaks of the monolithic reference.
+/// How the monolithic reference ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReferenceStatus {
+    /// Solved over the whole test.
+    Completed,
+    /// Stopped early (no convergence or a non-finite response); the test itself is unaffected.
+    Failed,
+}
+
+/// Why and when the monolithic reference stopped early.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceFailure {
+    /// Time of the step that failed (s); the reference is known before it.
+    pub failed_at_s: f64,
+    /// What went wrong and what to do about it.
+    pub reason: String,
+}
+
+/// The monolithic reference's run: the emulated structure, its response (up to the failure, if
+/// any) and the failure.
+#[derive(Debug, Clone)]
+pub struct ReferenceRun {
+    /// The emulated structure.
+    pub emulated: ShearBuildingSpec,
+    /// Its response, one sample per controller sample up to the last one solved.
+    pub response: Response,
+    /// Why it stopped early, if it did.
+    pub failure: Option<ReferenceFailure>,
+}
+
+/// The monolithic reference in `summary.json`: its status and its peaks (over the part solved,
+/// i.e. before `failed_at_s` when it failed).
 #[derive(Debug, Clone, Serialize)]
 pub struct ReferenceSummary {
+    /// `completed` or `failed`.
+    pub status: ReferenceStatus,
+    /// When it failed (s); `null` when completed.
+    pub failed_at_s: Option<f64>,
+    /// Why it failed; `null` when completed.
+    pub reason: Option<String>,
     /// Peak |interface displacement| (m).
     pub peak_x_n_m: f64,
     /// Peak |drift| of each storey of the numerical substructure (m).
@@ -93,7 +133,7 @@ pub struct Summary {
     pub peak_drift_m: Vec<f64>,
     /// The monolithic emulated system.
     pub reference: Option<ReferenceSummary>,
-    /// max |x_n − x_n,reference| over the test (m).
+    /// max |x_n − x_n,reference| over the test (m) (up to the reference's failure, if it failed).
     pub max_abs_error_vs_reference_m: Option<f64>,
     /// Peak measured |f_p| (N).
     pub peak_f_p_N: f64,
@@ -174,20 +214,69 @@ pub fn build_controller(
     })
 }
 
-/// Run the monolithic emulated system under the same ground motion (implicit Newmark).
-pub fn reference(
-    cfg: &TestConfig,
-    ground_acc: &[f64],
-) -> Result<(ShearBuildingSpec, Response), DssError> {
+/// Run the monolithic emulated system under the same ground motion (implicit Newmark with the
+/// options of `[reference]`). Never fails the test: a failure of the solver (no convergence, a
+/// non-finite response, inputs it refuses) keeps the samples solved before it and says why and
+/// when it stopped.
+pub fn reference(cfg: &TestConfig, ground_acc: &[f64]) -> ReferenceRun {
     let emulated = cfg.numerical.emulated(&physical_spec(cfg));
-    let r = simulate_structure(
+    let (response, failure) = match simulate_partial(
         &emulated,
-        NewmarkOptions::default(),
+        cfg.reference.newmark_options(),
         cfg.sample_time,
         ground_acc,
         None,
-    )?;
-    Ok((emulated, r))
+    ) {
+        Ok(run) => (run.response, run.failure),
+        Err(e) => (
+            Response {
+                dt: cfg.sample_time,
+                x: Vec::new(),
+                v: Vec::new(),
+                a: Vec::new(),
+                drift: Vec::new(),
+                storey_force: Vec::new(),
+                hysteretic_force: Vec::new(),
+                iterations: Vec::new(),
+            },
+            Some(e),
+        ),
+    };
+    ReferenceRun {
+        emulated,
+        response,
+        failure: failure.map(|e| reference_failure(cfg, &e)),
+    }
+}
+
+/// The failure of the reference, in words with advice that works.
+fn reference_failure(cfg: &TestConfig, e: &StructureError) -> ReferenceFailure {
+    let r = &cfg.reference;
+    let (at, advice) = match e {
+        StructureError::NoConvergence { time, .. } => (
+            *time,
+            format!(
+                "raise reference.max_iterations (now {}) or reference.max_halvings (now {}), or \
+                 relax reference.tolerance (now {:e})",
+                r.max_iterations, r.max_halvings, r.tolerance
+            ),
+        ),
+        StructureError::Diverged { time, .. } => (
+            *time,
+            "the emulated structure itself diverges under this motion: check the ground \
+             motion's units and scale and the structure's parameters"
+                .to_string(),
+        ),
+        _ => (0.0, "check the description".to_string()),
+    };
+    ReferenceFailure {
+        failed_at_s: at,
+        reason: format!(
+            "the monolithic reference (implicit Newmark on the emulated structure) stopped at \
+             t = {at} s: {e}. The test's own results are complete; to get a reference, {advice}; \
+             or leave it out with --set reference.enabled=false"
+        ),
+    }
 }
 
 /// Run a virtual test as described; `progress(k, n)` reports the loop's progress.
@@ -214,19 +303,23 @@ pub fn simulate(
         &cfg.limits,
         progress,
     )?;
-    let (emulated, reference) = if cfg.reference.enabled {
-        let (e, r) = reference(cfg, &motion.acc)?;
-        (e, Some(r))
+    let reference_run = if cfg.reference.enabled {
+        Some(reference(cfg, &motion.acc))
     } else {
-        (cfg.numerical.emulated(&physical_spec(cfg)), None)
+        None
     };
-    let summary = summarise(cfg, &motion, &outcome, reference.as_ref());
+    let summary = summarise(cfg, &motion, &outcome, reference_run.as_ref());
+    let (emulated, reference, reference_failure) = match reference_run {
+        Some(r) => (r.emulated, Some(r.response), r.failure),
+        None => (cfg.numerical.emulated(&physical_spec(cfg)), None, None),
+    };
     Ok(Simulation {
         config: cfg.clone(),
         motion,
         design,
         outcome,
         reference,
+        reference_failure,
         emulated,
         summary,
     })
@@ -237,7 +330,7 @@ pub fn summarise(
     cfg: &TestConfig,
     motion: &GroundMotion,
     outcome: &RunOutcome,
-    reference: Option<&Response>,
+    reference: Option<&ReferenceRun>,
 ) -> Summary {
     let r = &outcome.record;
     let x_n = r.column(ch::X_N);
@@ -251,27 +344,9 @@ pub fn summarise(
         })
         .collect();
     let (ref_summary, vs_ref) = match reference {
-        Some(resp) => {
-            let i = cfg.numerical.interface_dof;
-            let ref_x: Vec<f64> = resp.displacement(i);
-            // The emulated structure has the physical element first (base storey) when the
-            // interface is DOF 0 without a base storey; the numerical storeys follow.
-            let offset = usize::from(cfg.numerical.base.is_none() && i == 0);
-            let ref_drifts: Vec<f64> = (0..storeys)
-                .map(|j| metrics::max_abs(&resp.storey_drift(j + offset)))
-                .collect();
-            let top = resp.displacement(cfg.numerical.masses.len() - 1);
-            (
-                Some(ReferenceSummary {
-                    peak_x_n_m: metrics::max_abs(&ref_x),
-                    peak_drift_m: ref_drifts,
-                    peak_top_m: metrics::max_abs(&top),
-                }),
-                Some(metrics::max_abs_diff(
-                    x_n,
-                    &ref_x[..x_n.len().min(ref_x.len())],
-                )),
-            )
+        Some(run) => {
+            let (summary, vs) = reference_summary(cfg, run, x_n);
+            (Some(summary), Some(vs))
         }
         None => (None, None),
     };
@@ -318,6 +393,37 @@ pub fn summarise(
     }
 }
 
+/// The reference's status and peaks, and max |x_n − x_n,reference| over the samples both have.
+fn reference_summary(cfg: &TestConfig, run: &ReferenceRun, x_n: &[f64]) -> (ReferenceSummary, f64) {
+    let resp = &run.response;
+    let storeys = cfg.numerical.storey_count();
+    let i = cfg.numerical.interface_dof;
+    let ref_x: Vec<f64> = resp.displacement(i);
+    // The emulated structure has the physical element first (base storey) when the interface
+    // is DOF 0 without a base storey; the numerical storeys follow.
+    let offset = usize::from(cfg.numerical.base.is_none() && i == 0);
+    let ref_drifts: Vec<f64> = (0..storeys)
+        .map(|j| metrics::max_abs(&resp.storey_drift(j + offset)))
+        .collect();
+    let top = resp.displacement(cfg.numerical.masses.len() - 1);
+    let common = x_n.len().min(ref_x.len());
+    (
+        ReferenceSummary {
+            status: if run.failure.is_some() {
+                ReferenceStatus::Failed
+            } else {
+                ReferenceStatus::Completed
+            },
+            failed_at_s: run.failure.as_ref().map(|f| f.failed_at_s),
+            reason: run.failure.as_ref().map(|f| f.reason.clone()),
+            peak_x_n_m: metrics::max_abs(&ref_x),
+            peak_drift_m: ref_drifts,
+            peak_top_m: metrics::max_abs(&top),
+        },
+        metrics::max_abs_diff(&x_n[..common], &ref_x[..common]),
+    )
+}
+
 /// One line for the terminal: verdict and the main criteria.
 pub fn one_line(s: &Summary) -> String {
     let verdict = if s.stable {
@@ -330,6 +436,11 @@ pub fn one_line(s: &Summary) -> String {
         )
     };
     let reference = match (s.max_abs_error_vs_reference_m, &s.reference) {
+        (Some(d), Some(r)) if r.status == ReferenceStatus::Failed => format!(
+            ", monolithic reference FAILED at {:.3} s (|x_n − reference| ≤ {:.3} mm before it; see summary.json)",
+            r.failed_at_s.unwrap_or(f64::NAN),
+            1e3 * d
+        ),
         (Some(d), Some(_)) => format!(", |x_n − reference| ≤ {:.3} mm", 1e3 * d),
         _ => String::new(),
     };

@@ -390,12 +390,20 @@ pub fn run(
         },
         wall_time_s: out.wall_time_s,
     };
-    let reference = if cfg.reference.enabled {
-        Some(dss::simulation::reference(cfg, &motion.acc)?.1)
-    } else {
-        None
+    // The monolithic reference never fails the test: a solver failure is reported in the
+    // evaluation's `reference` (status, time, reason) and among the warnings.
+    let reference_run = cfg
+        .reference
+        .enabled
+        .then(|| dss::simulation::reference(cfg, &motion.acc));
+    let evaluation = dss::simulation::summarise(cfg, &motion, &outcome, reference_run.as_ref());
+    if let Some(f) = reference_run.as_ref().and_then(|r| r.failure.as_ref()) {
+        warnings.push(f.reason.clone());
+    }
+    let (reference, reference_failure) = match reference_run {
+        Some(r) => (Some(r.response), r.failure),
+        None => (None, None),
     };
-    let evaluation = dss::simulation::summarise(cfg, &motion, &outcome, reference.as_ref());
     let summary = RtSummary {
         verdict,
         reason,
@@ -442,6 +450,7 @@ pub fn run(
             design,
             outcome,
             reference,
+            reference_failure,
             emulated: cfg.numerical.emulated(&dss::simulation::physical_spec(cfg)),
             summary: evaluation,
         };

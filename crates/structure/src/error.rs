@@ -57,22 +57,26 @@ pub enum StructureError {
         /// The value.
         value: f64,
     },
-    /// The Newton–Raphson iterations of the implicit Newmark scheme did not converge.
+    /// The Newton–Raphson iterations of the implicit Newmark scheme did not converge, even on
+    /// the smallest sub-step.
     #[error(
-        "implicit Newmark: Newton-Raphson did not converge at step {step} (t = {time} s) \
-         after {iterations} iterations (residual {residual:.3e} N, tolerance {tolerance:.3e} N); \
-         try a smaller time step or a larger iteration cap"
+        "implicit Newmark: Newton-Raphson did not converge at step {step} (t = {time} s) within \
+         {iterations} iterations, even after halving the step {halvings} times (last displacement \
+         increment {increment:.3e} of the displacement scale, tolerance {tolerance:.3e}); raise \
+         the iteration cap or the tolerance"
     )]
     NoConvergence {
         /// Step index.
         step: usize,
         /// Time (s).
         time: f64,
-        /// Iterations done.
+        /// The iteration cap (per sub-step).
         iterations: usize,
-        /// Last residual norm (N).
-        residual: f64,
-        /// Tolerance that was asked for (N).
+        /// Halvings of the step tried.
+        halvings: usize,
+        /// Last displacement increment, relative to the step's displacement scale.
+        increment: f64,
+        /// Tolerance that was asked for (relative).
         tolerance: f64,
     },
     /// The response became non-finite (an unstable or diverging simulation).

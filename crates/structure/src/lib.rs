@@ -71,5 +71,6 @@ pub use integrators::{
 pub use linear_model::{LinearModel, Modal};
 pub use model::ShearBuilding;
 pub use simulate::{
-    EnergyBalance, Response, SimulationMethod, energy_balance, simulate, simulate_from,
+    EnergyBalance, PartialResponse, Response, SimulationMethod, energy_balance, simulate,
+    simulate_from, simulate_partial, simulate_partial_from,
 };

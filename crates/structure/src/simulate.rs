@@ -169,6 +169,54 @@ pub fn simulate_from(
     x0: &[f64],
     v0: &[f64],
 ) -> Result<Response, StructureError> {
+    let run = simulate_partial_from(spec, method, dt, ground_acc, interface_force, x0, v0)?;
+    match run.failure {
+        None => Ok(run.response),
+        Some(e) => Err(e),
+    }
+}
+
+/// A simulation that may have stopped before the end of its input.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PartialResponse {
+    /// Every sample up to the last one computed (all of them when `failure` is `None`).
+    pub response: Response,
+    /// Why the simulation stopped early ([`StructureError::NoConvergence`] or
+    /// [`StructureError::Diverged`], at the sample after the last one in `response`).
+    pub failure: Option<StructureError>,
+}
+
+/// As [`simulate`], but a failure during the integration (no convergence, divergence) keeps the
+/// samples computed up to it; bad inputs are still an error.
+pub fn simulate_partial(
+    spec: &ShearBuildingSpec,
+    method: impl Into<SimulationMethod>,
+    dt: f64,
+    ground_acc: &[f64],
+    interface_force: Option<&[f64]>,
+) -> Result<PartialResponse, StructureError> {
+    let n = spec.masses.len();
+    simulate_partial_from(
+        spec,
+        method,
+        dt,
+        ground_acc,
+        interface_force,
+        &vec![0.0; n],
+        &vec![0.0; n],
+    )
+}
+
+/// As [`simulate_from`], keeping the samples computed before a failure (see [`simulate_partial`]).
+pub fn simulate_partial_from(
+    spec: &ShearBuildingSpec,
+    method: impl Into<SimulationMethod>,
+    dt: f64,
+    ground_acc: &[f64],
+    interface_force: Option<&[f64]>,
+    x0: &[f64],
+    v0: &[f64],
+) -> Result<PartialResponse, StructureError> {
     check_dt(dt)?;
     spec.validate()?;
     let steps = ground_acc.len();
@@ -205,9 +253,12 @@ pub fn simulate_from(
                 s.complete(ag, f_at(k));
                 let x = s.displacements();
                 if x.iter().any(|v| !v.is_finite()) {
-                    return Err(StructureError::Diverged {
-                        step: k,
-                        time: k as f64 * dt,
+                    return Ok(PartialResponse {
+                        response: out,
+                        failure: Some(StructureError::Diverged {
+                            step: k,
+                            time: k as f64 * dt,
+                        }),
                     });
                 }
                 out.x.push(x.to_vec());
@@ -251,8 +302,11 @@ pub fn simulate_from(
             for (k, &ag) in ground_acc.iter().enumerate() {
                 if k == 0 {
                     nm.start(ag, f_at(0));
-                } else {
-                    nm.step(k, ag, f_at(k))?;
+                } else if let Err(e) = nm.step(k, ag, f_at(k)) {
+                    return Ok(PartialResponse {
+                        response: out,
+                        failure: Some(e),
+                    });
                 }
                 nm.b.drifts(&nm.x, &mut drift);
                 nm.b.element_forces(&nm.v, &nm.hforce, &mut sf);
@@ -266,7 +320,10 @@ pub fn simulate_from(
             }
         }
     }
-    Ok(out)
+    Ok(PartialResponse {
+        response: out,
+        failure: None,
+    })
 }
 
 /// Element deformation rates from the DOF velocities (order: base, storeys, ground links).

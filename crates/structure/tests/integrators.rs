@@ -519,6 +519,7 @@ fn simulate_checks_its_inputs() {
     let opts = NewmarkOptions {
         tolerance: 1e-12,
         max_iterations: 1,
+        ..NewmarkOptions::default()
     };
     assert!(matches!(
         simulate(&spec, opts, 1e-3, &big, None),
@@ -558,4 +559,19 @@ fn integrator_spec_serde() {
     let o: NewmarkOptions = toml::from_str("max_iterations = 20").unwrap();
     assert_eq!(o.max_iterations, 20);
     assert_eq!(o.tolerance, 1e-10);
+    assert_eq!(o.max_halvings, 4);
+    for bad in [
+        "tolerance = 0.0",
+        "tolerance = -1e-10",
+        "tolerance = nan",
+        "tolerance = inf",
+        "tolerance = 1e-16",
+        "max_iterations = 0",
+        "max_halvings = 21",
+    ] {
+        let o: NewmarkOptions = toml::from_str(bad).unwrap();
+        let e = o.validate().expect_err(bad).to_string();
+        let key = bad.split(' ').next().unwrap();
+        assert!(e.starts_with(key), "{bad}: {e}");
+    }
 }

@@ -53,6 +53,9 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     let files = dss::output::write_all(&sim, &args.out, !args.no_plots)?;
     let s = &sim.summary;
     println!("{}", dss::simulation::one_line(s));
+    if let Some(f) = &sim.reference_failure {
+        eprintln!("warning: {}", f.reason);
+    }
     if !args.quiet {
         for f in files {
             println!("  wrote {}", f.display());

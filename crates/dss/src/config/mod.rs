@@ -239,18 +239,68 @@ impl Default for DivergenceLimits {
     }
 }
 
-/// `[reference]`: the monolithic emulated-system reference.
+/// `[reference]`: the monolithic emulated-system reference (implicit Newmark on the emulated
+/// structure, see `dss_structure::NewmarkOptions` for the convergence test).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReferenceConfig {
     /// Compute the reference (implicit Newmark on the emulated structure).
     #[serde(default = "default_true")]
     pub enabled: bool,
+    /// Newton convergence tolerance: displacement increment relative to the step's displacement
+    /// scale (and, squared, the energy increment); default 1e-10, within [1e-14, 1e-2].
+    #[serde(default = "default_reference_tolerance")]
+    pub tolerance: f64,
+    /// Newton iteration cap per step (per sub-step once halved); default 50.
+    #[serde(default = "default_reference_max_iterations")]
+    pub max_iterations: usize,
+    /// How many times a step that does not converge may be halved; default 4, at most 20.
+    #[serde(default = "default_reference_max_halvings")]
+    pub max_halvings: usize,
+}
+
+fn default_reference_tolerance() -> f64 {
+    dss_structure::NewmarkOptions::default().tolerance
+}
+
+fn default_reference_max_iterations() -> usize {
+    dss_structure::NewmarkOptions::default().max_iterations
+}
+
+fn default_reference_max_halvings() -> usize {
+    dss_structure::NewmarkOptions::default().max_halvings
 }
 
 impl Default for ReferenceConfig {
     fn default() -> Self {
-        Self { enabled: true }
+        let o = dss_structure::NewmarkOptions::default();
+        Self {
+            enabled: true,
+            tolerance: o.tolerance,
+            max_iterations: o.max_iterations,
+            max_halvings: o.max_halvings,
+        }
+    }
+}
+
+impl ReferenceConfig {
+    /// The solver options of the reference.
+    pub fn newmark_options(&self) -> dss_structure::NewmarkOptions {
+        dss_structure::NewmarkOptions {
+            tolerance: self.tolerance,
+            max_iterations: self.max_iterations,
+            max_halvings: self.max_halvings,
+        }
+    }
+
+    /// Check the keys; the error names the key (`reference.tolerance`, ...).
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        self.newmark_options().validate().map_err(|e| match e {
+            dss_structure::StructureError::InvalidField { field, reason } => {
+                (format!("reference.{field}"), reason)
+            }
+            other => ("reference".to_string(), other.to_string()),
+        })
     }
 }
 
@@ -399,6 +449,9 @@ impl TestConfig {
         self.integrator
             .validate()
             .map_err(|e| self.invalid("integrator", e.to_string()))?;
+        self.reference
+            .validate()
+            .map_err(|(key, reason)| self.invalid(&key, reason))?;
         if (self.rig.sample_time - self.sample_time).abs() > 1e-12 * self.sample_time {
             return Err(self.invalid(
                 "rig.sample_time",
