@@ -113,8 +113,9 @@ fn emulated_structure_implicit_newmark_matches_opensees() {
         sci(&rel)
     );
     // Same discrete equations (Newmark ¼-½, same law): the only differences are the
-    // convergence tolerances (displacement increment 1e-12 m in OpenSees, relative residual
-    // 1e-10 here) and round-off. Measured < 1e-11 of the peaks; bound 1e-9.
+    // convergence tests (displacement increment 1e-12 m in OpenSees, displacement and energy
+    // increments relative to the response, 1e-10, here) and round-off. Measured < 3e-12 of the
+    // peaks; bound 1e-9.
     for (c, v) in rel.iter().enumerate() {
         assert!(*v < 1e-9, "channel {c}: relative difference {v}");
     }

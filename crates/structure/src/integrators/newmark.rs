@@ -9,13 +9,19 @@ use serde::{Deserialize, Serialize};
 const G: f64 = 9.806_65;
 
 /// Options of the implicit Newmark solver.
+///
+/// A step is accepted after a Newton update `Δx` with `‖Δx‖∞ ≤ tolerance · s_x` and
+/// `½ |Δxᵀ R| ≤ tolerance² · ½ k_s s_x²` (OpenSees' `NormDispIncr` and `EnergyIncr`, relative):
+/// `s_x = max(‖x_{k+1}‖∞, ‖x_k‖∞, d_g)` is the step's displacement scale (`d_g` the structure's
+/// static displacement under a 1 g lateral load), `k_s = max_j (4/Δt² m_j + 2/Δt C_jj +
+/// K0_jj)`. Round-off always meets it. Without convergence after half of `max_iterations` the
+/// iterations continue with the initial stiffness; at the cap the step is halved, at most
+/// `max_halvings` times, before [`StructureError::NoConvergence`]. See `docs/validation.md` §6.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct NewmarkOptions {
-    /// Convergence tolerance of the Newton iterations: the displacement increment relative to the
-    /// step's displacement scale, and (squared) the energy increment relative to displacement
-    /// scale × force scale (see [`ImplicitNewmark`]'s convergence test). Default `1e-10`; allowed
-    /// `[1e-14, 1e-2]` (below 1e-14 round-off could not meet it).
+    /// Convergence tolerance of the Newton iterations (relative, see above). Default `1e-10`;
+    /// allowed `[1e-14, 1e-2]` (below 1e-14 round-off could not meet it).
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
     /// Iteration cap per step (per sub-step once a step is halved). Default 50.
@@ -105,7 +111,7 @@ impl NewmarkOptions {
 ///
 /// **Fallbacks** (as OpenSees users script them): after half the iteration cap without
 /// convergence (Newton can cycle at the kinks of piecewise-linear laws) the iterations continue
-/// with the initial-stiffness tangent (modified Newton, `KrylovNewton`-free: it converges for
+/// with the initial-stiffness tangent (modified Newton, OpenSees' `ModifiedNewton -initial`: it converges for
 /// softening laws); at the cap the step is halved (loads interpolated linearly, the laws
 /// committed at the half step), recursively up to `max_halvings` times; only then does it return
 /// [`StructureError::NoConvergence`].
