@@ -252,9 +252,23 @@ pub fn reference(cfg: &TestConfig, ground_acc: &[f64]) -> ReferenceRun {
 /// The failure of the reference, in words with advice that works.
 fn reference_failure(cfg: &TestConfig, e: &StructureError) -> ReferenceFailure {
     let r = &cfg.reference;
-    let (at, advice) = match e {
-        StructureError::NoConvergence { time, .. } => (
-            *time,
+    // Times on the sample grid, without round-off noise.
+    let grid = |t: f64| (t * 1e9).round() / 1e9;
+    let (at, what, advice) = match e {
+        StructureError::NoConvergence {
+            time,
+            iterations,
+            halvings,
+            increment,
+            tolerance,
+            ..
+        } => (
+            grid(*time),
+            format!(
+                "Newton-Raphson did not converge within {iterations} iterations, even after \
+                 halving the step {halvings} times (last displacement increment {increment:.1e} \
+                 of the displacement scale, tolerance {tolerance:.1e})"
+            ),
             format!(
                 "raise reference.max_iterations (now {}) or reference.max_halvings (now {}), or \
                  relax reference.tolerance (now {:e})",
@@ -262,19 +276,20 @@ fn reference_failure(cfg: &TestConfig, e: &StructureError) -> ReferenceFailure {
             ),
         ),
         StructureError::Diverged { time, .. } => (
-            *time,
-            "the emulated structure itself diverges under this motion: check the ground \
-             motion's units and scale and the structure's parameters"
+            grid(*time),
+            "its response became non-finite".to_string(),
+            "check the ground motion's units and scale and the structure's parameters (the \
+             emulated structure itself diverges under this motion)"
                 .to_string(),
         ),
-        _ => (0.0, "check the description".to_string()),
+        other => (0.0, other.to_string(), "check the description".to_string()),
     };
     ReferenceFailure {
         failed_at_s: at,
         reason: format!(
             "the monolithic reference (implicit Newmark on the emulated structure) stopped at \
-             t = {at} s: {e}. The test's own results are complete; to get a reference, {advice}; \
-             or leave it out with --set reference.enabled=false"
+             t = {at} s: {what}. The test's own results are complete; to get a reference, \
+             {advice}; or leave it out with --set reference.enabled=false"
         ),
     }
 }

@@ -444,3 +444,29 @@ fn an_unstable_test_is_stopped_the_controlled_way() {
     assert!(s.interlock.is_none());
     assert!(s.stop.as_ref().unwrap().reached);
 }
+
+#[test]
+fn a_failed_reference_keeps_the_summary_and_the_verdict() {
+    let _g = serial();
+    // One Newton iteration cannot converge: the monolithic reference fails at its first loaded
+    // step, after the real-time test; the test's verdict and summary stand, the evaluation marks
+    // the reference failed and the warnings say why.
+    let (r, _, _, _) = faulty(&["duration=1", "reference.max_iterations=1"]);
+    let s = &r.summary;
+    assert_eq!(s.verdict, Verdict::Completed, "{:?}", s.reason);
+    let reference = s.evaluation.as_ref().unwrap().reference.as_ref().unwrap();
+    assert_eq!(
+        reference.status,
+        dss::simulation::ReferenceStatus::Failed,
+        "{reference:?}"
+    );
+    assert!(reference.failed_at_s.unwrap() < 1.0);
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("monolithic reference") && w.contains("reference.max_iterations")),
+        "{:?}",
+        s.warnings
+    );
+    assert!(r.files.iter().any(|f| f.ends_with("summary.json")));
+}

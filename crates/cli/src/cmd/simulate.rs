@@ -8,7 +8,9 @@ use crate::common::{MotionArgs, Overrides, load_config, progress_bar};
 ///
 /// Writes DIR/timeseries.csv (every channel, units in the header), DIR/summary.json (verdict,
 /// max |e|, J1-J3, peaks, the monolithic reference) and figures (time-history.png/svg,
-/// hysteresis.png/svg). Exit status 3 if the test diverged.
+/// hysteresis.png/svg). Exit status 3 if the test diverged. The monolithic reference never
+/// changes the exit status: if it fails, summary.json says so (reference.status = "failed",
+/// failed_at_s, reason) and a warning names the [reference] key to change.
 #[derive(clap::Args, Debug)]
 #[command(
     after_help = "EXAMPLES:\n  dss simulate examples/enokida2016.toml\n  dss simulate examples/enokida2016-poor.toml --scheme lsc --out out/lsc-poor\n  dss simulate examples/enokida2016.toml --ground-motion ../shared/ground-motions/kobe.txt --column 1 --units cm/s2 --scale 0.3\n  dss simulate examples/enokida2016.toml --set rig.delay=0.010 --set controller.beta=60"

@@ -174,3 +174,33 @@ fn real_time_tables_are_accepted_and_kept() {
     assert_eq!(cfg.safety.unwrap()["stroke"].as_float(), Some(0.1));
     assert!(cfg.realtime.is_some() && cfg.faults.is_none());
 }
+
+#[test]
+fn the_reference_table_reads_and_checks_its_keys() {
+    let cfg = parse(&example(), &[]).unwrap();
+    assert_eq!(cfg.reference, ReferenceConfig::default());
+    assert_eq!(
+        cfg.reference.newmark_options(),
+        dss_structure::NewmarkOptions::default()
+    );
+    let text = format!(
+        "{}\n[reference]\nenabled = true\ntolerance = 1e-8\nmax_iterations = 20\nmax_halvings = 2\n",
+        example()
+    );
+    let r = parse(&text, &[]).unwrap().reference;
+    assert_eq!(
+        (r.tolerance, r.max_iterations, r.max_halvings),
+        (1e-8, 20, 2)
+    );
+    for (set, key) in [
+        ("reference.tolerance=inf", "reference.tolerance"),
+        ("reference.tolerance=0.5", "reference.tolerance"),
+        ("reference.max_iterations=0", "reference.max_iterations"),
+        ("reference.max_halvings=21", "reference.max_halvings"),
+        ("reference.max_iterations=-3", "max_iterations"),
+        ("reference.iterations=3", "iterations"),
+    ] {
+        let err = parse(&example(), &[set]).unwrap_err().to_string();
+        assert!(err.contains(key), "{set}: {err}");
+    }
+}

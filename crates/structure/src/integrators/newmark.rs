@@ -65,7 +65,13 @@ impl NewmarkOptions {
     /// Check the options.
     pub fn validate(&self) -> Result<(), StructureError> {
         let (lo, hi) = TOLERANCE_RANGE;
-        crate::error::in_range("tolerance", self.tolerance, lo, hi)?;
+        let t = self.tolerance;
+        if !(t.is_finite() && (lo..=hi).contains(&t)) {
+            return Err(StructureError::invalid(
+                "tolerance",
+                format!("must be a relative tolerance in [{lo:e}, {hi:e}], got {t}"),
+            ));
+        }
         if self.max_iterations == 0 {
             return Err(StructureError::invalid(
                 "max_iterations",
@@ -111,8 +117,8 @@ impl NewmarkOptions {
 ///
 /// **Fallbacks** (as OpenSees users script them): after half the iteration cap without
 /// convergence (Newton can cycle at the kinks of piecewise-linear laws) the iterations continue
-/// with the initial-stiffness tangent (modified Newton, OpenSees' `ModifiedNewton -initial`: it converges for
-/// softening laws); at the cap the step is halved (loads interpolated linearly, the laws
+/// with the initial-stiffness tangent (modified Newton, OpenSees' `ModifiedNewton -initial`: it
+/// converges for softening laws); at the cap the step is halved (loads interpolated linearly, the laws
 /// committed at the half step), recursively up to `max_halvings` times; only then does it return
 /// [`StructureError::NoConvergence`].
 ///
