@@ -524,3 +524,30 @@ fn a_clipping_sensor_stops_the_test_the_controlled_way() {
     );
     assert!(status.iter().any(|st| clipped(*st)), "the LVDT clipped");
 }
+
+#[test]
+fn a_failed_reference_keeps_the_summary_and_the_verdict() {
+    let _g = serial();
+    // One Newton iteration cannot converge: the monolithic reference fails at its first loaded
+    // step, after the real-time test; the test's verdict and summary stand, the evaluation marks
+    // the reference failed and the warnings say why.
+    let (r, _, _, _) = faulty(&["duration=1", "reference.max_iterations=1"]);
+    let s = &r.summary;
+    let o = s.outcome.as_ref().unwrap();
+    assert!(o.is_completed(), "{o:?}");
+    let reference = s.evaluation.as_ref().unwrap().reference.as_ref().unwrap();
+    assert_eq!(
+        reference.status,
+        dss::simulation::ReferenceStatus::Failed,
+        "{reference:?}"
+    );
+    assert!(reference.failed_at_s.unwrap() < 1.0);
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("monolithic reference") && w.contains("reference.max_iterations")),
+        "{:?}",
+        s.warnings
+    );
+    assert!(r.files.iter().any(|f| f.ends_with("summary.json")));
+}

@@ -18,6 +18,9 @@ use crate::common::{MotionArgs, Overrides, claim_out, finish_out, load_config, p
 /// Outcomes and exit status: completed 0; diverged or tracking lost 3; sensor fault 4; rig limit
 /// (stroke or force) 5. A completed test is qualified by the linear analysis of its loop
 /// (linearly unstable, bounded by hysteresis) and by the reference (far from the reference).
+/// The monolithic reference never changes the exit status: if it fails, summary.json says so
+/// (reference.status = "failed", failed_at_s, reason) and a warning names the [reference] key to
+/// change.
 #[derive(clap::Args, Debug)]
 #[command(
     after_help = "EXAMPLES:\n  dss simulate examples/enokida2016.toml\n  dss simulate examples/enokida2016-poor.toml --scheme lsc --out out/lsc-poor\n  dss simulate examples/enokida2016.toml --ground-motion ../shared/ground-motions/kobe.txt --column 1 --units cm/s2 --scale 0.3\n  dss simulate examples/enokida2016.toml --set rig.delay=0.010 --set controller.beta=60"
@@ -86,6 +89,9 @@ fn simulate_into(args: &Args, cfg: &dss::TestConfig) -> anyhow::Result<u8> {
     };
     let files = dss::output::write_all_as(&sim, &args.out, !args.no_plots, format)?;
     let s = &sim.summary;
+    if let Some(f) = &sim.reference_failure {
+        eprintln!("warning: {}", f.reason);
+    }
     outln!("{}", dss::simulation::one_line(s));
     if !args.quiet {
         for f in files {
