@@ -119,14 +119,14 @@ pub fn transfer_frf(
 
 /// Iterations over which [`levenberg_marquardt`] measures its progress.
 const STALL_WINDOW: usize = 10;
-/// The relative decrease of the cost over [`STALL_WINDOW`] iterations below which
+/// The relative decrease of the cost over `STALL_WINDOW` iterations below which
 /// [`levenberg_marquardt`] stops: near a minimum the cost is quadratic, so the parameters are then
 /// within about √(10⁻⁸) = 10⁻⁴ of their (noise-limited) optimum in units of their spread.
 const STALL_TOLERANCE: f64 = 1e-8;
 
 /// Levenberg–Marquardt on residuals `r(θ)` with a central-difference Jacobian (one-sided where
 /// `r` errs, at a bound). Stops on a relative step below 10⁻¹², on no progress over
-/// [`STALL_WINDOW`] iterations, or after `max_iter`. Returns θ and the final cost `Σ r²`.
+/// `STALL_WINDOW` iterations, or after `max_iter`. Returns θ and the final cost `Σ r²`.
 pub fn levenberg_marquardt(
     theta0: &[f64],
     residuals: &dyn Fn(&[f64]) -> Result<Vec<f64>>,
