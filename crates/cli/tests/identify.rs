@@ -124,22 +124,27 @@ fn identify_honours_units_checks_time_and_refuses_what_it_cannot_fit() {
         }),
     )
     .unwrap();
+    // The record's metadata (sample time, the rig's command interpolation) travels with it.
+    let meta = si.with_extension("json");
+    if meta.exists() {
+        std::fs::copy(&meta, mm.with_extension("json")).unwrap();
+    }
     let out_mm = dir.path().join("mm");
     let o = identify(&mm, &out_mm, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v_mm = identification(&out_mm);
     for (group, key) in [
-        ("transfer", "a"),
+        ("transfer", "a_per_s"),
         ("transfer", "tau_s"),
-        ("specimen", "mass"),
-        ("specimen", "stiffness"),
-        ("specimen", "damping"),
+        ("specimen", "mass_kg"),
+        ("specimen", "stiffness_N_m"),
+        ("specimen", "damping_N_s_m"),
     ] {
         let a = v_si[group][key]["value"].as_f64().unwrap();
         let b = v_mm[group][key]["value"].as_f64().unwrap();
         assert!((a - b).abs() <= 1e-6 * a.abs(), "{group}.{key}: {a} vs {b}");
     }
-    let k = v_mm["specimen"]["stiffness"]["value"].as_f64().unwrap();
+    let k = v_mm["specimen"]["stiffness_N_m"]["value"].as_f64().unwrap();
     assert!((k - 158.4e3).abs() < 0.02 * 158.4e3, "k_p = {k}");
     // Read without conversion (mm taken for m) it would be 1e6 times smaller: check the units were
     // applied, not ignored.
@@ -193,11 +198,7 @@ fn a_bad_time_column_a_band_beyond_nyquist_and_impossible_fits_are_refused() {
 
     // A header that states another sample time than the t_s column's.
     let wrong = dir.path().join("wrong-ts.csv");
-    std::fs::write(
-        &wrong,
-        text.replace("# sample_time_s = 0.001", "# sample_time_s = 0.0005"),
-    )
-    .unwrap();
+    std::fs::write(&wrong, format!("# sample_time_s = 0.0005\n{text}")).unwrap();
     let o = identify(&wrong, &dir.path().join("wrong-ts"), &[]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(

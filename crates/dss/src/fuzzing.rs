@@ -1,5 +1,5 @@
 //! The entry point of the fuzz target `description` (`fuzz/fuzz_targets/description.rs`), shared
-//! with the test that replays its corpus (`tests/fuzz_corpora.rs`).
+//! with the test that replays its corpus (`crates/cli/tests/fuzz_targets.rs`, with a bounded mutation run).
 
 use std::path::Path;
 

@@ -1,5 +1,5 @@
 //! The entry point of the fuzz target `records` (`fuzz/fuzz_targets/records.rs`), shared with
-//! the test that replays its corpus (`tests/fuzz_corpora.rs`) so that CI, without a nightly
+//! the test that replays its corpus (`crates/cli/tests/fuzz_targets.rs`, with a bounded mutation run) so that CI, without a nightly
 //! toolchain, runs every input the fuzzer kept.
 
 use std::path::Path;

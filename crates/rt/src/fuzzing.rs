@@ -1,5 +1,5 @@
 //! The entry point of the fuzz target `protocol` (`fuzz/fuzz_targets/protocol.rs`), shared with
-//! the test that replays its corpus (`tests/fuzz_corpora.rs`).
+//! the test that replays its corpus (`crates/cli/tests/fuzz_targets.rs`, with a bounded mutation run).
 
 use crate::protocol::{self, Bye, CRC_LEN, HEADER_LEN, HeartbeatAck, Hello, Reject, Welcome};
 

@@ -1,5 +1,5 @@
 //! The entry point of the fuzz target `id_csv` (`fuzz/fuzz_targets/id_csv.rs`), shared with the
-//! test that replays its corpus (`tests/fuzz_corpora.rs`).
+//! test that replays its corpus (`crates/cli/tests/fuzz_targets.rs`, with a bounded mutation run).
 
 use super::record::IdRecord;
 

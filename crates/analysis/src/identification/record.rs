@@ -24,7 +24,7 @@
 //! suffix (`x_p_m`, `x_p_mm`, `x_p (mm)`, `x_p[mm]`): lengths in m, cm, mm, um/µm, forces in N, kN,
 //! MN, times in s, ms, us, converted to SI as they are read; no suffix means SI. An unknown unit is
 //! an error naming the column. The sample time comes from the JSON file or the header
-//! (`# sample_time_s`), an option, or the `t` column's mean step (those given must agree); a `t`
+//! (`# sample_time_s`), an option, or the `t` column's median step (those given must agree); a `t`
 //! column must lie on the uniform grid `t₀ + k·T` within [`TIME_TOLERANCE`]·T (the error names the
 //! first line that does not), so that a missing or repeated sample, or a header that states the
 //! wrong sample time, is found.
@@ -362,7 +362,12 @@ fn sample_time_of(
     let (ts, what) = match stated {
         Some(s) => s,
         None => {
-            if !(mean > 0.0 && mean.is_finite()) {
+            // The median step, not the mean: one missing or repeated sample must not move the
+            // grid it is judged against.
+            let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+            let mid = steps.len() / 2;
+            let median = *steps.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1;
+            if !(mean > 0.0 && mean.is_finite() && median > 0.0 && median.is_finite()) {
                 return Err((
                     lines[n - 1],
                     format!(
@@ -372,9 +377,13 @@ fn sample_time_of(
                     ),
                 ));
             }
+            // The grid's step: the span over the whole number of median steps it holds (the
+            // mean step where no sample is missing, without the median's round-off).
+            let span = t[n - 1] - t[0];
+            let step = span / (span / median).round().max(1.0);
             (
-                mean,
-                format!("the t_s column's mean step {} s", short(mean)),
+                step,
+                format!("the t_s column's median step {} s", short(step)),
             )
         }
     };
@@ -632,15 +641,17 @@ mod tests {
                 && e.contains("t_s = 0.051 s, expected 0.05 s"),
             "{e}"
         );
-        // A header that states another sample time than the column's.
-        let wrong = text.replace("# sample_time_s = 0.001", "# sample_time_s = 0.002");
+        // A header (of an older file, or another tool's) that states another sample time than
+        // the column's.
+        let headed = format!("# sample_time_s = 0.001\n{text}");
+        let wrong = headed.replace("# sample_time_s = 0.001", "# sample_time_s = 0.002");
         let e = IdRecord::parse(&wrong, "mem").unwrap_err().to_string();
         assert!(e.contains("sample_time_s = 0.002 s on line"), "{e}");
         assert!(e.contains("0.001 s on average"), "{e}");
         // Without a header the column's step is used, and an option must agree with the header.
-        let bare = text.replace("# sample_time_s = 0.001\n", "");
+        let bare = text.clone();
         assert_eq!(IdRecord::parse(&bare, "mem").unwrap().ts, 1e-3);
-        let e = IdRecord::parse_with(&text, "mem", Some(0.01))
+        let e = IdRecord::parse_with(&headed, "mem", Some(0.01))
             .unwrap_err()
             .to_string();
         assert!(
@@ -649,7 +660,7 @@ mod tests {
         );
         assert!(IdRecord::parse_with(&bare, "mem", Some(0.002)).is_err());
         // A header sample time that is not positive.
-        let e = IdRecord::parse(&text.replace("= 0.001", "= -1"), "mem")
+        let e = IdRecord::parse(&headed.replace("= 0.001", "= -1"), "mem")
             .unwrap_err()
             .to_string();
         assert!(e.contains("expected a time in s > 0"), "{e}");
