@@ -14,7 +14,7 @@
 use std::path::{Path, PathBuf};
 
 /// Mutated inputs per target and CI run.
-const MUTANTS: usize = 1500;
+const MUTANTS: usize = 20_000;
 
 type Target = fn(&[u8]);
 
