@@ -28,6 +28,7 @@ real time against a rig over a network link, and analyses the results.\n\n\
 A test is described by one TOML file (SI units); see examples/enokida2016.toml, the reference \
 paper's test. Every value can be overridden from the command line with --set key.path=value.",
     after_help = "EXIT STATUS (a test's status is its outcome's, summary.json \"outcome.kind\"):\n  0  success; the test, if one ran, completed (completed)\n  1  bad input, unreadable file, internal error, or a failed dry run\n  2  wrong command-line usage\n  3  the test diverged or lost tracking and was stopped (diverged, tracking-lost)\n  4  the test was aborted or stopped on a sensor fault (aborted, sensor-fault)\n  5  the test was stopped at the rig's stroke or force limit (rig-limit)\n\n\
+dss analyze stability exits 3 when the loop of the description's own scheme is unstable.\n\n\
 A completed test may carry remarks (summary.json \"remarks\"): linearly-unstable, \
 bounded-by-hysteresis, far-from-reference; they do not change the exit status.\n\n\
 EXAMPLES:\n  dss design examples/enokida2016.toml            print K_dd, K_e, K_sigma_dd in the paper's form\n  dss simulate examples/enokida2016.toml          virtual test with the built-in ground motion\n  dss simulate examples/enokida2016-poor.toml --scheme lsc\n  dss reproduce --out results                     the paper's four tests plus HS"
