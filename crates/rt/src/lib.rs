@@ -24,14 +24,18 @@
 //!   in a handshake, CRC-32; [`sequence`]: duplicates and reordering by sequence number;
 //!   [`link`]: one end of the link with its acceptance rules and counters.
 //! * [`udp_rig::UdpRig`]: the rig over the link, behind the [`dss_rig::Rig`] seam.
+//! * [`links::LabLink`]: the controller's end of a lab link as the loop uses it, one file per
+//!   protocol under [`links`] (dss's own: [`links::dss`]).
 //! * [`server::RigServer`]: `dss rig serve`, the virtual rig stepping on its own clock, with
 //!   [`faults`] injection (drop, delay, duplicate, reorder, corrupt, sensor NaN / stuck / spike,
 //!   stop answering).
 //! * [`clock::RealTimeClock`]: the [`dss::clock::Clock`] of real time (absolute deadlines, final
 //!   spin); [`sched`]: real-time priority, CPU pinning, locked memory; [`histogram`]: lateness
 //!   and round-trip quantiles.
-//! * [`runner`]: `dss run` — dry run, the loop on its own thread, [`logger`] through a lock-free
-//!   ring buffer, [`safety`] interlocks, the controlled stop ([`ramp`]), [`summary`].
+//! * [`runner`]: `dss run` — the dry run, the loop on its own thread (a state machine: test,
+//!   controlled stop, done), [`logger`] through a lock-free ring buffer (where a
+//!   [`logger::RowObserver`] can watch every row), [`safety`] interlocks, the controlled stop
+//!   ([`ramp`]), [`summary`].
 //! * [`config`]: the `[realtime]`, `[safety]`, `[faults]` tables of a test description.
 //!
 //! A rig server and a controller's end of the link on one machine:
@@ -85,6 +89,7 @@ pub mod fuzzing;
 pub mod histogram;
 pub mod interrupt;
 pub mod link;
+pub mod links;
 pub mod logger;
 mod preflight;
 pub mod protocol;
@@ -100,7 +105,7 @@ pub mod udp_rig;
 pub use clock::RealTimeClock;
 pub use config::{RtSettings, load};
 pub use error::RtError;
-pub use runner::{RunOptions, RunReport, parse_rig_url, run};
+pub use runner::{RunOptions, RunReport, parse_rig_url, run, run_observed};
 pub use server::{RigServer, ServerOptions, SessionReport};
 pub use summary::{RtSummary, RunMode};
 pub use udp_rig::{Missing, UdpRig, UdpRigOptions};

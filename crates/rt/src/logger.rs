@@ -225,16 +225,43 @@ pub fn row_bytes_bound(columns: &Columns, max_int: u64) -> u64 {
     widest as u64
 }
 
+/// Watches every row of a real-time test as the logging thread receives it, off the loop's
+/// thread: the test's channels, then `phase` (0 test, 1 controlled stop), the loop's timing, the
+/// link's counters and `interlock` (its number, 0 none) — the columns of [`Columns`]. Called
+/// once per row, in order, after the row is formatted; it must not block for long (the ring
+/// fills behind it), and it cannot slow the loop itself.
+pub trait RowObserver: Send {
+    /// One row (`columns.width()` values).
+    fn row(&mut self, row: &[f64], columns: &Columns);
+}
+
+/// Observes nothing.
+impl RowObserver for () {
+    fn row(&mut self, _: &[f64], _: &Columns) {}
+}
+
 /// Run the logger until the producer is gone and the ring is empty. Call it on its own thread.
 ///
 /// On the first failed write `failed` is set (and stays set) and nothing more is written; the
 /// file is cut back to its last complete row.
 pub fn run<W: LogSink>(
+    consumer: rtrb::Consumer<f64>,
+    columns: &Columns,
+    file: W,
+    keep: Keep,
+    failed: &AtomicBool,
+) -> LogOutcome {
+    run_observed(consumer, columns, file, keep, failed, &mut ())
+}
+
+/// [`run`], with every row also shown to `observer`.
+pub fn run_observed<W: LogSink>(
     mut consumer: rtrb::Consumer<f64>,
     columns: &Columns,
     mut file: W,
     keep: Keep,
     failed: &AtomicBool,
+    observer: &mut dyn RowObserver,
 ) -> LogOutcome {
     let width = columns.width();
     let mut record = Record::for_test(keep.layout, keep.capacity);
@@ -298,6 +325,7 @@ pub fn run<W: LogSink>(
             if let Some(out) = &mut out {
                 let _ = format_row(out, &row, columns);
             }
+            observer.row(&row, columns);
             rows += 1;
             if row[keep.phase_column] == 0.0 {
                 record.push_row(&row[..record_width]);

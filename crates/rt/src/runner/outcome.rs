@@ -1,0 +1,104 @@
+//! How the loop ended ([`End`]) and the typed outcome it means ([`dss::outcome::Outcome`]).
+
+use dss::outcome::{self as oc, AbortCause, Outcome, OutcomeKind};
+use dss_rig::RigStatus;
+
+use crate::protocol::ByeReason;
+use crate::safety::{self, Interlock};
+
+/// How the loop ended.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum End {
+    Completed,
+    Interlock(Interlock),
+    /// The engine's checks stopped the test ([`Stepper::sample`]).
+    Stopped(Outcome),
+    StartFailed(String),
+}
+
+/// The outcome an interlock means.
+pub(crate) fn interlock_kind(i: &Interlock) -> OutcomeKind {
+    let sensor = |s: &safety::Sensor| match s {
+        safety::Sensor::Displacement => oc::Sensor::Displacement,
+        safety::Sensor::Force => oc::Sensor::Force,
+    };
+    let fault = |fault, s: &safety::Sensor| OutcomeKind::SensorFault {
+        fault,
+        sensor: Some(sensor(s)),
+    };
+    match i {
+        Interlock::Interrupted => OutcomeKind::Aborted(AbortCause::Interrupted),
+        Interlock::Stroke { .. }
+        | Interlock::CommandStroke { .. }
+        | Interlock::Force { .. }
+        | Interlock::Velocity { .. }
+        | Interlock::CommandVelocity { .. }
+        | Interlock::TrackingError { .. } => OutcomeKind::Aborted(AbortCause::SafetyInterlock),
+        Interlock::Overrun { .. } => OutcomeKind::Aborted(AbortCause::RealTimeLost),
+        Interlock::LinkLoss { .. } | Interlock::RigClosed | Interlock::SendFailed => {
+            OutcomeKind::Aborted(AbortCause::Link)
+        }
+        Interlock::SensorNonFinite { sensor: s } => fault(oc::SensorFault::NonFinite, s),
+        Interlock::SensorStuck { sensor: s, .. } => fault(oc::SensorFault::Stuck, s),
+        Interlock::SensorSpike { sensor: s, .. } => fault(oc::SensorFault::Spike, s),
+        Interlock::RigInterlock => OutcomeKind::Aborted(AbortCause::RigInterlock),
+        Interlock::LogFailed => OutcomeKind::Aborted(AbortCause::LogFailed),
+        Interlock::RigLimit { status } => {
+            OutcomeKind::RigLimit(if status.contains(RigStatus::STROKE_LIMIT) {
+                oc::RigLimit::Stroke
+            } else {
+                oc::RigLimit::Force
+            })
+        }
+    }
+}
+
+/// The test's outcome from how its loop ended (`stopped_at_s`: when; `last_s`: its last sample).
+pub(crate) fn end_outcome(end: &End, stopped_at_s: Option<f64>, last_s: f64) -> Outcome {
+    let at = stopped_at_s.unwrap_or(last_s);
+    match end {
+        End::Completed => Outcome::completed(last_s),
+        End::Interlock(i) => Outcome::stopped(interlock_kind(i), at, i.to_string()),
+        End::Stopped(o) => o.clone(),
+        End::StartFailed(r) => Outcome::stopped(
+            OutcomeKind::Aborted(AbortCause::StartFailed),
+            at,
+            format!("the test could not start: {r}"),
+        ),
+    }
+}
+
+impl End {
+    /// The interlock's code for `summary.json`, if the test ended on one.
+    pub(crate) fn interlock_code(&self) -> Option<String> {
+        match self {
+            End::Interlock(i) => Some(i.code().to_string()),
+            End::StartFailed(_) => Some("start_failed".to_string()),
+            End::Completed | End::Stopped(_) => None,
+        }
+    }
+
+    /// The number of the interlock in the log's `interlock` column (0: none).
+    pub(crate) fn interlock_number(&self) -> u32 {
+        match self {
+            End::Interlock(i) => i.number(),
+            _ => 0,
+        }
+    }
+
+    /// What the rig is told when the session ends.
+    pub(crate) fn bye(&self) -> (ByeReason, String) {
+        match self {
+            End::Completed => (ByeReason::Completed, "test completed".to_string()),
+            End::Interlock(i) => (ByeReason::Aborted, i.to_string()),
+            End::Stopped(o) => (
+                match o.kind {
+                    OutcomeKind::Diverged(_) | OutcomeKind::TrackingLost => ByeReason::Unstable,
+                    _ => ByeReason::Aborted,
+                },
+                o.reason.clone(),
+            ),
+            End::StartFailed(r) => (ByeReason::Aborted, r.clone()),
+        }
+    }
+}
