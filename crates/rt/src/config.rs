@@ -28,7 +28,8 @@
 //! session_timeout = 2.0    # s of silence after which the rig gives a session up
 //! ```
 //!
-//! `[safety]`: see [`crate::safety`]; `[faults]`: see [`crate::faults`]. Every key may be left
+//! `[safety]`: see [`crate::safety`]; `[faults]`: see [`crate::faults`]; `[link]` (the protocol,
+//! and the raw profile's layout): see [`crate::raw`]. Every key may be left
 //! out (the values above are the defaults). Unknown keys are errors.
 
 use std::path::{Path, PathBuf};
@@ -38,6 +39,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::RtError;
 use crate::faults::FaultSpec;
+use crate::raw::RawSpec;
 use crate::safety::SafetySpec;
 use crate::sched::{ThreadSetup, online_cpus};
 use crate::server::ServerOptions;
@@ -47,7 +49,7 @@ use crate::udp_rig::{Missing, UdpRigOptions};
 pub const MAX_WAIT_S: f64 = 3600.0;
 
 /// The top-level tables that belong to `dss-rt`.
-pub const TABLES: [&str; 3] = ["realtime", "safety", "faults"];
+pub const TABLES: [&str; 4] = ["realtime", "safety", "faults", "link"];
 
 /// Which CPU the loop is pinned to.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -226,6 +228,9 @@ pub struct RtSettings {
     /// `[faults]`.
     #[serde(default)]
     pub faults: FaultSpec,
+    /// `[link]`: the protocol of the link to the rig, and the raw profile's layout.
+    #[serde(default)]
+    pub link: RawSpec,
 }
 
 impl RtSettings {
@@ -235,6 +240,9 @@ impl RtSettings {
             .map_err(|e| RtError::config(origin, e.key, e.reason))?;
         self.server_options(ts).validate(origin)?;
         self.safety.validate(origin)?;
+        self.link
+            .validate()
+            .map_err(|e| RtError::config(origin, e.key, e.reason))?;
         dss_check::in_range("safety.settle", self.safety.settle, 0.0, MAX_WAIT_S)
             .map_err(|e| RtError::config(origin, e.key, e.reason))?;
         self.faults.validate(origin)
@@ -360,6 +368,8 @@ struct RtTables {
     safety: SafetySpec,
     #[serde(default)]
     faults: FaultSpec,
+    #[serde(default)]
+    link: RawSpec,
 }
 
 /// Like [`load`], from text (`origin` names it in messages; relative paths resolve against
@@ -378,6 +388,7 @@ pub fn from_toml(
         realtime: tables.realtime,
         safety: tables.safety,
         faults: tables.faults,
+        link: tables.link,
     };
     let cfg = TestConfig::from_description(&doc, base_dir).map_err(dss_err)?;
     settings

@@ -94,6 +94,8 @@ pub mod logger;
 mod preflight;
 pub mod protocol;
 pub mod ramp;
+pub mod raw;
+pub mod raw_server;
 pub mod runner;
 pub mod safety;
 pub mod sched;

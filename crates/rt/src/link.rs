@@ -328,25 +328,31 @@ impl Link {
     /// Wait until a datagram is pending or the monotonic instant `until_ns` has passed; true if
     /// one is pending. Uses `ppoll` (nanosecond timeout).
     pub fn wait_readable(&self, until_ns: i64) -> bool {
-        let mut fds = libc::pollfd {
-            fd: self.socket.as_raw_fd(),
-            events: libc::POLLIN,
-            revents: 0,
+        wait_readable(self.socket.as_raw_fd(), until_ns)
+    }
+}
+
+/// Wait until the socket `fd` has a datagram pending or the monotonic instant `until_ns` has
+/// passed; true if one is pending. Uses `ppoll` (nanosecond timeout).
+pub(crate) fn wait_readable(fd: std::os::fd::RawFd, until_ns: i64) -> bool {
+    let mut fds = libc::pollfd {
+        fd,
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    loop {
+        let left = (until_ns - now_ns()).max(0);
+        let ts = libc::timespec {
+            tv_sec: left / 1_000_000_000,
+            tv_nsec: left % 1_000_000_000,
         };
-        loop {
-            let left = (until_ns - now_ns()).max(0);
-            let ts = libc::timespec {
-                tv_sec: left / 1_000_000_000,
-                tv_nsec: left % 1_000_000_000,
-            };
-            // SAFETY: one valid pollfd; a valid timespec; no signal mask.
-            let r = unsafe { libc::ppoll(&mut fds, 1, &ts, std::ptr::null()) };
-            if r > 0 {
-                return true;
-            }
-            if r == 0 || io::Error::last_os_error().kind() != io::ErrorKind::Interrupted {
-                return false;
-            }
+        // SAFETY: one valid pollfd; a valid timespec; no signal mask.
+        let r = unsafe { libc::ppoll(&mut fds, 1, &ts, std::ptr::null()) };
+        if r > 0 {
+            return true;
+        }
+        if r == 0 || io::Error::last_os_error().kind() != io::ErrorKind::Interrupted {
+            return false;
         }
     }
 }

@@ -11,13 +11,13 @@ pub struct Args {
 
 #[derive(Subcommand, Debug)]
 pub enum RigCommand {
-    Serve(super::rig_serve::Args),
+    Serve(Box<super::rig_serve::Args>),
     IdentifyTest(super::rig_identify::Args),
 }
 
 pub fn run(args: Args) -> anyhow::Result<u8> {
     match args.command {
-        RigCommand::Serve(a) => super::rig_serve::run(a),
+        RigCommand::Serve(a) => super::rig_serve::run(*a),
         RigCommand::IdentifyTest(a) => super::rig_identify::run(a),
     }
 }

@@ -29,6 +29,11 @@ pub struct Args {
     /// Serve one session, then exit.
     #[arg(long)]
     pub once: bool,
+    /// The protocol: "dss" (docs/protocol.md) or "raw" (the fixed-layout datagrams of the
+    /// description's [link] table, as a Simulink Real-Time/dSPACE/LabVIEW target sends them:
+    /// docs/lab-links.md). Default: [link] protocol, else dss.
+    #[arg(long, value_parser = ["dss", "raw"], value_name = "NAME")]
+    pub protocol: Option<String>,
     /// Fraction of measurement datagrams dropped.
     #[arg(long, value_name = "P")]
     pub drop: Option<f64>,
@@ -150,6 +155,27 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         eprintln!("warning: {w}");
     }
     let opts = rt.server_options(cfg.sample_time);
+    let raw = match args.protocol.as_deref() {
+        Some(p) => p == "raw",
+        None => rt.link.protocol == dss_rt::raw::Protocol::Raw,
+    };
+    if raw {
+        let mut server =
+            dss_rt::raw_server::RawServer::bind(addr, &cfg.rig, &rt.link, opts, cfg.sample_time)?;
+        outln!(
+            "dss rig serve: listening on udp://{} (raw profile of [link])",
+            server.local_addr()?
+        );
+        outln!("  {}", server.description());
+        let json = args.json;
+        let served = server.serve(&stop, args.once.then_some(1), &mut |r| {
+            print_session(json, r)
+        })?;
+        if stop.load(Ordering::Relaxed) {
+            eprintln!("dss rig serve: stopped after {served} session(s)");
+        }
+        return Ok(crate::EXIT_OK);
+    }
     let mut server = dss_rt::RigServer::bind(addr, &cfg.rig, opts.clone())?;
     let local = server.local_addr()?;
     outln!("dss rig serve: listening on udp://{local}");
@@ -167,46 +193,57 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     );
     let json = args.json;
     let served = server.serve(&stop, args.once.then_some(1), &mut |r| {
-        if json {
-            match serde_json::to_string(r) {
-                Ok(s) => {
-                    if let Err(e) = crate::common::write_stdout(format_args!("{s}\n")) {
-                        eprintln!("error: {e}");
-                    }
-                }
-                Err(e) => eprintln!("error: session report: {e}"),
-            }
-        } else {
-            let f = &r.faults;
-            let injected = if f == &Default::default() {
-                String::new()
-            } else {
-                format!(
-                    "; injected: {} dropped, {} delayed, {} duplicated, {} reordered, {} corrupted, {} sensor samples, {} silenced",
-                    f.dropped, f.delayed, f.duplicated, f.reordered, f.corrupted, f.sensor_samples, f.silenced
-                )
-            };
-            let line = format!(
-                "session {} from {}: {} samples, {} commands ({} late, {} held), {} datagrams rejected{}{}; {}",
-                r.session,
-                r.peer,
-                r.ticks,
-                r.commands,
-                r.commands_late,
-                r.held,
-                r.link.rejected() + r.link.duplicates + r.before_session.rejected(),
-                r.watchdog_tripped_at_s
-                    .map_or(String::new(), |t| format!(", watchdog tripped at {t:.3} s")),
-                injected,
-                r.end
-            );
-            if let Err(e) = crate::common::write_stdout(format_args!("{line}\n")) {
-                eprintln!("error: {e}");
-            }
-        }
+        print_session(json, r)
     })?;
     if stop.load(Ordering::Relaxed) {
         eprintln!("dss rig serve: stopped after {served} session(s)");
     }
     Ok(crate::EXIT_OK)
+}
+
+/// One session's report on stdout: a line, or JSON.
+fn print_session(json: bool, r: &dss_rt::SessionReport) {
+    if json {
+        match serde_json::to_string(r) {
+            Ok(s) => {
+                if let Err(e) = crate::common::write_stdout(format_args!("{s}\n")) {
+                    eprintln!("error: {e}");
+                }
+            }
+            Err(e) => eprintln!("error: session report: {e}"),
+        }
+    } else {
+        let f = &r.faults;
+        let injected = if f == &Default::default() {
+            String::new()
+        } else {
+            format!(
+                "; injected: {} dropped, {} delayed, {} duplicated, {} reordered, {} corrupted, {} sensor samples, {} silenced",
+                f.dropped,
+                f.delayed,
+                f.duplicated,
+                f.reordered,
+                f.corrupted,
+                f.sensor_samples,
+                f.silenced
+            )
+        };
+        let line = format!(
+            "session {} from {}: {} samples, {} commands ({} late, {} held), {} datagrams rejected{}{}; {}",
+            r.session,
+            r.peer,
+            r.ticks,
+            r.commands,
+            r.commands_late,
+            r.held,
+            r.link.rejected() + r.link.duplicates + r.before_session.rejected(),
+            r.watchdog_tripped_at_s
+                .map_or(String::new(), |t| format!(", watchdog tripped at {t:.3} s")),
+            injected,
+            r.end
+        );
+        if let Err(e) = crate::common::write_stdout(format_args!("{line}\n")) {
+            eprintln!("error: {e}");
+        }
+    }
 }

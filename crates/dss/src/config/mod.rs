@@ -371,6 +371,9 @@ pub struct TestConfig {
     /// `[faults]`: fault injection of `dss rig serve` (read and checked by `dss-rt`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub faults: Option<toml::Table>,
+    /// `[link]`: the protocol of the link to the rig (read and checked by `dss-rt`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link: Option<toml::Table>,
     /// Directory that relative paths are resolved against (the config file's).
     #[serde(skip)]
     pub base_dir: PathBuf,

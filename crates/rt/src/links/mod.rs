@@ -6,6 +6,7 @@
 //! | protocol | file | peer |
 //! |---|---|---|
 //! | dss's own (`docs/protocol.md`) | [`dss`] ([`crate::UdpRig`]) | `dss rig serve`, a rig controller that speaks it |
+//! | raw UDP (`[link] protocol = "raw"`, [`crate::raw`]) | [`raw`] ([`raw::RawLink`]) | Simulink Real-Time/Speedgoat, dSPACE, LabVIEW targets; `dss rig serve --protocol raw` |
 //!
 //! What every link provides is what the loop needs per sample — send command k, wait for the
 //! measurement of t_{k+1} until a deadline, the stand-in for a missed one, the counters — and
@@ -13,6 +14,7 @@
 //! calls the trait through `&mut dyn LabLink`, at a fixed cost.
 
 pub mod dss;
+pub mod raw;
 
 use std::net::SocketAddr;
 
@@ -84,8 +86,10 @@ pub fn connect(
     settings: &RtSettings,
     ts: f64,
 ) -> Result<Box<dyn LabLink>, RtError> {
-    Ok(Box::new(crate::UdpRig::connect(
-        peer,
-        settings.link_options(ts),
-    )?))
+    Ok(match settings.link.protocol {
+        crate::raw::Protocol::Dss => {
+            Box::new(crate::UdpRig::connect(peer, settings.link_options(ts))?)
+        }
+        crate::raw::Protocol::Raw => Box::new(raw::RawLink::connect(peer, settings, ts)?),
+    })
 }

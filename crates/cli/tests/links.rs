@@ -1,0 +1,116 @@
+//! The lab links from the command line: `dss rig serve --protocol raw` as the stand-in target of
+//! the raw UDP profile, and `dss run` against it with `examples/realtime-raw.toml`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn dss() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_dss"))
+}
+
+fn example(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples")
+        .join(name)
+}
+
+fn free_port() -> u16 {
+    std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// The relaxations of a loaded test machine, as `tests/cli.rs`'s `run_command` has them.
+const RELAXED: [&str; 14] = [
+    "duration=2",
+    "realtime.priority=0",
+    "safety.max_lateness=10",
+    "safety.link_loss=1000000",
+    "safety.spike_force=1e9",
+    "safety.velocity=100",
+    "realtime.max_rtt=1.0",
+    "realtime.latency_probe=0.2",
+    "realtime.max_wake_lateness=1.0",
+    "realtime.watchdog=1.0",
+    "realtime.session_timeout=5.0",
+    "safety.tracking_error=1",
+    "safety.spike_displacement=1",
+    "realtime.lock_memory=false",
+];
+
+fn with_sets(c: &mut Command, sets: &[&str]) {
+    for s in sets {
+        c.arg("--set").arg(s);
+    }
+}
+
+#[test]
+fn rig_serve_raw_and_run_over_loopback() {
+    let port = free_port();
+    let mut serve = dss();
+    serve
+        .args([
+            "rig",
+            "serve",
+            "--once",
+            "--priority",
+            "0",
+            "--protocol",
+            "raw",
+            "--json",
+        ])
+        .arg("--listen")
+        .arg(format!("127.0.0.1:{port}"));
+    with_sets(&mut serve, &RELAXED);
+    let server = serve
+        .arg(example("realtime-raw.toml"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let dir = tempfile::tempdir().unwrap();
+    let mut run = dss();
+    run.args(["run", "--no-plots", "--quiet"]);
+    with_sets(&mut run, &RELAXED);
+    let out = run
+        .arg("--rig")
+        .arg(format!("udp://127.0.0.1:{port}"))
+        .arg("--out")
+        .arg(dir.path())
+        .arg(example("realtime-raw.toml"))
+        .output()
+        .unwrap();
+    let served = server.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
+    assert!(stdout.contains("raw UDP"), "{stdout}");
+    assert!(stdout.contains("COMPLETED"), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["outcome"]["kind"], "completed");
+    assert_eq!(summary["timing"]["test_samples"], 2001);
+    // The stand-in's session: every command applied, then brought to rest when they stopped.
+    assert_eq!(served.status.code(), Some(0));
+    let line = String::from_utf8_lossy(&served.stdout);
+    let report: serde_json::Value = serde_json::from_str(line.lines().last().unwrap()).unwrap();
+    assert!(report["commands"].as_u64().unwrap() >= 2001, "{report}");
+    assert!(report["end"].as_str().unwrap().contains("rest"), "{report}");
+}
+
+#[test]
+fn a_bad_link_table_is_refused_with_its_key() {
+    let out = dss()
+        .args(["rig", "serve", "--once", "--protocol", "raw"])
+        .args(["--set", "link.type=\"float16\""])
+        .arg(example("realtime-raw.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("float16") && e.contains("type"), "{e}");
+}
