@@ -91,6 +91,7 @@ pub mod interrupt;
 pub mod link;
 pub mod links;
 pub mod logger;
+pub mod openfresco;
 mod preflight;
 pub mod protocol;
 pub mod ramp;

@@ -31,9 +31,14 @@ pub struct Args {
     pub once: bool,
     /// The protocol: "dss" (docs/protocol.md) or "raw" (the fixed-layout datagrams of the
     /// description's [link] table, as a Simulink Real-Time/dSPACE/LabVIEW target sends them:
-    /// docs/lab-links.md). Default: [link] protocol, else dss.
-    #[arg(long, value_parser = ["dss", "raw"], value_name = "NAME")]
+    /// docs/lab-links.md), or "openfresco" (TCP: the experimental site of OpenSees's
+    /// genericClient element, docs/openfresco.md). Default: [link] protocol, else dss.
+    #[arg(long, value_parser = ["dss", "raw", "openfresco"], value_name = "NAME")]
     pub protocol: Option<String>,
+    /// With --protocol openfresco: an ideal actuator (the specimen exactly at OpenSees's trial
+    /// response) instead of the description's virtual rig.
+    #[arg(long)]
+    pub ideal: bool,
     /// Fraction of measurement datagrams dropped.
     #[arg(long, value_name = "P")]
     pub drop: Option<f64>,
@@ -155,6 +160,9 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         eprintln!("warning: {w}");
     }
     let opts = rt.server_options(cfg.sample_time);
+    if args.protocol.as_deref() == Some("openfresco") {
+        return serve_openfresco(&args, &cfg, opts, &stop);
+    }
     let raw = match args.protocol.as_deref() {
         Some(p) => p == "raw",
         None => rt.link.protocol == dss_rt::raw::Protocol::Raw,
@@ -246,4 +254,57 @@ fn print_session(json: bool, r: &dss_rt::SessionReport) {
             eprintln!("error: {e}");
         }
     }
+}
+
+/// `--protocol openfresco`: OpenSees's genericClient elements over TCP.
+fn serve_openfresco(
+    args: &Args,
+    cfg: &dss::TestConfig,
+    opts: dss_rt::ServerOptions,
+    stop: &std::sync::atomic::AtomicBool,
+) -> anyhow::Result<u8> {
+    use dss_rt::openfresco::{Actuator, OpenFrescoSite};
+    let addr: std::net::SocketAddr = args.listen.parse().with_context(|| {
+        format!(
+            "--listen {}: expected ADDRESS:PORT, e.g. 127.0.0.1:8090",
+            args.listen
+        )
+    })?;
+    let actuator = if args.ideal {
+        Actuator::Ideal
+    } else {
+        Actuator::Rig
+    };
+    let mut site = OpenFrescoSite::bind(addr, &cfg.rig, opts, actuator)?;
+    outln!(
+        "dss rig serve: listening on tcp://{} (OpenFresco experimental site)",
+        site.local_addr()?
+    );
+    outln!("  {}", site.description());
+    let json = args.json;
+    let served = site.serve(stop, args.once.then_some(1), &mut |r| {
+        let line = if json {
+            serde_json::to_string(r).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+        } else {
+            format!(
+                "session from {}: {} trials, {} forces, {} commits, {} rig samples, up to t = {:.3} s, peak |d| {:.2} mm, peak |f| {:.2} kN; {}",
+                r.peer,
+                r.trials,
+                r.forces,
+                r.commits,
+                r.rig_samples,
+                r.last_time_s,
+                1e3 * r.peak_displacement_m,
+                1e-3 * r.peak_force_N,
+                r.end
+            )
+        };
+        if let Err(e) = crate::common::write_stdout(format_args!("{line}\n")) {
+            eprintln!("error: {e}");
+        }
+    })?;
+    if stop.load(Ordering::Relaxed) {
+        eprintln!("dss rig serve: stopped after {served} session(s)");
+    }
+    Ok(crate::EXIT_OK)
 }

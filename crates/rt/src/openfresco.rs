@@ -1,0 +1,558 @@
+//! `dss rig serve --protocol openfresco`: the description's rig as the experimental site of
+//! OpenSees's `genericClient` element (OpenFresco's remote-test messages over TCP).
+//!
+//! What OpenSees sends, as its `GenericClient` and `TCP_Socket` do it (native byte order: little
+//! endian on the x86 and ARM machines OpenSees runs on; no framing, no header):
+//!
+//! 1. On connecting, the **sizes**: 11 `int32` — the sizes of the control (trial) displacement,
+//!    velocity, acceleration, force and time, then of the data-acquisition displacement, velocity,
+//!    acceleration, force and time, then `dataSize`. The element sends `[n, n, n, 0, 1, 0, 0, 0,
+//!    n, 0, dataSize]` for `n` basic degrees of freedom with `dataSize ≥ max(1 + 3n + 1, n²)`
+//!    (256 by default in openseespy).
+//! 2. Then messages of `dataSize` `float64`, the first an **action code**:
+//!    `3` setTrialResponse (then the trial displacement, velocity, acceleration, time; no
+//!    answer), `5` commitState (no answer), `10` getForce (answered: `dataSize` values, the
+//!    measured forces first), `12`/`13` getInitialStiff/getTangentStiff (answered: the n×n
+//!    matrix, column-major), `14` getDamp and `15` getMass (answered: zeros — the measured force
+//!    contains the specimen's damping and inertia, as in a test), `6` getDaqResponse (answered:
+//!    the forces), `99` DIE (the element is destroyed: the end of the analysis; no answer).
+//!
+//! The site serves one actuator (n = 1) and drives:
+//! * **the ideal actuator** (`--ideal`): the specimen is exactly at the trial displacement,
+//!   velocity and acceleration; the force is the specimen's `k·d + c·v + m·a` of `[rig]
+//!   specimen` (a linear specimen) — OpenSees then solves the same equations as with the
+//!   specimen in its own model, and the two responses agree to the solution's tolerance;
+//! * **the rig** (default): each trial whose time has advanced drives the description's virtual
+//!   rig (its actuator, delay and control-structure interaction) from the last trial to this one
+//!   over the elapsed time at the rig's sample time (the command interpolated linearly, no
+//!   compensation: the HS scheme), and the force is the rig's measurement at the end. A trial at
+//!   the same time (an implicit integrator's iteration) cannot move a real rig back: the
+//!   measurement stands (use an explicit integrator in OpenSees, as hybrid tests do).
+//!
+//! Refused without crashing, the session ended and the rig brought to rest (ramped to
+//! `safety.safe_position`): sizes that are not one actuator's, a `dataSize` out of range, an
+//! unknown action code, a non-finite trial, a connection that closes or falls silent for
+//! `realtime.session_timeout` in the middle of a message.
+//!
+//! # Reference
+//! Schellenberg, A., Kim, H. K., Takahashi, Y., Fenves, G. L., Mahin, S. A. (2009),
+//! *OpenFresco command language manual* (the `genericClient` element and the remote-test
+//! actions); OpenSees, `SRC/element/generic/GenericClient.cpp`, `SRC/actor/channel/TCP_Socket.cpp`.
+
+use std::io::{ErrorKind, Read, Write};
+use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use dss_rig::{Rig, RigSpec, VirtualRig};
+use serde::Serialize;
+
+use crate::RtError;
+use crate::ramp::Ramp;
+use crate::server::ServerOptions;
+
+/// The action codes of OpenFresco's remote test (`RemoteTest_*` in OpenSees's `GenericClient.h`).
+pub mod action {
+    /// Trial response follows; no answer.
+    pub const SET_TRIAL_RESPONSE: i64 = 3;
+    /// Commit; no answer.
+    pub const COMMIT_STATE: i64 = 5;
+    /// Data-acquisition response (answered: the forces).
+    pub const GET_DAQ_RESPONSE: i64 = 6;
+    /// Measured forces (answered).
+    pub const GET_FORCE: i64 = 10;
+    /// Initial stiffness (answered).
+    pub const GET_INITIAL_STIFF: i64 = 12;
+    /// Tangent stiffness (answered).
+    pub const GET_TANGENT_STIFF: i64 = 13;
+    /// Damping matrix (answered).
+    pub const GET_DAMP: i64 = 14;
+    /// Mass matrix (answered).
+    pub const GET_MASS: i64 = 15;
+    /// The element is gone: end of the test; no answer.
+    pub const DIE: i64 = 99;
+}
+
+/// The largest `dataSize` accepted (doubles per message).
+pub const MAX_DATA_SIZE: i32 = 1 << 16;
+
+/// What drives the specimen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Actuator {
+    /// Exactly at the trial response: the linear specimen's force.
+    Ideal,
+    /// The description's virtual rig.
+    Rig,
+}
+
+/// What one OpenSees session did.
+#[derive(Clone, Debug, Default, Serialize)]
+#[allow(non_snake_case)]
+pub struct SiteReport {
+    /// OpenSees's address.
+    pub peer: String,
+    /// The sizes it sent.
+    pub sizes: Vec<i32>,
+    /// Messages by kind.
+    pub trials: u64,
+    /// Force requests answered.
+    pub forces: u64,
+    /// Other requests answered (stiffness, damping, mass, daq).
+    pub other: u64,
+    /// Commits.
+    pub commits: u64,
+    /// Rig samples stepped.
+    pub rig_samples: u64,
+    /// The last trial time (s).
+    pub last_time_s: f64,
+    /// Largest |trial displacement| (m).
+    pub peak_displacement_m: f64,
+    /// Largest |force| returned (N).
+    pub peak_force_N: f64,
+    /// How it ended.
+    pub end: String,
+    /// It ended on a refused message or a broken connection.
+    pub refused: bool,
+}
+
+/// The experimental site.
+pub struct OpenFrescoSite {
+    listener: TcpListener,
+    spec: RigSpec,
+    opts: ServerOptions,
+    actuator: Actuator,
+}
+
+/// One session's state.
+struct Site {
+    rig: VirtualRig,
+    ts: f64,
+    d: f64,
+    v: f64,
+    a: f64,
+    t: f64,
+    last_u: f64,
+    prev_u: f64,
+    force: f64,
+}
+
+impl OpenFrescoSite {
+    /// Listen on `addr` (TCP) for OpenSees's `genericClient` elements.
+    ///
+    /// # Errors
+    /// The rig cannot be built; the ideal actuator needs a linear specimen; the port cannot be
+    /// bound.
+    pub fn bind(
+        addr: SocketAddr,
+        spec: &RigSpec,
+        opts: ServerOptions,
+        actuator: Actuator,
+    ) -> Result<Self, RtError> {
+        VirtualRig::new(spec)?;
+        if actuator == Actuator::Ideal && spec.specimen.stiffness.is_none() {
+            return Err(RtError::config(
+                "[rig]",
+                "rig.specimen.stiffness",
+                "the ideal actuator of the OpenFresco site needs a linear specimen (stiffness)",
+            ));
+        }
+        let listener =
+            TcpListener::bind(addr).map_err(|e| RtError::io(format!("bind TCP {addr}"), e))?;
+        listener
+            .set_nonblocking(true)
+            .map_err(|e| RtError::io("non-blocking listener", e))?;
+        Ok(Self {
+            listener,
+            spec: spec.clone(),
+            opts,
+            actuator,
+        })
+    }
+
+    /// The address bound.
+    pub fn local_addr(&self) -> Result<SocketAddr, RtError> {
+        self.listener
+            .local_addr()
+            .map_err(|e| RtError::io("local address", e))
+    }
+
+    /// What it serves, in one line.
+    pub fn description(&self) -> String {
+        let s = &self.spec.specimen;
+        format!(
+            "OpenFresco experimental site (genericClient over TCP), {}: specimen m = {} kg, c = {} N·s/m, k = {}",
+            match self.actuator {
+                Actuator::Ideal => "ideal actuator".to_string(),
+                Actuator::Rig => format!("the virtual rig at T = {} s (HS)", self.spec.sample_time),
+            },
+            s.mass,
+            s.damping,
+            s.stiffness
+                .map_or("hysteretic".to_string(), |k| format!("{k} N/m")),
+        )
+    }
+
+    /// Serve sessions until `stop` is set; `sessions` = how many (None: forever).
+    ///
+    /// # Errors
+    /// The listener fails.
+    pub fn serve(
+        &mut self,
+        stop: &AtomicBool,
+        sessions: Option<usize>,
+        on_session: &mut dyn FnMut(&SiteReport),
+    ) -> Result<usize, RtError> {
+        let mut done = 0;
+        while sessions.is_none_or(|n| done < n) {
+            match self.serve_session(stop)? {
+                Some(r) => {
+                    done += 1;
+                    on_session(&r);
+                }
+                None => break,
+            }
+        }
+        Ok(done)
+    }
+
+    /// Wait for OpenSees to connect and serve it to the end; `None` if `stop` came first.
+    ///
+    /// # Errors
+    /// The listener fails, or the rig cannot be built.
+    pub fn serve_session(&mut self, stop: &AtomicBool) -> Result<Option<SiteReport>, RtError> {
+        let (stream, peer) = loop {
+            if stop.load(Ordering::Relaxed) {
+                return Ok(None);
+            }
+            match self.listener.accept() {
+                Ok(c) => break c,
+                Err(e) if e.kind() == ErrorKind::WouldBlock => {
+                    std::thread::sleep(Duration::from_millis(10));
+                }
+                Err(e) => return Err(RtError::io("accept", e)),
+            }
+        };
+        let mut report = SiteReport {
+            peer: peer.to_string(),
+            ..SiteReport::default()
+        };
+        let mut rig = VirtualRig::new(&self.spec)?;
+        let m0 = rig.start()?;
+        let mut site = Site {
+            rig,
+            ts: self.spec.sample_time,
+            d: 0.0,
+            v: 0.0,
+            a: 0.0,
+            t: 0.0,
+            last_u: 0.0,
+            prev_u: 0.0,
+            force: m0.f_p,
+        };
+        let end = self.session(stream, &mut site, &mut report, stop);
+        report.end = self.to_rest(&mut site, &end);
+        Ok(Some(report))
+    }
+
+    fn session(
+        &self,
+        mut s: TcpStream,
+        site: &mut Site,
+        report: &mut SiteReport,
+        stop: &AtomicBool,
+    ) -> String {
+        let _ = s.set_nonblocking(false);
+        let _ = s.set_nodelay(true);
+        let timeout = Duration::from_secs_f64(self.opts.session_timeout.max(0.01));
+        let _ = s.set_read_timeout(Some(Duration::from_millis(50)));
+        let refuse = |why: String, report: &mut SiteReport| {
+            report.refused = true;
+            why
+        };
+        let mut head = [0u8; 44];
+        if let Err(e) = read_full(&mut s, &mut head, timeout, stop) {
+            return refuse(format!("no sizes from OpenSees: {e}"), report);
+        }
+        let sizes: Vec<i32> = head
+            .chunks_exact(4)
+            .map(|c| i32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        report.sizes = sizes.clone();
+        let n = sizes[0];
+        let data_size = sizes[10];
+        if n != 1
+            || sizes[8] != 1
+            || sizes[1..4]
+                .iter()
+                .chain(&sizes[5..8])
+                .any(|&x| x != 0 && x != 1)
+        {
+            let _ = s.shutdown(std::net::Shutdown::Both);
+            return refuse(
+                format!(
+                    "refused: the site has one actuator, the element asked for sizes {sizes:?}"
+                ),
+                report,
+            );
+        }
+        let need = 1 + sizes[..5].iter().sum::<i32>();
+        if !(need..=MAX_DATA_SIZE).contains(&data_size) {
+            let _ = s.shutdown(std::net::Shutdown::Both);
+            return refuse(
+                format!("refused: dataSize {data_size} (expected {need} to {MAX_DATA_SIZE})"),
+                report,
+            );
+        }
+        let len = data_size as usize;
+        let mut msg = vec![0u8; 8 * len];
+        let mut vals = vec![0.0f64; len];
+        let mut out = vec![0u8; 8 * len];
+        let (iv, ia, it) = (
+            1 + sizes[0] as usize,
+            1 + (sizes[0] + sizes[1]) as usize,
+            1 + (sizes[0] + sizes[1] + sizes[2] + sizes[3]) as usize,
+        );
+        loop {
+            match read_full(&mut s, &mut msg, timeout, stop) {
+                Ok(()) => {}
+                Err(e) if stop.load(Ordering::Relaxed) => {
+                    let told = tell_stopped(&mut s, &mut msg, &mut out);
+                    return format!("{e}; {told}");
+                }
+                Err(e) => return refuse(format!("OpenSees went away: {e}"), report),
+            }
+            for (v, c) in vals.iter_mut().zip(msg.chunks_exact(8)) {
+                *v = f64::from_le_bytes(c.try_into().unwrap_or([0; 8]));
+            }
+            let code = vals[0];
+            let answer = match code as i64 {
+                _ if code.fract() != 0.0 || !code.is_finite() => {
+                    return refuse(format!("refused: action code {code}"), report);
+                }
+                action::SET_TRIAL_RESPONSE => {
+                    let d = vals[1];
+                    let v = if sizes[1] == 1 { vals[iv] } else { 0.0 };
+                    let a = if sizes[2] == 1 { vals[ia] } else { 0.0 };
+                    let t = if sizes[4] == 1 { vals[it] } else { site.t };
+                    if !(d.is_finite() && v.is_finite() && a.is_finite() && t.is_finite()) {
+                        return refuse(
+                            format!("refused: a non-finite trial {d}, {v}, {a} at {t} s"),
+                            report,
+                        );
+                    }
+                    report.trials += 1;
+                    report.peak_displacement_m = report.peak_displacement_m.max(d.abs());
+                    if let Err(e) = self.trial(site, d, v, a, t, report) {
+                        return refuse(format!("rig fault: {e}"), report);
+                    }
+                    None
+                }
+                action::COMMIT_STATE => {
+                    report.commits += 1;
+                    None
+                }
+                action::GET_FORCE | action::GET_DAQ_RESPONSE => {
+                    if code as i64 == action::GET_FORCE {
+                        report.forces += 1;
+                    } else {
+                        report.other += 1;
+                    }
+                    report.peak_force_N = report.peak_force_N.max(site.force.abs());
+                    Some(site.force)
+                }
+                action::GET_INITIAL_STIFF | action::GET_TANGENT_STIFF => {
+                    report.other += 1;
+                    Some(self.stiffness())
+                }
+                action::GET_DAMP | action::GET_MASS => {
+                    report.other += 1;
+                    Some(0.0)
+                }
+                action::DIE => return "OpenSees ended the test (DIE)".to_string(),
+                other => return refuse(format!("refused: unknown action code {other}"), report),
+            };
+            if let Some(first) = answer {
+                out.fill(0);
+                out[..8].copy_from_slice(&first.to_le_bytes());
+                if let Err(e) = s.write_all(&out) {
+                    return refuse(format!("OpenSees went away: {e}"), report);
+                }
+            }
+        }
+    }
+
+    fn stiffness(&self) -> f64 {
+        let s = &self.spec.specimen;
+        s.stiffness.unwrap_or_else(|| {
+            s.hysteresis
+                .as_ref()
+                .map_or(0.0, dss_structure::HysteresisSpec::initial_stiffness)
+        })
+    }
+
+    /// A trial response: the specimen driven to it; `site.force` is what it measures.
+    fn trial(
+        &self,
+        site: &mut Site,
+        d: f64,
+        v: f64,
+        a: f64,
+        t: f64,
+        report: &mut SiteReport,
+    ) -> Result<(), dss_rig::RigError> {
+        match self.actuator {
+            Actuator::Ideal => {
+                let s = &self.spec.specimen;
+                site.force = s.stiffness.unwrap_or(0.0) * d + s.damping * v + s.mass * a;
+            }
+            Actuator::Rig => {
+                let steps = ((t - site.t) / site.ts).round();
+                if steps >= 1.0 {
+                    let steps = steps.min(1e6) as u64;
+                    for i in 1..=steps {
+                        let u = site.d + (d - site.d) * i as f64 / steps as f64;
+                        let m = site.rig.step(u)?;
+                        site.prev_u = site.last_u;
+                        site.last_u = u;
+                        site.force = m.f_p;
+                        report.rig_samples += 1;
+                    }
+                }
+            }
+        }
+        site.d = d;
+        site.v = v;
+        site.a = a;
+        site.t = site.t.max(t);
+        report.last_time_s = site.t;
+        Ok(())
+    }
+
+    /// Ramp the rig to the safe position; `end` with where it came to rest.
+    fn to_rest(&self, site: &mut Site, end: &str) -> String {
+        if self.actuator == Actuator::Ideal {
+            return format!("{end}; ideal actuator at rest");
+        }
+        let o = &self.opts;
+        let v0 = (site.last_u - site.prev_u) / site.ts;
+        let mut ramp = Ramp::new(
+            site.last_u,
+            v0,
+            o.safe_position,
+            o.ramp_velocity,
+            o.ramp_acceleration,
+            site.ts,
+        );
+        let bound = Ramp::bound_samples(
+            site.last_u,
+            v0,
+            o.safe_position,
+            o.ramp_velocity,
+            o.ramp_acceleration,
+            site.ts,
+        );
+        for _ in 0..=bound {
+            let u = ramp.step();
+            if site.rig.step(u).is_err() {
+                break;
+            }
+            site.last_u = u;
+            if ramp.done() {
+                break;
+            }
+        }
+        format!("{end}; rig ramped to rest at {:.4} m", site.last_u)
+    }
+}
+
+/// The site stops (Ctrl-C) while OpenSees is in its analysis: OpenSees would wait for its next
+/// answer for ever on a closed connection, so its requests are answered with NaN forces for up
+/// to two seconds — until it ends the element (DIE) — and then the connection is closed.
+fn tell_stopped(s: &mut TcpStream, msg: &mut [u8], out: &mut [u8]) -> String {
+    let never = AtomicBool::new(false);
+    let until = std::time::Instant::now() + Duration::from_secs(2);
+    let mut told = 0;
+    while std::time::Instant::now() < until {
+        if read_full(s, msg, Duration::from_millis(500), &never).is_err() {
+            break;
+        }
+        let code = f64::from_le_bytes(msg[..8].try_into().unwrap_or([0; 8]));
+        match code as i64 {
+            action::DIE => {
+                return format!(
+                    "OpenSees was answered with NaN forces {told} times and ended (DIE)"
+                );
+            }
+            action::GET_DAQ_RESPONSE | action::GET_FORCE..=action::GET_MASS => {
+                for c in out.chunks_exact_mut(8) {
+                    c.copy_from_slice(&f64::NAN.to_le_bytes());
+                }
+                if s.write_all(out).is_err() {
+                    break;
+                }
+                told += 1;
+            }
+            _ => {}
+        }
+    }
+    let _ = s.shutdown(std::net::Shutdown::Both);
+    format!("OpenSees was answered with NaN forces {told} times; connection closed")
+}
+
+/// Acknowledge at once (Linux `TCP_QUICKACK`, which the kernel clears again): OpenSees writes
+/// a trial and the force request back to back without `TCP_NODELAY`, so Nagle's algorithm holds
+/// the request until the trial is acknowledged — 40 ms of delayed ACK per step otherwise.
+fn quick_ack(s: &TcpStream) {
+    use std::os::fd::AsRawFd;
+    let one: libc::c_int = 1;
+    // SAFETY: a valid socket and a c_int option of its size.
+    unsafe {
+        libc::setsockopt(
+            s.as_raw_fd(),
+            libc::IPPROTO_TCP,
+            libc::TCP_QUICKACK,
+            (&one as *const libc::c_int).cast(),
+            std::mem::size_of::<libc::c_int>() as libc::socklen_t,
+        );
+    }
+}
+
+/// Read exactly `buf.len()` bytes; silence longer than `timeout`, EOF or `stop` is an error.
+fn read_full(
+    s: &mut TcpStream,
+    buf: &mut [u8],
+    timeout: Duration,
+    stop: &AtomicBool,
+) -> Result<(), String> {
+    let mut got = 0;
+    let mut idle = Duration::ZERO;
+    while got < buf.len() {
+        quick_ack(s);
+        if stop.load(Ordering::Relaxed) {
+            return Err("stopped (Ctrl-C)".into());
+        }
+        match s.read(&mut buf[got..]) {
+            Ok(0) => {
+                return Err(if got == 0 {
+                    "the connection closed".into()
+                } else {
+                    format!("the connection closed after {got} of {} bytes", buf.len())
+                });
+            }
+            Ok(k) => {
+                got += k;
+                idle = Duration::ZERO;
+            }
+            Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {
+                idle += Duration::from_millis(50);
+                if idle >= timeout {
+                    return Err(format!("silent for {:.1} s", timeout.as_secs_f64()));
+                }
+            }
+            Err(e) if e.kind() == ErrorKind::Interrupted => {}
+            Err(e) => return Err(e.to_string()),
+        }
+    }
+    Ok(())
+}
