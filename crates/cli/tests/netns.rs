@@ -1,0 +1,321 @@
+//! Faults on a real network path: `dss run` and `dss rig serve` in two network namespaces, joined
+//! through the kernel by veth pairs, with an impairment relay (`scripts/udp_impair.py`: delay,
+//! jitter, loss, duplication, reordering) in a third namespace between them — this kernel has no
+//! `netem` qdisc (`tc qdisc add … netem` answers "Specified qdisc kind is unknown"), so the
+//! impairment is a separate process on the path, not dss's code. For dss's protocol and for the
+//! raw profile. The test creates and removes its namespaces; it skips with a message where that
+//! is not permitted (not root, no `ip netns`) or python3 is missing.
+//!
+//! ```text
+//!  netns C (dss run)          netns X (udp_impair.py)              netns R (dss rig serve)
+//!  10.77.1.1 ── veth ── 10.77.1.2 | 10.77.2.2 ── veth ── 10.77.2.1
+//! ```
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::Duration;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn ip(args: &[&str]) -> bool {
+    Command::new("ip")
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+static NEXT: AtomicU32 = AtomicU32::new(0);
+
+/// Three namespaces and two veth pairs; removed on drop.
+struct Path3 {
+    c: String,
+    x: String,
+    r: String,
+}
+
+impl Path3 {
+    fn new() -> Option<Path3> {
+        let id = format!(
+            "{}{}",
+            std::process::id() % 100_000,
+            NEXT.fetch_add(1, Ordering::Relaxed)
+        );
+        let p = Path3 {
+            c: format!("dssc{id}"),
+            x: format!("dssx{id}"),
+            r: format!("dssr{id}"),
+        };
+        for n in [&p.c, &p.x, &p.r] {
+            if !ip(&["netns", "add", n]) {
+                eprintln!("skipped: cannot create network namespaces (ip netns add: root needed)");
+                return None;
+            }
+        }
+        let (v1, v2, v3, v4) = (
+            format!("dc{id}"),
+            format!("dx{id}"),
+            format!("dy{id}"),
+            format!("dr{id}"),
+        );
+        let ok = ip(&["link", "add", &v1, "type", "veth", "peer", "name", &v2])
+            && ip(&["link", "add", &v3, "type", "veth", "peer", "name", &v4])
+            && ip(&["link", "set", &v1, "netns", &p.c])
+            && ip(&["link", "set", &v2, "netns", &p.x])
+            && ip(&["link", "set", &v3, "netns", &p.x])
+            && ip(&["link", "set", &v4, "netns", &p.r])
+            && ip(&["-n", &p.c, "addr", "add", "10.77.1.1/24", "dev", &v1])
+            && ip(&["-n", &p.x, "addr", "add", "10.77.1.2/24", "dev", &v2])
+            && ip(&["-n", &p.x, "addr", "add", "10.77.2.2/24", "dev", &v3])
+            && ip(&["-n", &p.r, "addr", "add", "10.77.2.1/24", "dev", &v4])
+            && [(&p.c, &v1), (&p.x, &v2), (&p.x, &v3), (&p.r, &v4)]
+                .iter()
+                .all(|(n, v)| ip(&["-n", n, "link", "set", v, "up"]))
+            && [&p.c, &p.x, &p.r]
+                .iter()
+                .all(|n| ip(&["-n", n, "link", "set", "lo", "up"]));
+        if !ok {
+            eprintln!("skipped: cannot set up the veth pairs");
+            return None;
+        }
+        Some(p)
+    }
+
+    fn exec(&self, ns: &str, program: &str) -> Command {
+        let mut c = Command::new("ip");
+        c.args(["netns", "exec", ns, program]);
+        c
+    }
+}
+
+impl Drop for Path3 {
+    fn drop(&mut self) {
+        for n in [&self.c, &self.x, &self.r] {
+            ip(&["netns", "del", n]);
+        }
+    }
+}
+
+fn python() -> bool {
+    let ok = Command::new("python3")
+        .arg("--version")
+        .stdout(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !ok {
+        eprintln!("skipped: python3 (the impairment relay) is missing");
+    }
+    ok
+}
+
+/// The relaxations of a loaded test machine (as `tests/cli.rs`), for both ends.
+const RELAXED: [&str; 14] = [
+    "duration=2",
+    // a Python relay on a loaded 2-core machine answers some heartbeats after the dry run's
+    // 50 ms: fewer of them, so that the round-trip check (every one answered) passes
+    "realtime.ping_count=10",
+    "realtime.priority=0",
+    "realtime.lock_memory=false",
+    "safety.max_lateness=10",
+    "safety.link_loss=1000000",
+    "safety.spike_force=1e9",
+    "safety.spike_displacement=1",
+    "safety.velocity=100",
+    "safety.tracking_error=1",
+    "realtime.max_rtt=1.0",
+    "realtime.latency_probe=0.2",
+    "realtime.max_wake_lateness=1.0",
+    "realtime.watchdog=1.0",
+];
+
+fn sets(c: &mut Command, extra: &[&str]) {
+    for s in RELAXED.iter().chain(extra) {
+        c.arg("--set").arg(s);
+    }
+}
+
+/// Serve in R, relay in X, run in C; (run's summary.json, the relay's counts). A dry run that
+/// failed only on its round-trip check (a heartbeat the Python relay held beyond 50 ms on this
+/// loaded machine) is tried again, up to three times.
+fn across(
+    example: &str,
+    extra: &[&str],
+    relay: &[&str],
+) -> Option<(serde_json::Value, serde_json::Value)> {
+    if !python() {
+        return None;
+    }
+    let p = Path3::new()?;
+    for attempt in 1..=3 {
+        let (code, summary, counts, text) = attempt_across(&p, example, extra, relay);
+        let slow_ping = summary["dry_run"]["checks"].as_array().is_some_and(|c| {
+            c.iter()
+                .filter(|c| c["ok"] == false)
+                .all(|c| c["name"] == "round trip")
+        });
+        if code == Some(1) && slow_ping && attempt < 3 {
+            eprintln!("attempt {attempt}: the dry run's round trip lost a heartbeat; again");
+            continue;
+        }
+        assert_eq!(code, Some(0), "{text}");
+        return Some((summary, counts));
+    }
+    None
+}
+
+fn attempt_across(
+    p: &Path3,
+    example: &str,
+    extra: &[&str],
+    relay: &[&str],
+) -> (Option<i32>, serde_json::Value, serde_json::Value, String) {
+    let dss = env!("CARGO_BIN_EXE_dss");
+    let dir = tempfile::tempdir().unwrap();
+    let mut serve = p.exec(&p.r, dss);
+    serve.args([
+        "rig",
+        "serve",
+        "--once",
+        "--priority",
+        "0",
+        "--listen",
+        "10.77.2.1:9000",
+    ]);
+    sets(&mut serve, extra);
+    let server: Child = serve
+        .arg(root().join("examples").join(example))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let stats = dir.path().join("relay.json");
+    let mut relay_cmd = p.exec(&p.x, "python3");
+    let mut relay_proc = relay_cmd
+        .arg(root().join("scripts/udp_impair.py"))
+        .args([
+            "--listen",
+            "10.77.1.2:9000",
+            "--forward",
+            "10.77.2.1:9000",
+            "--bind",
+            "10.77.2.2:0",
+            "--stats",
+        ])
+        .arg(&stats)
+        .args(relay)
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    let out = dir.path().join("run");
+    let mut run = p.exec(&p.c, dss);
+    run.args([
+        "run",
+        "--no-plots",
+        "--quiet",
+        "--rig",
+        "udp://10.77.1.2:9000",
+    ]);
+    sets(&mut run, extra);
+    let o = run
+        .arg("--out")
+        .arg(&out)
+        .arg(root().join("examples").join(example))
+        .output()
+        .unwrap();
+    let _ = server.wait_with_output();
+    // SAFETY: kill(2) on our child's pid (ip netns exec execs python in place).
+    unsafe { libc::kill(relay_proc.id() as i32, libc::SIGTERM) };
+    let _ = relay_proc.wait();
+    let text = format!(
+        "{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let json = |path: &Path| -> serde_json::Value {
+        std::fs::read_to_string(path)
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok())
+            .unwrap_or_default()
+    };
+    (
+        o.status.code(),
+        json(&out.join("summary.json")),
+        json(&stats),
+        text,
+    )
+}
+
+const IMPAIR: [&str; 10] = [
+    "--delay",
+    "0.0002",
+    "--jitter",
+    "0.0002",
+    "--loss",
+    "0.01",
+    "--duplicate",
+    "0.01",
+    "--reorder",
+    "0.01",
+];
+
+fn report(what: &str, s: &serde_json::Value, relay: &serde_json::Value) {
+    let q = &s["link"]["rtt_s"];
+    let l = &s["link"]["stats"];
+    eprintln!(
+        "{what} across veth + relay: round trip p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs (jitter p99−p50 {:.0} µs); missed {}, late {}, duplicates {}, out of order {}; relay {relay}",
+        1e6 * q["p50"].as_f64().unwrap(),
+        1e6 * q["p99"].as_f64().unwrap(),
+        1e6 * q["max"].as_f64().unwrap(),
+        1e6 * (q["p99"].as_f64().unwrap() - q["p50"].as_f64().unwrap()),
+        l["missed_samples"],
+        l["late"],
+        l["duplicates"],
+        l["out_of_order"],
+    );
+}
+
+#[test]
+fn the_dss_protocol_across_an_impaired_veth_path() {
+    let Some((s, relay)) = across("realtime-loopback.toml", &[], &IMPAIR) else {
+        return;
+    };
+    report("dss protocol", &s, &relay);
+    assert_eq!(s["outcome"]["kind"], "completed", "{}", s["outcome"]);
+    assert!(relay["dropped"].as_u64().unwrap() > 10, "{relay}");
+    assert!(relay["duplicated"].as_u64().unwrap() > 10, "{relay}");
+    let l = &s["link"]["stats"];
+    // Losses in either direction miss samples; duplicates are dropped by sequence number.
+    assert!(l["missed_samples"].as_u64().unwrap() > 0, "{l}");
+    assert!(l["duplicates"].as_u64().unwrap() > 0, "{l}");
+    // The relay's delay is in the round trip: two passes of at least 200 µs.
+    assert!(
+        s["link"]["rtt_s"]["p50"].as_f64().unwrap() > 400e-6,
+        "{}",
+        s["link"]
+    );
+}
+
+#[test]
+fn the_raw_profile_across_an_impaired_veth_path() {
+    let Some((s, relay)) = across("realtime-raw.toml", &[], &IMPAIR) else {
+        return;
+    };
+    report("raw profile", &s, &relay);
+    assert_eq!(s["outcome"]["kind"], "completed", "{}", s["outcome"]);
+    assert!(relay["dropped"].as_u64().unwrap() > 10, "{relay}");
+    let l = &s["link"]["stats"];
+    assert!(l["missed_samples"].as_u64().unwrap() > 0, "{l}");
+    assert!(
+        l["duplicates"].as_u64().unwrap() + l["late"].as_u64().unwrap() > 0,
+        "{l}"
+    );
+    assert!(
+        s["link"]["rtt_s"]["p50"].as_f64().unwrap() > 400e-6,
+        "{}",
+        s["link"]
+    );
+}
