@@ -40,7 +40,9 @@ use crate::common::{MotionArgs, Overrides, claim_out, finish_out, progress_bar};
 pub struct Args {
     /// The test description (TOML), with optional [realtime], [safety] tables.
     pub config: PathBuf,
-    /// The rig: udp://HOST:PORT.
+    /// The rig: udp://HOST:PORT. It speaks dss's protocol, or the raw profile of the
+    /// description's [link] table (protocol = "raw": fixed-layout datagrams for Simulink
+    /// Real-Time/dSPACE/LabVIEW targets, docs/lab-links.md).
     #[arg(long, value_name = "udp://HOST:PORT")]
     pub rig: String,
     /// Only the checks: link, channel map, round trip, initial offsets, limits, rehearsal.
