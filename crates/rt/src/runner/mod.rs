@@ -37,13 +37,15 @@
 //! real time, a log that cannot be written, Ctrl-C — also during the dry run, before the rig is
 //! started). A dry run has no outcome: `summary.json` says `mode = "dry-run"` and the checks.
 //!
-//! In parts: the dry run (`dry_run.rs`), the log and the summary ([`log`]), the loop as a state
+//! In parts: the dry run (`dry_run.rs`), the log and the summary ([`log`]), the results
+//! (`results.rs`), the loop as a state
 //! machine (`state.rs`: test → controlled stop → done), how it ended (`outcome.rs`); the rig is
 //! reached through [`crate::links::LabLink`], whichever protocol it speaks.
 
 mod dry_run;
 pub mod log;
 mod outcome;
+mod results;
 mod state;
 
 use std::net::{SocketAddr, ToSocketAddrs};
@@ -52,20 +54,19 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Duration;
 
-use dss::engine::{Computed, RunOutcome};
+use dss::engine::Computed;
 use dss::{DssError, Scheme, TestConfig};
 
 use self::dry_run::{DryRunEnd, Passed};
 pub(crate) use self::log::log_columns;
-use self::log::{RowObserver, panic_message, save_summary, write_summary};
-use self::outcome::end_outcome;
+use self::log::{RowObserver, panic_message};
 use self::state::{LoopInput, realtime_loop};
 use crate::RtError;
 use crate::config::RtSettings;
 use crate::logger::{self, Keep, LogFile};
 use crate::protocol::ByeReason;
 use crate::sched;
-use crate::summary::{LinkSummary, LogSummary, RtSummary, RunMode, Timing};
+use crate::summary::RtSummary;
 
 /// Extra channels of the real-time log, after the test's channels (name, printed as integer).
 pub const EXTRA: [(&str, bool); 14] = [
@@ -308,105 +309,29 @@ pub fn run_observed(
     let logged = logged.map_err(RtError::Protocol)?;
     warnings.extend(out.thread.warnings.iter().cloned());
 
-    let interlock = out.end.interlock_code();
-    let last_s = out.test_samples.saturating_sub(1) as f64 * ts;
-    let test_outcome = end_outcome(&out.end, out.stopped_at_s, last_s);
-    let outcome = RunOutcome {
-        steps: logged.record.len(),
-        record: logged.record,
-        outcome: test_outcome.clone(),
-        tracking: out.tracking,
-        wall_time_s: out.wall_time_s,
-    };
-    // The monolithic reference never fails the test: a solver failure is reported in the
-    // evaluation's `reference` (status, time, reason) and among the warnings.
-    let reference_run = cfg
-        .reference
-        .enabled
-        .then(|| dss::simulation::reference(cfg, &motion.acc));
-    let evaluation = dss::simulation::summarise(cfg, &motion, &outcome, reference_run.as_ref());
-    if let Some(f) = reference_run.as_ref().and_then(|r| r.failure.as_ref()) {
-        warnings.push(f.reason.clone());
-    }
-    let (reference, reference_failure) = match reference_run {
-        Some(r) => (Some(r.response), r.failure),
-        None => (None, None),
-    };
-    let summary = RtSummary {
-        mode: RunMode::Test,
-        outcome: Some(test_outcome),
-        interlock,
-        rig: rig_summary,
+    Ok(results::finish(results::Finished {
+        cfg,
+        settings,
+        opts,
+        motion,
+        design,
+        out,
+        logged,
+        link: rig,
+        rig_summary,
         dry_run,
-        timing: Some(Timing {
-            samples: out.samples,
-            test_samples: out.test_samples,
-            lateness_s: out.lateness.quantiles(),
-            lateness_histogram: out.lateness.bins(),
-            sleep_latency_s: out.sleep.quantiles(),
-            compute_s: out.compute.quantiles(),
-            deadline_budget_s: out.budget_s,
-            missed_deadlines: out.missed_deadlines,
-            overruns: out.overruns,
-            rig_deadline_misses: out.rig_deadline_misses,
-            spin_s: settings.realtime.spin,
-            thread: out.thread.clone(),
-            wall_time_s: out.wall_time_s,
-            allocations_in_loop: out.allocations,
-        }),
-        link: LinkSummary {
-            stats: *rig.stats(),
-            rtt_s: rig.rtt().quantiles(),
-        },
-        stop: out.stop.clone(),
-        log: Some(LogSummary {
-            path: csv.display().to_string(),
-            rows: logged.rows,
-            overflows: out.overflows,
-            bytes: logged.bytes,
-            error: logged.error.clone(),
-        }),
-        evaluation: Some(evaluation.clone()),
         warnings,
-    };
-    let mut summary = summary;
-    let mut files = vec![csv];
-    let summary_fallback = save_summary(&opts.out_dir, &summary, &mut files);
-    if opts.figures && outcome.steps > 1 {
-        let sim = dss::Simulation {
-            config: cfg.clone(),
-            motion,
-            design,
-            outcome,
-            reference,
-            reference_failure,
-            emulated: cfg.numerical.emulated(&dss::simulation::physical_spec(cfg)),
-            summary: evaluation,
-        };
-        match dss::output::write_figures(&sim, &opts.out_dir, "") {
-            Ok(f) => files.extend(f),
-            Err(e) => {
-                summary.warnings.push(format!("figures: {e}"));
-                if summary_fallback.is_none() {
-                    // Only a better copy replaces the one written: on failure it stays as it was.
-                    let _ = write_summary(&opts.out_dir, &summary);
-                }
-            }
-        }
-    }
-    Ok(RunReport {
-        summary,
-        files,
-        summary_fallback,
-    })
+        csv,
+    }))
 }
 
 #[cfg(test)]
 mod tests {
     use dss::outcome::{AbortCause, Outcome, OutcomeKind};
 
+    use super::log::save_summary;
     use super::*;
-    use crate::summary::{DryRun, RigSummary};
+    use crate::summary::{DryRun, LinkSummary, RigSummary, RunMode};
 
     #[test]
     fn a_summary_that_cannot_go_into_the_folder_goes_to_the_fallback() {
