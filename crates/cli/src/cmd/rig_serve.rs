@@ -18,7 +18,7 @@ use crate::common::Overrides;
 /// (flags win), seeded: packet faults act on the measurement datagrams.
 #[derive(clap::Args, Debug)]
 #[command(
-    after_help = "EXAMPLES:\n  dss rig serve examples/realtime-loopback.toml --listen 127.0.0.1:9000\n  dss rig serve examples/realtime-loopback.toml --listen 0.0.0.0:9000 --drop 0.01 --reorder 0.01 --fault-seed 7\n  dss rig serve examples/realtime-loopback.toml --sensor-spike 2.0 --sensor-channel f_p_N --spike-value 20e3\n  dss rig serve examples/realtime-loopback.toml --stop-answering 3.0 --once\n\nStops on Ctrl-C (a session in progress is told so with a Bye)."
+    after_help = "EXAMPLES:\n  dss rig serve examples/realtime-loopback.toml --listen 127.0.0.1:9000\n  dss rig serve examples/realtime-loopback.toml --listen 0.0.0.0:9000 --drop 0.01 --reorder 0.01 --fault-seed 7\n  dss rig serve examples/realtime-loopback.toml --sensor-spike 2.0 --sensor-channel f_p_N --spike-value 20e3\n  dss rig serve examples/realtime-loopback.toml --stop-answering 3.0 --once\n  dss rig serve examples/realtime-raw.toml --listen 127.0.0.1:9001        # raw UDP profile ([link], docs/lab-links.md)\n  dss rig serve --protocol openfresco --listen 127.0.0.1:8090 examples/openfresco.toml [--ideal]   # docs/openfresco.md\n\nStops on Ctrl-C (a session in progress is told so with a Bye)."
 )]
 pub struct Args {
     /// The test description (TOML); its [rig], [realtime], [safety] and [faults] are used.
