@@ -42,6 +42,7 @@
 // `!(x > 0.0)` is how this crate rejects NaN together with non-positive values.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod cell;
 pub mod delay;
 pub mod error;
 pub mod factored;

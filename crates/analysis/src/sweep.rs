@@ -23,26 +23,19 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use dss::TestConfig;
-use dss::clock::VirtualClock;
 use dss::config::Scheme;
 use dss::engine::schema::Kind;
-use dss::engine::{self, metrics};
 use dss_motion::GroundMotion;
 use dss_plot::{Cells, Colormap, Figure, HeatMap, Marker, Panel, Series, save_all};
-use dss_rig::VirtualRig;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::delay::{self, SearchOptions};
+use crate::cell;
 use crate::error::{AnalysisError, Result};
-use crate::loops::{DelayLoop, SchemeKind};
-use crate::models::{Linearisation, TrueSubstructures};
-use crate::pade;
-use crate::sampled::{self, SampledLoop};
-use crate::stability::LoopVerdict;
+use crate::models::Linearisation;
 
 /// Options of a sweep.
 #[derive(Debug, Clone, PartialEq)]
@@ -262,6 +255,18 @@ pub fn sweep(
     opts: &SweepOptions,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<SweepResult> {
+    sweep_until(cfg, opts, progress, &AtomicBool::new(false))?
+        .ok_or_else(|| AnalysisError::Numerical("the sweep was stopped".to_string()))
+}
+
+/// [`sweep`], stopped (`Ok(None)`) as soon as `stop` is set: the cells not yet started are not
+/// run (the Python package stops a sweep so on Ctrl-C).
+pub fn sweep_until(
+    cfg: &TestConfig,
+    opts: &SweepOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    stop: &AtomicBool,
+) -> Result<Option<SweepResult>> {
     validate(opts)?;
     let started = std::time::Instant::now();
     let text = config_text(cfg)?;
@@ -320,17 +325,23 @@ pub fn sweep(
     }
     let total = jobs.len();
     let done = AtomicUsize::new(0);
-    let cells: Vec<Cell> = jobs
+    let cells: Option<Vec<Cell>> = jobs
         .par_iter()
         .map(|j| {
+            if stop.load(Ordering::Relaxed) {
+                return None;
+            }
             let c = run_cell(cfg, &text, &axes, j, motion.as_ref(), opts);
             let k = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(k, total);
-            c
+            Some(c)
         })
         .collect();
+    let Some(cells) = cells else {
+        return Ok(None);
+    };
     let virtual_tests = cells.iter().filter(|c| c.virtual_stable.is_some()).count();
-    Ok(SweepResult {
+    Ok(Some(SweepResult {
         config: cfg.origin.clone(),
         axes,
         delays,
@@ -338,7 +349,7 @@ pub fn sweep(
         cells,
         wall_time_s: started.elapsed().as_secs_f64(),
         virtual_tests,
-    })
+    }))
 }
 
 fn run_cell(
@@ -385,63 +396,23 @@ fn run_cell(
         overrides.push(format!("{}={:e}", a.key, yv));
     }
     let result = (|| -> Result<()> {
-        let c = TestConfig::from_toml(text, &cfg.origin, &cfg.base_dir, &overrides)?;
-        let design = match j.scheme {
-            Scheme::Hs => None,
-            _ => Some(dss::simulation::design(&c)?),
-        };
+        let (c, design) = cell::configure(text, &cfg.origin, &cfg.base_dir, &overrides)?;
         if opts.linear {
-            let truth = TrueSubstructures::new(&c, &opts.linearisation)?;
-            let kind = match j.scheme {
-                Scheme::Hs => SchemeKind::Hs,
-                Scheme::Lsc => SchemeKind::Lsc,
-                Scheme::Nlsc => SchemeKind::nlsc(c.controller.nlsc_form),
-            };
-            let lp = DelayLoop::new(kind, &truth, design.as_ref(), &c.controller.hs)?;
-            let search = SearchOptions {
-                points_per_decade: 150,
-                ..SearchOptions::default()
-            };
-            let exact = delay::analyse(&lp, opts.pade_order, &search)?;
-            let continuous = LoopVerdict::continuous(&exact, search.tau_limit(lp.tau));
-            cell.continuous_stable = Some(continuous.stable);
-            cell.continuous_tau_cr_s = continuous.tau_cr_s;
-            let poles = pade::closed_loop_poles(&lp, lp.tau, opts.pade_order)?;
-            cell.spectral_abscissa_1_s = poles.first().map(|p| p.re);
-            let sl = SampledLoop::new(
-                kind,
-                &truth,
-                design.as_ref(),
-                &c.controller.hs,
-                &c.integrator,
-            )?;
-            let rho = sampled::spectral_radius(&sl.poles_z()?);
-            cell.sampled_spectral_radius = Some(rho);
-            cell.sampled_stable = Some(rho < 1.0 - sampled::UNIT_CIRCLE_TOL);
-            cell.linear_stable = Some(rho <= 1.0 + sampled::UNIT_CIRCLE_TOL);
+            let l = cell::linear(&c, design.as_ref(), opts.pade_order, &opts.linearisation)?;
+            cell.continuous_stable = Some(l.continuous_stable);
+            cell.continuous_tau_cr_s = l.continuous_tau_cr_s;
+            cell.spectral_abscissa_1_s = l.spectral_abscissa_per_s;
+            cell.sampled_spectral_radius = Some(l.sampled_spectral_radius);
+            cell.sampled_stable = Some(l.sampled_stable);
+            cell.linear_stable = Some(l.linear_stable);
         }
         if let Some(m) = motion {
-            let mut controller = dss::simulation::build_controller(&c, design.as_ref())?;
-            let mut numerical =
-                dss_structure::build_realtime(&c.numerical, &c.integrator, c.sample_time)?;
-            let mut rig = VirtualRig::new(&c.rig)?;
-            let mut clock = VirtualClock::new();
-            // The row needs max |e| only: stream it instead of keeping the record.
-            let out = engine::run_into(
-                numerical.as_mut(),
-                controller.as_mut(),
-                &mut rig,
-                &mut clock,
-                &m.acc,
-                &c.limits,
-                &mut |_, _| {},
-                |layout, _| metrics::Streaming::new(layout, None),
-            )
-            .map_err(dss::DssError::from)?;
-            cell.virtual_stable = Some(out.outcome.is_completed());
-            cell.max_abs_error_m = Some(out.record.max_abs_error_m());
-            cell.unstable_at_s = out.outcome.stopped_at_s();
-            cell.reason = (!out.outcome.is_completed()).then_some(out.outcome.reason);
+            // The row needs max |e| only: no J1.
+            let v = cell::virtual_test(&c, design.as_ref(), m, false)?;
+            cell.virtual_stable = Some(v.outcome.is_completed());
+            cell.max_abs_error_m = Some(v.max_abs_error_m);
+            cell.unstable_at_s = v.outcome.stopped_at_s();
+            cell.reason = (!v.outcome.is_completed()).then_some(v.outcome.reason);
         }
         Ok(())
     })();

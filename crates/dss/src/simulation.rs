@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use dss_motion::{GroundMotion, GroundMotionSpec};
-use dss_rig::VirtualRig;
+use dss_rig::{Rig, VirtualRig};
 use dss_structure::{
     HysteresisSpec, PhysicalSpec, Response, ShearBuildingSpec, StructureError, build_realtime,
     simulate_partial,
@@ -211,7 +211,17 @@ pub fn prepare_motion(
     ts: f64,
     duration: Option<f64>,
 ) -> Result<GroundMotion, DssError> {
-    let g = spec.load(base_dir)?;
+    fit_motion(spec.load(base_dir)?, ts, duration)
+}
+
+/// Fit a ground motion to a test: resampled to the controller rate `ts` and fitted to the
+/// configured duration (truncated, or padded with zeros for free vibration afterwards), as
+/// [`prepare_motion`] does with the description's own motion (for a motion given in memory).
+pub fn fit_motion(
+    g: GroundMotion,
+    ts: f64,
+    duration: Option<f64>,
+) -> Result<GroundMotion, DssError> {
     // The record at the controller rate must fit in memory (an explicit duration is checked with
     // the description).
     dss_check::sample_count("ground_motion", g.duration(), ts)
@@ -353,20 +363,37 @@ pub fn simulate(
     cfg: &TestConfig,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Simulation, DssError> {
+    let motion = prepare_motion(
+        &cfg.ground_motion,
+        &cfg.base_dir,
+        cfg.sample_time,
+        cfg.duration,
+    )?;
+    let mut rig = VirtualRig::new(&cfg.rig)?;
+    simulate_with(cfg, motion, &mut rig, progress)
+}
+
+/// [`simulate`] over a given ground motion (at the controller rate: [`fit_motion`]) and against
+/// a given rig (the description's [`VirtualRig`], or one wrapped by the caller, as the Python
+/// package wraps it to stop the test on Ctrl-C).
+pub fn simulate_with(
+    cfg: &TestConfig,
+    motion: GroundMotion,
+    rig: &mut dyn Rig,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Simulation, DssError> {
     let ts = cfg.sample_time;
-    let motion = prepare_motion(&cfg.ground_motion, &cfg.base_dir, ts, cfg.duration)?;
     let design = match cfg.controller.scheme {
         Scheme::Hs => None,
         _ => Some(design(cfg)?),
     };
     let mut controller = build_controller(cfg, design.as_ref())?;
     let mut numerical = build_realtime(&cfg.numerical, &cfg.integrator, ts)?;
-    let mut rig = VirtualRig::new(&cfg.rig)?;
     let mut clock = VirtualClock::new();
     let outcome = engine::run(
         numerical.as_mut(),
         controller.as_mut(),
-        &mut rig,
+        rig,
         &mut clock,
         &motion.acc,
         &cfg.limits,

@@ -111,6 +111,12 @@ impl Record {
             .map(|i| self.columns[i].as_slice())
     }
 
+    /// The channels, in the order of [`names`](Self::names), given away without a copy (for
+    /// callers that hand the samples on, such as the Python package's numpy arrays).
+    pub fn into_columns(self) -> Vec<Vec<f64>> {
+        self.columns
+    }
+
     /// Index of a channel by name.
     pub fn index(&self, name: &str) -> Option<usize> {
         self.names.iter().position(|n| n == name)

@@ -1,0 +1,174 @@
+//! One cell of a sweep or a campaign: a description (its TOML text) with overrides, its design,
+//! the linear verdict of its loop and the full nonlinear virtual test against the virtual rig,
+//! streamed into the evaluation criteria (no record is kept).
+//!
+//! `dss sweep` ([`crate::sweep`]) and the Python package's campaigns (`dss.campaign`) run their
+//! cells through these functions, so that a cell of either gives the same numbers for the same
+//! description and overrides.
+//!
+//! # Reference
+//! Enokida, R., Stoten, D., Kajiwara, K. (2016), J. Phys.: Conf. Ser. 744, 012039 (max |e|);
+//! Silva, C. E. et al. (2020), *Benchmark control problem for real-time hybrid simulation*, MSSP
+//! 135, 106381 (the criteria J1–J3).
+
+use std::path::Path;
+
+use dss::TestConfig;
+use dss::clock::VirtualClock;
+use dss::config::Scheme;
+use dss::design::Design;
+use dss::engine::{self, metrics};
+use dss::outcome::Outcome;
+use dss_motion::GroundMotion;
+use dss_rig::VirtualRig;
+use serde::Serialize;
+
+use crate::delay::{self, SearchOptions};
+use crate::error::Result;
+use crate::loops::{DelayLoop, SchemeKind};
+use crate::models::{Linearisation, TrueSubstructures};
+use crate::pade;
+use crate::sampled::{self, SampledLoop};
+use crate::stability::LoopVerdict;
+
+/// Maximum lag of J1's cross-correlation (s), as `dss simulate`'s summary computes it.
+pub const J1_MAX_LAG_S: f64 = 0.1;
+
+/// A cell's description: the base description's text with the cell's overrides applied,
+/// validated, and its design (none for HS).
+pub fn configure(
+    text: &str,
+    origin: &str,
+    base_dir: &Path,
+    overrides: &[String],
+) -> Result<(TestConfig, Option<Design>)> {
+    let c = TestConfig::from_toml(text, origin, base_dir, overrides)?;
+    let design = match c.controller.scheme {
+        Scheme::Hs => None,
+        _ => Some(dss::simulation::design(&c)?),
+    };
+    Ok((c, design))
+}
+
+/// The linear verdict of a cell's loop.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LinearCell {
+    /// The sampled loop (the loop that runs at T) does not grow: no |z| > 1 (the verdict of
+    /// `dss analyze stability`).
+    pub linear_stable: bool,
+    /// The continuous loop with the exact delay is stable.
+    pub continuous_stable: bool,
+    /// Largest real part of the continuous loop's Padé closed-loop poles (1/s).
+    pub spectral_abscissa_per_s: Option<f64>,
+    /// Every |z| of the sampled loop strictly below 1.
+    pub sampled_stable: bool,
+    /// Spectral radius of the sampled loop.
+    pub sampled_spectral_radius: f64,
+    /// Critical delay of the continuous loop (s), where there is one.
+    pub continuous_tau_cr_s: Option<f64>,
+}
+
+/// The linear analysis of a cell: the continuous loop with the exact delay (and its Padé poles)
+/// and the sampled loop, with the true substructures linearised as `linearisation` says.
+pub fn linear(
+    c: &TestConfig,
+    design: Option<&Design>,
+    pade_order: usize,
+    linearisation: &Linearisation,
+) -> Result<LinearCell> {
+    let truth = TrueSubstructures::new(c, linearisation)?;
+    let kind = match c.controller.scheme {
+        Scheme::Hs => SchemeKind::Hs,
+        Scheme::Lsc => SchemeKind::Lsc,
+        Scheme::Nlsc => SchemeKind::nlsc(c.controller.nlsc_form),
+    };
+    let lp = DelayLoop::new(kind, &truth, design, &c.controller.hs)?;
+    let search = SearchOptions {
+        points_per_decade: 150,
+        ..SearchOptions::default()
+    };
+    let exact = delay::analyse(&lp, pade_order, &search)?;
+    let continuous = LoopVerdict::continuous(&exact, search.tau_limit(lp.tau));
+    let poles = pade::closed_loop_poles(&lp, lp.tau, pade_order)?;
+    let sl = SampledLoop::new(kind, &truth, design, &c.controller.hs, &c.integrator)?;
+    let rho = sampled::spectral_radius(&sl.poles_z()?);
+    Ok(LinearCell {
+        linear_stable: rho <= 1.0 + sampled::UNIT_CIRCLE_TOL,
+        continuous_stable: continuous.stable,
+        spectral_abscissa_per_s: poles.first().map(|p| p.re),
+        sampled_stable: rho < 1.0 - sampled::UNIT_CIRCLE_TOL,
+        sampled_spectral_radius: rho,
+        continuous_tau_cr_s: continuous.tau_cr_s,
+    })
+}
+
+/// The evaluation criteria of a cell's virtual test.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[allow(non_snake_case)]
+pub struct VirtualTest {
+    /// How the test ended.
+    pub outcome: Outcome,
+    /// max |x_n − x_p| (m).
+    pub max_abs_error_m: f64,
+    /// J1, delay of x_p behind x_n (ms); NaN unless asked for.
+    pub J1_ms: f64,
+    /// J2, normalised RMS error (%).
+    pub J2_percent: f64,
+    /// J3, normalised peak error (%).
+    pub J3_percent: f64,
+    /// Peak |x_n| (m).
+    pub peak_x_n_m: f64,
+    /// Peak |x_p| measured (m).
+    pub peak_x_p_m: f64,
+    /// Peak measured |f_p| (N).
+    pub peak_f_p_N: f64,
+    /// Peak |u| (m).
+    pub peak_u_m: f64,
+    /// Peak |drift| per storey of the numerical substructure (m).
+    pub peak_drift_m: Vec<f64>,
+    /// Samples stepped.
+    pub steps: usize,
+}
+
+/// The full nonlinear virtual test of a cell over `motion` (at the controller rate), against the
+/// description's virtual rig, into the streaming metrics; `j1` also accumulates J1 (its
+/// cross-correlation costs about 200 multiply-adds a sample).
+pub fn virtual_test(
+    c: &TestConfig,
+    design: Option<&Design>,
+    motion: &GroundMotion,
+    j1: bool,
+) -> Result<VirtualTest> {
+    let mut controller = dss::simulation::build_controller(c, design)?;
+    let mut numerical = dss_structure::build_realtime(&c.numerical, &c.integrator, c.sample_time)
+        .map_err(dss::DssError::from)?;
+    let mut rig = VirtualRig::new(&c.rig).map_err(dss::DssError::from)?;
+    let mut clock = VirtualClock::new();
+    let j1 = j1.then_some((c.sample_time, J1_MAX_LAG_S));
+    let out = engine::run_into(
+        numerical.as_mut(),
+        controller.as_mut(),
+        &mut rig,
+        &mut clock,
+        &motion.acc,
+        &c.limits,
+        &mut |_, _| {},
+        |layout, _| metrics::Streaming::new(layout, j1),
+    )
+    .map_err(dss::DssError::from)?;
+    let m = &out.record;
+    let [peak_x_n_m, peak_x_p_m, peak_f_p, peak_u_m] = m.peaks();
+    Ok(VirtualTest {
+        max_abs_error_m: m.max_abs_error_m(),
+        J1_ms: m.j1_ms(),
+        J2_percent: m.j2_percent(),
+        J3_percent: m.j3_percent(),
+        peak_x_n_m,
+        peak_x_p_m,
+        peak_f_p_N: peak_f_p,
+        peak_u_m,
+        peak_drift_m: m.peak_drift_m().to_vec(),
+        steps: out.steps,
+        outcome: out.outcome,
+    })
+}
