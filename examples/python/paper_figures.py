@@ -91,11 +91,10 @@ fig.savefig(OUT / "hysteresis.png", dpi=110)
 # %% the root locus that chose beta (section 2.3)
 loci = dss.rlocus(EXAMPLE, n=120)
 fig, ax = plt.subplots(figsize=(7, 6))
-for locus in loci.get("loci", []):
-    branches = locus.get("poles") or locus.get("branches") or []
-    pts = np.array([[p[0], p[1]] for step in branches for p in (step if isinstance(step, list) else [])]) if branches else None
-    if pts is not None and pts.size:
-        ax.plot(pts[:, 0], pts[:, 1], ".", ms=1.5, label=locus.get("name", ""))
+for locus in loci["loci"]:
+    # poles[i]: the closed-loop poles at beta_per_s[i], as (re, im) rows.
+    pts = np.concatenate([np.asarray(p, dtype=float).reshape(-1, 2) for p in locus["poles"]])
+    ax.plot(pts[:, 0], pts[:, 1], ".", ms=1.5, label=locus["name"])
 ax.axvline(0, color="k", lw=0.5)
 ax.set_xlabel("Re s (1/s)")
 ax.set_ylabel("Im s (rad/s)")

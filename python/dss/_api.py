@@ -384,7 +384,7 @@ def rlocus(
     description: Source,
     overrides: Overrides = None,
     *,
-    beta_max: float = 400.0,
+    beta_max: float = 300.0,
     n: int = 150,
     pade_order: int = 8,
 ) -> Dict[str, Any]:

@@ -59,7 +59,7 @@ pub fn analyze_stability(
 
 /// `dss analyze rlocus` (the loci as `rlocus.json` holds them).
 #[pyfunction]
-#[pyo3(signature = (description, beta_max = 400.0, n = 150, pade_order = 8))]
+#[pyo3(signature = (description, beta_max = 300.0, n = 150, pade_order = 8))]
 pub fn rlocus(
     py: Python<'_>,
     description: &Description,

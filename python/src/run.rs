@@ -5,6 +5,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::time::Duration;
 
+use dss::engine::schema::Kind;
+use dss::table::DecimalTime;
 use dss_rig::{Measurement, Rig, RigError, RigTruth, VirtualRig};
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -108,6 +110,7 @@ fn columns(sim: dss::Simulation) -> Columns {
         .into_iter()
         .map(Some)
         .collect();
+    let time = DecimalTime::new(sim.config.sample_time);
     let mut names = Vec::new();
     let mut values: Vec<Vec<f64>> = Vec::new();
     let mut given_to: Vec<Option<usize>> = vec![None; width];
@@ -127,6 +130,11 @@ fn columns(sim: dss::Simulation) -> Columns {
             let mut x = reference.clone().unwrap_or_default();
             x.resize(n, f64::NAN);
             x
+        };
+        let v = match (c.kind, time) {
+            // Times as the file writes them (exact decimals of k·T).
+            (Kind::Time, Some(f)) => v.into_iter().map(|t| f.value(t)).collect(),
+            _ => v,
         };
         values.push(v);
     }

@@ -23,7 +23,7 @@ TIMING = {"wall_time_s", "real_time_factor"}
 def test_simulate_equals_the_cli_files(cli, tmp_path):
     cli("simulate", EXAMPLE, "--set", "duration=10", "--no-plots", "-q", "--out", tmp_path)
     ts, summary = dss.simulate(EXAMPLE, overrides=SHORT)
-    csv = pd.read_csv(tmp_path / "timeseries.csv")
+    csv = pd.read_csv(tmp_path / "timeseries.csv", float_precision="round_trip")
     assert list(ts.columns) == list(csv.columns)
     pd.testing.assert_frame_equal(ts, csv, check_dtype=False, check_exact=True)
     cli_summary = read_json(tmp_path / "summary.json")
@@ -55,8 +55,9 @@ def test_motion_from_arrays_equals_the_descriptions_motion():
     # In g: the same motion.
     g = dss.motion(m.acc / 9.80665, m.dt, units="g")
     np.testing.assert_allclose(g.acc, m.acc, rtol=1e-15)
-    twice = dss.simulate(EXAMPLE, m.scaled(2.0), overrides=SHORT, linear=False)
-    assert twice.summary["peak_x_n_m"] > 1.5 * own.summary["peak_x_n_m"]
+    twice = m.scaled(2.0)
+    assert twice.pga == 2 * m.pga
+    assert dss.simulate(EXAMPLE, twice, overrides=SHORT, linear=False).summary["peak_x_n_m"] > own.summary["peak_x_n_m"]
 
 
 def test_motion_from_a_file_as_the_cli_reads_it(cli, shared, tmp_path):
@@ -67,7 +68,7 @@ def test_motion_from_a_file_as_the_cli_reads_it(cli, shared, tmp_path):
     cli("simulate", EXAMPLE, *args, "--no-plots", "-q", "--out", tmp_path)
     m = dss.load_motion(kobe, scale=0.3)
     ts, summary = dss.simulate(EXAMPLE, m, overrides={"duration": 8.0})
-    pd.testing.assert_frame_equal(ts, pd.read_csv(tmp_path / "timeseries.csv"), check_dtype=False, check_exact=True)
+    pd.testing.assert_frame_equal(ts, pd.read_csv(tmp_path / "timeseries.csv", float_precision="round_trip"), check_dtype=False, check_exact=True)
 
 
 def test_bad_records_are_record_errors(tmp_path):

@@ -92,6 +92,30 @@ impl DecimalTime {
         }
     }
 
+    /// The time `t` as a reader of the file gets it: the f64 nearest to the decimal that
+    /// [`write`](Self::write) writes (`0.009` for `9.0 * 0.001 = 0.009000000000000001`), so
+    /// that values handed on in memory equal the file's (the Python package's time column).
+    pub fn value(&self, t: f64) -> f64 {
+        let k = (t / self.ts).round();
+        if !((0.0..1e15).contains(&k) && k * self.ts == t) {
+            return t;
+        }
+        match self.step.checked_mul(k as u128) {
+            // Both exact in an f64: their quotient is correctly rounded, as parsing the decimal is.
+            Some(v) if v < (1 << 53) && self.digits <= 22 => {
+                v as f64 / 10f64.powi(self.digits as i32)
+            }
+            _ => {
+                let mut out = Vec::new();
+                self.write_index(k as u64, &mut out);
+                std::str::from_utf8(&out)
+                    .ok()
+                    .and_then(|s| s.parse().ok())
+                    .unwrap_or(t)
+            }
+        }
+    }
+
     /// Write the time `t` into `out`: the exact decimal when `t` is `k·T` as the engine computes
     /// it (`k as f64 * T`), otherwise the shortest round-trip decimal of `t`.
     pub fn write(&self, t: f64, out: &mut Vec<u8>) {
