@@ -5,13 +5,13 @@
 //! pandas DataFrames and python-control objects, and runs campaigns locally or on Dask. Here
 //! live only the calls into the dss crates, each one as the CLI makes it:
 //!
-//! * [`description`]: a test description from a TOML file or text with `--set` overrides;
-//! * [`motion`]: ground motions from files (the CLI's `--ground-motion` options) or arrays;
-//! * [`run`]: the virtual test (the GIL released, Ctrl-C stops it), its channels as numpy arrays
+//! * `description`: a test description from a TOML file or text with `--set` overrides;
+//! * `motion`: ground motions from files (the CLI's `--ground-motion` options) or arrays;
+//! * `run`: the virtual test (the GIL released, Ctrl-C stops it), its channels as numpy arrays
 //!   that own the engine's buffers (no copy);
-//! * [`analysis`]: the design, stability, root loci, sweeps and identification;
-//! * [`cell`]: one campaign cell, through `dss_analysis::cell` as `dss sweep`'s cells;
-//! * [`errors`]: one Python exception class per kind of error, with dss's own message and the
+//! * `analysis`: the design, stability, root loci, sweeps and identification;
+//! * `cell`: one campaign cell, through `dss_analysis::cell` as `dss sweep`'s cells;
+//! * `errors`: one Python exception class per kind of error, with dss's own message and the
 //!   file, line and key where dss knows them.
 //!
 //! Results that are small (summaries, designs, reports) cross as JSON text that the Python side

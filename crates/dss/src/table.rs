@@ -366,6 +366,22 @@ mod tests {
     }
 
     #[test]
+    fn a_time_in_memory_is_the_number_its_decimal_reads_as() {
+        for ts in [1e-3, 5e-4, 0.0009765625, 0.002, 1.0 / 3.0] {
+            let f = DecimalTime::new(ts).unwrap();
+            for k in [0u64, 1, 3, 9, 999, 1001, 12_345, 40_000, 2_000_000] {
+                let t = k as f64 * ts;
+                let read: f64 = time(ts, k).parse().unwrap();
+                assert_eq!(f.value(t).to_bits(), read.to_bits(), "ts {ts}, k {k}");
+            }
+        }
+        let f = DecimalTime::new(1e-3).unwrap();
+        assert_eq!(f.value(9.0 * 1e-3), 0.009);
+        // Not a multiple of T: as it is.
+        assert_eq!(f.value(0.0015), 0.0015);
+    }
+
+    #[test]
     fn times_are_exact_decimals() {
         assert_eq!(time(1e-3, 9), "0.009");
         assert_eq!(9.0 * 1e-3, 0.009000000000000001);
