@@ -198,6 +198,26 @@ fn intervals_text(l: &Locus) -> String {
     format!("stable for β (1/s) in {}", iv.join(" ∪ "))
 }
 
+/// Where the locus enters the right half-plane: for every grid β at which the loop is unstable
+/// after a stable β, `(β, re, im)` of its right-half-plane pole nearest the imaginary axis (the
+/// one with im ≥ 0 of a pair).
+pub fn rhp_crossings(locus: &Locus) -> Vec<(f64, f64, f64)> {
+    let unstable = |set: &[[f64; 2]]| set.iter().any(|z| z[0] > 0.0);
+    let mut out = Vec::new();
+    for k in 1..locus.poles.len().min(locus.beta.len()) {
+        if unstable(&locus.poles[k]) && !unstable(&locus.poles[k - 1]) {
+            if let Some(z) = locus.poles[k]
+                .iter()
+                .filter(|z| z[0] > 0.0 && z[1] >= 0.0)
+                .min_by(|a, b| a[0].total_cmp(&b[0]))
+            {
+                out.push((locus.beta[k], z[0], z[1]));
+            }
+        }
+    }
+    out
+}
+
 impl RootLoci {
     /// The figure of one locus, zoomed on the dominant region.
     pub fn figure(&self, locus: &Locus) -> Figure {
@@ -205,10 +225,24 @@ impl RootLoci {
         // The ideal locus lives on the real axis and the circle |s + b| = b; the full loci need
         // room for the delay's pair.
         let r = if ideal { 1.5 } else { 3.0 } * self.beta.max(4.0 * self.b);
-        let inside = |x: f64, y: f64| x.abs() <= r && y.abs() <= r;
+        // The window always shows where the locus enters the right half-plane.
+        let crossings = rhp_crossings(locus);
+        let x_hi = crossings.iter().map(|c| 1.3 * c.1).fold(0.3 * r, f64::max);
+        let y_hi = crossings
+            .iter()
+            .map(|c| 1.15 * c.2.abs())
+            .fold(0.8 * r, f64::max);
+        let inside = |x: f64, y: f64| x >= -r && x <= x_hi && y.abs() <= y_hi;
         let mut p = Panel::new("", "real part (1/s)", "imaginary part (rad/s)");
-        p.x_range = Some((-r, 0.3 * r));
-        p.y_range = Some((-0.8 * r, 0.8 * r));
+        p.x_range = Some((-r, x_hi));
+        p.y_range = Some((-y_hi, y_hi));
+        for &(b, re, im) in &crossings {
+            p.markers.push(Marker::Point {
+                x: re,
+                y: im,
+                label: format!("enters the right half-plane at β ≈ {b:.3}"),
+            });
+        }
         if ideal {
             // The two analytic branches: (−β ± √(β² − 4βb))/2.
             for j in 0..2 {

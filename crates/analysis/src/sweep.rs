@@ -44,6 +44,11 @@ use crate::pade;
 use crate::sampled::{self, SampledLoop};
 use crate::stability::LoopVerdict;
 
+/// The axis label of a key's multipliers (dimensionless).
+fn multiplier_label(a: &Axis) -> String {
+    format!("{} ÷ {} (-)", a.key, a.base)
+}
+
 /// Options of a sweep.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepOptions {
@@ -563,7 +568,7 @@ impl SweepResult {
                     mark: Option<(f64, f64)>| {
             let mut h = HeatMap::new(
                 title,
-                format!("{} × (base {})", ax.key, ax.base),
+                multiplier_label(ax),
                 y_label,
                 Cells::Centres(ax.multipliers.clone()),
                 y,
@@ -609,7 +614,7 @@ impl SweepResult {
                 panels.push(make(
                     format!("{} at τ = {} ms", scheme.to_uppercase(), 1e3 * d),
                     Cells::Centres(ay.multipliers.clone()),
-                    format!("{} × (base {})", ay.key, ay.base),
+                    multiplier_label(ay),
                     true,
                     values,
                     flags,
@@ -617,6 +622,9 @@ impl SweepResult {
                     Some((1.0, 1.0)),
                 ));
             }
+        } else if self.delays.len() == 1 {
+            // One key at one delay: a curve, not a map of one row.
+            panels.push(self.curve_panel(scheme, self.delays[0]));
         } else {
             let nd = self.delays.len();
             let mut values = vec![vec![f64::NAN; nx]; nd];
@@ -649,7 +657,7 @@ impl SweepResult {
         let rows = n.div_ceil(cols);
         Ok(Figure {
             title: format!(
-                "Robustness map of {} ({}): max |e| of the virtual tests",
+                "Robustness of {} ({}): max |e| of the virtual tests",
                 scheme.to_uppercase(),
                 self.config
             ),
@@ -658,6 +666,53 @@ impl SweepResult {
             panels,
             layout: (rows, cols),
         })
+    }
+
+    /// A one-key sweep at one delay: max |e| against the multiplier (log–log), the cells whose
+    /// virtual test diverged and those the linear analysis finds unstable marked on the curve.
+    fn curve_panel(&self, scheme: &str, delay: f64) -> Panel {
+        let ax = &self.axes[0];
+        let mut p = Panel::new(
+            format!("{} at τ = {} ms", scheme.to_uppercase(), 1e3 * delay),
+            multiplier_label(ax),
+            "max |e| (mm)",
+        );
+        p.x_log = true;
+        p.y_log = true;
+        let mut curve = Vec::new();
+        let mut diverged = Vec::new();
+        let mut lin = Vec::new();
+        for (ix, &m) in ax.multipliers.iter().enumerate() {
+            let Some(c) = self.cell(scheme, delay, ix, 0) else {
+                continue;
+            };
+            let Some(e) = c.max_abs_error_m.map(|e| (1e3 * e).max(1e-6)) else {
+                continue;
+            };
+            curve.push((m, e));
+            if c.virtual_stable != Some(true) {
+                diverged.push((m, e));
+            }
+            if c.linear_stable == Some(false) {
+                lin.push((m, e));
+            }
+        }
+        let mut s = Series::line("max |e| of the virtual test", curve).color(0);
+        s.kind = dss_plot::SeriesKind::LineMarkers;
+        p.series.push(s);
+        if !diverged.is_empty() {
+            p.series
+                .push(Series::markers("virtual test diverged", diverged).color(3));
+        }
+        if !lin.is_empty() {
+            p.series
+                .push(Series::markers("linear analysis: unstable", lin).color(7));
+        }
+        p.markers.push(Marker::VLine {
+            x: 1.0,
+            label: "description".to_string(),
+        });
+        p
     }
 
     /// Write `sweep.csv`, `sweep.json` and `sweep-<scheme>.png/.svg` into `dir`.

@@ -155,7 +155,7 @@ pub fn write_figures(sim: &Simulation, dir: &Path, prefix: &str) -> Result<Vec<P
     Ok(files)
 }
 
-fn title(sim: &Simulation) -> String {
+fn title_of(sim: &Simulation) -> String {
     let s = &sim.summary;
     let verdict = if s.remarks.is_empty() {
         s.outcome.headline()
@@ -209,14 +209,25 @@ pub fn time_history_figure(sim: &Simulation) -> Figure {
     }
     let ground = Panel::new("ground motion", "time (s)", "acceleration (m/s²)")
         .with(Series::from_xy("d̈", t, r.column(ch::GROUND_ACC)).color(4));
-    Figure::stacked(title(sim), vec![disp, err, ground])
+    Figure::stacked(title_of(sim), vec![disp, err, ground])
 }
 
-/// Hysteresis loops: each numerical storey's force against its drift, and f_p against x_p.
+/// Hysteresis loops: each numerical storey's force against its drift, and f_p against x_p, the
+/// substructured test beside the monolithic reference (the emulated structure's same element)
+/// where there is one. Storeys are numbered from the ground up, 1-based, as in the emulated
+/// structure (the physical substructure is storey 1 when it is the base storey).
 pub fn hysteresis_figure(sim: &Simulation) -> Figure {
     let r = &sim.outcome.record;
     let mut panels = Vec::new();
-    let storeys = sim.config.numerical.storey_count();
+    let num = &sim.config.numerical;
+    let storeys = num.storey_count();
+    // Element order of the emulated structure: base, storeys, ground links; the physical
+    // element is its base when the interface is DOF 0 without a base storey (as in the paper),
+    // else its last ground link.
+    let physical_is_base = num.base.is_none() && num.interface_dof == 0;
+    let offset = usize::from(physical_is_base);
+    let reference = sim.reference.as_ref();
+    let kn = |f: &[f64]| f.iter().map(|v| v / 1e3).collect::<Vec<f64>>();
     for j in 0..storeys {
         let (Some(d), Some(f)) = (
             r.get(&format!("drift_{j}_m")),
@@ -224,27 +235,66 @@ pub fn hysteresis_figure(sim: &Simulation) -> Figure {
         ) else {
             continue;
         };
-        let kn: Vec<f64> = f.iter().map(|v| v / 1e3).collect();
-        panels.push(
-            Panel::new(
-                format!("numerical storey {j}"),
-                "drift (mm)",
-                "storey force (kN)",
-            )
-            .with(Series::from_xy("substructured test", &mm(d), &kn).color(0)),
+        let mut p = Panel::new(
+            format!("storey {} (numerical)", j + offset + 1),
+            "drift (mm)",
+            "storey force (kN)",
         );
+        if let Some(resp) = reference {
+            let l = j + offset;
+            if resp.drift.first().is_some_and(|row| l < row.len()) {
+                p = p.with(
+                    Series::from_xy(
+                        "monolithic reference",
+                        &mm(&resp.storey_drift(l)),
+                        &kn(&resp.storey_force_history(l)),
+                    )
+                    .color(2),
+                );
+            }
+        }
+        panels.push(p.with(Series::from_xy("substructured test", &mm(d), &kn(f)).color(0)));
     }
-    let fp: Vec<f64> = r.column(ch::F_P).iter().map(|v| v / 1e3).collect();
+    let title = if physical_is_base {
+        "storey 1 (physical substructure)".to_string()
+    } else {
+        "physical substructure".to_string()
+    };
+    let mut p = Panel::new(title, "x_p (mm)", "f_p (kN)");
+    if let Some(resp) = reference {
+        let width = resp.drift.first().map_or(0, Vec::len);
+        let l = if physical_is_base {
+            0
+        } else {
+            width.wrapping_sub(1)
+        };
+        if l < width {
+            p = p.with(
+                Series::from_xy(
+                    "monolithic reference",
+                    &mm(&resp.storey_drift(l)),
+                    &kn(&resp.storey_force_history(l)),
+                )
+                .color(2),
+            );
+        }
+    }
     panels.push(
-        Panel::new("physical substructure", "x_p (mm)", "f_p (kN)")
-            .with(Series::from_xy("measured", &mm(r.column(ch::X_P)), &fp).color(1)),
+        p.with(
+            Series::from_xy(
+                "substructured test",
+                &mm(r.column(ch::X_P)),
+                &kn(r.column(ch::F_P)),
+            )
+            .color(1),
+        ),
     );
     let cols = panels.len().min(3);
     let rows = panels.len().div_ceil(cols);
     Figure {
-        title: title(sim),
+        title: title_of(sim),
         width: 520 * cols as u32,
-        height: 460 * rows as u32,
+        height: 60 + 460 * rows as u32,
         panels,
         layout: (rows, cols),
     }

@@ -35,7 +35,32 @@ pub fn bode(
     responses: &[(&str, Vec<Complex64>)],
     coherence: Option<&[(&str, Vec<f64>)]>,
 ) -> Figure {
-    let mut mag = Panel::new("Magnitude", "frequency (Hz)", "magnitude (dB)");
+    bode_with(freq_hz, responses, coherence, None)
+}
+
+/// A Bode plot whose magnitude is drawn in its own `unit` on a logarithmic axis rather than in
+/// decibels: for responses with a physical dimension (a specimen's dynamic stiffness in N/m),
+/// where "dB of N/m" means nothing to a reader. Otherwise as [`bode`].
+pub fn bode_absolute(
+    freq_hz: &[f64],
+    responses: &[(&str, Vec<Complex64>)],
+    coherence: Option<&[(&str, Vec<f64>)]>,
+    unit: &str,
+) -> Figure {
+    bode_with(freq_hz, responses, coherence, Some(unit))
+}
+
+fn bode_with(
+    freq_hz: &[f64],
+    responses: &[(&str, Vec<Complex64>)],
+    coherence: Option<&[(&str, Vec<f64>)]>,
+    unit: Option<&str>,
+) -> Figure {
+    let mut mag = match unit {
+        None => Panel::new("Magnitude", "frequency (Hz)", "magnitude (dB)"),
+        Some(u) => Panel::new("Magnitude", "frequency (Hz)", format!("|G| ({u})")),
+    };
+    mag.y_log = unit.is_some();
     let mut phase = Panel::new("Phase", "frequency (Hz)", "phase (deg)");
     mag.x_log = true;
     phase.x_log = true;
@@ -44,7 +69,16 @@ pub fn bode(
         let db: Vec<(f64, f64)> = freq_hz
             .iter()
             .zip(h)
-            .map(|(&f, z)| (f, 20.0 * z.norm().log10()))
+            .map(|(&f, z)| {
+                (
+                    f,
+                    if unit.is_some() {
+                        z.norm()
+                    } else {
+                        20.0 * z.norm().log10()
+                    },
+                )
+            })
             .collect();
         let ph: Vec<f64> = h.iter().map(|z| z.arg().to_degrees()).collect();
         let ph = unwrap_phase_deg(&ph);

@@ -15,7 +15,9 @@
 //!   dropped, empty panels are drawn with a note saying so; inconsistent descriptions (a heat map
 //!   whose values do not match its cells, a log range starting at 0, a layout too small) are
 //!   [`PlotError`]s. Nothing here panics on data.
-//! * **Builders** — [`bode`], [`time_histories`], [`xy_loops`], [`root_locus`] and
+//! * **Checks** — [`inspect::defects`] looks at the rendered pixels and SVG of a figure for broken
+//!   traces, text cut off at the edges and axes without units.
+//! * **Builders** — [`bode`], [`bode_absolute`], [`time_histories`], [`xy_loops`], [`root_locus`] and
 //!   [`HeatMap::into_figure`].
 
 pub mod builders;
@@ -24,11 +26,14 @@ pub mod decimate;
 pub mod error;
 pub mod figure;
 pub mod font;
+pub mod inspect;
 pub mod logaxis;
 pub mod render;
 
-pub use builders::{Group, bode, root_locus, time_histories, unwrap_phase_deg, xy_loops};
+pub use builders::{
+    Group, bode, bode_absolute, root_locus, time_histories, unwrap_phase_deg, xy_loops,
+};
 pub use colormap::{Colormap, PALETTE};
 pub use error::{PlotError, Result};
 pub use figure::{Cells, Figure, HeatMap, Marker, Panel, Series, SeriesKind};
-pub use render::{Format, save, save_all};
+pub use render::{Format, rgb_pixels, save, save_all};

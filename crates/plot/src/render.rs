@@ -6,6 +6,7 @@ use plotters::coord::Shift;
 use plotters::coord::ranged1d::{Ranged, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::colormap::palette;
 use crate::decimate::decimate;
@@ -15,7 +16,7 @@ use crate::font::{FAMILY, ensure_registered};
 use crate::logaxis::LogAxis;
 
 /// Width in pixels of the colour bar area of a heat-map panel.
-const COLORBAR_PX: u32 = 95;
+const COLORBAR_PX: u32 = 115;
 /// Colour of heat-map cells without data.
 const NO_DATA: RGBColor = RGBColor(225, 225, 225);
 
@@ -71,12 +72,12 @@ pub fn save(figure: &Figure, path: &Path) -> Result<PathBuf> {
     match format {
         Format::Png => {
             let root = BitMapBackend::new(path, size).into_drawing_area();
-            draw_figure(&root, figure)?.map_err(backend_err)?;
+            draw_figure(&root, figure, true)?.map_err(backend_err)?;
             root.present().map_err(|e| backend_err(e.to_string()))?;
         }
         Format::Svg => {
             let root = SVGBackend::new(path, size).into_drawing_area();
-            draw_figure(&root, figure)?.map_err(backend_err)?;
+            draw_figure(&root, figure, false)?.map_err(backend_err)?;
             root.present().map_err(|e| backend_err(e.to_string()))?;
         }
     }
@@ -113,10 +114,34 @@ pub fn svg_string(figure: &Figure) -> Result<String> {
     {
         let root =
             SVGBackend::with_string(&mut s, (figure.width, figure.height)).into_drawing_area();
-        draw_figure(&root, figure)?.map_err(backend_err)?;
+        draw_figure(&root, figure, false)?.map_err(backend_err)?;
         root.present().map_err(|e| backend_err(e.to_string()))?;
     }
     Ok(s)
+}
+
+/// The figure rendered to an RGB bitmap (`width × height × 3` bytes, row by row), exactly as
+/// [`save`] writes it to PNG: for checks on the drawn pixels ([`crate::inspect`]).
+pub fn rgb_pixels(figure: &Figure) -> Result<Vec<u8>> {
+    validate(figure)?;
+    let path = PathBuf::from("<memory>.png");
+    let backend_err = |message: String| PlotError::Backend {
+        path: path.clone(),
+        message,
+    };
+    if !ensure_registered() {
+        return Err(backend_err(
+            "the embedded DejaVu font could not be loaded".into(),
+        ));
+    }
+    let mut buf = vec![0u8; 3 * figure.width as usize * figure.height as usize];
+    {
+        let root =
+            BitMapBackend::with_buffer(&mut buf, (figure.width, figure.height)).into_drawing_area();
+        draw_figure(&root, figure, true)?.map_err(backend_err)?;
+        root.present().map_err(|e| backend_err(e.to_string()))?;
+    }
+    Ok(buf)
 }
 
 fn invalid(figure: &Figure, message: String) -> PlotError {
@@ -384,7 +409,10 @@ fn prepare<'a>(fig: &Figure, panel: &'a Panel) -> Result<Prepared<'a>> {
                 // markers, loops and loci get a margin.
                 let pad = panel.series.iter().any(|s| s.kind != SeriesKind::Line)
                     || clean.iter().any(|c| c.windows(2).any(|w| w[1].0 < w[0].0))
-                    || !panel.markers.is_empty();
+                    || panel
+                        .markers
+                        .iter()
+                        .any(|m| matches!(m, Marker::Point { .. }));
                 fit_range(&data_x, panel.x_log, pad).unwrap_or(default(panel.x_log))
             }
         },
@@ -542,30 +570,124 @@ fn tick(v: &f64) -> String {
 
 type DrawResult = std::result::Result<(), String>;
 
+/// `raster`: the backend is a bitmap, whose thick polylines must be drawn as strokes of one
+/// pixel ([`draw_polyline_px`]).
 fn draw_figure<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     fig: &Figure,
+    raster: bool,
 ) -> Result<DrawResult> {
     let prepared: Vec<Prepared> = fig
         .panels
         .iter()
         .map(|p| prepare(fig, p))
         .collect::<Result<_>>()?;
-    Ok(draw_prepared_figure(root, fig, &prepared))
+    Ok(draw_prepared_figure(root, fig, &prepared, raster))
 }
+
+/// Largest font size from `max` down to `min` at which `text` fits in `width` pixels.
+fn fitted_size<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    style: FontStyle,
+    max: u32,
+    min: u32,
+    width: u32,
+) -> (u32, bool) {
+    for size in (min..=max).rev() {
+        let font = TextStyle::from((FAMILY, size).into_font().style(style));
+        match area.estimate_text_size(text, &font) {
+            Ok((w, _)) if w <= width => return (size, true),
+            Err(_) => return (size, false),
+            _ => {}
+        }
+    }
+    (min, false)
+}
+
+/// Splits `text` at spaces into lines that fit `width` pixels at `size` (a word longer than the
+/// width is cut with an ellipsis: nothing is drawn past the edge).
+fn wrap<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    font: &FontDesc,
+    width: u32,
+) -> Vec<String> {
+    let style = TextStyle::from(font.clone());
+    let fits = |s: &str| {
+        area.estimate_text_size(s, &style)
+            .map(|(w, _)| w <= width)
+            .unwrap_or(true)
+    };
+    let mut lines: Vec<String> = Vec::new();
+    let mut cur = String::new();
+    for word in text.split(' ') {
+        let candidate = if cur.is_empty() {
+            word.to_string()
+        } else {
+            format!("{cur} {word}")
+        };
+        if fits(&candidate) || cur.is_empty() {
+            cur = candidate;
+        } else {
+            lines.push(std::mem::take(&mut cur));
+            cur = word.to_string();
+        }
+    }
+    lines.push(cur);
+    for l in &mut lines {
+        while !fits(l) && l.chars().count() > 1 {
+            let mut c: Vec<char> = l.chars().collect();
+            c.pop();
+            if c.last() == Some(&'…') {
+                c.pop();
+            }
+            *l = c.into_iter().collect::<String>() + "…";
+        }
+    }
+    lines
+}
+
+/// Draws the figure title centred at the top, shrunk (22 px down to 14 px) and wrapped to fit
+/// the width with a margin; returns the area below it.
+fn draw_title<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+) -> std::result::Result<DrawingArea<DB, Shift>, String> {
+    let e = |err: DrawingAreaErrorKind<DB::ErrorType>| err.to_string();
+    let (w, _) = root.dim_in_pixel();
+    let room = w.saturating_sub(2 * TITLE_MARGIN_PX).max(10);
+    let (size, _) = fitted_size(root, title, FontStyle::Bold, 22, 14, room);
+    let font = (FAMILY, size).into_font().style(FontStyle::Bold);
+    let lines = wrap(root, title, &font, room);
+    let line_h = size as i32 + 6;
+    let top = 8;
+    let style = font
+        .into_text_style(root)
+        .pos(Pos::new(HPos::Center, VPos::Top));
+    for (i, l) in lines.iter().enumerate() {
+        root.draw_text(l, &style, (w as i32 / 2, top + i as i32 * line_h))
+            .map_err(e)?;
+    }
+    let used = top + lines.len() as i32 * line_h + 4;
+    Ok(root.split_vertically(used).1)
+}
+
+/// Side margin kept free of any title text (px).
+const TITLE_MARGIN_PX: u32 = 12;
 
 fn draw_prepared_figure<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     fig: &Figure,
     prepared: &[Prepared],
+    raster: bool,
 ) -> DrawResult {
     let e = |err: DrawingAreaErrorKind<DB::ErrorType>| err.to_string();
     root.fill(&WHITE).map_err(e)?;
     let area = if fig.title.is_empty() {
         root.clone()
     } else {
-        root.titled(&fig.title, (FAMILY, 22).into_font().style(FontStyle::Bold))
-            .map_err(e)?
+        draw_title(root, &fig.title)?
     };
     if prepared.is_empty() {
         area.draw_text("no panels", &(FAMILY, 16).into_text_style(&area), (20, 20))
@@ -574,12 +696,16 @@ fn draw_prepared_figure<DB: DrawingBackend>(
     }
     let cells = area.split_evenly(fig.layout);
     for (p, cell) in prepared.iter().zip(cells.iter()) {
-        draw_panel_area(cell, p)?;
+        draw_panel_area(cell, p, raster)?;
     }
     Ok(())
 }
 
-fn draw_panel_area<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Prepared) -> DrawResult {
+fn draw_panel_area<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Prepared,
+    raster: bool,
+) -> DrawResult {
     let (w, _) = area.dim_in_pixel();
     let (main, bar) = if p.heat.is_some() && w > 2 * COLORBAR_PX {
         let (m, b) = area.split_horizontally((w - COLORBAR_PX) as i32);
@@ -592,22 +718,31 @@ fn draw_panel_area<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Prepar
         (false, false) => draw_panel(
             &main,
             p,
+            raster,
             RangedCoordf64::from(x.lo..x.hi),
             RangedCoordf64::from(y.lo..y.hi),
         )?,
         (true, false) => draw_panel(
             &main,
             p,
+            raster,
             LogAxis::new(x.lo, x.hi),
             RangedCoordf64::from(y.lo..y.hi),
         )?,
         (false, true) => draw_panel(
             &main,
             p,
+            raster,
             RangedCoordf64::from(x.lo..x.hi),
             LogAxis::new(y.lo, y.hi),
         )?,
-        (true, true) => draw_panel(&main, p, LogAxis::new(x.lo, x.hi), LogAxis::new(y.lo, y.hi))?,
+        (true, true) => draw_panel(
+            &main,
+            p,
+            raster,
+            LogAxis::new(x.lo, x.hi),
+            LogAxis::new(y.lo, y.hi),
+        )?,
     }
     if let (Some(bar), Some(h)) = (bar, &p.heat) {
         draw_colorbar(&bar, h)?;
@@ -623,10 +758,16 @@ fn draw_colorbar<DB: DrawingBackend>(
     let mut chart = ChartBuilder::on(area)
         .margin_top(40)
         .margin_bottom(55)
-        .margin_right(5)
-        .set_label_area_size(LabelAreaPosition::Right, 60)
+        .margin_right(12)
+        .set_label_area_size(LabelAreaPosition::Right, 70)
         .build_cartesian_2d(0.0..1.0, h.lo..h.hi)
         .map_err(e)?;
+    let scale = Axis {
+        lo: h.lo,
+        hi: h.hi,
+        log: false,
+    };
+    let fmt = move |v: &f64| axis_tick(*v, &scale);
     let steps = 128;
     let dv = (h.hi - h.lo) / steps as f64;
     chart
@@ -642,7 +783,7 @@ fn draw_colorbar<DB: DrawingBackend>(
         .disable_y_mesh()
         .disable_x_axis()
         .y_desc(h.map.color_label.as_str())
-        .y_label_formatter(&tick)
+        .y_label_formatter(&fmt)
         .label_style((FAMILY, 12))
         .axis_desc_style((FAMILY, 13))
         .draw()
@@ -650,7 +791,13 @@ fn draw_colorbar<DB: DrawingBackend>(
     Ok(())
 }
 
-fn draw_panel<DB, X, Y>(area: &DrawingArea<DB, Shift>, p: &Prepared, x: X, y: Y) -> DrawResult
+fn draw_panel<DB, X, Y>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Prepared,
+    raster: bool,
+    x: X,
+    y: Y,
+) -> DrawResult
 where
     DB: DrawingBackend,
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
@@ -663,8 +810,17 @@ where
         .margin(12)
         .x_label_area_size(48)
         .y_label_area_size(72);
+    let caption;
     if !panel.title.is_empty() {
-        builder.caption(&panel.title, (FAMILY, 17));
+        let room = area
+            .dim_in_pixel()
+            .0
+            .saturating_sub(2 * TITLE_MARGIN_PX)
+            .max(10);
+        let (size, _) = fitted_size(area, &panel.title, FontStyle::Normal, 17, 11, room);
+        let font = (FAMILY, size).into_font();
+        caption = wrap(area, &panel.title, &font, room).join(" ");
+        builder.caption(&caption, font);
     }
     let mut chart = builder.build_cartesian_2d(x, y).map_err(e)?;
     let (xa, ya) = (p.x, p.y);
@@ -769,6 +925,12 @@ where
                     chart
                         .draw_series(DashedLineSeries::new(pts.iter().copied(), 9, 5, style))
                         .map_err(e)?
+                } else if raster {
+                    let px: Vec<(i32, i32)> = pts.iter().map(|q| chart.backend_coord(q)).collect();
+                    draw_polyline_px(chart.plotting_area(), &px, color).map_err(e)?;
+                    chart
+                        .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+                        .map_err(e)?
                 } else {
                     chart
                         .draw_series(LineSeries::new(pts.iter().copied(), style))
@@ -814,10 +976,20 @@ where
                     ))
                     .map_err(e)?;
                 if !label.is_empty() {
+                    // Labels of lines in the right quarter go to their left.
+                    let right = xa.t(*x) > xa.t(xa.lo) + 0.75 * (xa.t(xa.hi) - xa.t(xa.lo));
+                    let dx = if right {
+                        let w = area
+                            .estimate_text_size(label, &text_style)
+                            .map_or(7 * label.chars().count() as u32, |s| s.0);
+                        -4 - w as i32
+                    } else {
+                        4
+                    };
                     chart
                         .draw_series(std::iter::once(
                             EmptyElement::at((*x, ya.hi))
-                                + Text::new(label.clone(), (4, 2), text_style.clone()),
+                                + Text::new(label.clone(), (dx, 2), text_style.clone()),
                         ))
                         .map_err(e)?;
                 }
@@ -895,6 +1067,62 @@ where
     for (i, n) in p.notes.iter().enumerate() {
         pa.draw_text(n, &note_style, (6, 4 + 15 * i as i32))
             .map_err(e)?;
+    }
+    Ok(())
+}
+
+/// Draws a 2-px polyline given in absolute pixels, segment by segment (Bresenham), each pixel
+/// of the segment as a 2 × 2 block of the solid colour.
+///
+/// A bitmap backend fills a thick polyline as one polygon around the whole path; for a dense
+/// trace (every pixel column going down to its minimum and up to its maximum, as the
+/// decimation leaves it) that polygon crosses itself and its even–odd fill leaves only scattered
+/// dots; its antialiased thin lines leave gaps on short shallow segments. Pixels set one by one
+/// stay continuous.
+fn draw_polyline_px<DB: DrawingBackend, CT: CoordTranslate>(
+    area: &DrawingArea<DB, CT>,
+    px: &[(i32, i32)],
+    color: RGBColor,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let pa = area.strip_coord_spec();
+    let (bx, by) = pa.get_base_pixel();
+    let (w, h) = pa.dim_in_pixel();
+    let (w, h) = (w as i32, h as i32);
+    let put = |x: i32, y: i32| -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+            let (u, v) = (x + dx, y + dy);
+            if u >= 0 && v >= 0 && u < w && v < h {
+                pa.draw_pixel((u, v), &color)?;
+            }
+        }
+        Ok(())
+    };
+    let rel: Vec<(i32, i32)> = px.iter().map(|&(x, y)| (x - bx, y - by)).collect();
+    if rel.len() == 1 {
+        put(rel[0].0, rel[0].1)?;
+    }
+    for s in rel.windows(2) {
+        let ((mut x0, mut y0), (x1, y1)) = (s[0], s[1]);
+        let dx = (x1 - x0).abs();
+        let dy = -(y1 - y0).abs();
+        let sx = if x0 < x1 { 1 } else { -1 };
+        let sy = if y0 < y1 { 1 } else { -1 };
+        let mut err = dx + dy;
+        loop {
+            put(x0, y0)?;
+            if x0 == x1 && y0 == y1 {
+                break;
+            }
+            let e2 = 2 * err;
+            if e2 >= dy {
+                err += dy;
+                x0 += sx;
+            }
+            if e2 <= dx {
+                err += dx;
+                y0 += sy;
+            }
+        }
     }
     Ok(())
 }

@@ -555,6 +555,51 @@ impl Identification {
         out
     }
 
+    /// The Bode plots, `(file stem, figure)`: the transfer system u → x_p (dimensionless, in
+    /// dB) and the specimen's dynamic stiffness x_p → f_p (in N/m on a log axis), each with the
+    /// data, the fit and the coherence over 0.1–100 Hz.
+    pub fn figures(&self) -> Vec<(&'static str, dss_plot::Figure)> {
+        let keep: Vec<usize> = (0..self.freq_hz.len())
+            .filter(|&i| self.freq_hz[i] >= 0.1 && self.freq_hz[i] <= 100.0)
+            .collect();
+        let pick = |v: &[Complex64]| keep.iter().map(|&i| v[i]).collect::<Vec<_>>();
+        let pickf = |v: &[f64]| keep.iter().map(|&i| v[i]).collect::<Vec<_>>();
+        let f = pickf(&self.freq_hz);
+        let mut transfer = dss_plot::bode(
+            &f,
+            &[
+                ("H1 u → x_p (data)", pick(&self.h_ux)),
+                ("fit", pick(&self.h_fit)),
+            ],
+            Some(&[("coherence u, x_p", pickf(&self.coh_ux))]),
+        );
+        transfer.title = format!(
+            "Transfer system: a = {:.3} 1/s, τ = {:.3} ms (fit {}–{} Hz)",
+            self.transfer.a.value,
+            1e3 * self.transfer.tau_s.value,
+            self.transfer.band_hz.0,
+            self.transfer.band_hz.1
+        );
+        let mut specimen = dss_plot::bode_absolute(
+            &f,
+            &[
+                ("G_p x_p → f_p (data)", pick(&self.g_p)),
+                ("fit", pick(&self.g_fit)),
+            ],
+            Some(&[("coherence x_p, f_p", pickf(&self.coh_xf))]),
+            "N/m",
+        );
+        specimen.title = format!(
+            "Specimen: m_p = {:.2} kg, c_p = {:.1} N·s/m, k_p = {:.0} N/m (fit {}–{} Hz)",
+            self.specimen.mass.value,
+            self.specimen.damping.value,
+            self.specimen.stiffness.value,
+            self.specimen.band_hz.0,
+            self.specimen.band_hz.1
+        );
+        vec![("bode-transfer", transfer), ("bode-specimen", specimen)]
+    }
+
     /// Write `identified.toml` (fragment), `identification.json` and the Bode plots
     /// `bode-transfer.png/svg`, `bode-specimen.png/svg` into `dir`.
     pub fn write(&self, dir: &Path, figures: bool) -> Result<Vec<PathBuf>> {
@@ -569,45 +614,9 @@ impl Identification {
         std::fs::write(&p, text + "\n").map_err(|e| AnalysisError::io(&p, e))?;
         files.push(p);
         if figures {
-            let keep: Vec<usize> = (0..self.freq_hz.len())
-                .filter(|&i| self.freq_hz[i] >= 0.1 && self.freq_hz[i] <= 100.0)
-                .collect();
-            let pick = |v: &[Complex64]| keep.iter().map(|&i| v[i]).collect::<Vec<_>>();
-            let pickf = |v: &[f64]| keep.iter().map(|&i| v[i]).collect::<Vec<_>>();
-            let f = pickf(&self.freq_hz);
-            let mut fig = dss_plot::bode(
-                &f,
-                &[
-                    ("H1 u → x_p (data)", pick(&self.h_ux)),
-                    ("fit", pick(&self.h_fit)),
-                ],
-                Some(&[("coherence u, x_p", pickf(&self.coh_ux))]),
-            );
-            fig.title = format!(
-                "Transfer system: a = {:.3} 1/s, τ = {:.3} ms (fit {}–{} Hz)",
-                self.transfer.a.value,
-                1e3 * self.transfer.tau_s.value,
-                self.transfer.band_hz.0,
-                self.transfer.band_hz.1
-            );
-            files.extend(save_all(&fig, dir.join("bode-transfer"))?);
-            let mut fig = dss_plot::bode(
-                &f,
-                &[
-                    ("G_p x_p → f_p (data)", pick(&self.g_p)),
-                    ("fit", pick(&self.g_fit)),
-                ],
-                Some(&[("coherence x_p, f_p", pickf(&self.coh_xf))]),
-            );
-            fig.title = format!(
-                "Specimen: m_p = {:.2} kg, c_p = {:.1} N·s/m, k_p = {:.0} N/m (fit {}–{} Hz)",
-                self.specimen.mass.value,
-                self.specimen.damping.value,
-                self.specimen.stiffness.value,
-                self.specimen.band_hz.0,
-                self.specimen.band_hz.1
-            );
-            files.extend(save_all(&fig, dir.join("bode-specimen"))?);
+            for (stem, fig) in self.figures() {
+                files.extend(save_all(&fig, dir.join(stem))?);
+            }
         }
         Ok(files)
     }
