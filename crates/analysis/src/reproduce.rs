@@ -360,6 +360,24 @@ impl Reproduction {
         Ok(files)
     }
 
+    /// The interactive report (`report.html`, [`dss_plot::html`]): the text report's tables and
+    /// explanations, then every test's time histories and hysteresis loops (beside the
+    /// monolithic reference), zoomable.
+    pub fn html_report(&self) -> dss_plot::html::Report {
+        use dss_plot::html::{Report, Section};
+        let mut r = Report::new("Reproduction of Enokida, Stoten & Kajiwara (2016)");
+        r.sections.push(Section::Markdown(self.report(false)));
+        for (case, sim) in &self.runs {
+            r.sections
+                .push(Section::Heading(format!("{} ({})", case.name, case.figure)));
+            r.sections
+                .push(Section::Figure(dss::output::time_history_figure(sim)));
+            r.sections
+                .push(Section::Figure(dss::output::hysteresis_figure(sim)));
+        }
+        r
+    }
+
     /// The Markdown report: the table side by side with the paper, and the explanations.
     pub fn report(&self, figures: bool) -> String {
         let mut r = String::new();

@@ -715,6 +715,19 @@ impl SweepResult {
         p
     }
 
+    /// The interactive report (`sweep.html`, [`dss_plot::html`]): the terminal summary and the
+    /// robustness map (or curve) of every scheme, with the value of the cell under the pointer.
+    pub fn html_report(&self) -> Result<dss_plot::html::Report> {
+        use dss_plot::html::{Report, Section};
+        let mut r = Report::new(format!("Robustness sweep of {}", self.config));
+        r.sections
+            .push(Section::Markdown(format!("```\n{}```\n", self.summary())));
+        for s in &self.schemes {
+            r.sections.push(Section::Figure(self.figure(s)?));
+        }
+        Ok(r)
+    }
+
     /// Write `sweep.csv`, `sweep.json` and `sweep-<scheme>.png/.svg` into `dir`.
     pub fn write(&self, dir: &Path, figures: bool) -> Result<Vec<PathBuf>> {
         std::fs::create_dir_all(dir).map_err(|e| AnalysisError::io(dir, e))?;

@@ -299,3 +299,32 @@ pub fn hysteresis_figure(sim: &Simulation) -> Figure {
         layout: (rows, cols),
     }
 }
+
+/// The interactive report of one test (`report.html`, [`dss_plot::html`]): the summary's
+/// criteria as a table, the time histories and the hysteresis loops beside the monolithic
+/// reference.
+pub fn html_report(sim: &Simulation) -> dss_plot::html::Report {
+    use dss_plot::html::{Report, Section};
+    let s = &sim.summary;
+    let mut md = String::from("| criterion | value |\n|---|---|\n");
+    let mut row = |k: &str, v: String| md.push_str(&format!("| {k} | {v} |\n"));
+    row("scheme", s.scheme.clone());
+    row("outcome", crate::simulation::verdict_text(s));
+    row(
+        "max \\|e\\| (mm)",
+        format!("{:.3}", 1e3 * s.max_abs_error_m),
+    );
+    row("J1 (ms)", format!("{:.2}", s.J1_ms));
+    row("J2 (%)", format!("{:.2}", s.J2_percent));
+    row("J3 (%)", format!("{:.2}", s.J3_percent));
+    row("peak x_n (mm)", format!("{:.2}", 1e3 * s.peak_x_n_m));
+    if let Some(d) = s.max_abs_error_vs_reference_m {
+        row("max \\|x_n − reference\\| (mm)", format!("{:.3}", 1e3 * d));
+    }
+    row("steps", s.steps.to_string());
+    let mut r = Report::new(title_of(sim));
+    r.sections.push(Section::Markdown(md));
+    r.sections.push(Section::Figure(time_history_figure(sim)));
+    r.sections.push(Section::Figure(hysteresis_figure(sim)));
+    r
+}

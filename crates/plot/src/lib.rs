@@ -15,6 +15,8 @@
 //!   dropped, empty panels are drawn with a note saying so; inconsistent descriptions (a heat map
 //!   whose values do not match its cells, a log range starting at 0, a layout too small) are
 //!   [`PlotError`]s. Nothing here panics on data.
+//! * **Interactive reports** — [`html::Report`]: one self-contained HTML page of figures (as
+//!   data, drawn by the project's own canvas code) and Markdown tables, opening from `file://`.
 //! * **Checks** — [`inspect::defects`] looks at the rendered pixels and SVG of a figure for broken
 //!   traces, text cut off at the edges and axes without units.
 //! * **Builders** — [`bode`], [`bode_absolute`], [`time_histories`], [`xy_loops`], [`root_locus`] and
@@ -26,6 +28,7 @@ pub mod decimate;
 pub mod error;
 pub mod figure;
 pub mod font;
+pub mod html;
 pub mod inspect;
 pub mod logaxis;
 pub mod render;

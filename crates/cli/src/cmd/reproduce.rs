@@ -40,6 +40,10 @@ pub struct Args {
     /// Do not draw figures.
     #[arg(long)]
     pub no_plots: bool,
+    /// Also write DIR/report.html: one self-contained interactive page (zoomable figures,
+    /// hover values, the report's tables) that opens offline from file:// with no other file.
+    #[arg(long)]
+    pub html: bool,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -64,7 +68,10 @@ fn reproduce_into(args: &Args, opts: &ReproduceOptions) -> anyhow::Result<u8> {
     let pb = progress_bar(args.quiet, 5, "reproduce");
     let rep = reproduce(opts, &|k, _| pb.set_position(k as u64))?;
     pb.finish_and_clear();
-    let files = rep.write(&args.out, !args.no_plots)?;
+    let mut files = rep.write(&args.out, !args.no_plots)?;
+    if args.html {
+        files.push(rep.html_report().write(&args.out.join("report.html"))?);
+    }
     for (case, sim) in &rep.runs {
         outln!(
             "{:<14} {}",

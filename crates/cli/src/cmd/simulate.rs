@@ -46,6 +46,10 @@ pub struct Args {
     /// Do not draw figures.
     #[arg(long)]
     pub no_plots: bool,
+    /// Also write DIR/report.html: one self-contained interactive page (zoomable figures,
+    /// hover values, the report's tables) that opens offline from file:// with no other file.
+    #[arg(long)]
+    pub html: bool,
     /// Format of the time series: csv (timeseries.csv) or npy (timeseries.npy, binary: smaller
     /// and faster for long records).
     #[arg(long, default_value = "csv", value_parser = ["csv", "npy"], value_name = "FORMAT")]
@@ -87,7 +91,10 @@ fn simulate_into(args: &Args, cfg: &dss::TestConfig) -> anyhow::Result<u8> {
         "npy" => dss::output::Format::Npy,
         _ => dss::output::Format::Csv,
     };
-    let files = dss::output::write_all_as(&sim, &args.out, !args.no_plots, format)?;
+    let mut files = dss::output::write_all_as(&sim, &args.out, !args.no_plots, format)?;
+    if args.html {
+        files.push(dss::output::html_report(&sim).write(&args.out.join("report.html"))?);
+    }
     let s = &sim.summary;
     if let Some(f) = &sim.reference_failure {
         eprintln!("warning: {}", f.reason);

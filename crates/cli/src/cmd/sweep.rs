@@ -71,6 +71,10 @@ pub struct Args {
     /// Do not draw figures.
     #[arg(long)]
     pub no_plots: bool,
+    /// Also write DIR/sweep.html: one self-contained interactive page (zoomable figures,
+    /// hover values, the report's tables) that opens offline from file:// with no other file.
+    #[arg(long)]
+    pub html: bool,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -173,7 +177,10 @@ fn sweep_into(args: &Args, cfg: &dss::TestConfig, opts: &SweepOptions) -> anyhow
         pb.set_position(k as u64);
     })?;
     pb.finish_and_clear();
-    let files = result.write(&args.out, !args.no_plots)?;
+    let mut files = result.write(&args.out, !args.no_plots)?;
+    if args.html {
+        files.push(result.html_report()?.write(&args.out.join("sweep.html"))?);
+    }
     out!("{}", result.summary());
     if !args.quiet {
         for f in files {
