@@ -79,6 +79,7 @@
 
 pub mod clock;
 pub mod config;
+pub mod console;
 mod error;
 pub mod faults;
 pub mod fuzzing;

@@ -237,6 +237,17 @@ pub fn run<W: LogSink>(
     failed: &AtomicBool,
 ) -> LogOutcome {
     let width = columns.width();
+    // The live console, if one is installed, is fed from here, never from the loop.
+    let tap = crate::console::installed();
+    let pick = {
+        let mut names = vec![""; width];
+        for c in columns.schema.columns() {
+            if let Some(n) = names.get_mut(c.source) {
+                *n = c.name.as_str();
+            }
+        }
+        crate::console::pick(&names)
+    };
     let mut record = Record::for_test(keep.layout, keep.capacity);
     let record_width = record.width();
     let mut row = vec![0.0; width];
@@ -299,6 +310,9 @@ pub fn run<W: LogSink>(
                 let _ = format_row(out, &row, columns);
             }
             rows += 1;
+            if let Some(t) = &tap {
+                t.offer(&row, &pick);
+            }
             if row[keep.phase_column] == 0.0 {
                 record.push_row(&row[..record_width]);
             }

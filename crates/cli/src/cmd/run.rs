@@ -58,6 +58,8 @@ pub struct Args {
     #[command(flatten)]
     pub motion: MotionArgs,
     #[command(flatten)]
+    pub console: super::console::ConsoleArgs,
+    #[command(flatten)]
     pub overrides: Overrides,
     /// Output directory.
     #[arg(long, default_value = "out/run", value_name = "DIR")]
@@ -114,19 +116,31 @@ fn run_into(
     rt: &dss_rt::RtSettings,
     rig: std::net::SocketAddr,
 ) -> anyhow::Result<(u8, bool)> {
+    let stop = dss_rt::interrupt::flag()?;
+    let title = cfg
+        .title
+        .clone()
+        .unwrap_or_else(|| args.config.display().to_string());
+    let console = super::console::start(&args.console, stop.clone(), cfg.sample_time, &title)?;
     let opts = dss_rt::RunOptions {
         rig,
         out_dir: args.out.clone(),
         dry_run: args.dry_run,
         figures: !args.no_plots,
-        stop: dss_rt::interrupt::flag()?,
+        stop,
         alloc_probe: None,
     };
     let pb = progress_bar(args.quiet || args.dry_run, 0, "real time");
     let report = dss_rt::run(cfg, rt, &opts, &|k, n| {
         pb.set_length(n as u64);
         pb.set_position(k as u64);
-    })?;
+    });
+    let shown = match &report {
+        Ok(r) => serde_json::to_value(&r.summary.outcome).unwrap_or_default(),
+        Err(e) => serde_json::json!({"kind": "error", "reason": e.to_string()}),
+    };
+    super::console::finish(console, &args.console, &shown);
+    let report = report?;
     pb.finish_and_clear();
     let s = &report.summary;
     outln!("rig: {} ({})", s.rig.address, s.rig.description);

@@ -54,6 +54,8 @@ pub struct Args {
     /// and faster for long records).
     #[arg(long, default_value = "csv", value_parser = ["csv", "npy"], value_name = "FORMAT")]
     pub format: String,
+    #[command(flatten)]
+    pub console: super::console::ConsoleArgs,
     /// No progress bar, only the final line.
     #[arg(long, short)]
     pub quiet: bool,
@@ -105,5 +107,61 @@ fn simulate_into(args: &Args, cfg: &dss::TestConfig) -> anyhow::Result<u8> {
             outln!("  wrote {}", f.display());
         }
     }
+    if args.console.console.is_some() {
+        replay(args, cfg, &sim)?;
+    }
     Ok(s.outcome.exit_status())
+}
+
+/// `--console`: replays the finished virtual test on the live console at real-time pace (a
+/// rehearsal of what the operator will see); STOP (with the token) or Ctrl-C ends the replay.
+fn replay(args: &Args, cfg: &dss::TestConfig, sim: &dss::Simulation) -> anyhow::Result<()> {
+    use dss_rt::console::SIGNALS;
+    use std::sync::atomic::Ordering;
+    let stop = dss_rt::interrupt::flag()?;
+    let title = format!(
+        "{} (replay of a virtual test)",
+        cfg.title
+            .clone()
+            .unwrap_or_else(|| args.config.display().to_string())
+    );
+    let Some(console) =
+        super::console::start(&args.console, stop.clone(), cfg.sample_time, &title)?
+    else {
+        return Ok(());
+    };
+    let tap = console.tap();
+    let record = &sim.outcome.record;
+    let cols: Vec<Option<&[f64]>> = SIGNALS.iter().map(|n| record.get(n)).collect();
+    let pick: Vec<Option<usize>> = (0..SIGNALS.len()).map(Some).collect();
+    let phase = SIGNALS.iter().position(|n| *n == "phase");
+    let start = std::time::Instant::now();
+    let mut row = vec![f64::NAN; SIGNALS.len()];
+    let mut stopped = false;
+    for k in 0..record.len() {
+        for (v, c) in row.iter_mut().zip(&cols) {
+            *v = c.and_then(|c| c.get(k).copied()).unwrap_or(f64::NAN);
+        }
+        if let Some(p) = phase {
+            row[p] = 0.0;
+        }
+        tap.offer(&row, &pick);
+        let due = std::time::Duration::from_secs_f64(k as f64 * cfg.sample_time);
+        if let Some(wait) = due.checked_sub(start.elapsed()) {
+            if wait > std::time::Duration::from_millis(5) {
+                std::thread::sleep(wait);
+            }
+        }
+        if stop.load(Ordering::SeqCst) {
+            stopped = true;
+            break;
+        }
+    }
+    let mut shown = serde_json::to_value(&sim.summary.outcome).unwrap_or_default();
+    if stopped {
+        shown["reason"] = serde_json::json!("replay stopped by the operator");
+        eprintln!("console: replay stopped");
+    }
+    super::console::finish(Some(console), &args.console, &shown);
+    Ok(())
 }

@@ -1,0 +1,604 @@
+//! The live operator console: a small HTTP server (std `TcpListener`, one thread per
+//! connection) serving a page and a Server-Sent-Events stream of the test's signals, and a STOP
+//! button that triggers the controlled stop.
+//!
+//! * **Never slows the loop** — the loop only pushes its row into the logger's lock-free ring,
+//!   as it always does; the console is fed on the **logging thread's side** ([`Tap`], installed
+//!   process-wide with [`install`] and taken by [`crate::logger::run`]): every `stride`-th row is
+//!   offered to a bounded channel with `try_send`, so that a console that falls behind drops
+//!   frames (counted) and never blocks the logger either.
+//! * **STOP needs the token** printed at start ([`Console::token`]): `POST /stop` with header
+//!   `X-DSS-Token`; without it (or with a wrong one) the answer is 403 and the page stays
+//!   read-only. The stop sets the same flag as Ctrl-C: the test ends by the controlled stop
+//!   (outcome *aborted*, exit status 4, the log complete).
+//! * **Loopback by default, other origins refused** — a request whose `Origin` is not the
+//!   console's own address, or whose `Host` is not the address it listens on (DNS rebinding),
+//!   gets 403.
+//! * **Offline** — the page and its script are the project's own, compiled into the binary.
+//!
+//! Routes: `GET /` (the page), `GET /events` (SSE: one JSON frame about every 50 ms),
+//! `GET /status` (the latest frame), `POST /stop`.
+
+use std::collections::VecDeque;
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::{Arc, Mutex, OnceLock};
+use std::time::Duration;
+
+use crate::RtError;
+
+/// The page, compiled into the binary.
+pub const PAGE: &str = include_str!("console/console.html");
+
+/// Channels the console shows (ring-row names), when the test has them.
+pub const SIGNALS: [&str; 11] = [
+    "t_s",
+    "x_n_m",
+    "x_p_m",
+    "e_m",
+    "f_p_N",
+    "ground_acc_m_s2",
+    "u_m",
+    "phase",
+    "lateness_s",
+    "interlock",
+    "link_missed",
+];
+
+/// Rows offered per second to the console (the rest are skipped by stride).
+pub const RATE_HZ: f64 = 100.0;
+
+/// Capacity of the channel from the logging thread to the console (rows).
+pub const CHANNEL_ROWS: usize = 1024;
+
+/// The logging thread's end: picks the console's channels out of every `stride`-th row and
+/// offers them with `try_send` (a full channel drops the row and counts it).
+pub struct Tap {
+    tx: SyncSender<Vec<f64>>,
+    names: Vec<String>,
+    stride: u64,
+    seen: AtomicU64,
+    dropped: Arc<AtomicU64>,
+}
+
+impl Tap {
+    /// The names of the ring row's columns, in the order of the row (set by the logger).
+    pub fn wants(&self) -> &[String] {
+        &self.names
+    }
+
+    /// Offer one row; `pick[i]` is the row index of `SIGNALS[i]` (`None`: absent).
+    pub fn offer(&self, row: &[f64], pick: &[Option<usize>]) {
+        let k = self.seen.fetch_add(1, Ordering::Relaxed);
+        if k % self.stride != 0 {
+            return;
+        }
+        let v: Vec<f64> = pick
+            .iter()
+            .map(|p| p.and_then(|i| row.get(i).copied()).unwrap_or(f64::NAN))
+            .collect();
+        if let Err(TrySendError::Full(_)) = self.tx.try_send(v) {
+            self.dropped.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+}
+
+static TAP: OnceLock<Mutex<Option<Arc<Tap>>>> = OnceLock::new();
+
+/// Makes `tap` the one the next [`crate::logger::run`] feeds (process-wide; `None` removes it).
+pub fn install(tap: Option<Arc<Tap>>) {
+    *TAP.get_or_init(|| Mutex::new(None))
+        .lock()
+        .unwrap_or_else(|e| e.into_inner()) = tap;
+}
+
+/// The installed tap, if any (read once by the logger when it starts).
+pub fn installed() -> Option<Arc<Tap>> {
+    TAP.get()
+        .and_then(|m| m.lock().unwrap_or_else(|e| e.into_inner()).clone())
+}
+
+/// The row indices of [`SIGNALS`] among `names`.
+pub fn pick(names: &[&str]) -> Vec<Option<usize>> {
+    SIGNALS
+        .iter()
+        .map(|s| names.iter().position(|n| n == s))
+        .collect()
+}
+
+struct Shared {
+    /// Frames (JSON text) with their sequence number; the last few only.
+    frames: Mutex<VecDeque<(u64, String)>>,
+    latest: Mutex<String>,
+    outcome: Mutex<Option<String>>,
+    token: String,
+    addr: SocketAddr,
+    stop: Arc<AtomicBool>,
+    stop_requested: AtomicBool,
+    dropped: Arc<AtomicU64>,
+    title: String,
+    closed: AtomicBool,
+}
+
+/// A running console.
+pub struct Console {
+    shared: Arc<Shared>,
+    tap: Arc<Tap>,
+}
+
+impl Console {
+    /// Listens on `addr` (a loopback address unless `allow_remote`), with STOP raising `stop`;
+    /// `sample_time` sets the stride of the tap ([`RATE_HZ`]). `title` heads the page.
+    pub fn start(
+        addr: SocketAddr,
+        allow_remote: bool,
+        stop: Arc<AtomicBool>,
+        sample_time: f64,
+        title: &str,
+    ) -> Result<Console, RtError> {
+        if !addr.ip().is_loopback() && !allow_remote {
+            return Err(RtError::Address {
+                given: addr.to_string(),
+                msg: "the console listens on a loopback address (127.0.0.1 or [::1]) unless \
+                         --console-remote is given"
+                    .to_string(),
+            });
+        }
+        let listener = TcpListener::bind(addr)
+            .map_err(|e| RtError::io(format!("console: listen on {addr}"), e))?;
+        let addr = listener
+            .local_addr()
+            .map_err(|e| RtError::io("console: local address".to_string(), e))?;
+        let (tx, rx) = sync_channel(CHANNEL_ROWS);
+        let dropped = Arc::new(AtomicU64::new(0));
+        let stride = ((1.0 / RATE_HZ) / sample_time).round().max(1.0) as u64;
+        let tap = Arc::new(Tap {
+            tx,
+            names: SIGNALS.iter().map(|s| s.to_string()).collect(),
+            stride,
+            seen: AtomicU64::new(0),
+            dropped: dropped.clone(),
+        });
+        let shared = Arc::new(Shared {
+            frames: Mutex::new(VecDeque::new()),
+            latest: Mutex::new("{}".to_string()),
+            outcome: Mutex::new(None),
+            token: token(),
+            addr,
+            stop,
+            stop_requested: AtomicBool::new(false),
+            dropped,
+            title: title.to_string(),
+            closed: AtomicBool::new(false),
+        });
+        let s = shared.clone();
+        std::thread::Builder::new()
+            .name("console-frames".into())
+            .spawn(move || frames(rx, &s))
+            .map_err(|e| RtError::io("console: thread".to_string(), e))?;
+        let s = shared.clone();
+        std::thread::Builder::new()
+            .name("console-http".into())
+            .spawn(move || {
+                for conn in listener.incoming() {
+                    let Ok(conn) = conn else { continue };
+                    let s = s.clone();
+                    let _ = std::thread::Builder::new()
+                        .name("console-conn".into())
+                        .spawn(move || {
+                            let _ = serve(conn, &s);
+                        });
+                }
+            })
+            .map_err(|e| RtError::io("console: thread".to_string(), e))?;
+        Ok(Console { shared, tap })
+    }
+
+    /// The address it listens on.
+    pub fn addr(&self) -> SocketAddr {
+        self.shared.addr
+    }
+
+    /// The STOP token.
+    pub fn token(&self) -> &str {
+        &self.shared.token
+    }
+
+    /// The logging thread's end (install it with [`install`], or feed it directly).
+    pub fn tap(&self) -> Arc<Tap> {
+        self.tap.clone()
+    }
+
+    /// Frames dropped because the console fell behind.
+    pub fn dropped(&self) -> u64 {
+        self.shared.dropped.load(Ordering::Relaxed)
+    }
+
+    /// Whether STOP was pressed (with the token).
+    pub fn stop_requested(&self) -> bool {
+        self.shared.stop_requested.load(Ordering::SeqCst)
+    }
+
+    /// Shows the outcome (a JSON value) on the page.
+    pub fn finish(&self, outcome: &serde_json::Value) {
+        *self
+            .shared
+            .outcome
+            .lock()
+            .unwrap_or_else(|e| e.into_inner()) = Some(outcome.to_string());
+    }
+
+    /// Keeps serving for `linger` so that the page shows the outcome, then stops the streams.
+    pub fn close(&self, linger: Duration) {
+        std::thread::sleep(linger);
+        self.shared.closed.store(true, Ordering::SeqCst);
+    }
+}
+
+/// A 128-bit random token from the OS.
+fn token() -> String {
+    let mut b = [0u8; 16];
+    if let Ok(mut f) = std::fs::File::open("/dev/urandom") {
+        let _ = f.read_exact(&mut b);
+    }
+    if b == [0u8; 16] {
+        // No /dev/urandom: the clock and the process id, hashed by the std hasher.
+        use std::hash::{BuildHasher, Hasher};
+        for chunk in b.chunks_mut(8) {
+            let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+            h.write_u128(
+                std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map_or(0, |d| d.as_nanos()),
+            );
+            h.write_u32(std::process::id());
+            chunk.copy_from_slice(&h.finish().to_le_bytes()[..chunk.len()]);
+        }
+    }
+    b.iter().map(|x| format!("{x:02x}")).collect()
+}
+
+/// Gathers rows into frames of about 50 ms: the signals, the lateness histogram so far and
+/// the counters.
+fn frames(rx: Receiver<Vec<f64>>, s: &Shared) {
+    let mut seq = 0u64;
+    let mut batch: Vec<Vec<f64>> = Vec::new();
+    // Lateness histogram: 0–1000 µs in 20 bins of 50 µs, and a last bin above.
+    let mut hist = [0u64; 21];
+    let mut max_late = 0.0f64;
+    let mut seen_test = false;
+    // The state of the last row seen (a frame without new rows keeps showing it).
+    let mut last: Option<Vec<f64>> = None;
+    loop {
+        match rx.recv_timeout(Duration::from_millis(50)) {
+            Ok(row) => {
+                batch.push(row);
+                while let Ok(r) = rx.try_recv() {
+                    batch.push(r);
+                }
+            }
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                if s.closed.load(Ordering::SeqCst) {
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(50));
+            }
+        }
+        let col = |i: usize| -> Vec<serde_json::Value> {
+            batch
+                .iter()
+                .map(|r| {
+                    let v = r[i];
+                    if v.is_finite() {
+                        serde_json::json!(v)
+                    } else {
+                        serde_json::Value::Null
+                    }
+                })
+                .collect()
+        };
+        for r in &batch {
+            let late = r[8];
+            if late.is_finite() && r[7] == 0.0 {
+                let us = (late * 1e6).max(0.0);
+                hist[((us / 50.0) as usize).min(20)] += 1;
+                max_late = max_late.max(late);
+            }
+            if r[7] == 0.0 {
+                seen_test = true;
+            }
+        }
+        if let Some(r) = batch.last() {
+            last = Some(r.clone());
+        }
+        let last = last.as_ref();
+        let phase = match last.map(|r| r[7]) {
+            Some(0.0) => "test",
+            Some(p) if p.is_finite() && seen_test => "controlled stop",
+            Some(p) if p.is_finite() => "ramp-in",
+            _ => "waiting",
+        };
+        let frame = serde_json::json!({
+            "seq": seq,
+            "title": s.title,
+            "t": col(0), "x_n": col(1), "x_p": col(2), "e": col(3), "f_p": col(4),
+            "acc": col(5), "u": col(6),
+            "phase": phase,
+            "interlock": last.map(|r| r[9]).filter(|v| v.is_finite()),
+            "link_missed": last.map(|r| r[10]).filter(|v| v.is_finite()),
+            "lateness_hist_50us": hist,
+            "max_lateness_s": max_late,
+            "missed_deadlines": hist[20],
+            "dropped_frames": s.dropped.load(Ordering::Relaxed),
+            "stop_requested": s.stop_requested.load(Ordering::SeqCst),
+            "outcome": s.outcome.lock().unwrap_or_else(|e| e.into_inner()).as_ref()
+                .and_then(|o| serde_json::from_str::<serde_json::Value>(o).ok()),
+        })
+        .to_string();
+        batch.clear();
+        *s.latest.lock().unwrap_or_else(|e| e.into_inner()) = frame.clone();
+        let mut f = s.frames.lock().unwrap_or_else(|e| e.into_inner());
+        f.push_back((seq, frame));
+        while f.len() > 64 {
+            f.pop_front();
+        }
+        seq += 1;
+    }
+}
+
+struct Request {
+    method: String,
+    path: String,
+    host: Option<String>,
+    origin: Option<String>,
+    token: Option<String>,
+}
+
+fn read_request(conn: &TcpStream) -> std::io::Result<Request> {
+    let mut r = BufReader::new(conn.try_clone()?);
+    let mut line = String::new();
+    r.read_line(&mut line)?;
+    let mut parts = line.split_whitespace();
+    let method = parts.next().unwrap_or("").to_string();
+    let path = parts.next().unwrap_or("").to_string();
+    let mut req = Request {
+        method,
+        path,
+        host: None,
+        origin: None,
+        token: None,
+    };
+    let mut length = 0usize;
+    for _ in 0..100 {
+        line.clear();
+        if r.read_line(&mut line)? == 0 || line.trim().is_empty() {
+            break;
+        }
+        if let Some((k, v)) = line.split_once(':') {
+            let v = v.trim().to_string();
+            match k.trim().to_ascii_lowercase().as_str() {
+                "host" => req.host = Some(v),
+                "origin" => req.origin = Some(v),
+                "x-dss-token" => req.token = Some(v),
+                "content-length" => length = v.parse().unwrap_or(0).min(4096),
+                _ => {}
+            }
+        }
+    }
+    let mut body = vec![0u8; length];
+    r.read_exact(&mut body)?;
+    Ok(req)
+}
+
+fn respond(conn: &mut TcpStream, status: &str, ctype: &str, body: &str) -> std::io::Result<()> {
+    write!(
+        conn,
+        "HTTP/1.1 {status}\r\nContent-Type: {ctype}\r\nContent-Length: {}\r\nCache-Control: no-store\r\nX-Content-Type-Options: nosniff\r\nContent-Security-Policy: default-src 'self'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; connect-src 'self'\r\nConnection: close\r\n\r\n{body}",
+        body.len()
+    )
+}
+
+/// Whether the request comes from the console's own page: `Host` names the address listened
+/// on (or `localhost` at its port), and `Origin`, when present, is `http://` that host.
+fn same_origin(req: &Request, addr: SocketAddr) -> bool {
+    let port = addr.port();
+    let ok_host = |h: &str| {
+        h == addr.to_string()
+            || h == format!("localhost:{port}")
+            || (addr.ip().is_unspecified() && h.ends_with(&format!(":{port}")))
+    };
+    let Some(host) = req.host.as_deref() else {
+        return false;
+    };
+    if !ok_host(host) {
+        return false;
+    }
+    match req.origin.as_deref() {
+        None => true,
+        Some(o) => o == format!("http://{host}"),
+    }
+}
+
+fn serve(mut conn: TcpStream, s: &Shared) -> std::io::Result<()> {
+    conn.set_read_timeout(Some(Duration::from_secs(5)))?;
+    let req = read_request(&conn)?;
+    if !same_origin(&req, s.addr) {
+        return respond(
+            &mut conn,
+            "403 Forbidden",
+            "text/plain",
+            "refused: the console answers its own page only (Host/Origin)\n",
+        );
+    }
+    match (req.method.as_str(), req.path.as_str()) {
+        ("GET", "/") | ("GET", "/index.html") => {
+            let page = PAGE.replace("{{TITLE}}", &html_escape(&s.title));
+            respond(&mut conn, "200 OK", "text/html; charset=utf-8", &page)
+        }
+        ("GET", "/status") => {
+            let f = s.latest.lock().unwrap_or_else(|e| e.into_inner()).clone();
+            respond(&mut conn, "200 OK", "application/json", &f)
+        }
+        ("POST", "/stop") => {
+            let good = req
+                .token
+                .as_deref()
+                .is_some_and(|t| constant_time_eq(t.as_bytes(), s.token.as_bytes()));
+            if good {
+                s.stop_requested.store(true, Ordering::SeqCst);
+                s.stop.store(true, Ordering::SeqCst);
+                respond(
+                    &mut conn,
+                    "200 OK",
+                    "text/plain",
+                    "controlled stop requested\n",
+                )
+            } else {
+                respond(
+                    &mut conn,
+                    "403 Forbidden",
+                    "text/plain",
+                    "refused: STOP needs the token dss printed at start\n",
+                )
+            }
+        }
+        ("GET", "/events") => events(conn, s),
+        _ => respond(&mut conn, "404 Not Found", "text/plain", "not found\n"),
+    }
+}
+
+fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// The SSE stream: every new frame, oldest first; a client that falls behind by more than the
+/// frames kept skips the ones it missed.
+fn events(mut conn: TcpStream, s: &Shared) -> std::io::Result<()> {
+    write!(
+        conn,
+        "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-store\r\nConnection: keep-alive\r\n\r\n"
+    )?;
+    let mut next = 0u64;
+    loop {
+        let pending: Vec<(u64, String)> = s
+            .frames
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .iter()
+            .filter(|(q, _)| *q >= next)
+            .cloned()
+            .collect();
+        for (q, f) in pending {
+            write!(conn, "data: {f}\n\n")?;
+            next = q + 1;
+        }
+        conn.flush()?;
+        if s.closed.load(Ordering::SeqCst) {
+            return Ok(());
+        }
+        std::thread::sleep(Duration::from_millis(40));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn get(addr: SocketAddr, req: &str) -> String {
+        let mut c = TcpStream::connect(addr).unwrap();
+        c.write_all(req.as_bytes()).unwrap();
+        let mut out = String::new();
+        let _ = c.read_to_string(&mut out);
+        out
+    }
+
+    #[test]
+    fn stop_needs_the_token_and_other_origins_are_refused() {
+        let stop = Arc::new(AtomicBool::new(false));
+        let c = Console::start(
+            "127.0.0.1:0".parse().unwrap(),
+            false,
+            stop.clone(),
+            1e-3,
+            "t",
+        )
+        .unwrap();
+        let a = c.addr();
+        let page = get(a, &format!("GET / HTTP/1.1\r\nHost: {a}\r\n\r\n"));
+        assert!(page.starts_with("HTTP/1.1 200") && page.contains("<canvas"));
+        assert!(!page.contains("http://") || !page.contains("src=\"http"));
+        // Another origin, and a foreign Host (DNS rebinding), are refused.
+        let r = get(
+            a,
+            &format!("GET / HTTP/1.1\r\nHost: {a}\r\nOrigin: http://evil.example\r\n\r\n"),
+        );
+        assert!(r.starts_with("HTTP/1.1 403"), "{r}");
+        let r = get(a, "GET / HTTP/1.1\r\nHost: evil.example:80\r\n\r\n");
+        assert!(r.starts_with("HTTP/1.1 403"), "{r}");
+        // STOP without and with a wrong token: refused, the flag untouched.
+        let r = get(
+            a,
+            &format!("POST /stop HTTP/1.1\r\nHost: {a}\r\nContent-Length: 0\r\n\r\n"),
+        );
+        assert!(r.starts_with("HTTP/1.1 403"), "{r}");
+        let r = get(
+            a,
+            &format!(
+                "POST /stop HTTP/1.1\r\nHost: {a}\r\nX-DSS-Token: 00\r\nContent-Length: 0\r\n\r\n"
+            ),
+        );
+        assert!(r.starts_with("HTTP/1.1 403"), "{r}");
+        assert!(!stop.load(Ordering::SeqCst));
+        // With the token, from another origin: still refused.
+        let r = get(
+            a,
+            &format!(
+                "POST /stop HTTP/1.1\r\nHost: {a}\r\nOrigin: http://evil.example\r\nX-DSS-Token: {}\r\nContent-Length: 0\r\n\r\n",
+                c.token()
+            ),
+        );
+        assert!(r.starts_with("HTTP/1.1 403"), "{r}");
+        assert!(!stop.load(Ordering::SeqCst));
+        let r = get(
+            a,
+            &format!(
+                "POST /stop HTTP/1.1\r\nHost: {a}\r\nOrigin: http://{a}\r\nX-DSS-Token: {}\r\nContent-Length: 0\r\n\r\n",
+                c.token()
+            ),
+        );
+        assert!(r.starts_with("HTTP/1.1 200"), "{r}");
+        assert!(stop.load(Ordering::SeqCst) && c.stop_requested());
+        assert_eq!(c.token().len(), 32);
+    }
+
+    #[test]
+    fn a_console_that_falls_behind_drops_frames_and_never_blocks() {
+        let stop = Arc::new(AtomicBool::new(false));
+        let (tx, _rx) = sync_channel(4);
+        let dropped = Arc::new(AtomicU64::new(0));
+        let tap = Tap {
+            tx,
+            names: vec![],
+            stride: 1,
+            seen: AtomicU64::new(0),
+            dropped: dropped.clone(),
+        };
+        let pick = pick(&["t_s"]);
+        // Nobody reads: 4 rows fit, the other 996 are dropped at once.
+        for k in 0..1000 {
+            tap.offer(&[k as f64], &pick);
+        }
+        assert_eq!(dropped.load(Ordering::Relaxed), 996);
+        assert!(!stop.load(Ordering::SeqCst));
+        assert!(Console::start("0.0.0.0:0".parse().unwrap(), false, stop, 1e-3, "t").is_err());
+    }
+}
