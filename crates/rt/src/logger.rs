@@ -410,6 +410,44 @@ mod tests {
     }
 
     #[test]
+    fn an_installed_console_is_fed_from_the_logging_thread() {
+        use std::io::{Read, Write};
+        let stop = Arc::new(AtomicBool::new(false));
+        let console = crate::console::Console::start(
+            "127.0.0.1:0".parse().unwrap(),
+            false,
+            stop.clone(),
+            1e-3,
+            "logger test",
+        )
+        .unwrap();
+        crate::console::install(Some(console.tap()));
+        let dir = tempfile::tempdir().unwrap();
+        let (file, _) = LogFile::create(&dir.path().join("log.csv"), 0).unwrap();
+        let (out, _) = log_1000(file);
+        crate::console::install(None);
+        assert_eq!(out.rows, 1000);
+        // The frames gather the rows within about 50 ms.
+        let mut status = serde_json::Value::Null;
+        for _ in 0..40 {
+            std::thread::sleep(Duration::from_millis(50));
+            let a = console.addr();
+            let mut c = std::net::TcpStream::connect(a).unwrap();
+            write!(c, "GET /status HTTP/1.1\r\nHost: {a}\r\n\r\n").unwrap();
+            let mut text = String::new();
+            let _ = c.read_to_string(&mut text);
+            let body = text.split_once("\r\n\r\n").map_or("", |x| x.1);
+            status = serde_json::from_str(body).unwrap_or_default();
+            if status["phase"] == "controlled stop" {
+                break;
+            }
+        }
+        // 900 rows of the test phase, then 100 of the stop: the console saw both.
+        assert_eq!(status["phase"], "controlled stop", "{status}");
+        assert!(!stop.load(Ordering::SeqCst));
+    }
+
+    #[test]
     fn every_row_pushed_is_written_and_the_test_phase_kept() {
         let (columns, _) = columns();
         let dir = tempfile::tempdir().unwrap();
