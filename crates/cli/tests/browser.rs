@@ -349,6 +349,33 @@ fn reports_open_from_file_urls_offline_and_draw_every_panel() {
         hover.as_str().unwrap_or("").contains("max |e|"),
         "no hover value: {hover}"
     );
+    let rep = dir.path().join("reproduce");
+    let out = dss()
+        .args([
+            "reproduce",
+            "-q",
+            "--no-plots",
+            "--html",
+            "--set",
+            "duration=10",
+            "--out",
+        ])
+        .arg(&rep)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    report_draws_every_panel(&b, &rep.join("report.html"), None);
+    // The text report's table is there, beside the paper.
+    assert_eq!(
+        b.js(
+            "return [...document.querySelectorAll('th')].some(t => t.textContent.includes('paper'))"
+        ),
+        json!(true)
+    );
 }
 
 /// `dss rig serve --once` on `port`, relaxed for a loaded machine.
