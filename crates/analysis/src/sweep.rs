@@ -37,6 +37,11 @@ use crate::cell;
 use crate::error::{AnalysisError, Result};
 use crate::models::Linearisation;
 
+/// The axis label of a key's multipliers (dimensionless).
+fn multiplier_label(a: &Axis) -> String {
+    format!("{} ÷ {} (-)", a.key, a.base)
+}
+
 /// Options of a sweep.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepOptions {
@@ -534,7 +539,7 @@ impl SweepResult {
                     mark: Option<(f64, f64)>| {
             let mut h = HeatMap::new(
                 title,
-                format!("{} × (base {})", ax.key, ax.base),
+                multiplier_label(ax),
                 y_label,
                 Cells::Centres(ax.multipliers.clone()),
                 y,
@@ -580,7 +585,7 @@ impl SweepResult {
                 panels.push(make(
                     format!("{} at τ = {} ms", scheme.to_uppercase(), 1e3 * d),
                     Cells::Centres(ay.multipliers.clone()),
-                    format!("{} × (base {})", ay.key, ay.base),
+                    multiplier_label(ay),
                     true,
                     values,
                     flags,
@@ -588,6 +593,9 @@ impl SweepResult {
                     Some((1.0, 1.0)),
                 ));
             }
+        } else if self.delays.len() == 1 {
+            // One key at one delay: a curve, not a map of one row.
+            panels.push(self.curve_panel(scheme, self.delays[0]));
         } else {
             let nd = self.delays.len();
             let mut values = vec![vec![f64::NAN; nx]; nd];
@@ -620,7 +628,7 @@ impl SweepResult {
         let rows = n.div_ceil(cols);
         Ok(Figure {
             title: format!(
-                "Robustness map of {} ({}): max |e| of the virtual tests",
+                "Robustness of {} ({}): max |e| of the virtual tests",
                 scheme.to_uppercase(),
                 self.config
             ),
@@ -629,6 +637,66 @@ impl SweepResult {
             panels,
             layout: (rows, cols),
         })
+    }
+
+    /// A one-key sweep at one delay: max |e| against the multiplier (log–log), the cells whose
+    /// virtual test diverged and those the linear analysis finds unstable marked on the curve.
+    fn curve_panel(&self, scheme: &str, delay: f64) -> Panel {
+        let ax = &self.axes[0];
+        let mut p = Panel::new(
+            format!("{} at τ = {} ms", scheme.to_uppercase(), 1e3 * delay),
+            multiplier_label(ax),
+            "max |e| (mm)",
+        );
+        p.x_log = true;
+        p.y_log = true;
+        let mut curve = Vec::new();
+        let mut diverged = Vec::new();
+        let mut lin = Vec::new();
+        for (ix, &m) in ax.multipliers.iter().enumerate() {
+            let Some(c) = self.cell(scheme, delay, ix, 0) else {
+                continue;
+            };
+            let Some(e) = c.max_abs_error_m.map(|e| (1e3 * e).max(1e-6)) else {
+                continue;
+            };
+            curve.push((m, e));
+            if c.virtual_stable != Some(true) {
+                diverged.push((m, e));
+            }
+            if c.linear_stable == Some(false) {
+                lin.push((m, e));
+            }
+        }
+        let mut s = Series::line("max |e| of the virtual test", curve).color(0);
+        s.kind = dss_plot::SeriesKind::LineMarkers;
+        p.series.push(s);
+        if !diverged.is_empty() {
+            p.series
+                .push(Series::markers("virtual test diverged", diverged).color(3));
+        }
+        if !lin.is_empty() {
+            p.series
+                .push(Series::markers("linear analysis: unstable", lin).color(7));
+        }
+        p.markers.push(Marker::VLine {
+            x: 1.0,
+            label: "description".to_string(),
+        });
+        p
+    }
+
+    /// The interactive report (`sweep.html`, [`dss_plot::html`]): the terminal summary and the
+    /// robustness map (or curve) of every scheme, with the value of the cell under the pointer.
+    pub fn html_report(&self) -> Result<dss_plot::html::Report> {
+        use dss_plot::html::{Report, Section};
+        let mut r = Report::new(format!("Robustness sweep of {}", self.config));
+        r.sections
+            .push(Section::Markdown(format!("```\n{}```\n", self.summary())));
+        for s in &self.schemes {
+            r.sections.push(Section::Figure(self.figure(s)?));
+        }
+        Ok(r)
     }
 
     /// Write `sweep.csv`, `sweep.json` and `sweep-<scheme>.png/.svg` into `dir`.
