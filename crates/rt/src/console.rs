@@ -24,7 +24,7 @@ use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use crate::RtError;
@@ -85,19 +85,34 @@ impl Tap {
     }
 }
 
-static TAP: OnceLock<Mutex<Option<Arc<Tap>>>> = OnceLock::new();
-
-/// Makes `tap` the one the next [`crate::logger::run`] feeds (process-wide; `None` removes it).
-pub fn install(tap: Option<Arc<Tap>>) {
-    *TAP.get_or_init(|| Mutex::new(None))
-        .lock()
-        .unwrap_or_else(|e| e.into_inner()) = tap;
+/// The console as a [`crate::logger::RowObserver`]: what [`crate::run_observed`] shows every
+/// row of a real-time test to, on the logging thread (never the loop's). It finds the console's
+/// channels among the log's columns at the first row.
+pub struct TapObserver {
+    tap: Arc<Tap>,
+    pick: Option<Vec<Option<usize>>>,
 }
 
-/// The installed tap, if any (read once by the logger when it starts).
-pub fn installed() -> Option<Arc<Tap>> {
-    TAP.get()
-        .and_then(|m| m.lock().unwrap_or_else(|e| e.into_inner()).clone())
+impl TapObserver {
+    /// An observer that feeds `tap`.
+    pub fn new(tap: Arc<Tap>) -> TapObserver {
+        TapObserver { tap, pick: None }
+    }
+}
+
+impl crate::logger::RowObserver for TapObserver {
+    fn row(&mut self, row: &[f64], columns: &crate::logger::Columns) {
+        let pick = self.pick.get_or_insert_with(|| {
+            let mut names = vec![""; columns.width()];
+            for c in columns.schema.columns() {
+                if let Some(n) = names.get_mut(c.source) {
+                    *n = c.name.as_str();
+                }
+            }
+            pick(&names)
+        });
+        self.tap.offer(row, pick);
+    }
 }
 
 /// The row indices of [`SIGNALS`] among `names`.
@@ -206,7 +221,8 @@ impl Console {
         &self.shared.token
     }
 
-    /// The logging thread's end (install it with [`install`], or feed it directly).
+    /// The logging thread's end (give it to [`crate::run_observed`] as a [`TapObserver`], or feed
+    /// it directly).
     pub fn tap(&self) -> Arc<Tap> {
         self.tap.clone()
     }

@@ -264,17 +264,6 @@ pub fn run_observed<W: LogSink>(
     observer: &mut dyn RowObserver,
 ) -> LogOutcome {
     let width = columns.width();
-    // The live console, if one is installed, is fed from here, never from the loop.
-    let tap = crate::console::installed();
-    let pick = {
-        let mut names = vec![""; width];
-        for c in columns.schema.columns() {
-            if let Some(n) = names.get_mut(c.source) {
-                *n = c.name.as_str();
-            }
-        }
-        crate::console::pick(&names)
-    };
     let mut record = Record::for_test(keep.layout, keep.capacity);
     let record_width = record.width();
     let mut row = vec![0.0; width];
@@ -338,9 +327,6 @@ pub fn run_observed<W: LogSink>(
             }
             observer.row(&row, columns);
             rows += 1;
-            if let Some(t) = &tap {
-                t.offer(&row, &pick);
-            }
             if row[keep.phase_column] == 0.0 {
                 record.push_row(&row[..record_width]);
             }
@@ -401,6 +387,14 @@ mod tests {
     /// Push 1000 rows (900 of the test phase) through a small ring into `sink` on a logging
     /// thread; returns the outcome and whether the failure flag was raised.
     fn log_1000<W: LogSink + 'static>(sink: W) -> (LogOutcome, bool) {
+        log_1000_observed(sink, ())
+    }
+
+    /// [`log_1000`], with every row shown to `observer`.
+    fn log_1000_observed<W: LogSink + 'static, O: RowObserver + 'static>(
+        sink: W,
+        mut observer: O,
+    ) -> (LogOutcome, bool) {
         let (columns, test_width) = columns();
         let width = columns.width();
         let (mut p, c) = rtrb::RingBuffer::new(7 * width); // small: wraps around many times
@@ -414,7 +408,9 @@ mod tests {
         };
         let failed = Arc::new(AtomicBool::new(false));
         let f = failed.clone();
-        let h = std::thread::spawn(move || run(c, &columns, sink, keep, &f));
+        let h = std::thread::spawn(move || {
+            run_observed(c, &columns, sink, keep, &f, &mut observer)
+        });
         for k in 0..1000 {
             let mut row = vec![k as f64 * 1e-3; width];
             row[test_width] = if k < 900 { 0.0 } else { 1.0 };
@@ -438,7 +434,7 @@ mod tests {
     }
 
     #[test]
-    fn an_installed_console_is_fed_from_the_logging_thread() {
+    fn the_console_is_fed_from_the_logging_thread() {
         use std::io::{Read, Write};
         let stop = Arc::new(AtomicBool::new(false));
         let console = crate::console::Console::start(
@@ -449,11 +445,9 @@ mod tests {
             "logger test",
         )
         .unwrap();
-        crate::console::install(Some(console.tap()));
         let dir = tempfile::tempdir().unwrap();
         let (file, _) = LogFile::create(&dir.path().join("log.csv"), 0).unwrap();
-        let (out, _) = log_1000(file);
-        crate::console::install(None);
+        let (out, _) = log_1000_observed(file, crate::console::TapObserver::new(console.tap()));
         assert_eq!(out.rows, 1000);
         // The frames gather the rows within about 50 ms.
         let mut status = serde_json::Value::Null;

@@ -25,8 +25,7 @@ pub struct ConsoleArgs {
     pub console_linger: f64,
 }
 
-/// Starts the console if asked, installs its tap on the logging thread's side and prints where
-/// it is and the STOP token (on stderr, so that stdout stays the results).
+/// Starts the console if asked and prints where it is and the STOP token (on stderr, so that stdout stays the results).
 pub fn start(
     args: &ConsoleArgs,
     stop: Arc<AtomicBool>,
@@ -37,14 +36,12 @@ pub fn start(
         return Ok(None);
     };
     let c = Console::start(addr, args.console_remote, stop, sample_time, title)?;
-    dss_rt::console::install(Some(c.tap()));
     eprintln!("console: http://{}/  STOP token: {}", c.addr(), c.token());
     Ok(Some(c))
 }
 
-/// Shows the outcome on the page, lingers, and removes the tap.
+/// Shows the outcome on the page and lingers.
 pub fn finish(console: Option<Console>, args: &ConsoleArgs, outcome: &serde_json::Value) {
-    dss_rt::console::install(None);
     if let Some(c) = console {
         c.finish(outcome);
         c.close(Duration::from_secs_f64(

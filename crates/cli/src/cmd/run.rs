@@ -133,10 +133,18 @@ fn run_into(
         alloc_probe: None,
     };
     let pb = progress_bar(args.quiet || args.dry_run, 0, "real time");
-    let report = dss_rt::run(cfg, rt, &opts, &|k, n| {
+    let progress = |k: usize, n: usize| {
         pb.set_length(n as u64);
         pb.set_position(k as u64);
-    });
+    };
+    // The console, if any, watches the rows on the logging thread (never the loop's).
+    let report = match &console {
+        Some(c) => {
+            let mut observer = dss_rt::console::TapObserver::new(c.tap());
+            dss_rt::run_observed(cfg, rt, &opts, &progress, &mut observer)
+        }
+        None => dss_rt::run(cfg, rt, &opts, &progress),
+    };
     let shown = match &report {
         Ok(r) => serde_json::to_value(&r.summary.outcome).unwrap_or_default(),
         Err(e) => serde_json::json!({"kind": "error", "reason": e.to_string()}),
