@@ -66,6 +66,33 @@ fn sweep_cell(c: &mut Criterion) {
             b.iter(|| sweep(&cfg, &linear, &|_, _| {}).unwrap())
         });
     }
+    // The marginal cost of a cell: a 2 × 2 sweep near the nominal design (every test runs its
+    // 40 s), on one thread, per cell: the sweep's one-time work (the ground motion, the
+    // description's text) is shared by its cells, as in a real sweep.
+    let one_thread = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let grid = SweepOptions {
+        n: 2,
+        range: (0.95, 1.05),
+        schemes: vec![Scheme::Nlsc],
+        linear: false,
+        ..SweepOptions::default()
+    };
+    g.bench_function(
+        "per cell of a 2 × 2 sweep (nlsc, 40 s virtual test only)",
+        |b| {
+            b.iter_custom(|iters| {
+                let started = std::time::Instant::now();
+                for _ in 0..iters {
+                    let r = one_thread.install(|| sweep(&cfg, &grid, &|_, _| {}).unwrap());
+                    assert_eq!(r.cells.len(), 4);
+                }
+                started.elapsed() / 4
+            })
+        },
+    );
     // The engine benchmark's 40 s test (a full record), in the same run, as the yardstick.
     let motion =
         dss::simulation::prepare_motion(&cfg.ground_motion, &cfg.base_dir, 1e-3, cfg.duration)

@@ -166,13 +166,27 @@ fn grid(lp: &DelayLoop, ppd: usize) -> (Vec<f64>, f64) {
         // A sampled-data element is only described up to the Nyquist frequency.
         hi = hi.min(PI / f.ts);
     }
+    let roots = lp.l0.zeros().iter().chain(lp.l0.poles()).copied();
+    (refined_log_grid(lo, hi, ppd, roots), hi)
+}
+
+/// A frequency grid (rad/s) logarithmic over `(lo, hi)` with `per_decade` points a decade (at
+/// least 10), refined around every lightly damped root of `roots` (upper half-plane, damping
+/// below about 0.2) at ±16 … ±¼ of its half-width: the grid of both the exact-delay and the
+/// sampled loop's crossover searches.
+pub(crate) fn refined_log_grid(
+    lo: f64,
+    hi: f64,
+    per_decade: usize,
+    roots: impl IntoIterator<Item = Complex64>,
+) -> Vec<f64> {
     let decades = (hi / lo).log10();
-    let n = ((decades * ppd as f64).ceil() as usize).max(10);
+    let n = ((decades * per_decade as f64).ceil() as usize).max(10);
     let mut w: Vec<f64> = (0..=n)
         .map(|i| lo * 10f64.powf(decades * i as f64 / n as f64))
         .collect();
-    for r in lp.l0.zeros().iter().chain(lp.l0.poles()) {
-        if r.im <= 0.0 {
+    for r in roots {
+        if r.im <= 0.0 || !r.re.is_finite() {
             continue;
         }
         let m = r.norm();
@@ -191,14 +205,15 @@ fn grid(lp: &DelayLoop, ppd: usize) -> (Vec<f64>, f64) {
     }
     w.sort_by(f64::total_cmp);
     w.dedup();
-    (w, hi)
+    w
 }
 
 fn ln_abs_f(lp: &DelayLoop, w: f64) -> f64 {
     lp.f(Complex64::new(0.0, w)).norm().ln()
 }
 
-/// Bisection for a sign change of `g` in `[a, b]` (`g(a)`, `g(b)` of opposite signs).
+/// Bisection for a sign change of `g` in `[a, b]` (`g(a)`, `g(b)` of opposite signs), to the
+/// resolution of `f64`.
 fn bisect(mut a: f64, mut b: f64, mut ga: f64, g: impl Fn(f64) -> f64) -> f64 {
     for _ in 0..200 {
         let m = 0.5 * (a + b);
@@ -219,17 +234,27 @@ fn bisect(mut a: f64, mut b: f64, mut ga: f64, g: impl Fn(f64) -> f64) -> f64 {
     0.5 * (a + b)
 }
 
-/// The gain crossovers of `F`, each with its first critical delay and direction.
-pub fn crossovers(lp: &DelayLoop, opts: &SearchOptions) -> (Vec<Crossover>, f64) {
-    let (w, hi) = grid(lp, opts.points_per_decade);
-    let g: Vec<f64> = w.iter().map(|&x| ln_abs_f(lp, x)).collect();
+/// The frequencies at which `ln|gain|` = `ln_gain(ω)` changes sign between neighbours of the grid
+/// `w`, bisected, each with whether the gain falls through 1 there: the crossover search of both
+/// the exact-delay and the sampled loop.
+pub(crate) fn unit_gain_crossings(w: &[f64], ln_gain: impl Fn(f64) -> f64) -> Vec<(f64, bool)> {
+    let g: Vec<f64> = w.iter().map(|&x| ln_gain(x)).collect();
     let mut out = Vec::new();
-    for i in 0..w.len() - 1 {
+    for i in 0..w.len().saturating_sub(1) {
         let (g0, g1) = (g[i], g[i + 1]);
         if !(g0.is_finite() && g1.is_finite()) || (g0 > 0.0) == (g1 > 0.0) {
             continue;
         }
-        let wc = bisect(w[i], w[i + 1], g0, |x| ln_abs_f(lp, x));
+        out.push((bisect(w[i], w[i + 1], g0, &ln_gain), g1 < g0));
+    }
+    out
+}
+
+/// The gain crossovers of `F`, each with its first critical delay and direction.
+pub fn crossovers(lp: &DelayLoop, opts: &SearchOptions) -> (Vec<Crossover>, f64) {
+    let (w, hi) = grid(lp, opts.points_per_decade);
+    let mut out = Vec::new();
+    for (wc, falling) in unit_gain_crossings(&w, |x| ln_abs_f(lp, x)) {
         let f = lp.f(Complex64::new(0.0, wc));
         let theta = f.arg();
         let mut tau0 = (theta + PI).rem_euclid(2.0 * PI) / wc;
@@ -243,7 +268,7 @@ pub fn crossovers(lp: &DelayLoop, opts: &SearchOptions) -> (Vec<Crossover>, f64)
             phase_margin_deg: pm,
             tau_0_s: tau0,
             period_s: 2.0 * PI / wc,
-            destabilising: g1 < g0,
+            destabilising: falling,
         });
     }
     (out, hi)

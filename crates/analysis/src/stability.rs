@@ -39,7 +39,7 @@ use crate::error::{AnalysisError, Result};
 use crate::loops::{DelayLoop, OutsideFilter, SchemeKind};
 use crate::models::{Linearisation, TrueSubstructures};
 use crate::pade;
-use crate::sampled::margins::{self, SampledCrossover};
+use crate::sampled::margins::{self, DelayScan, SampledCrossover};
 use crate::sampled::{self, SampledLoop, UNIT_CIRCLE_TOL, z_to_s};
 
 /// Options of the stability analysis.
@@ -196,37 +196,60 @@ pub struct LoopVerdict {
 }
 
 impl LoopVerdict {
-    /// The continuous loop's verdict from its exact-delay analysis.
+    /// The continuous loop's verdict from its exact-delay analysis (its delays from 0).
     pub fn continuous(exact: &DelayAnalysis, tau_limit: f64) -> Self {
-        let iv = &exact.stable_intervals_s;
-        let stable_at_zero = iv.first().is_some_and(|(a, _)| *a == 0.0);
-        LoopVerdict {
-            stable: exact.stable,
-            tau_cr_s: if stable_at_zero { exact.tau_cr_s } else { None },
-            unstable_at_every_delay: iv.is_empty(),
-            stable_at_every_delay: stable_at_zero && iv.len() == 1 && iv[0].1.is_none(),
-            tau_min_s: 0.0,
-            tau_limit_s: tau_limit,
-            gain_margin: exact.gain_margin,
-            gain_margin_db: exact.gain_margin.map(|g| 20.0 * g.log10()),
-            phase_margin_deg: exact.phase_margin_deg,
-            delay_margin_s: exact.delay_margin_s,
-        }
+        let scan = DelayScan {
+            intervals: exact.stable_intervals_s.clone(),
+            lo: 0.0,
+            limit: tau_limit,
+        };
+        Self::of_scan(
+            exact.stable,
+            &scan,
+            exact.tau_cr_s,
+            [
+                exact.gain_margin,
+                exact.phase_margin_deg,
+                exact.delay_margin_s,
+            ],
+        )
     }
 
-    /// The sampled loop's verdict.
+    /// The sampled loop's verdict (its delays from the smallest the rig allows).
     pub fn sampled(s: &SampledSummary) -> Self {
+        let scan = DelayScan {
+            intervals: s.stable_intervals_s.clone(),
+            lo: s.tau_min_s,
+            limit: s.tau_limit_s,
+        };
+        Self::of_scan(
+            s.bounded,
+            &scan,
+            s.tau_cr_s,
+            [s.gain_margin, s.phase_margin_deg, s.delay_margin_s],
+        )
+    }
+
+    /// The one construction of both: the loop's stable delay intervals read the same way for
+    /// either loop (`tau_cr` counts only where the loop is stable at the smallest delay);
+    /// `margins` = gain margin, phase margin (degrees), delay margin (s).
+    fn of_scan(
+        stable: bool,
+        scan: &DelayScan,
+        tau_cr: Option<f64>,
+        [gain_margin, phase_margin_deg, delay_margin_s]: [Option<f64>; 3],
+    ) -> Self {
         LoopVerdict {
-            stable: s.bounded,
-            tau_cr_s: s.tau_cr_s,
-            unstable_at_every_delay: s.unstable_at_every_delay,
-            stable_at_every_delay: s.stable_at_every_delay,
-            tau_min_s: s.tau_min_s,
-            tau_limit_s: s.tau_limit_s,
-            gain_margin: s.gain_margin,
-            gain_margin_db: s.gain_margin.map(|g| 20.0 * g.log10()),
-            phase_margin_deg: s.phase_margin_deg,
-            delay_margin_s: s.delay_margin_s,
+            stable,
+            tau_cr_s: tau_cr.filter(|_| scan.stable_at_lo()),
+            unstable_at_every_delay: scan.unstable_everywhere(),
+            stable_at_every_delay: scan.stable_everywhere(),
+            tau_min_s: scan.lo,
+            tau_limit_s: scan.limit,
+            gain_margin,
+            gain_margin_db: gain_margin.map(|g| 20.0 * g.log10()),
+            phase_margin_deg,
+            delay_margin_s,
         }
     }
 
@@ -507,7 +530,7 @@ pub fn hidden_modes(lp: &DelayLoop, closed: &[Complex64], tol: f64) -> Vec<Hidde
 }
 
 /// The smallest delay in `[0, limit]` at which `unstable(τ)` holds, by a scan with `n` points and
-/// bisection to `tol` (s); `None` if it never holds on the scan.
+/// bisection to `tol` (s) ([`margins::scan_changes`]); `None` if it never holds on the scan.
 pub fn first_unstable_delay(
     lo: f64,
     limit: f64,
@@ -515,27 +538,14 @@ pub fn first_unstable_delay(
     tol: f64,
     unstable: &mut dyn FnMut(f64) -> Result<bool>,
 ) -> Result<Option<f64>> {
-    if unstable(lo)? {
-        return Ok(Some(lo));
-    }
-    let mut prev = lo;
-    for i in 1..=n {
-        let t = lo + (limit - lo) * i as f64 / n as f64;
-        if unstable(t)? {
-            let (mut a, mut b) = (prev, t);
-            while b - a > tol {
-                let m = 0.5 * (a + b);
-                if unstable(m)? {
-                    b = m;
-                } else {
-                    a = m;
-                }
-            }
-            return Ok(Some(0.5 * (a + b)));
+    let mut first = None;
+    margins::scan_changes(lo, limit, n, tol, unstable, &mut |t, now_unstable| {
+        if now_unstable {
+            first = Some(t);
         }
-        prev = t;
-    }
-    Ok(None)
+        !now_unstable
+    })?;
+    Ok(first)
 }
 
 fn analyse_scheme(

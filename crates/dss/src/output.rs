@@ -114,16 +114,22 @@ pub fn write_timeseries_npy(sim: &Simulation, dir: &Path) -> Result<PathBuf, Dss
     let reference = reference_column(sim);
     let record = &sim.outcome.record;
     let names: Vec<&str> = schema.names().collect();
-    crate::npy::write(BufWriter::new(f), &names, record.len(), &mut |k, out| {
-        for (v, c) in out.iter_mut().zip(schema.columns()) {
-            *v = if c.source < record.width() {
-                record.column(c.source)[k]
+    // Each column's values, looked up once: a sample's row is then one gather.
+    let columns: Vec<&[f64]> = schema
+        .columns()
+        .iter()
+        .map(|c| {
+            if c.source < record.width() {
+                record.column(c.source)
             } else {
-                reference
-                    .as_ref()
-                    .and_then(|x| x.get(k).copied())
-                    .unwrap_or(f64::NAN)
-            };
+                reference.as_deref().unwrap_or(&[])
+            }
+        })
+        .collect();
+    let w = BufWriter::with_capacity(1 << 16, f);
+    crate::npy::write(w, &names, record.len(), &mut |k, out| {
+        for (v, col) in out.iter_mut().zip(&columns) {
+            *v = col.get(k).copied().unwrap_or(f64::NAN);
         }
     })
     .map_err(io_err(&path))?;
@@ -199,6 +205,13 @@ pub fn time_history_figure(sim: &Simulation) -> Figure {
                 .dashed(),
         );
     }
+    if let Some(f) = &sim.reference_failure {
+        // The reference is known only before the step that failed: say where it ends.
+        disp = disp.mark(Marker::VLine {
+            x: f.failed_at_s,
+            label: "monolithic reference failed".to_string(),
+        });
+    }
     let mut err = Panel::new("synchronisation error", "time (s)", "e = x_n − x_p (mm)")
         .with(Series::from_xy("e", t, &mm(r.column(ch::E))).color(3));
     if let Some(ts) = sim.summary.outcome.stopped_at_s() {
@@ -247,5 +260,45 @@ pub fn hysteresis_figure(sim: &Simulation) -> Figure {
         height: 460 * rows as u32,
         panels,
         layout: (rows, cols),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use dss_plot::Marker;
+
+    #[test]
+    fn a_failed_reference_is_marked_where_it_stopped() {
+        let sim = |extra: &str| {
+            let text = include_str!("../../../examples/enokida2016.toml");
+            let mut o = vec!["duration=1".to_string()];
+            o.extend((!extra.is_empty()).then(|| extra.to_string()));
+            let cfg = crate::TestConfig::from_toml(
+                text,
+                "examples/enokida2016.toml",
+                std::path::Path::new("."),
+                &o,
+            )
+            .unwrap();
+            crate::simulate(&cfg, &mut |_, _| {}).unwrap()
+        };
+        let marks = |sim: &crate::simulation::Simulation| -> Vec<f64> {
+            super::time_history_figure(sim).panels[0]
+                .markers
+                .iter()
+                .filter_map(|m| match m {
+                    Marker::VLine { x, label } if label.contains("reference failed") => Some(*x),
+                    _ => None,
+                })
+                .collect()
+        };
+        let ok = sim("");
+        assert!(ok.reference_failure.is_none());
+        assert!(marks(&ok).is_empty());
+        // An iteration cap of 1 cannot converge: the reference fails at its first loaded step.
+        let failed = sim("reference.max_iterations=1");
+        let at = failed.reference_failure.as_ref().unwrap().failed_at_s;
+        assert!(at > 0.0 && at < 1.0, "{at}");
+        assert_eq!(marks(&failed), [at]);
     }
 }

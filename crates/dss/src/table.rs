@@ -72,7 +72,12 @@ impl DecimalTime {
             return;
         };
         let mut b = itoa::Buffer::new();
-        let s = b.format(v).as_bytes();
+        // The 64-bit formatter where the product fits (every time of a test): a third of the
+        // cost of the 128-bit one.
+        let s = match u64::try_from(v) {
+            Ok(v) => b.format(v).as_bytes(),
+            Err(_) => b.format(v).as_bytes(),
+        };
         let d = self.digits as usize;
         if d == 0 {
             out.extend_from_slice(s);
@@ -107,21 +112,30 @@ impl DecimalTime {
 
 /// A CSV file: a header of names, then rows of numbers (or text) in the format of the module
 /// documentation.
+///
+/// Numbers are formatted straight into the writer's buffer (they never need quoting: digits,
+/// `.`, `-`, `e`, `NaN`, `inf`); names and text fields are quoted by the [`csv`] crate's core
+/// ([`csv_core::Writer::should_quote`], [`csv_core::quote`]: RFC 4180, as `csv::Writer` writes
+/// them). Every row must be as wide as the header (or as the first row of a headerless writer);
+/// a row of another width is an error ([`std::io::ErrorKind::InvalidData`]), as `csv::Writer`'s.
+/// The buffer is flushed into the inner writer every 64 KiB and when the writer is flushed,
+/// taken apart or dropped.
 pub struct CsvWriter<W: Write> {
-    csv: csv::Writer<W>,
+    /// `None` only after [`into_inner`](Self::into_inner).
+    out: Option<W>,
+    buf: Vec<u8>,
+    /// Where the current row starts in `buf`.
+    row_start: usize,
+    /// Fields written into the current row.
+    fields: usize,
     width: usize,
-    field: Vec<u8>,
+    quoter: csv_core::Writer,
     float: zmij::Buffer,
     time: Option<DecimalTime>,
 }
 
-/// A CSV error as an I/O error (the writer only fails on I/O).
-fn io(e: csv::Error) -> std::io::Error {
-    match e.into_kind() {
-        csv::ErrorKind::Io(e) => e,
-        other => std::io::Error::other(format!("{other:?}")),
-    }
-}
+/// Buffered bytes at which a finished row is handed to the inner writer.
+const FLUSH_AT: usize = 1 << 16;
 
 impl<W: Write> CsvWriter<W> {
     /// A writer of the columns `names` into `w` (buffered); writes the header. `sample_time`
@@ -133,22 +147,23 @@ impl<W: Write> CsvWriter<W> {
     ) -> std::io::Result<Self> {
         let mut me = Self::headerless(w, 0, sample_time);
         for n in names {
-            me.csv.write_field(n.as_ref()).map_err(io)?;
-            me.width += 1;
+            me.text(n.as_ref())?;
         }
-        me.csv.write_record(None::<&[u8]>).map_err(io)?;
+        me.width = me.fields;
+        me.end_row()?;
         Ok(me)
     }
 
-    /// A writer of rows of `width` fields, without a header (appending to a file that has one).
+    /// A writer of rows of `width` fields, without a header (appending to a file that has one;
+    /// `width` 0: the first row's width).
     pub fn headerless(w: W, width: usize, sample_time: Option<f64>) -> Self {
         Self {
-            csv: csv::WriterBuilder::new()
-                .has_headers(false)
-                .buffer_capacity(1 << 16)
-                .from_writer(w),
+            out: Some(w),
+            buf: Vec::with_capacity(FLUSH_AT + 4096),
+            row_start: 0,
+            fields: 0,
             width,
-            field: Vec::with_capacity(64),
+            quoter: csv_core::Writer::new(),
             float: zmij::Buffer::new(),
             time: sample_time.and_then(DecimalTime::new),
         }
@@ -159,40 +174,101 @@ impl<W: Write> CsvWriter<W> {
         self.width
     }
 
+    /// The separator before a field that is not the row's first.
+    #[inline]
+    fn next_field(&mut self) {
+        if self.fields > 0 {
+            self.buf.push(b',');
+        }
+        self.fields += 1;
+    }
+
     /// Write one field of the current row.
+    #[inline]
     pub fn value(&mut self, v: f64, kind: Kind) -> std::io::Result<()> {
+        self.next_field();
         match kind {
             Kind::Time if self.time.is_some() => {
-                self.field.clear();
                 if let Some(t) = &self.time {
-                    t.write(v, &mut self.field);
+                    t.write(v, &mut self.buf);
                 }
-                self.csv.write_field(&self.field).map_err(io)
             }
             Kind::Integer if v.is_finite() && v.fract() == 0.0 && v.abs() < 9.0e15 => {
                 let mut b = itoa::Buffer::new();
-                self.csv.write_field(b.format(v as i64)).map_err(io)
+                self.buf.extend_from_slice(b.format(v as i64).as_bytes());
             }
             _ => self
-                .csv
-                .write_field(format_f64(&mut self.float, v))
-                .map_err(io),
+                .buf
+                .extend_from_slice(format_f64(&mut self.float, v).as_bytes()),
         }
+        Ok(())
     }
 
     /// Write one text field of the current row (quoted where it needs it).
     pub fn text(&mut self, s: &str) -> std::io::Result<()> {
-        self.csv.write_field(s).map_err(io)
+        self.next_field();
+        let input = s.as_bytes();
+        if !self.quoter.should_quote(input) {
+            self.buf.extend_from_slice(input);
+            return Ok(());
+        }
+        // Quoted, every quote doubled: at most 2·len + 2 bytes.
+        let at = self.buf.len();
+        self.buf.resize(at + 2 * input.len() + 2, 0);
+        self.buf[at] = b'"';
+        let (_, _, n) = csv_core::quote(input, &mut self.buf[at + 1..], b'"', b'"', true);
+        self.buf[at + 1 + n] = b'"';
+        self.buf.truncate(at + n + 2);
+        Ok(())
     }
 
     /// An empty field (an absent value).
     pub fn empty(&mut self) -> std::io::Result<()> {
-        self.csv.write_field([]).map_err(io)
+        self.next_field();
+        Ok(())
     }
 
     /// End the current row.
     pub fn end_row(&mut self) -> std::io::Result<()> {
-        self.csv.write_record(None::<&[u8]>).map_err(io)
+        if self.fields == 1 && self.buf.len() == self.row_start {
+            // A row of one empty field would be a blank line, which readers skip.
+            self.buf.extend_from_slice(b"\"\"");
+        }
+        if self.width == 0 {
+            self.width = self.fields;
+        } else if self.fields != self.width {
+            let fields = self.fields;
+            self.buf.truncate(self.row_start);
+            self.fields = 0;
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!(
+                    "CSV row of {fields} fields, but the file has {} columns",
+                    self.width
+                ),
+            ));
+        }
+        self.buf.push(b'\n');
+        self.fields = 0;
+        self.row_start = self.buf.len();
+        if self.buf.len() >= FLUSH_AT {
+            self.write_buffer()?;
+        }
+        Ok(())
+    }
+
+    /// Hand the complete rows buffered so far to the inner writer.
+    fn write_buffer(&mut self) -> std::io::Result<()> {
+        let end = self.row_start;
+        if end == 0 {
+            return Ok(());
+        }
+        if let Some(out) = self.out.as_mut() {
+            out.write_all(&self.buf[..end])?;
+        }
+        self.buf.drain(..end);
+        self.row_start = 0;
+        Ok(())
     }
 
     /// Write a row of reals.
@@ -214,19 +290,36 @@ impl<W: Write> CsvWriter<W> {
         self.end_row()
     }
 
-    /// Flush the buffered rows into the inner writer.
+    /// Flush the buffered rows into the inner writer, and flush it.
     pub fn flush(&mut self) -> std::io::Result<()> {
-        self.csv.flush()
+        self.write_buffer()?;
+        match self.out.as_mut() {
+            Some(out) => out.flush(),
+            None => Ok(()),
+        }
     }
 
-    /// The inner writer (after flushing it).
+    /// The inner writer (rows still buffered are not in it yet: see [`flush`](Self::flush)).
     pub fn get_ref(&self) -> &W {
-        self.csv.get_ref()
+        self.out
+            .as_ref()
+            .expect("the inner writer is only taken by into_inner")
     }
 
     /// Flush and return the inner writer.
-    pub fn into_inner(self) -> std::io::Result<W> {
-        self.csv.into_inner().map_err(|e| e.into_error())
+    pub fn into_inner(mut self) -> std::io::Result<W> {
+        self.flush()?;
+        Ok(self
+            .out
+            .take()
+            .expect("the inner writer is only taken by into_inner"))
+    }
+}
+
+impl<W: Write> Drop for CsvWriter<W> {
+    fn drop(&mut self) {
+        // As `csv::Writer`: what was written is not lost when the writer goes out of scope.
+        let _ = self.flush();
     }
 }
 
@@ -257,15 +350,15 @@ impl Write for Spool {
 impl CsvWriter<Spool> {
     /// Bytes of complete lines formatted and not yet drained.
     pub fn pending_len(&mut self) -> usize {
-        // Flushing into memory cannot fail.
-        let _ = self.csv.flush();
-        self.csv.get_ref().0.borrow().len()
+        // Writing into memory cannot fail.
+        let _ = self.write_buffer();
+        self.get_ref().0.borrow().len()
     }
 
     /// Hand the complete lines formatted so far to `f`, then forget them.
     pub fn drain(&mut self, f: impl FnOnce(&[u8])) {
-        let _ = self.csv.flush();
-        let mut lines = self.csv.get_ref().0.borrow_mut();
+        let _ = self.write_buffer();
+        let mut lines = self.get_ref().0.borrow_mut();
         f(&lines);
         lines.clear();
     }

@@ -56,6 +56,20 @@ pub enum Baseline {
     },
 }
 
+/// The correction in words (`none`, `velocity polynomial of order 2`, `displacement polynomial of
+/// order 4`): the source text of a corrected record.
+impl std::fmt::Display for Baseline {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Baseline::None => f.write_str("none"),
+            Baseline::Polynomial { order } => write!(f, "velocity polynomial of order {order}"),
+            Baseline::DisplacementPolynomial { order } => {
+                write!(f, "displacement polynomial of order {order}")
+            }
+        }
+    }
+}
+
 impl Baseline {
     /// Checks the polynomial order.
     pub fn validate(self) -> Result<()> {

@@ -202,7 +202,7 @@ impl GroundMotion {
             name: self.name.clone(),
             dt: self.dt,
             acc,
-            source: format!("{} baseline-corrected ({baseline:?})", self.source),
+            source: format!("{} baseline-corrected ({baseline})", self.source),
             reading: self.reading.clone(),
         })
     }

@@ -84,6 +84,28 @@ pub enum Envelope {
     None,
 }
 
+/// The envelope in words, as the source text of a synthetic record states it (stable: names and
+/// parameters of the description's keys, no Rust debug text).
+impl std::fmt::Display for Envelope {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Envelope::SaragoniHart {
+                epsilon,
+                eta,
+                t_eta,
+            } => write!(
+                f,
+                "Saragoni-Hart envelope (epsilon = {epsilon}, eta = {eta}, t_eta = {t_eta} s)"
+            ),
+            Envelope::Jennings { t1, t2, c } => write!(
+                f,
+                "Jennings envelope (t1 = {t1} s, t2 = {t2} s, c = {c} 1/s)"
+            ),
+            Envelope::None => f.write_str("no envelope (stationary)"),
+        }
+    }
+}
+
 impl Envelope {
     /// The envelope value at time `t` (s).
     pub fn at(&self, t: f64) -> f64 {
@@ -315,7 +337,7 @@ pub fn try_synthetic(params: &SyntheticParams, seed: u64) -> Result<GroundMotion
         p.dt,
         acc,
         format!(
-            "Clough-Penzien filtered white noise (f_g = {} Hz, zeta_g = {}, f_f = {} Hz, zeta_f = {}), {:?} envelope, seed {seed}, baseline {:?}, PGA {} m/s²",
+            "Clough-Penzien filtered white noise (f_g = {} Hz, zeta_g = {}, f_f = {} Hz, zeta_f = {}), {}, seed {seed}, baseline {}, PGA {} m/s²",
             p.f_g, p.zeta_g, p.f_f, p.zeta_f, p.envelope, p.baseline, p.pga
         ),
     )?;
@@ -329,6 +351,32 @@ pub fn try_synthetic(params: &SyntheticParams, seed: u64) -> Result<GroundMotion
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    #[test]
+    fn the_source_text_is_words_not_debug_text() {
+        let g = synthetic(&SyntheticParams::default(), DEFAULT_SEED);
+        assert_eq!(
+            g.source,
+            "Clough-Penzien filtered white noise (f_g = 2 Hz, zeta_g = 0.4, f_f = 0.5 Hz, zeta_f = 0.6), \
+             Saragoni-Hart envelope (epsilon = 0.2, eta = 0.05, t_eta = 25 s), seed 19950117, \
+             baseline displacement polynomial of order 4, PGA 2.5 m/s²"
+        );
+        let jennings = Envelope::Jennings {
+            t1: 2.0,
+            t2: 10.0,
+            c: 0.3,
+        };
+        assert_eq!(
+            jennings.to_string(),
+            "Jennings envelope (t1 = 2 s, t2 = 10 s, c = 0.3 1/s)"
+        );
+        assert_eq!(Envelope::None.to_string(), "no envelope (stationary)");
+        assert_eq!(Baseline::None.to_string(), "none");
+        assert_eq!(
+            Baseline::Polynomial { order: 2 }.to_string(),
+            "velocity polynomial of order 2"
+        );
+    }
 
     #[test]
     fn saragoni_hart_peak_and_eta() {

@@ -76,9 +76,77 @@ impl Sensor {
         match self.step {
             None => (v, fault),
             Some(d) => {
-                let code = (v / d).round().clamp(self.code_min, self.code_max);
+                let code = round(v / d).clamp(self.code_min, self.code_max);
                 (code * d, fault)
             }
         }
+    }
+}
+
+/// `x.round()` (half away from zero) without the call into libm that `f64::round` is on a
+/// baseline x86-64 target (`roundsd` needs SSE4.1): the quantiser runs twice per sample. For
+/// `|x| < 2^52` the truncation `x as i64` and the fraction `x − trunc(x)` are exact; larger
+/// values, infinities and NaN are returned as they are (they are integers or not numbers).
+#[inline]
+fn round(x: f64) -> f64 {
+    const INTEGERS_FROM: f64 = 4_503_599_627_370_496.0; // 2^52
+    if x.is_nan() || x.abs() >= INTEGERS_FROM {
+        return x;
+    }
+    let t = x as i64 as f64;
+    let frac = x - t;
+    if frac >= 0.5 {
+        t + 1.0
+    } else if frac <= -0.5 {
+        t - 1.0
+    } else if t == 0.0 {
+        // −0.3 rounds to −0, as f64::round.
+        0.0_f64.copysign(x)
+    } else {
+        t
+    }
+}
+
+#[cfg(test)]
+mod round_tests {
+    #[test]
+    fn round_is_f64_round_bit_for_bit() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            -2.5,
+            0.49999999999999994,
+            -0.49999999999999994,
+            4_503_599_627_370_495.5,
+            -4_503_599_627_370_495.5,
+            4_503_599_627_370_496.0,
+            9.0e18,
+            1e300,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        // A deterministic spread of magnitudes and fractions.
+        let mut u = 0x9E37_79B9_7F4A_7C15_u64;
+        for _ in 0..200_000 {
+            u ^= u << 13;
+            u ^= u >> 7;
+            u ^= u << 17;
+            let m = (u >> 11) as f64 / (1u64 << 53) as f64;
+            let e = ((u & 0x3f) as i32) - 8;
+            let x = (m - 0.5) * 2f64.powi(e);
+            xs.push(x);
+            xs.push(x.trunc() + 0.5);
+        }
+        for x in xs {
+            assert_eq!(super::round(x).to_bits(), x.round().to_bits(), "{x:e}");
+        }
+        assert!(super::round(f64::NAN).is_nan());
     }
 }

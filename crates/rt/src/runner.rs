@@ -314,8 +314,12 @@ pub fn run(
         drop_log(&log_file);
         return interrupted(opts, no_rig, checks, LinkSummary::default(), warnings);
     }
-    let mut rig = match UdpRig::connect(opts.rig, settings.link_options(ts)) {
-        Ok(r) => r,
+    let mut rig = match UdpRig::connect_until(opts.rig, settings.link_options(ts), stop) {
+        Ok(Some(r)) => r,
+        Ok(None) => {
+            drop_log(&log_file);
+            return interrupted(opts, no_rig, checks, LinkSummary::default(), warnings);
+        }
         Err(e) => {
             drop_log(&log_file);
             return Err(e);

@@ -19,6 +19,7 @@
 //! sample index, so reordered ones still serve if they are in time. Nothing allocates per sample.
 
 use std::net::SocketAddr;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use dss_rig::{Measurement, Rig, RigError, RigStatus, RigTruth};
 
@@ -170,6 +171,9 @@ pub struct Reception {
 
 const RING: usize = 16;
 
+/// How often [`UdpRig::connect_until`] looks at its stop flag while it waits for the rig (s).
+pub const STOP_POLL_S: f64 = 0.02;
+
 #[derive(Clone, Copy)]
 struct Slot {
     sample: u64,
@@ -212,6 +216,21 @@ impl UdpRig {
     /// [`RtError::Rejected`] if the rig refuses (sample time, channels, busy, version);
     /// [`RtError::Protocol`] if the Welcome lacks a required channel.
     pub fn connect(peer: SocketAddr, opts: UdpRigOptions) -> Result<Self, RtError> {
+        let never = AtomicBool::new(false);
+        Ok(Self::connect_until(peer, opts, &never)?.expect("never stopped"))
+    }
+
+    /// [`connect`](Self::connect), given up as soon as `stop` is set (Ctrl-C): `Ok(None)`. The
+    /// flag is polled at least every [`STOP_POLL_S`] while the rig is awaited, so an operator's
+    /// interrupt is not held up by `connect_timeout`.
+    ///
+    /// # Errors
+    /// As [`connect`](Self::connect).
+    pub fn connect_until(
+        peer: SocketAddr,
+        opts: UdpRigOptions,
+        stop: &AtomicBool,
+    ) -> Result<Option<Self>, RtError> {
         let local: SocketAddr = if peer.is_ipv4() {
             SocketAddr::from(([0, 0, 0, 0], 0))
         } else {
@@ -251,8 +270,12 @@ impl UdpRig {
         let started = now_ns();
         let deadline = started + (opts.connect_timeout * 1e9) as i64;
         let retry = (opts.retry_interval * 1e9) as i64;
+        let poll = (STOP_POLL_S * 1e9) as i64;
         let welcome = 'outer: loop {
             let now = now_ns();
+            if stop.load(Ordering::Relaxed) {
+                return Ok(None);
+            }
             if now >= deadline {
                 return Err(RtError::Timeout {
                     what: "opening the session (Hello)".into(),
@@ -266,7 +289,10 @@ impl UdpRig {
             link.send_encoded(n, None);
             let until = (now + retry).min(deadline);
             while now_ns() < until {
-                link.wait_readable(until);
+                if stop.load(Ordering::Relaxed) {
+                    return Ok(None);
+                }
+                link.wait_readable(until.min(now_ns() + poll));
                 while link.recv().is_some() {
                     let Ok(h) = link.check() else { continue };
                     match h.kind {
@@ -306,7 +332,7 @@ impl UdpRig {
         }
         let mut last_values = [0.0; MAX_CHANNELS];
         last_values[..map.n].copy_from_slice(&welcome.rest);
-        Ok(Self {
+        Ok(Some(Self {
             link,
             peer,
             period_ns: welcome.sample_time * 1e9,
@@ -331,7 +357,7 @@ impl UdpRig {
             last_rtt_ns: None,
             peer_bye: None,
             opts,
-        })
+        }))
     }
 
     /// What the rig said in its Welcome (channels, limits, tick phase, rest values).
@@ -702,5 +728,35 @@ impl Rig for UdpRig {
 
     fn truth(&self) -> Option<RigTruth> {
         self.last_truth()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_interrupt_while_the_rig_is_awaited_gives_up_the_connection() {
+        // A peer that never answers, and a connect timeout far beyond the interrupt: a connect
+        // that did not look at the flag would end in a Timeout error, not in `None`.
+        let silent = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+        let peer = silent.local_addr().unwrap();
+        let opts = UdpRigOptions {
+            connect_timeout: 60.0,
+            retry_interval: 1.0,
+            ..UdpRigOptions::default()
+        };
+        let stop = AtomicBool::new(false);
+        let r = std::thread::scope(|s| {
+            s.spawn(|| {
+                std::thread::sleep(std::time::Duration::from_millis(100));
+                stop.store(true, Ordering::Relaxed);
+            });
+            UdpRig::connect_until(peer, opts, &stop)
+        });
+        assert!(matches!(r, Ok(None)), "{:?}", r.err());
+        // Already stopped: not even a Hello.
+        let r = UdpRig::connect_until(peer, UdpRigOptions::default(), &stop);
+        assert!(matches!(r, Ok(None)));
     }
 }

@@ -146,28 +146,11 @@ proptest! {
     /// Whatever arrives, the decoders return an error or a value; they never panic.
     #[test]
     fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..200), fix in any::<bool>()) {
-        let mut b = bytes;
-        if fix && b.len() >= 44 {
-            // Make it pass the framing checks so that the payload decoders are exercised.
-            b[..4].copy_from_slice(b"DSSL");
-            b[4] = 1;
-            b[5] = 0;
-            let n = (b.len() - 44) as u16;
-            b[20..22].copy_from_slice(&n.to_le_bytes());
-            let end = b.len() - 4;
-            let crc = crc32fast::hash(&b[..end]);
-            b[end..].copy_from_slice(&crc.to_le_bytes());
-        }
-        if let Ok((h, p)) = protocol::decode(&b) {
-            let _ = Hello::decode(p);
-            let _ = Welcome::decode(p);
-            let _ = Reject::decode(p);
-            let _ = Bye::decode(p);
-            let _ = HeartbeatAck::decode(p);
-            let mut v = [0.0; 5];
-            let _ = protocol::decode_values(h.kind, p, &mut v);
-            let _ = protocol::decode_start(h.kind, p, &mut v[..2]);
-        }
+        // The fuzz target's entry function: with `fix` (first byte odd), the framing and CRC are
+        // repaired first so that the payload decoders are exercised.
+        let mut data = vec![u8::from(fix)];
+        data.extend_from_slice(&bytes);
+        dss_rt::fuzzing::protocol(&data);
     }
 
     /// Any header and values survive the round trip.

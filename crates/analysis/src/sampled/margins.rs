@@ -92,12 +92,44 @@ pub fn delay_intervals(
     tol: f64,
     grows: &mut dyn FnMut(f64) -> Result<bool>,
 ) -> Result<DelayScan> {
-    let n = n.max(1);
     let limit = limit.max(lo);
     let mut intervals = Vec::new();
-    let mut prev_t = lo;
+    let mut start = None;
+    scan_changes(lo, limit, n, tol, grows, &mut |edge, now_grows| {
+        if !now_grows {
+            start = Some(edge);
+        } else if let Some(s) = start.take() {
+            intervals.push((s, Some(edge)));
+        }
+        true
+    })?;
+    if let Some(s) = start {
+        intervals.push((s, None));
+    }
+    Ok(DelayScan {
+        intervals,
+        lo,
+        limit,
+    })
+}
+
+/// The scan of [`delay_intervals`] and of the Padé critical delay: `grows(τ)` at `lo`, handed to
+/// `change(lo, grows(lo))`, then at `n` steps to `limit`, every change bisected to `tol` (s) and
+/// handed to `change(τ, grows after τ)`, until `change` returns `false`.
+pub fn scan_changes(
+    lo: f64,
+    limit: f64,
+    n: usize,
+    tol: f64,
+    grows: &mut dyn FnMut(f64) -> Result<bool>,
+    change: &mut dyn FnMut(f64, bool) -> bool,
+) -> Result<()> {
+    let n = n.max(1);
     let mut prev = grows(lo)?;
-    let mut start = (!prev).then_some(lo);
+    if !change(lo, prev) {
+        return Ok(());
+    }
+    let mut prev_t = lo;
     for i in 1..=n {
         let t = lo + (limit - lo) * i as f64 / n as f64;
         let g = grows(t)?;
@@ -115,24 +147,14 @@ pub fn delay_intervals(
                     b = m;
                 }
             }
-            let edge = 0.5 * (a + b);
-            if g {
-                intervals.push((start.take().unwrap_or(lo), Some(edge)));
-            } else {
-                start = Some(edge);
+            if !change(0.5 * (a + b), g) {
+                break;
             }
             prev = g;
         }
         prev_t = t;
     }
-    if let Some(s) = start {
-        intervals.push((s, None));
-    }
-    Ok(DelayScan {
-        intervals,
-        lo,
-        limit,
-    })
+    Ok(())
 }
 
 /// The largest gain factor searched by [`gain_margin`].
@@ -267,32 +289,7 @@ fn grid(open: &OpenLoop, poles_z: &[Complex64], per_decade: usize) -> Vec<f64> {
     } else {
         1e-3
     };
-    let decades = (hi / lo).log10();
-    let n = ((decades * per_decade as f64).ceil() as usize).max(10);
-    let mut w: Vec<f64> = (0..=n)
-        .map(|i| lo * 10f64.powf(decades * i as f64 / n as f64))
-        .collect();
-    for p in &s {
-        if p.im <= 0.0 || !p.re.is_finite() {
-            continue;
-        }
-        let m = p.norm();
-        let width = p.re.abs().max(1e-9 * m);
-        if width < 0.2 * m {
-            for k in [
-                -16.0, -8.0, -4.0, -2.0, -1.0, -0.5, -0.25, 0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0,
-                16.0,
-            ] {
-                let x = p.im + k * width;
-                if x > lo && x < hi {
-                    w.push(x);
-                }
-            }
-        }
-    }
-    w.sort_by(f64::total_cmp);
-    w.dedup();
-    w
+    crate::delay::refined_log_grid(lo, hi, per_decade, s)
 }
 
 /// The gain crossovers of the sampled loop gain with their phase margins.
@@ -300,35 +297,14 @@ pub fn phase_crossovers(open: &OpenLoop) -> Result<Vec<SampledCrossover>> {
     let poles = crate::pade::eigenvalues(&open.a)?;
     let fr = FreqResponse::new(open);
     let w = grid(open, &poles, 200);
-    let g = |x: f64| fr.eval(x).norm().ln();
-    let gs: Vec<f64> = w.iter().map(|&x| g(x)).collect();
-    let mut out = Vec::new();
-    for i in 0..w.len() - 1 {
-        let (g0, g1) = (gs[i], gs[i + 1]);
-        if !(g0.is_finite() && g1.is_finite()) || (g0 > 0.0) == (g1 > 0.0) {
-            continue;
-        }
-        let (mut a, mut b, mut ga) = (w[i], w[i + 1], g0);
-        for _ in 0..100 {
-            let m = 0.5 * (a + b);
-            if m <= a || m >= b {
-                break;
-            }
-            let gm = g(m);
-            if (gm > 0.0) == (ga > 0.0) {
-                a = m;
-                ga = gm;
-            } else {
-                b = m;
-            }
-        }
-        let wc = 0.5 * (a + b);
-        out.push(SampledCrossover {
+    let crossings = crate::delay::unit_gain_crossings(&w, |x| fr.eval(x).norm().ln());
+    Ok(crossings
+        .into_iter()
+        .map(|(wc, _)| SampledCrossover {
             omega_rad_s: wc,
             phase_margin_deg: wrap(fr.eval(wc).arg() + PI).to_degrees(),
-        });
-    }
-    Ok(out)
+        })
+        .collect())
 }
 
 /// The phase margin of smallest magnitude over the crossovers, signed.

@@ -2,7 +2,7 @@
 
 use std::io::Write;
 
-use super::schema::Schema;
+use super::schema::{Kind, Schema};
 
 /// Column-oriented record of a test. Columns are allocated for the whole test before it starts,
 /// so recording a sample never allocates.
@@ -148,13 +148,27 @@ impl Record {
         extra: &mut dyn FnMut(usize, &mut [f64]),
     ) -> std::io::Result<W> {
         let mut out = crate::table::for_schema(w, schema)?;
-        let mut row = vec![0.0; schema.row_width().max(self.width())];
+        let width = self.width();
+        let mut appended = vec![0.0; schema.row_width().saturating_sub(width)];
+        // Each column's values and kind, looked up once.
+        let columns: Vec<(Option<&[f64]>, usize, Kind)> = schema
+            .columns()
+            .iter()
+            .map(|c| match self.columns.get(c.source) {
+                Some(col) => (Some(col.as_slice()), 0, c.kind),
+                None => (None, c.source - width, c.kind),
+            })
+            .collect();
         for k in 0..self.len() {
-            for (v, col) in row.iter_mut().zip(&self.columns) {
-                *v = col[k];
+            extra(k, &mut appended);
+            for &(col, j, kind) in &columns {
+                let v = match col {
+                    Some(col) => col[k],
+                    None => appended[j],
+                };
+                out.value(v, kind)?;
             }
-            extra(k, &mut row[self.width()..]);
-            out.schema_row(schema, &row)?;
+            out.end_row()?;
         }
         out.into_inner()
     }
