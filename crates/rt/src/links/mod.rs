@@ -86,10 +86,28 @@ pub fn connect(
     settings: &RtSettings,
     ts: f64,
 ) -> Result<Box<dyn LabLink>, RtError> {
+    let never = std::sync::atomic::AtomicBool::new(false);
+    connect_until(peer, settings, ts, &never).map(|l| l.expect("never stopped"))
+}
+
+/// [`connect`], giving up as soon as `stop` is set (Ctrl-C while the rig does not answer yet):
+/// `Ok(None)`.
+///
+/// # Errors
+/// As [`connect`].
+pub fn connect_until(
+    peer: SocketAddr,
+    settings: &RtSettings,
+    ts: f64,
+    stop: &std::sync::atomic::AtomicBool,
+) -> Result<Option<Box<dyn LabLink>>, RtError> {
     Ok(match settings.link.protocol {
         crate::raw::Protocol::Dss => {
-            Box::new(crate::UdpRig::connect(peer, settings.link_options(ts))?)
+            match crate::UdpRig::connect_until(peer, settings.link_options(ts), stop)? {
+                Some(rig) => Some(Box::new(rig)),
+                None => None,
+            }
         }
-        crate::raw::Protocol::Raw => Box::new(raw::RawLink::connect(peer, settings, ts)?),
+        crate::raw::Protocol::Raw => Some(Box::new(raw::RawLink::connect(peer, settings, ts)?)),
     })
 }

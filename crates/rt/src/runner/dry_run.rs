@@ -91,8 +91,13 @@ pub(crate) fn dry_run(
         let r = interrupted(opts, no_rig, checks, LinkSummary::default(), warnings)?;
         return Ok(DryRunEnd::Report(r));
     }
-    let mut link = match links::connect(opts.rig, settings, ts) {
-        Ok(r) => r,
+    let mut link = match links::connect_until(opts.rig, settings, ts, stop) {
+        Ok(Some(r)) => r,
+        Ok(None) => {
+            drop_log(&log_file);
+            let r = interrupted(opts, no_rig, checks, LinkSummary::default(), warnings)?;
+            return Ok(DryRunEnd::Report(r));
+        }
         Err(e) => {
             drop_log(&log_file);
             return Err(e);
