@@ -35,6 +35,7 @@
 pub mod clock;
 pub mod config;
 pub mod controller;
+pub mod criteria;
 pub mod design;
 pub mod engine;
 pub mod fuzzing;

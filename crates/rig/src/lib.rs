@@ -43,7 +43,10 @@
 //!   2. the same with a second-order **servo-valve stage** ω_v²/(s² + 2ζ_vω_v s + ω_v²) in
 //!      cascade (`servo_valve = { frequency, damping }`);
 //!   3. `servo-hydraulic`: a servo-hydraulic actuator with **control-structure interaction**
-//!      (below), whose response depends on the specimen.
+//!      (below), whose response depends on the specimen;
+//!   4. `silva2020`: the RTHS benchmark's servo-hydraulic form with control–structure
+//!      interaction (servo-valve a1β0/(s²+β1 s+β2), actuator 1/(s+a3), CSI a2·s, gain; see
+//!      [`Silva2020Spec`]), loaded by a linear specimen.
 //! * **Specimen** (`[specimen]`): plate mass m_p, dashpot c_p, and a linear spring k_p or a
 //!   `dss_structure` hysteresis law; the load cell and LVDT sit on the actuator rod, rigidly
 //!   connected to the plate, so f_p = m_p ẍ_p + c_p ẋ_p + f_k(x_p), plate inertia included.
@@ -186,6 +189,7 @@ mod rig;
 mod sensors;
 mod servo_hydraulic;
 mod servo_valve;
+mod silva2020;
 mod spec;
 mod specimen;
 mod status;
@@ -193,6 +197,7 @@ mod virtual_rig;
 
 pub use error::RigError;
 pub use rig::{Measurement, Rig, RigTruth};
+pub use silva2020::Silva2020Spec;
 pub use spec::{
     FirstOrderSpec, FlowModel, Interpolation, LimitsSpec, RigSpec, SensorSpec, SensorsSpec,
     ServoHydraulicSpec, ServoValveSpec, SpecimenSpec, TransferSpec, TransferStateSpace,

@@ -214,6 +214,9 @@ pub enum TransferSpec {
     /// `servo-hydraulic`: servo-valve, oil column, piston and inner displacement loop, loaded by
     /// the specimen (control-structure interaction).
     ServoHydraulic(ServoHydraulicSpec),
+    /// `silva2020`: the RTHS benchmark's servo-hydraulic form (servo-valve a1β0/(s²+β1 s+β2),
+    /// actuator 1/(s+a3), control–structure interaction a2·s, gain), loaded by the specimen.
+    Silva2020(crate::Silva2020Spec),
 }
 
 /// The transfer system's continuous linear model for a linear specimen: `ż = A z + B w`, outputs
@@ -249,6 +252,7 @@ impl TransferSpec {
                 &crate::servo_hydraulic::Params::new(s, mass, damping),
                 stiffness,
             ),
+            TransferSpec::Silva2020(p) => crate::silva2020::model(p, mass, damping, stiffness),
         };
         TransferStateSpace {
             a: m.a,
@@ -676,6 +680,16 @@ impl RigSpec {
         match &self.transfer {
             TransferSpec::FirstOrder(f) => f.validate("rig.transfer")?,
             TransferSpec::ServoHydraulic(s) => s.validate("rig.transfer")?,
+            TransferSpec::Silva2020(p) => {
+                p.validate("rig.transfer")?;
+                if self.specimen.stiffness.is_none() {
+                    return Err(RigError::invalid(
+                        "rig.specimen.hysteresis",
+                        "the transfer model \"silva2020\" is linear: give the specimen a linear \
+                         `stiffness` (k_e), not a hysteresis law",
+                    ));
+                }
+            }
         }
         self.specimen.validate("rig.specimen")?;
         positive("rig.limits.stroke", self.limits.stroke)?;

@@ -25,6 +25,8 @@ enum Plant {
     Csi(LinearPlant<5>, Params),
     /// Servo-hydraulic with the orifice law or a hysteretic specimen, RK4.
     CsiRk4(NonlinearCsi),
+    /// A five-state linear model with the specimen inside (`silva2020`), exact.
+    Linear5(LinearPlant<5>),
 }
 
 /// A simulated rig: command path (hold, delay, interpolation), transfer system, specimen,
@@ -100,6 +102,11 @@ impl VirtualRig {
                 };
                 (plant, model)
             }
+            TransferSpec::Silva2020(p) => {
+                let model = crate::silva2020::model(p, m_p, c_p, specimen.initial_stiffness());
+                let plant = Plant::Linear5(LinearPlant::new(&model, &command, m_p, c_p));
+                (plant, model)
+            }
         };
         Ok(VirtualRig {
             spec: spec.clone(),
@@ -113,7 +120,7 @@ impl VirtualRig {
             force_limit: spec.limits.force,
             piston_area: match &spec.transfer {
                 TransferSpec::ServoHydraulic(s) => s.piston_area,
-                TransferSpec::FirstOrder(_) => 1.0,
+                TransferSpec::FirstOrder(_) | TransferSpec::Silva2020(_) => 1.0,
             },
             sample: 0,
             running: false,
@@ -191,6 +198,7 @@ impl Rig for VirtualRig {
             Plant::Cascade(p) => p.reset(),
             Plant::Csi(p, _) => p.reset(),
             Plant::CsiRk4(p) => p.reset(),
+            Plant::Linear5(p) => p.reset(),
         }
         self.specimen.reset();
         self.lvdt.reset();
@@ -231,6 +239,7 @@ impl Rig for VirtualRig {
                 linear_sample(p, &self.command, &mut self.specimen, limits, Some(params))
             }
             Plant::CsiRk4(p) => rk4_sample(p, &self.command, &mut self.specimen, limits),
+            Plant::Linear5(p) => linear_sample(p, &self.command, &mut self.specimen, limits, None),
         };
         self.sample += 1;
         let kin = end.kin;

@@ -1,0 +1,259 @@
+//! The RTHS benchmark's evaluation criteria J1–J9, exactly as the benchmark defines them
+//! (its `F4_evaluation.m`), for any test that has a reference.
+//!
+//! With `x_m` the measured interface displacement (noise included), `x_t` the target (the
+//! numerical substructure's interface displacement), `x_r` the reference structure's response
+//! (the whole structure solved under the same ground motion, no actuator), floor 1 the interface:
+//!
+//! | J | definition |
+//! |---|---|
+//! | J1 | tracking delay (ms): the lag ℓ ∈ {0, …, 49} samples that maximises the Pearson correlation of `x_m[ℓ..]` with `x_t[..n−ℓ]`, times T |
+//! | J2 | 100 · std(x_m − x_t) / std(x_t) |
+//! | J3 | 100 · max\|x_m − x_t\| / max\|x_t\| |
+//! | J4 | 100 · std(x_m − x_r,1) / std(x_r,1) |
+//! | J5 | 100 · max\|x_m − x_r,1\| / max\|x_r,1\| |
+//! | J6, J7 | 100 · std(x_n,j − x_r,j) / std(x_r,j), floors j = 2, 3 (numerical against reference) |
+//! | J8, J9 | 100 · max\|x_n,j − x_r,j\| / max\|x_r,j\|, floors 2, 3 |
+//!
+//! std is the sample standard deviation (the mean removed; the normalisation cancels in the
+//! ratios). The benchmark rounds J1 to 0.1 ms and the others to 0.01 %; dss reports them
+//! unrounded. These differ from dss's own J1–J3 in [`crate::engine::metrics`] (RMS instead of
+//! std, a least-squares delay refined below a sample), which stay the figures of `dss simulate`.
+//! For more than three floors the floor criteria continue the pattern (`floor_std_percent`,
+//! `floor_peak_percent`, one per numerical floor after the interface).
+//!
+//! # Reference
+//! C. E. Silva, D. Gomez, A. Maghareh, S. J. Dyke, B. F. Spencer Jr. (2020), "Benchmark control
+//! problem for real-time hybrid simulation", Mech. Syst. Signal Process. 135, 106381, §4
+//! (evaluation criteria).
+
+use serde::Serialize;
+
+/// The largest lag (samples) J1 searches, as the benchmark: 0 to 49.
+pub const J1_MAX_LAG: usize = 49;
+
+/// J1–J9 of one test; `NaN` where a signal is constant or too short. Floors beyond the third are
+/// in [`floor_std_percent`](Self::floor_std_percent) and
+/// [`floor_peak_percent`](Self::floor_peak_percent) (which start at floor 2).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Criteria {
+    /// J1: tracking delay (ms).
+    pub j1_ms: f64,
+    /// J2: normalised std of the tracking error (%).
+    pub j2_percent: f64,
+    /// J3: normalised peak tracking error (%).
+    pub j3_percent: f64,
+    /// J4: normalised std of the interface displacement's error against the reference (%).
+    pub j4_percent: f64,
+    /// J5: normalised peak of the same (%).
+    pub j5_percent: f64,
+    /// J6: floor 2, std (%).
+    pub j6_percent: f64,
+    /// J7: floor 3, std (%).
+    pub j7_percent: f64,
+    /// J8: floor 2, peak (%).
+    pub j8_percent: f64,
+    /// J9: floor 3, peak (%).
+    pub j9_percent: f64,
+    /// 100 · std(x_n,j − x_r,j)/std(x_r,j) for floors j = 2, 3, … (J6, J7, …).
+    pub floor_std_percent: Vec<f64>,
+    /// 100 · max|x_n,j − x_r,j|/max|x_r,j| for floors j = 2, 3, … (J8, J9, …).
+    pub floor_peak_percent: Vec<f64>,
+}
+
+/// Sample standard deviation (n − 1), NaN for fewer than two values.
+pub fn std(x: impl Iterator<Item = f64> + Clone) -> f64 {
+    let (mut n, mut sum) = (0usize, 0.0);
+    for v in x.clone() {
+        n += 1;
+        sum += v;
+    }
+    if n < 2 {
+        return f64::NAN;
+    }
+    let mean = sum / n as f64;
+    let ss: f64 = x.map(|v| (v - mean) * (v - mean)).sum();
+    (ss / (n - 1) as f64).sqrt()
+}
+
+/// 100 · std(a − b) / std(b) over the common length.
+pub fn std_percent(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let d = std((0..n).map(|k| a[k] - b[k]));
+    let s = std(b[..n].iter().copied());
+    if s > 0.0 { 100.0 * d / s } else { f64::NAN }
+}
+
+/// 100 · max|a − b| / max|b| over the common length.
+pub fn peak_percent(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let d = (0..n).fold(0.0_f64, |m, k| m.max((a[k] - b[k]).abs()));
+    let p = b[..n].iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    if p > 0.0 { 100.0 * d / p } else { f64::NAN }
+}
+
+/// Pearson correlation of two equally long slices (NaN if either is constant).
+pub fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    if n < 2 {
+        return f64::NAN;
+    }
+    let ma = a[..n].iter().sum::<f64>() / n as f64;
+    let mb = b[..n].iter().sum::<f64>() / n as f64;
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for k in 0..n {
+        let (x, y) = (a[k] - ma, b[k] - mb);
+        sab += x * y;
+        saa += x * x;
+        sbb += y * y;
+    }
+    if saa > 0.0 && sbb > 0.0 {
+        sab / (saa * sbb).sqrt()
+    } else {
+        f64::NAN
+    }
+}
+
+/// J1 (ms): the lag 0…[`J1_MAX_LAG`] samples of `measured` behind `target` with the largest
+/// correlation, times `ts`. The first maximum wins a tie; NaN when no lag has a correlation.
+pub fn j1_ms(target: &[f64], measured: &[f64], ts: f64) -> f64 {
+    let n = target.len().min(measured.len());
+    let mut best = (f64::NAN, f64::NEG_INFINITY);
+    for lag in 0..=J1_MAX_LAG.min(n.saturating_sub(2)) {
+        let r = correlation(&measured[lag..n], &target[..n - lag]);
+        if r > best.1 {
+            best = (lag as f64, r);
+        }
+    }
+    1e3 * best.0 * ts
+}
+
+impl Criteria {
+    /// The criteria of one test: `measured` the interface displacement x_m, `target` the
+    /// numerical interface displacement x_t, `numerical_floors[j]` the numerical displacement
+    /// of floor j + 2 (floors after the interface), `reference[j]` the reference's floor j + 1
+    /// (`reference[0]` the interface floor). Signals are cut to the shortest.
+    pub fn evaluate(
+        measured: &[f64],
+        target: &[f64],
+        numerical_floors: &[&[f64]],
+        reference: &[&[f64]],
+        ts: f64,
+    ) -> Self {
+        let nan = f64::NAN;
+        let (j4, j5) = match reference.first() {
+            Some(r1) => (std_percent(measured, r1), peak_percent(measured, r1)),
+            None => (nan, nan),
+        };
+        let mut floor_std = Vec::new();
+        let mut floor_peak = Vec::new();
+        for (j, xn) in numerical_floors.iter().enumerate() {
+            match reference.get(j + 1) {
+                Some(r) => {
+                    floor_std.push(std_percent(xn, r));
+                    floor_peak.push(peak_percent(xn, r));
+                }
+                None => break,
+            }
+        }
+        let at = |v: &Vec<f64>, i: usize| v.get(i).copied().unwrap_or(nan);
+        Criteria {
+            j1_ms: j1_ms(target, measured, ts),
+            j2_percent: std_percent(measured, target),
+            j3_percent: peak_percent(measured, target),
+            j4_percent: j4,
+            j5_percent: j5,
+            j6_percent: at(&floor_std, 0),
+            j7_percent: at(&floor_std, 1),
+            j8_percent: at(&floor_peak, 0),
+            j9_percent: at(&floor_peak, 1),
+            floor_std_percent: floor_std,
+            floor_peak_percent: floor_peak,
+        }
+    }
+
+    /// J1…J9 in order.
+    pub fn as_array(&self) -> [f64; 9] {
+        [
+            self.j1_ms,
+            self.j2_percent,
+            self.j3_percent,
+            self.j4_percent,
+            self.j5_percent,
+            self.j6_percent,
+            self.j7_percent,
+            self.j8_percent,
+            self.j9_percent,
+        ]
+    }
+
+    /// Column names of [`as_array`](Self::as_array), with units.
+    pub const NAMES: [&'static str; 9] = [
+        "J1_ms", "J2_pct", "J3_pct", "J4_pct", "J5_pct", "J6_pct", "J7_pct", "J8_pct", "J9_pct",
+    ];
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A synthetic pair computed by hand: x_t = [0, 1, 0, −1, 0, 1, 0, −1] (mean 0, Σx² = 4,
+    /// std = √(4/7)), x_m = x_t + [0.1, 0, 0, 0, 0, 0, 0, 0]: the error has mean 0.0125 and
+    /// Σ(d − d̄)² = 0.1² − 8·0.0125² = 0.00875, std = √(0.00875/7); J2 = 100·√(0.00875/4) =
+    /// 4.6771 %; J3 = 100·0.1/1 = 10 %.
+    #[test]
+    fn j2_j3_by_hand() {
+        let xt = [0.0, 1.0, 0.0, -1.0, 0.0, 1.0, 0.0, -1.0];
+        let mut xm = xt;
+        xm[0] += 0.1;
+        let c = Criteria::evaluate(&xm, &xt, &[], &[], 1e-3);
+        assert!((c.j2_percent - 100.0 * (0.00875_f64 / 4.0).sqrt()).abs() < 1e-12);
+        assert!((c.j3_percent - 10.0).abs() < 1e-12);
+        assert!(c.j4_percent.is_nan());
+    }
+
+    /// J4–J9 by hand: r1 = 2·x_t, so x_m − r1 = [0.1, −1, 0, 1, 0, −1, 0, 1] (mean 0.0125,
+    /// Σ(d − d̄)² = 4.01 − 8·0.0125² = 4.00875; std(r1)² = 16/7), J4 = 100·√(4.00875/16),
+    /// J5 = 100·1/2. Floor 2: r2 = [0, 1, …, 7], x_n2 = r2 + 0.8 at the last sample (Σ(d − d̄)² =
+    /// 0.64 − 8·0.1² = 0.56, Σ(r2 − 3.5)² = 42): J6 = 100·√(0.56/42), J8 = 100·0.8/7. Floor 3:
+    /// r3 = r2, x_n3 = −r2: J7 = J9 = 200.
+    #[test]
+    fn j4_to_j9_by_hand() {
+        let xt = [0.0, 1.0, 0.0, -1.0, 0.0, 1.0, 0.0, -1.0];
+        let mut xm = xt;
+        xm[0] += 0.1;
+        let r1: Vec<f64> = xt.iter().map(|v| 2.0 * v).collect();
+        let r2: Vec<f64> = (0..8).map(f64::from).collect();
+        let mut xn2 = r2.clone();
+        xn2[7] += 0.8;
+        let xn3: Vec<f64> = r2.iter().map(|v| -v).collect();
+        let c = Criteria::evaluate(&xm, &xt, &[&xn2, &xn3], &[&r1, &r2, &r2], 1e-3);
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-10 * b.abs().max(1.0);
+        assert!(
+            close(c.j4_percent, 100.0 * (4.00875_f64 / 16.0).sqrt()),
+            "{c:?}"
+        );
+        assert!(close(c.j5_percent, 50.0));
+        assert!(close(c.j6_percent, 100.0 * (0.56_f64 / 42.0).sqrt()));
+        assert!(close(c.j8_percent, 100.0 * 0.8 / 7.0));
+        assert!(close(c.j7_percent, 200.0));
+        assert!(close(c.j9_percent, 200.0));
+        assert_eq!(c.floor_std_percent.len(), 2);
+    }
+
+    /// A pure delay of 3 samples of a signal without periodicity over the window is found.
+    #[test]
+    fn j1_finds_a_pure_delay() {
+        let ts = 1.0 / 4096.0;
+        let xt: Vec<f64> = (0..2000)
+            .map(|k| {
+                let t = k as f64 * ts;
+                (7.0 * t * t + 3.0 * t).sin() * (1.0 + t)
+            })
+            .collect();
+        let mut xm = vec![0.0; 3];
+        xm.extend_from_slice(&xt[..xt.len() - 3]);
+        let j1 = j1_ms(&xt, &xm, ts);
+        assert!((j1 - 3e3 * ts).abs() < 1e-12, "{j1}");
+    }
+}
