@@ -52,9 +52,11 @@ pub mod pade;
 pub mod plant;
 pub mod reproduce;
 pub mod rlocus;
+pub mod rths;
 pub mod sampled;
 mod ser;
 pub mod stability;
 pub mod sweep;
+pub mod uncertainty;
 
 pub use error::{AnalysisError, Result};

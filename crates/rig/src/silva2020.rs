@@ -118,8 +118,10 @@ impl Silva2020Spec {
         dss_check::positive(&format!("{prefix}.gain"), self.gain)?;
         dss_check::positive(&format!("{prefix}.a1_beta0"), self.a1_beta0)?;
         dss_check::non_negative(&format!("{prefix}.a2"), self.a2)?;
-        dss_check::non_negative(&format!("{prefix}.a3"), self.a3)?;
-        dss_check::non_negative(&format!("{prefix}.beta1"), self.beta1)?;
+        // a3 and β1 may be drawn below zero by a perturbed trial (σ = 1.3 about 3.3): the inner
+        // loop can still be stable; the analyses say whether it is.
+        dss_check::finite(&format!("{prefix}.a3"), self.a3)?;
+        dss_check::finite(&format!("{prefix}.beta1"), self.beta1)?;
         dss_check::positive(&format!("{prefix}.beta2"), self.beta2)?;
         Ok(())
     }

@@ -1,0 +1,455 @@
+//! The RTHS benchmark problem (Silva et al. 2020), ported: `dss benchmark rths`.
+//!
+//! A 3-storey frame; its first-storey column (m_e, c_e, k_e) is the physical substructure on the
+//! benchmark's servo-hydraulic actuator with control–structure interaction
+//! (`model = "silva2020"` in dss-rig); the rest, M − M_E, C − C_E, K − K_E, is the numerical
+//! substructure, loaded by the whole structure's ground inertia −M ι a_g (its interface ground
+//! mass is m_e). The numbers are read from `$DSS_SHARED_DIR/rths-benchmark/` (never copied):
+//! the four partitioning cases ([`case`]) and the three records ([`inputs`]).
+//!
+//! Every run is an ordinary dss test description, assembled here as a table ([`description`])
+//! and run by `dss::simulation::simulate`: the same code as `dss simulate`. What the benchmark
+//! adds:
+//!
+//! * the inputs: the records at 0.4 of their amplitude, and a chirp 0 → 10 Hz
+//!   ([`inputs::chirp`]), at 4096 Hz;
+//! * the sensors: the benchmark's noise (16 µm and 2.2 N RMS per sample) and 18-bit converters;
+//! * the uncertainty ([`crate::uncertainty`]): a3 σ 1.3, β1 σ 3.3, β2 σ 3.3e3, k_e σ 50e3 N/m;
+//!   c_e and the numerical substructure's K_N = K − K_E, C_N = C − C_E follow the drawn k_e, so
+//!   the reference structure is the same in every trial, as in the benchmark;
+//! * the design from the nominal models: the physical substructure m_e, c_e(k_e), k_e nominal,
+//!   the transfer system the nominal 5th-order plant `G_plant` as a transfer function;
+//! * the evaluation: J1–J9 ([`dss::criteria`]) against the reference structure
+//!   ([`reference::response`]), the 8,900 N actuator capacity, J2's noise floor
+//!   (100·std(x_m − x_p,true)/std(x_t): the measurement noise's own share, below which no
+//!   controller goes) and the command's roughness (RMS of u's increments over those of x_t).
+//!
+//! # Reference
+//! C. E. Silva, D. Gomez, A. Maghareh, S. J. Dyke, B. F. Spencer Jr. (2020), "Benchmark control
+//! problem for real-time hybrid simulation", Mech. Syst. Signal Process. 135, 106381.
+
+pub mod case;
+pub mod inputs;
+pub mod reference;
+
+use std::path::{Path, PathBuf};
+
+use dss::config::{Scheme, TestConfig};
+use dss::criteria::Criteria;
+use dss::engine::record::ch;
+use serde::Serialize;
+
+use crate::error::{AnalysisError, Result};
+use crate::uncertainty::Uncertainty;
+pub use case::Case;
+pub use inputs::Input;
+
+/// The benchmark's sample rate (Hz).
+pub const SAMPLE_RATE: f64 = 4096.0;
+/// The actuator's force capacity (N): a test above it is void.
+pub const CAPACITY_N: f64 = 8900.0;
+/// Displacement sensor noise: power 6.25e-14 in Simulink's sense, σ = √(P/T) (m).
+pub fn lvdt_noise_std() -> f64 {
+    (6.25e-14 * SAMPLE_RATE).sqrt()
+}
+/// Force sensor noise: power 1.16e-3, σ = √(P/T) (N).
+pub fn load_cell_noise_std() -> f64 {
+    (1.16e-3 * SAMPLE_RATE).sqrt()
+}
+/// The converters' resolution: 18 bits.
+pub const CONVERTER_BITS: u32 = 18;
+/// Range of the displacement channel (m): ±3.8 V at 10 mm/V (the benchmark states the volts,
+/// not the calibration; this one covers the stroke with 0.29 µm steps).
+pub const LVDT_RANGE_M: f64 = 0.038;
+/// Range of the force channel (N): ±3.8 V at 2.632 kN/V, i.e. ±10 kN over the 8.9 kN capacity.
+pub const LOAD_CELL_RANGE_N: f64 = 10e3;
+
+/// The error loop's parameters of LSC and NLSC.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LoopParams {
+    /// β (1/s).
+    pub beta_per_s: f64,
+    /// b (1/s).
+    pub b_per_s: f64,
+    /// Corner of the properness low-pass (rad/s).
+    pub corner_rad_s: f64,
+}
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// The shared data folder (holds `rths-benchmark/`).
+    pub shared: PathBuf,
+    /// Partitioning cases (1–4).
+    pub cases: Vec<u8>,
+    /// Inputs.
+    pub inputs: Vec<Input>,
+    /// Number of perturbed trials after the nominal one.
+    pub trials: u64,
+    /// Schemes.
+    pub schemes: Vec<Scheme>,
+    /// The benchmark's sensor noise (off: ideal sensors, converters kept).
+    pub noise: bool,
+    /// Seed of the perturbations and of the sensor noise.
+    pub seed: u64,
+    /// β, b, corner for LSC and NLSC.
+    pub params: LoopParams,
+    /// HS compensation (polynomial extrapolation order and horizon, s).
+    pub hs: dss::controller::HsCompensation,
+    /// Where the chirp's samples are written (a file the descriptions name).
+    pub work_dir: PathBuf,
+}
+
+/// The nominal specimen and plant: the design's models.
+pub fn nominal_plant() -> dss_rig::Silva2020Spec {
+    dss_rig::Silva2020Spec::nominal()
+}
+
+/// The benchmark's standard deviations on the description's keys.
+pub fn uncertainty(seed: u64) -> Uncertainty {
+    let mut u = Uncertainty {
+        seed,
+        ..Default::default()
+    };
+    for (k, s) in [
+        ("rig.transfer.a3", 1.3),
+        ("rig.transfer.beta1", 3.3),
+        ("rig.transfer.beta2", 3.3e3),
+        ("rig.specimen.stiffness", case::K_E_STD),
+    ] {
+        u.std.insert(k.to_string(), s);
+    }
+    u
+}
+
+/// The plant `G_plant(s)` from command to displacement (descending coefficients), as the
+/// design's `transfer = { num, den }`: with D_s = s² + β1 s + β2 and
+/// D_0 = (s + a3)(m_e s² + c_e s + k_e) + a2 s, the block algebra gives
+/// G_plant = gain·a1β0 / (D_s D_0 + a1β0), fifth order, no finite zero.
+///
+/// # Errors
+/// None today (kept fallible for other plants).
+pub fn plant_tf(p: &dss_rig::Silva2020Spec, k_e: f64) -> Result<(Vec<f64>, Vec<f64>)> {
+    fn conv(a: &[f64], b: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; a.len() + b.len() - 1];
+        for (i, x) in a.iter().enumerate() {
+            for (j, y) in b.iter().enumerate() {
+                out[i + j] += x * y;
+            }
+        }
+        out
+    }
+    let d_s = [1.0, p.beta1, p.beta2];
+    let mut d_0 = conv(&[1.0, p.a3], &[case::M_E, case::c_e(k_e), k_e]);
+    d_0[2] += p.a2;
+    let mut den = conv(&d_s, &d_0);
+    let last = den.len() - 1;
+    den[last] += p.a1_beta0;
+    Ok((vec![p.gain * p.a1_beta0], den))
+}
+
+fn matrix_value(m: &nalgebra::DMatrix<f64>) -> toml::Value {
+    toml::Value::Array(
+        (0..m.nrows())
+            .map(|i| toml::Value::Array((0..m.ncols()).map(|j| m[(i, j)].into()).collect()))
+            .collect(),
+    )
+}
+
+/// The ground motion of an input as a description's `ground_motion` table (the chirp's samples
+/// are written to `work_dir/chirp-4096hz.txt`, once).
+///
+/// # Errors
+/// The chirp file cannot be written.
+pub fn ground_motion(input: Input, shared: &Path, work_dir: &Path) -> Result<toml::Table> {
+    let mut t = toml::Table::new();
+    match input.file(shared) {
+        Some(f) => {
+            t.insert("file".into(), f.display().to_string().into());
+            t.insert("scale".into(), inputs::SCALE.into());
+        }
+        None => {
+            let path = work_dir.join("chirp-4096hz.txt");
+            if !path.exists() {
+                let ts = 1.0 / SAMPLE_RATE;
+                let mut text = format!(
+                    "% dss RTHS benchmark chirp 0 -> {} Hz over {} s, amplitude {} m/s2\n\
+                     % units: m/s2\n% dt = {ts:e} s\n",
+                    inputs::CHIRP_END_HZ,
+                    inputs::CHIRP_DURATION,
+                    inputs::CHIRP_AMPLITUDE
+                );
+                for a in inputs::chirp(ts) {
+                    text.push_str(&format!("{a:e}\n"));
+                }
+                std::fs::write(&path, text).map_err(|e| AnalysisError::io(&path, e))?;
+            }
+            t.insert("file".into(), path.display().to_string().into());
+        }
+    }
+    Ok(t)
+}
+
+/// The description of one run (before the trial's draws): the nominal plant, the case's
+/// partition, the scheme.
+///
+/// # Errors
+/// The nominal plant's conversion fails.
+pub fn description(
+    case: &Case,
+    motion: &toml::Table,
+    scheme: Scheme,
+    opts: &Options,
+    trial: u64,
+) -> Result<toml::Table> {
+    let p = nominal_plant();
+    let (num, den) = plant_tf(&p, case::K_E)?;
+    let ts = 1.0 / SAMPLE_RATE;
+    let sensor = |range: f64, noise: f64| {
+        toml::Value::Table(toml::toml! {
+            range = range
+            bits = (CONVERTER_BITS as i64)
+            noise_std = noise
+        })
+    };
+    let (nx, nf) = if opts.noise {
+        (lvdt_noise_std(), load_cell_noise_std())
+    } else {
+        (0.0, 0.0)
+    };
+    let mut rig = toml::Table::new();
+    rig.insert("delay".into(), 0.0.into());
+    rig.insert("interpolation".into(), "hold".into());
+    rig.insert("substeps".into(), 1.into());
+    rig.insert(
+        "seed".into(),
+        ((opts.seed.wrapping_add(trial)) as i64).into(),
+    );
+    rig.insert(
+        "transfer".into(),
+        toml::Value::Table(toml::toml! {
+            model = "silva2020"
+            gain = (p.gain)
+            a1_beta0 = (p.a1_beta0)
+            a2 = (p.a2)
+            a3 = (p.a3)
+            beta1 = (p.beta1)
+            beta2 = (p.beta2)
+        }),
+    );
+    rig.insert(
+        "specimen".into(),
+        toml::Value::Table(toml::toml! {
+            mass = (case::M_E)
+            damping = (case::c_e(case::K_E))
+            stiffness = (case::K_E)
+        }),
+    );
+    rig.insert(
+        "limits".into(),
+        toml::Value::Table(toml::toml! { stroke = LVDT_RANGE_M force = CAPACITY_N }),
+    );
+    let mut sensors = toml::Table::new();
+    sensors.insert("lvdt".into(), sensor(LVDT_RANGE_M, nx));
+    sensors.insert("load_cell".into(), sensor(LOAD_CELL_RANGE_N, nf));
+    rig.insert("sensors".into(), toml::Value::Table(sensors));
+
+    let mut t = toml::Table::new();
+    t.insert(
+        "title".into(),
+        format!("RTHS benchmark, case {}, {}", case.number, scheme.name()).into(),
+    );
+    t.insert("sample_time".into(), ts.into());
+    t.insert("ground_motion".into(), toml::Value::Table(motion.clone()));
+    t.insert("rig".into(), toml::Value::Table(rig));
+    let design = toml::toml! {
+        physical = { mass = (case::M_E), damping = (case::c_e(case::K_E)), stiffness = (case::K_E) }
+    };
+    let mut design = design;
+    let mut tr = toml::Table::new();
+    tr.insert("num".into(), num.into());
+    tr.insert("den".into(), den.into());
+    design.insert("transfer".into(), toml::Value::Table(tr));
+    t.insert("design".into(), toml::Value::Table(design));
+    let mut ctrl = toml::Table::new();
+    ctrl.insert("scheme".into(), scheme.name().into());
+    ctrl.insert("beta".into(), opts.params.beta_per_s.into());
+    ctrl.insert("b".into(), opts.params.b_per_s.into());
+    ctrl.insert("properness_corner".into(), opts.params.corner_rad_s.into());
+    ctrl.insert(
+        "hs".into(),
+        toml::Value::Table(toml::toml! {
+            order = (opts.hs.order as i64)
+            horizon = (opts.hs.horizon)
+        }),
+    );
+    t.insert("controller".into(), toml::Value::Table(ctrl));
+    t.insert(
+        "reference".into(),
+        toml::Value::Table(toml::toml! { enabled = false }),
+    );
+    t.insert(
+        "limits".into(),
+        toml::Value::Table(toml::toml! { stop_on_rig_limits = true }),
+    );
+    Ok(t)
+}
+
+/// Writes the numerical substructure for the physical substructure's (drawn) stiffness into
+/// the description, and the specimen's damping c_e(k_e).
+fn partition(t: &mut toml::Table, case: &Case) -> Result<f64> {
+    let k_e = crate::uncertainty::number_at(t, "rig.specimen.stiffness")?;
+    let c_e = case::c_e(k_e);
+    if let Some(toml::Value::Table(rig)) = t.get_mut("rig")
+        && let Some(toml::Value::Table(sp)) = rig.get_mut("specimen")
+    {
+        sp.insert("damping".into(), c_e.into());
+    }
+    let [m, c, k] = case.numerical(case::M_E, c_e, k_e);
+    let mut n = toml::Table::new();
+    n.insert("mass".into(), matrix_value(&m));
+    n.insert("damping".into(), matrix_value(&c));
+    n.insert("stiffness".into(), matrix_value(&k));
+    n.insert("interface_dof".into(), 0.into());
+    n.insert("interface_ground_mass".into(), case::M_E.into());
+    t.insert("numerical".into(), toml::Value::Table(n));
+    Ok(k_e)
+}
+
+/// One run's evaluation.
+#[derive(Debug, Clone, Serialize)]
+pub struct Trial {
+    /// Partitioning case.
+    pub case: u8,
+    /// Input.
+    pub input: Input,
+    /// Trial (0 nominal).
+    pub trial: u64,
+    /// Scheme name.
+    pub scheme: &'static str,
+    /// The drawn values (key path, value).
+    pub drawn: Vec<(String, f64)>,
+    /// How the test ended (`completed`, `rig-limit`, `diverged`, ...).
+    pub outcome: String,
+    /// The test is void: the actuator force exceeded the capacity, or it did not complete.
+    pub void: bool,
+    /// Largest actuator force (N).
+    pub peak_force_n: f64,
+    /// J1–J9.
+    pub criteria: Criteria,
+    /// J2's noise floor (%): 100·std(x_m − x_p,true)/std(x_t).
+    pub j2_noise_floor_pct: f64,
+    /// RMS of the command's increments over the RMS of x_t's increments.
+    pub command_roughness: f64,
+}
+
+/// Runs one description and evaluates it against `reference` (floors × samples).
+///
+/// # Errors
+/// The description is refused, or the test cannot start.
+pub fn run_one(
+    table: &toml::Table,
+    reference: &[Vec<f64>],
+    base: &Path,
+) -> Result<(dss::simulation::Simulation, Criteria, f64, f64, f64)> {
+    let text = toml::to_string(table).map_err(|e| AnalysisError::Numerical(e.to_string()))?;
+    let cfg = TestConfig::from_toml(&text, "<rths benchmark>", base, &[])?;
+    let sim = dss::simulation::simulate(&cfg, &mut |_, _| {})?;
+    let rec = &sim.outcome.record;
+    let (xm, xt) = (rec.column(ch::X_P), rec.column(ch::X_N));
+    let floors: Vec<&[f64]> = (1..reference.len())
+        .filter_map(|j| rec.get(&format!("x_{j}_m")))
+        .collect();
+    let refs: Vec<&[f64]> = reference.iter().map(|r| &r[..]).collect();
+    let ts = cfg.sample_time;
+    let crit = Criteria::evaluate(xm, xt, &floors, &refs, ts);
+    let xtrue = rec.column(ch::X_P_TRUE);
+    let noise = dss::criteria::std((0..xm.len()).map(|k| xm[k] - xtrue[k]));
+    let floor = 100.0 * noise / dss::criteria::std(xt.iter().copied());
+    let du = rec.column(ch::U);
+    let rms_inc = |x: &[f64]| {
+        (x.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum::<f64>() / x.len().max(2) as f64).sqrt()
+    };
+    let rough = rms_inc(du) / rms_inc(xt);
+    let peak_f = dss::engine::metrics::max_abs(rec.column(ch::F_P_TRUE));
+    Ok((sim, crit, floor, rough, peak_f))
+}
+
+/// Every run of a campaign, in parallel (rayon): cases × inputs × (1 + trials) × schemes.
+///
+/// # Errors
+/// A case or record that cannot be read, or a description that is refused.
+pub fn campaign(opts: &Options) -> Result<Vec<Trial>> {
+    use rayon::prelude::*;
+    let ts = 1.0 / SAMPLE_RATE;
+    let mut jobs = Vec::new();
+    for &c in &opts.cases {
+        let case = Case::load(&opts.shared, c)?;
+        for &input in &opts.inputs {
+            let motion = ground_motion(input, &opts.shared, &opts.work_dir)?;
+            let ag = {
+                let spec: dss_motion::GroundMotionSpec = toml::Value::Table(motion.clone())
+                    .try_into()
+                    .map_err(|e: toml::de::Error| AnalysisError::Numerical(e.to_string()))?;
+                dss::simulation::prepare_motion(&spec, &opts.work_dir, ts, None)?.acc
+            };
+            let r = reference::response(&case.m, &case.c, &case.k, &ag, ts)?;
+            let r = std::sync::Arc::new(r);
+            for trial in 0..=opts.trials {
+                for &scheme in &opts.schemes {
+                    jobs.push((
+                        case.clone(),
+                        input,
+                        motion.clone(),
+                        r.clone(),
+                        trial,
+                        scheme,
+                    ));
+                }
+            }
+        }
+    }
+    let u = uncertainty(opts.seed);
+    jobs.par_iter()
+        .map(|(case, input, motion, r, trial, scheme)| {
+            let base = description(case, motion, *scheme, opts, *trial)?;
+            let drawn = u.draw(&base, *trial)?;
+            let mut t = u.perturbed(&base, *trial)?;
+            partition(&mut t, case)?;
+            let (sim, criteria, floor, rough, peak) = run_one(&t, r, &opts.work_dir)?;
+            let kind = sim.outcome.outcome.kind.name().to_string();
+            Ok(Trial {
+                case: case.number,
+                input: *input,
+                trial: *trial,
+                scheme: scheme.name(),
+                drawn,
+                void: kind != "completed" || peak > CAPACITY_N,
+                outcome: kind,
+                peak_force_n: peak,
+                criteria,
+                j2_noise_floor_pct: floor,
+                command_roughness: rough,
+            })
+        })
+        .collect()
+}
+
+/// Median, 95th percentile and worst (largest) of `v` (NaN dropped; NaN if none).
+pub fn percentiles(v: &[f64]) -> [f64; 3] {
+    let mut s: Vec<f64> = v.iter().copied().filter(|x| !x.is_nan()).collect();
+    if s.is_empty() {
+        return [f64::NAN; 3];
+    }
+    s.sort_by(|a, b| a.total_cmp(b));
+    let q = |p: f64| {
+        let x = p * (s.len() - 1) as f64;
+        let (i, f) = (x.floor() as usize, x.fract());
+        if i + 1 < s.len() {
+            s[i] * (1.0 - f) + s[i + 1] * f
+        } else {
+            s[i]
+        }
+    };
+    [q(0.5), q(0.95), s[s.len() - 1]]
+}
