@@ -195,10 +195,20 @@ fn analyse_case(case: &Case, sim: &Simulation) -> Result<CaseAnalysis, DssError>
     let linear_storey_test =
         if case.scheme == Scheme::Hs && sim.summary.outcome.is_completed() && !elastic.stable {
             let mut c = cfg.clone();
-            for st in &mut c.numerical.storeys {
-                st.hysteresis = dss_structure::HysteresisSpec::Linear {
-                    k: st.hysteresis.initial_stiffness(),
+            let linear = |h: &mut dss_structure::HysteresisSpec| {
+                *h = dss_structure::HysteresisSpec::Linear {
+                    k: h.initial_stiffness(),
                 };
+            };
+            match &mut c.numerical {
+                dss_structure::NumericalSpec::ShearBuilding(sb) => {
+                    sb.storeys
+                        .iter_mut()
+                        .for_each(|st| linear(&mut st.hysteresis));
+                }
+                n @ dss_structure::NumericalSpec::Matrices(_) => {
+                    n.laws_mut().into_iter().for_each(linear);
+                }
             }
             c.reference.enabled = false;
             Some(dss::simulate(&c, &mut |_, _| {})?.summary)

@@ -67,7 +67,7 @@ pub fn write_all_as(
 pub fn timeseries_schema(sim: &Simulation) -> Schema {
     let record = &sim.outcome.record;
     let layout = record.layout().unwrap_or(Layout {
-        dofs: sim.config.numerical.masses.len(),
+        dofs: sim.config.numerical.dofs(),
         storeys: sim.config.numerical.storey_count(),
     });
     let c = &sim.config.controller;
@@ -86,7 +86,7 @@ pub fn timeseries_schema(sim: &Simulation) -> Schema {
 fn reference_column(sim: &Simulation) -> Option<Vec<f64>> {
     sim.reference
         .as_ref()
-        .map(|r| r.displacement(sim.config.numerical.interface_dof))
+        .map(|r| r.displacement(sim.config.numerical.interface_dof()))
 }
 
 /// `timeseries.csv`: the columns of [`timeseries_schema`].
@@ -191,7 +191,7 @@ pub fn time_history_figure(sim: &Simulation) -> Figure {
         .with(Series::from_xy("x_n (numerical)", t, &mm(r.column(ch::X_N))).color(0))
         .with(Series::from_xy("x_p (physical, measured)", t, &mm(r.column(ch::X_P))).color(1));
     if let Some(resp) = &sim.reference {
-        let x = resp.displacement(sim.config.numerical.interface_dof);
+        let x = resp.displacement(sim.config.numerical.interface_dof());
         let n = t.len().min(x.len());
         disp = disp.with(
             Series::from_xy("emulated system (monolithic)", &t[..n], &mm(&x[..n]))

@@ -6,7 +6,7 @@ use std::path::Path;
 use dss_motion::{GroundMotion, GroundMotionSpec};
 use dss_rig::VirtualRig;
 use dss_structure::{
-    HysteresisSpec, PhysicalSpec, Response, ShearBuildingSpec, StructureError, build_realtime,
+    HysteresisSpec, NumericalSpec, PhysicalSpec, Response, StructureError, build_realtime,
     simulate_partial,
 };
 use serde::Serialize;
@@ -35,7 +35,7 @@ pub struct Simulation {
     /// Why and when the monolithic reference stopped early, if it did.
     pub reference_failure: Option<ReferenceFailure>,
     /// The emulated structure's description.
-    pub emulated: ShearBuildingSpec,
+    pub emulated: NumericalSpec,
     /// Evaluation criteria.
     pub summary: Summary,
 }
@@ -64,7 +64,7 @@ pub struct ReferenceFailure {
 #[derive(Debug, Clone)]
 pub struct ReferenceRun {
     /// The emulated structure.
-    pub emulated: ShearBuildingSpec,
+    pub emulated: NumericalSpec,
     /// Its response, one sample per controller sample up to the last one solved.
     pub response: Response,
     /// Why it stopped early, if it did.
@@ -195,12 +195,7 @@ impl Summary {
 /// A substructure of the description has a nonlinear (hysteretic) restoring law.
 fn has_hysteresis(cfg: &TestConfig) -> bool {
     let nonlinear = |h: &HysteresisSpec| !matches!(h, HysteresisSpec::Linear { .. });
-    cfg.numerical
-        .storeys
-        .iter()
-        .chain(cfg.numerical.base.iter())
-        .any(|st| nonlinear(&st.hysteresis))
-        || nonlinear(&specimen_law(cfg))
+    cfg.numerical.laws().into_iter().any(nonlinear) || nonlinear(&specimen_law(cfg))
 }
 
 /// Load the ground motion of a description, resample it to the controller rate and fit it to the
@@ -273,14 +268,8 @@ pub fn build_controller(
 /// non-finite response, inputs it refuses) keeps the samples solved before it and says why and
 /// when it stopped.
 pub fn reference(cfg: &TestConfig, ground_acc: &[f64]) -> ReferenceRun {
-    let emulated = cfg.numerical.emulated(&physical_spec(cfg));
-    let (response, failure) = match simulate_partial(
-        &emulated,
-        cfg.reference.newmark_options(),
-        cfg.sample_time,
-        ground_acc,
-        None,
-    ) {
+    let (emulated, solved) = emulated_and_solve(cfg, ground_acc);
+    let (response, failure) = match solved {
         Ok(run) => (run.response, run.failure),
         Err(e) => (
             Response {
@@ -301,6 +290,35 @@ pub fn reference(cfg: &TestConfig, ground_acc: &[f64]) -> ReferenceRun {
         response,
         failure: failure.map(|e| reference_failure(cfg, &e)),
     }
+}
+
+/// The emulated structure of a description (the numerical one, unchanged, if it cannot be
+/// formed: the solve then reports why) and its monolithic solution.
+fn emulated_and_solve(
+    cfg: &TestConfig,
+    ground_acc: &[f64],
+) -> (
+    NumericalSpec,
+    Result<dss_structure::PartialResponse, StructureError>,
+) {
+    match cfg.numerical.emulated(&physical_spec(cfg)) {
+        Ok(emulated) => {
+            let solved = simulate_partial(
+                &emulated,
+                cfg.reference.newmark_options(),
+                cfg.sample_time,
+                ground_acc,
+                None,
+            );
+            (emulated, solved)
+        }
+        Err(e) => (cfg.numerical.clone(), Err(e)),
+    }
+}
+
+/// The emulated structure of a description (the physical substructure put back).
+pub fn emulated(cfg: &TestConfig) -> Result<NumericalSpec, DssError> {
+    Ok(cfg.numerical.emulated(&physical_spec(cfg))?)
 }
 
 /// The failure of the reference, in words with advice that works.
@@ -380,7 +398,7 @@ pub fn simulate(
     let summary = summarise(cfg, &motion, &outcome, reference_run.as_ref());
     let (emulated, reference, reference_failure) = match reference_run {
         Some(r) => (r.emulated, Some(r.response), r.failure),
-        None => (cfg.numerical.emulated(&physical_spec(cfg)), None, None),
+        None => (emulated(cfg)?, None, None),
     };
     Ok(Simulation {
         config: cfg.clone(),
@@ -535,15 +553,15 @@ pub fn verdict_text(s: &Summary) -> String {
 fn reference_summary(cfg: &TestConfig, run: &ReferenceRun, x_n: &[f64]) -> (ReferenceSummary, f64) {
     let resp = &run.response;
     let storeys = cfg.numerical.storey_count();
-    let i = cfg.numerical.interface_dof;
+    let i = cfg.numerical.interface_dof();
     let ref_x: Vec<f64> = resp.displacement(i);
     // The emulated structure has the physical element first (base storey) when the interface
-    // is DOF 0 without a base storey; the numerical storeys follow.
-    let offset = usize::from(cfg.numerical.base.is_none() && i == 0);
+    // is DOF 0 of a shear building without a base storey; the numerical elements follow.
+    let offset = cfg.numerical.emulated_element_offset();
     let ref_drifts: Vec<f64> = (0..storeys)
         .map(|j| metrics::max_abs(&resp.storey_drift(j + offset)))
         .collect();
-    let top = resp.displacement(cfg.numerical.masses.len() - 1);
+    let top = resp.displacement(cfg.numerical.dofs() - 1);
     let common = x_n.len().min(ref_x.len());
     (
         ReferenceSummary {

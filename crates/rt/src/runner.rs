@@ -563,7 +563,7 @@ pub fn run(
             outcome,
             reference,
             reference_failure,
-            emulated: cfg.numerical.emulated(&dss::simulation::physical_spec(cfg)),
+            emulated: dss::simulation::emulated(cfg).unwrap_or_else(|_| cfg.numerical.clone()),
             summary: evaluation,
         };
         match dss::output::write_figures(&sim, &opts.out_dir, "") {

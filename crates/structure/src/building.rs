@@ -279,6 +279,25 @@ impl ShearBuildingSpec {
         let Some(r) = &self.rayleigh else {
             return Ok((0.0, 0.0));
         };
+        let omega = match r {
+            RayleighSpec::Modes { .. } => {
+                let k = self.initial_stiffness_matrix().to_dense();
+                crate::linear_model::undamped_frequencies(&self.masses, &k)?
+            }
+            _ => Vec::new(),
+        };
+        rayleigh_from_spec(r, self.masses.len(), &omega)
+    }
+}
+
+/// Rayleigh coefficients `(a_M, b_K)` of `r` for a structure of `n` DOFs whose undamped
+/// natural frequencies (rad/s, ascending) are `omega` (needed by `modes` only).
+pub(crate) fn rayleigh_from_spec(
+    r: &RayleighSpec,
+    n: usize,
+    omega: &[f64],
+) -> Result<(f64, f64), StructureError> {
+    {
         let from_two = |w: [f64; 2], z: [f64; 2]| -> Result<(f64, f64), StructureError> {
             for (q, &zz) in z.iter().enumerate() {
                 non_negative(&format!("rayleigh.zeta[{q}]"), zz)?;
@@ -326,7 +345,6 @@ impl ShearBuildingSpec {
                 )
             }
             RayleighSpec::Modes { modes, zeta } => {
-                let n = self.masses.len();
                 for (q, &m) in modes.iter().enumerate() {
                     if m == 0 || m > n {
                         return Err(StructureError::invalid(
@@ -341,8 +359,6 @@ impl ShearBuildingSpec {
                         format!("the two modes must differ, got {modes:?}"),
                     ));
                 }
-                let k = self.initial_stiffness_matrix().to_dense();
-                let omega = crate::linear_model::undamped_frequencies(&self.masses, &k)?;
                 let w = [omega[modes[0] - 1], omega[modes[1] - 1]];
                 for (q, &wq) in w.iter().enumerate() {
                     if wq <= 0.0 {
@@ -360,7 +376,9 @@ impl ShearBuildingSpec {
             }
         }
     }
+}
 
+impl ShearBuildingSpec {
     /// Full damping matrix `C = dashpots + a_M M + b_K K_0` (tridiagonal). Call on a validated spec.
     pub(crate) fn damping_matrix(&self) -> Result<Tridiagonal, StructureError> {
         let (a, b) = self.rayleigh_coefficients()?;

@@ -10,6 +10,10 @@
 //!   peak-oriented [`Takeda`] and the smooth [`BoucWen`]; their serde description
 //!   [`HysteresisSpec`] is what configuration files contain, and the virtual rig uses the same
 //!   laws for hysteretic specimens;
+//! * **numerical substructures by their matrices** ([`MatrixSpec`], module [`matrices`]): mass
+//!   (full or lumped), damping (matrix, Rayleigh, modal), the linear stiffness, the influence
+//!   vector and nonlinear elements between two DOFs or a DOF and the ground, on banded matrices
+//!   ([`banded`]); [`NumericalSpec`] is either form, [`StructureSpec`] what both offer;
 //! * **shear buildings** ([`ShearBuildingSpec`]): lumped masses linked by storeys (a law in
 //!   parallel with a dashpot), an optional base storey, optional Rayleigh damping, the ground
 //!   acceleration and one **interface DOF** that receives the force measured on the physical
@@ -50,12 +54,15 @@
 // Numerical kernels index several parallel arrays per DOF; index loops read best there.
 #![allow(clippy::needless_range_loop)]
 
+pub mod banded;
 mod building;
 mod error;
 pub mod hysteresis;
 pub mod integrators;
 mod linear_model;
+pub mod matrices;
 mod model;
+mod numerical;
 mod simulate;
 pub mod tridiagonal;
 
@@ -69,7 +76,9 @@ pub use integrators::{
     RealTimeStructure, build_realtime,
 };
 pub use linear_model::{LinearModel, Modal};
+pub use matrices::{ElementSpec, MatrixInput, MatrixSpec, MatrixStructure};
 pub use model::ShearBuilding;
+pub use numerical::{NumericalSpec, StructureSpec};
 pub use simulate::{
     EnergyBalance, PartialResponse, Response, SimulationMethod, energy_balance, simulate,
     simulate_from, simulate_partial, simulate_partial_from,

@@ -3,12 +3,12 @@
 use crate::error::StructureError;
 use nalgebra::{DMatrix, DVector};
 
-/// Linearisation of a shear building about the virgin state, with the laws' initial stiffnesses:
+/// Linearisation of a numerical substructure (shear building or matrices) about the virgin state, with the laws' initial stiffnesses:
 ///
 /// `M ẍ + C ẋ + K x = ground·d̈ + e_interface·f_ext`, relative coordinates.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinearModel {
-    /// Mass matrix (kg), diagonal.
+    /// Mass matrix (kg): diagonal for shear buildings, full or lumped for [`crate::MatrixSpec`].
     pub m: DMatrix<f64>,
     /// Damping matrix (N·s/m): dashpots + Rayleigh.
     pub c: DMatrix<f64>,
@@ -104,6 +104,65 @@ fn eigen(m_diag: &[f64], k: &DMatrix<f64>) -> Result<(Vec<f64>, DMatrix<f64>), S
     Ok((omega, shapes))
 }
 
+/// Undamped natural frequencies (rad/s, ascending) and mass-normalised mode shapes of
+/// `K φ = ω² M φ` with a full (symmetric positive definite) mass matrix: solved as the standard
+/// problem of `L⁻¹ K L⁻ᵀ` with `M = L Lᵀ` (Cholesky). Lumped masses take the diagonal path.
+pub(crate) fn generalized_eigen(
+    m: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+) -> Result<(Vec<f64>, DMatrix<f64>), StructureError> {
+    let n = m.nrows();
+    let diagonal = (0..n).all(|r| (0..n).all(|c| r == c || m[(r, c)] == 0.0));
+    if diagonal {
+        let d: Vec<f64> = (0..n).map(|j| m[(j, j)]).collect();
+        return eigen(&d, k);
+    }
+    if k.nrows() != n || k.ncols() != n {
+        return Err(StructureError::Modal(format!(
+            "stiffness matrix is {}x{}, expected {n}x{n}",
+            k.nrows(),
+            k.ncols()
+        )));
+    }
+    let chol = nalgebra::Cholesky::new(m.clone())
+        .ok_or_else(|| StructureError::Modal("the mass matrix is not positive definite".into()))?;
+    let l = chol.l();
+    let l_inv = l
+        .clone()
+        .try_inverse()
+        .ok_or_else(|| StructureError::Modal("the mass matrix is singular".into()))?;
+    let ks = 0.5 * (k + k.transpose());
+    let kt = &l_inv * ks * l_inv.transpose();
+    let kt = 0.5 * (&kt + kt.transpose());
+    if kt.iter().any(|v| !v.is_finite()) {
+        return Err(StructureError::Modal(
+            "stiffness matrix has non-finite entries".into(),
+        ));
+    }
+    let se = nalgebra::SymmetricEigen::new(kt);
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| se.eigenvalues[a].total_cmp(&se.eigenvalues[b]));
+    let lam_max = se.eigenvalues.iter().fold(0.0_f64, |a, &b| a.max(b.abs()));
+    let vecs = l_inv.transpose() * &se.eigenvectors;
+    let mut omega = Vec::with_capacity(n);
+    let mut shapes = DMatrix::zeros(n, n);
+    for (col, &q) in order.iter().enumerate() {
+        let lam = se.eigenvalues[q];
+        if lam < -RIGID_TOL * lam_max.max(f64::MIN_POSITIVE) {
+            return Err(StructureError::Modal(format!(
+                "negative eigenvalue {lam}: the stiffness matrix is not positive semi-definite"
+            )));
+        }
+        omega.push(if lam <= RIGID_TOL * lam_max {
+            0.0
+        } else {
+            lam.sqrt()
+        });
+        shapes.set_column(col, &vecs.column(q));
+    }
+    Ok((omega, shapes))
+}
+
 /// Undamped natural frequencies (rad/s, ascending) of `(diag(m), K)`.
 pub(crate) fn undamped_frequencies(
     m_diag: &[f64],
@@ -120,24 +179,14 @@ impl LinearModel {
 
     /// Natural frequencies, damping ratios and mode shapes from the generalised symmetric
     /// eigenproblem `K φ = ω² M φ` (solved as the standard problem of `M^-1/2 K M^-1/2`, `M`
-    /// being diagonal). Free-free structures (no link to the ground, like the paper's numerical
+    /// being diagonal; `L⁻¹ K L⁻ᵀ` with `M = L Lᵀ` for a full mass matrix). Free-free structures (no link to the ground, like the paper's numerical
     /// substructure) have a zero frequency.
     ///
     /// # Reference
     /// Chopra A. K. (2012), *Dynamics of Structures*, 4th ed., Pearson, ch. 10–11.
     pub fn modal(&self) -> Result<Modal, StructureError> {
         let n = self.dofs();
-        let m_diag: Vec<f64> = (0..n).map(|j| self.m[(j, j)]).collect();
-        for r in 0..n {
-            for c in 0..n {
-                if r != c && self.m[(r, c)] != 0.0 {
-                    return Err(StructureError::Modal(
-                        "the mass matrix must be diagonal (lumped masses)".into(),
-                    ));
-                }
-            }
-        }
-        let (omega, shapes) = eigen(&m_diag, &self.k)?;
+        let (omega, shapes) = generalized_eigen(&self.m, &self.k)?;
         let zeta = (0..n)
             .map(|q| {
                 let phi = shapes.column(q);

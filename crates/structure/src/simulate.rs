@@ -9,6 +9,7 @@ use crate::integrators::{
     RealTimeStructure, check_dt,
 };
 use crate::model::ShearBuilding;
+use crate::numerical::StructureSpec;
 
 /// How to integrate an offline simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,7 +54,7 @@ pub struct Response {
 }
 
 impl Response {
-    fn with_capacity(dt: f64, steps: usize) -> Self {
+    pub(crate) fn with_capacity(dt: f64, steps: usize) -> Self {
         Response {
             dt,
             x: Vec::with_capacity(steps),
@@ -111,7 +112,7 @@ impl Response {
     }
 }
 
-fn check_inputs(
+pub(crate) fn check_inputs(
     n_steps: usize,
     ground_acc: &[f64],
     interface_force: Option<&[f64]>,
@@ -139,14 +140,14 @@ fn check_inputs(
 /// Simulate `spec` from rest under the ground acceleration `ground_acc[k]` (m/s², at `t = k·dt`)
 /// and, optionally, an external force on the interface DOF `interface_force[k]` (N).
 /// The response has one sample per input sample.
-pub fn simulate(
-    spec: &ShearBuildingSpec,
+pub fn simulate<S: StructureSpec + ?Sized>(
+    spec: &S,
     method: impl Into<SimulationMethod>,
     dt: f64,
     ground_acc: &[f64],
     interface_force: Option<&[f64]>,
 ) -> Result<Response, StructureError> {
-    let n = spec.masses.len();
+    let n = spec.dofs();
     simulate_from(
         spec,
         method,
@@ -160,8 +161,8 @@ pub fn simulate(
 
 /// As [`simulate`], from initial displacements `x0` (m) and velocities `v0` (m/s); the laws are
 /// loaded monotonically to `x0` first.
-pub fn simulate_from(
-    spec: &ShearBuildingSpec,
+pub fn simulate_from<S: StructureSpec + ?Sized>(
+    spec: &S,
     method: impl Into<SimulationMethod>,
     dt: f64,
     ground_acc: &[f64],
@@ -188,14 +189,14 @@ pub struct PartialResponse {
 
 /// As [`simulate`], but a failure during the integration (no convergence, divergence) keeps the
 /// samples computed up to it; bad inputs are still an error.
-pub fn simulate_partial(
-    spec: &ShearBuildingSpec,
+pub fn simulate_partial<S: StructureSpec + ?Sized>(
+    spec: &S,
     method: impl Into<SimulationMethod>,
     dt: f64,
     ground_acc: &[f64],
     interface_force: Option<&[f64]>,
 ) -> Result<PartialResponse, StructureError> {
-    let n = spec.masses.len();
+    let n = spec.dofs();
     simulate_partial_from(
         spec,
         method,
@@ -208,9 +209,22 @@ pub fn simulate_partial(
 }
 
 /// As [`simulate_from`], keeping the samples computed before a failure (see [`simulate_partial`]).
-pub fn simulate_partial_from(
-    spec: &ShearBuildingSpec,
+pub fn simulate_partial_from<S: StructureSpec + ?Sized>(
+    spec: &S,
     method: impl Into<SimulationMethod>,
+    dt: f64,
+    ground_acc: &[f64],
+    interface_force: Option<&[f64]>,
+    x0: &[f64],
+    v0: &[f64],
+) -> Result<PartialResponse, StructureError> {
+    spec.simulate_partial_from(method.into(), dt, ground_acc, interface_force, x0, v0)
+}
+
+/// [`simulate_partial_from`] of a shear building.
+pub(crate) fn simulate_shear_partial_from(
+    spec: &ShearBuildingSpec,
+    method: SimulationMethod,
     dt: f64,
     ground_acc: &[f64],
     interface_force: Option<&[f64]>,
@@ -223,7 +237,7 @@ pub fn simulate_partial_from(
     check_inputs(steps, ground_acc, interface_force)?;
     let f_at = |k: usize| interface_force.map_or(0.0, |f| f[k]);
     let mut out = Response::with_capacity(dt, steps);
-    match method.into() {
+    match method {
         SimulationMethod::Explicit(integ) => {
             integ.validate()?;
             let mut s: Box<dyn RealTimeStructure> = match integ {

@@ -7,7 +7,8 @@
 //!
 //! ground_motion = { builtin = "default" }   # or { file = "...", column = 1, units = "cm/s2", scale = 0.3 }
 //!
-//! [numerical]                         # the simulated numerical substructure (a shear building)
+//! [numerical]                         # the simulated numerical substructure (a shear building;
+//!                                     # or mass = [...], stiffness = [[...]], ...: see MatrixSpec)
 //! masses = [9885.0, 10000.0]          # kg, bottom first
 //! interface_dof = 0
 //! interface_ground_mass = 114.3       # kg, the physical mass whose ground inertia the load cell misses
@@ -26,7 +27,7 @@
 //! [design]                            # the *estimated* linear models the controllers are designed from
 //! physical = { mass = 114.3, damping = 364.0, stiffness = 160e3 }
 //! transfer = { a = 75.0 }
-//! # numerical = { ... a ShearBuildingSpec ... }   (default: the linearised [numerical])
+//! # numerical = { ... a shear building or matrices ... }   (default: the linearised [numerical])
 //!
 //! [controller]
 //! scheme = "nlsc"                     # "lsc" | "nlsc" | "hs"
@@ -41,7 +42,7 @@ use std::path::{Path, PathBuf};
 
 use dss_motion::GroundMotionSpec;
 use dss_rig::RigSpec;
-use dss_structure::{IntegratorSpec, ShearBuildingSpec};
+use dss_structure::{IntegratorSpec, NumericalSpec};
 use serde::{Deserialize, Serialize};
 
 pub use document::{Description, KeyPath, Origin, Override, Step};
@@ -191,9 +192,9 @@ pub struct DesignConfig {
     pub physical: PhysicalModel,
     /// Linear model of the transfer system.
     pub transfer: TransferModel,
-    /// Numerical model for design; default: the linearised `[numerical]`.
+    /// Numerical model for design (either form); default: the linearised `[numerical]`.
     #[serde(default)]
-    pub numerical: Option<ShearBuildingSpec>,
+    pub numerical: Option<NumericalSpec>,
 }
 
 /// `[limits]`: when a virtual test is declared unstable and stopped.
@@ -344,8 +345,8 @@ pub struct TestConfig {
     /// The ground motion (default: the built-in synthetic motion).
     #[serde(default)]
     pub ground_motion: GroundMotionSpec,
-    /// The simulated numerical substructure.
-    pub numerical: ShearBuildingSpec,
+    /// The simulated numerical substructure: a shear building or matrices.
+    pub numerical: NumericalSpec,
     /// Its real-time integrator (default CR).
     #[serde(default = "default_integrator")]
     pub integrator: IntegratorSpec,

@@ -20,7 +20,10 @@ fn both_examples_load() {
         assert_eq!(cfg.sample_time, 1e-3);
         assert_eq!(cfg.rig.sample_time, 1e-3, "inherited");
         assert_eq!(cfg.controller.scheme, Scheme::Nlsc);
-        assert_eq!(cfg.numerical.masses, vec![9885.0, 10000.0]);
+        assert_eq!(
+            cfg.numerical.as_shear_building().unwrap().masses,
+            vec![9885.0, 10000.0]
+        );
     }
     let poor = TestConfig::load(&examples_dir().join("enokida2016-poor.toml"), &[]).unwrap();
     assert_eq!(
@@ -305,7 +308,10 @@ fn a_long_test_is_refused_before_anything_is_allocated() {
 #[test]
 fn overrides_reach_array_elements() {
     let cfg = parse(&example(), &["numerical.storeys.0.damping=400"]).unwrap();
-    assert_eq!(cfg.numerical.storeys[0].damping, 400.0);
+    assert_eq!(
+        cfg.numerical.as_shear_building().unwrap().storeys[0].damping,
+        400.0
+    );
     let cfg = parse(
         &example(),
         &[
@@ -314,15 +320,21 @@ fn overrides_reach_array_elements() {
         ],
     )
     .unwrap();
-    assert_eq!(cfg.numerical.storeys[0].damping, 401.0);
-    assert_eq!(cfg.numerical.masses, vec![9885.0, 9000.0]);
+    assert_eq!(
+        cfg.numerical.as_shear_building().unwrap().storeys[0].damping,
+        401.0
+    );
+    assert_eq!(
+        cfg.numerical.as_shear_building().unwrap().masses,
+        vec![9885.0, 9000.0]
+    );
     let cfg = parse(
         &example(),
         &["numerical.storeys.0.hysteresis={ model = \"linear\", k = 1e5 }"],
     )
     .unwrap();
     assert_eq!(
-        cfg.numerical.storeys[0].hysteresis,
+        cfg.numerical.as_shear_building().unwrap().storeys[0].hysteresis,
         dss_structure::HysteresisSpec::Linear { k: 1e5 }
     );
     // A whole element as an inline table.
@@ -331,7 +343,10 @@ fn overrides_reach_array_elements() {
         &["numerical.storeys.0={ damping = 5.0, hysteresis = { model = \"linear\", k = 2e5 } }"],
     )
     .unwrap();
-    assert_eq!(cfg.numerical.storeys[0].damping, 5.0);
+    assert_eq!(
+        cfg.numerical.as_shear_building().unwrap().storeys[0].damping,
+        5.0
+    );
     let err = parse(&example(), &["numerical.storeys.3.damping=1"]).unwrap_err();
     assert!(!err.is_usage());
     assert!(err.to_string().contains("1 element"), "{err}");

@@ -16,7 +16,7 @@
 mod central_difference;
 mod cr;
 mod explicit_newmark;
-mod kr_alpha;
+pub(crate) mod kr_alpha;
 pub(crate) mod newmark;
 
 pub use central_difference::CentralDifference;
@@ -143,9 +143,19 @@ impl IntegratorSpec {
     }
 }
 
-/// Build a real-time numerical substructure: validates the spec, the integrator and the time step
-/// (refusing a step beyond the scheme's stability limit for the linearised model).
-pub fn build_realtime(
+/// Build a real-time numerical substructure (a [`ShearBuildingSpec`], a [`crate::MatrixSpec`] or
+/// a [`crate::NumericalSpec`]): validates the spec, the integrator and the time step (refusing a
+/// step beyond the scheme's stability limit for the linearised model).
+pub fn build_realtime<S: crate::StructureSpec + ?Sized>(
+    spec: &S,
+    integrator: &IntegratorSpec,
+    dt: f64,
+) -> Result<Box<dyn RealTimeStructure>, StructureError> {
+    spec.build_realtime(integrator, dt)
+}
+
+/// [`build_realtime`] of a shear building (tridiagonal matrices, O(n) per step).
+pub(crate) fn build_shear_realtime(
     spec: &ShearBuildingSpec,
     integrator: &IntegratorSpec,
     dt: f64,

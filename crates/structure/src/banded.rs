@@ -1,0 +1,287 @@
+//! Symmetric banded matrices and their Cholesky factorisation, for the matrix-form numerical
+//! substructures ([`crate::MatrixSpec`]).
+//!
+//! A finite-element model numbered along its length has a stiffness matrix whose nonzeros lie
+//! within a band of half-width `w` about the diagonal; a dense matrix is the case
+//! `w = n - 1`, a lumped mass matrix `w = 0`. Every matrix the explicit integrators invert
+//! (`M + γΔt C + βΔt² K`, `M + Δt/2 C`) is factorised once at construction into `L Lᵀ` (same
+//! band); a solve then costs `4 n w` flops and a product `4 n w`, with no allocation.
+//!
+//! # Reference
+//! Golub G. H. & Van Loan C. F. (2013), *Matrix Computations*, 4th ed., §4.3 (banded Cholesky).
+
+/// A symmetric `n × n` matrix with half-bandwidth `w`: `A[i][j] = 0` for `|i - j| > w`.
+/// Stored by columns of the lower band: `A[j + d][j]` at `data[j (w + 1) + d]`, `d = 0..=w`
+/// (entries past the last row are zero).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SymBanded {
+    n: usize,
+    w: usize,
+    data: Vec<f64>,
+}
+
+impl SymBanded {
+    /// The `n × n` zero matrix of half-bandwidth `w` (clamped to `n - 1`).
+    pub fn zeros(n: usize, w: usize) -> Self {
+        let w = w.min(n.saturating_sub(1));
+        SymBanded {
+            n,
+            w,
+            data: vec![0.0; n * (w + 1)],
+        }
+    }
+
+    /// Dimension.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// True for the 0×0 matrix.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Half-bandwidth.
+    pub fn bandwidth(&self) -> usize {
+        self.w
+    }
+
+    /// Entry `(i, j)` (zero outside the band).
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        let (r, c) = if i >= j { (i, j) } else { (j, i) };
+        if r - c > self.w {
+            0.0
+        } else {
+            self.data[c * (self.w + 1) + r - c]
+        }
+    }
+
+    /// Add `v` to entry `(i, j)` and, by symmetry, `(j, i)` (once: the pair is one entry).
+    ///
+    /// # Panics
+    /// If `|i - j|` exceeds the bandwidth (a programmer error: size the band first).
+    pub fn add(&mut self, i: usize, j: usize, v: f64) {
+        let (r, c) = if i >= j { (i, j) } else { (j, i) };
+        assert!(r - c <= self.w && r < self.n, "entry outside the band");
+        self.data[c * (self.w + 1) + r - c] += v;
+    }
+
+    /// Add a two-node element of coefficient `k` between DOFs `i` and `j` (`None`: the ground).
+    pub fn add_element(&mut self, i: usize, j: Option<usize>, k: f64) {
+        self.add(i, i, k);
+        if let Some(j) = j {
+            self.add(j, j, k);
+            self.add(i, j, -k);
+        }
+    }
+
+    /// `a·self + b·other`, with the larger bandwidth.
+    pub fn combine(&self, a: f64, other: &SymBanded, b: f64) -> SymBanded {
+        assert_eq!(self.n, other.n, "combine: sizes differ");
+        let mut out = SymBanded::zeros(self.n, self.w.max(other.w));
+        for (m, s) in [(self, a), (other, b)] {
+            if s == 0.0 {
+                continue;
+            }
+            for c in 0..m.n {
+                for d in 0..=m.w.min(m.n - 1 - c) {
+                    out.data[c * (out.w + 1) + d] += s * m.data[c * (m.w + 1) + d];
+                }
+            }
+        }
+        out
+    }
+
+    /// Diagonal entries.
+    pub fn diagonal(&self) -> Vec<f64> {
+        (0..self.n).map(|j| self.data[j * (self.w + 1)]).collect()
+    }
+
+    /// True when every off-diagonal entry is zero.
+    pub fn is_diagonal(&self) -> bool {
+        (0..self.n).all(|c| (1..=self.w).all(|d| self.data[c * (self.w + 1) + d] == 0.0))
+    }
+
+    /// `out = self · x`.
+    #[inline]
+    pub fn matvec(&self, x: &[f64], out: &mut [f64]) {
+        let (n, w) = (self.n, self.w);
+        assert!(x.len() == n && out.len() == n);
+        out.fill(0.0);
+        for c in 0..n {
+            let col = &self.data[c * (w + 1)..c * (w + 1) + w + 1];
+            let xc = x[c];
+            let mut acc = col[0] * xc;
+            let last = w.min(n - 1 - c);
+            for d in 1..=last {
+                out[c + d] += col[d] * xc;
+                acc += col[d] * x[c + d];
+            }
+            out[c] += acc;
+        }
+    }
+
+    /// Dense copy.
+    pub fn to_dense(&self) -> nalgebra::DMatrix<f64> {
+        nalgebra::DMatrix::from_fn(self.n, self.n, |i, j| self.get(i, j))
+    }
+
+    /// From a dense symmetric matrix (its lower triangle), with the smallest bandwidth that holds
+    /// its nonzeros.
+    pub fn from_dense(m: &nalgebra::DMatrix<f64>) -> SymBanded {
+        let n = m.nrows();
+        let mut w = 0;
+        for c in 0..n {
+            for r in c..n {
+                if m[(r, c)] != 0.0 {
+                    w = w.max(r - c);
+                }
+            }
+        }
+        let mut out = SymBanded::zeros(n, w);
+        for c in 0..n {
+            for r in c..n.min(c + w + 1) {
+                out.data[c * (w + 1) + r - c] = m[(r, c)];
+            }
+        }
+        out
+    }
+
+    /// Cholesky factorisation `L Lᵀ`; `None` when the matrix is not positive definite.
+    pub fn cholesky(&self) -> Option<BandedCholesky> {
+        let (n, w) = (self.n, self.w);
+        let s = w + 1;
+        let mut l = self.data.clone();
+        for j in 0..n {
+            // Column j: subtract the contributions of columns k < j (k ≥ j - w).
+            let k0 = j.saturating_sub(w);
+            for k in k0..j {
+                let ljk = l[k * s + (j - k)];
+                if ljk == 0.0 {
+                    continue;
+                }
+                let last = (k + w).min(n - 1);
+                for i in j..=last {
+                    let lik = l[k * s + (i - k)];
+                    l[j * s + (i - j)] -= lik * ljk;
+                }
+            }
+            let d = l[j * s];
+            if !(d.is_finite() && d > 0.0) {
+                return None;
+            }
+            let d = d.sqrt();
+            l[j * s] = d;
+            let last = (j + w).min(n - 1);
+            for i in j + 1..=last {
+                l[j * s + (i - j)] /= d;
+            }
+        }
+        Some(BandedCholesky { n, w, l })
+    }
+}
+
+/// `L Lᵀ` of a [`SymBanded`] matrix, `L` lower banded (same storage).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BandedCholesky {
+    n: usize,
+    w: usize,
+    l: Vec<f64>,
+}
+
+impl BandedCholesky {
+    /// Dimension.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// True for the 0×0 factor.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Solve `A x = b` in place (`b` becomes `x`). No allocation.
+    #[inline]
+    pub fn solve_in_place(&self, b: &mut [f64]) {
+        let (n, w) = (self.n, self.w);
+        let s = w + 1;
+        assert_eq!(b.len(), n);
+        // L y = b (column-oriented).
+        for c in 0..n {
+            let col = &self.l[c * s..c * s + s];
+            let y = b[c] / col[0];
+            b[c] = y;
+            let last = w.min(n - 1 - c);
+            for d in 1..=last {
+                b[c + d] -= col[d] * y;
+            }
+        }
+        // Lᵀ x = y.
+        for c in (0..n).rev() {
+            let col = &self.l[c * s..c * s + s];
+            let last = w.min(n - 1 - c);
+            let mut acc = b[c];
+            for d in 1..=last {
+                acc -= col[d] * b[c + d];
+            }
+            b[c] = acc / col[0];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::DMatrix;
+
+    fn spd(n: usize, w: usize) -> DMatrix<f64> {
+        DMatrix::from_fn(n, n, |i, j| {
+            let d = i.abs_diff(j);
+            if d > w {
+                0.0
+            } else if d == 0 {
+                4.0 + i as f64
+            } else {
+                -1.0 / (1.0 + d as f64 + 0.1 * (i + j) as f64)
+            }
+        })
+    }
+
+    #[test]
+    fn solve_and_product_match_dense() {
+        for (n, w) in [(1, 0), (5, 0), (6, 1), (9, 3), (7, 6)] {
+            let a = spd(n, w);
+            let b = SymBanded::from_dense(&a);
+            assert_eq!(b.bandwidth(), w.min(n - 1));
+            let x: Vec<f64> = (0..n).map(|j| (j as f64 * 0.7).sin() + 0.3).collect();
+            let mut y = vec![0.0; n];
+            b.matvec(&x, &mut y);
+            let yd = &a * DMatrix::from_column_slice(n, 1, &x);
+            for j in 0..n {
+                assert!((y[j] - yd[j]).abs() < 1e-12, "matvec n={n} w={w}");
+            }
+            let f = b.cholesky().expect("SPD");
+            f.solve_in_place(&mut y);
+            for j in 0..n {
+                assert!((y[j] - x[j]).abs() < 1e-12, "solve n={n} w={w}");
+            }
+        }
+    }
+
+    #[test]
+    fn indefinite_is_refused() {
+        let mut a = spd(4, 1);
+        a[(2, 2)] = -1.0;
+        assert!(SymBanded::from_dense(&a).cholesky().is_none());
+    }
+
+    #[test]
+    fn combine_widens_the_band() {
+        let a = SymBanded::from_dense(&spd(5, 0));
+        let b = SymBanded::from_dense(&spd(5, 2));
+        let c = a.combine(2.0, &b, -1.0);
+        assert_eq!(c.bandwidth(), 2);
+        let d = spd(5, 0) * 2.0 - spd(5, 2);
+        assert!((c.to_dense() - d).abs().max() < 1e-15);
+    }
+}

@@ -1,0 +1,284 @@
+//! [`MatrixStructure`]: a matrix-form numerical substructure ready to be stepped, with the state
+//! of its elements' hysteresis laws, shared by the explicit schemes and implicit Newmark.
+
+use crate::banded::{BandedCholesky, SymBanded};
+use crate::error::StructureError;
+use crate::hysteresis::{Hysteresis, HysteresisLaw};
+use crate::matrices::spec::MatrixSpec;
+use crate::model::max_tangent;
+
+/// One nonlinear element: a law and a dashpot between DOF `i` and DOF `j` (or the ground).
+#[derive(Debug, Clone)]
+pub(crate) struct Element {
+    pub i: usize,
+    pub j: Option<usize>,
+    pub law: HysteresisLaw,
+    pub c: f64,
+}
+
+impl Element {
+    #[inline]
+    fn deformation(&self, x: &[f64]) -> f64 {
+        match self.j {
+            Some(j) => x[self.i] - x[j],
+            None => x[self.i],
+        }
+    }
+}
+
+/// The built matrices: banded `M`, `C`, `K` (linear part), `K_0` and the largest-tangent
+/// stiffness (with the elements), the effective damping (with the element dashpots), the
+/// ground-load vector and the elements.
+#[derive(Debug, Clone)]
+pub struct MatrixStructure {
+    n: usize,
+    interface: usize,
+    pub(crate) mass: SymBanded,
+    /// `1 / M_jj` when `M` is diagonal (the explicit mass solve is then a product).
+    pub(crate) inv_lumped: Option<Vec<f64>>,
+    pub(crate) mass_factor: BandedCholesky,
+    /// Linear stiffness `K` (without the elements).
+    pub(crate) k: SymBanded,
+    /// Linear damping `C` (without the element dashpots).
+    pub(crate) c: SymBanded,
+    /// `C` + the element dashpots.
+    pub(crate) c_total: SymBanded,
+    /// `K` + the elements' initial stiffnesses.
+    pub(crate) k0: SymBanded,
+    /// `K` + the elements' largest tangent stiffnesses (stability checks).
+    pub(crate) k_max: SymBanded,
+    pub(crate) ground_load: Vec<f64>,
+    pub(crate) elements: Vec<Element>,
+    /// Largest ratio of an element's largest to initial tangent (1 without stiffening laws).
+    pub(crate) stiffening: f64,
+    scratch: Vec<f64>,
+}
+
+impl MatrixStructure {
+    /// Build from a spec (validated here).
+    pub fn from_spec(spec: &MatrixSpec) -> Result<Self, StructureError> {
+        let a = spec.assemble()?;
+        let n = a.m.n;
+        let mut w = a.m.bandwidth().max(a.k.bandwidth()).max(a.c.bandwidth());
+        for e in &spec.elements {
+            if let (i, Some(j)) = e.ends() {
+                w = w.max(i.abs_diff(j));
+            }
+        }
+        let mass = a.m.to_banded(w);
+        let k = a.k.to_banded(w);
+        let c = a.c.to_banded(w);
+        let mut c_total = c.clone();
+        let mut k0 = k.clone();
+        let mut k_max = k.clone();
+        let mut elements = Vec::with_capacity(spec.elements.len());
+        let mut stiffening: f64 = 1.0;
+        for (q, e) in spec.elements.iter().enumerate() {
+            let (i, j) = e.ends();
+            let kk = e.hysteresis.initial_stiffness();
+            let km = max_tangent(&e.hysteresis);
+            if kk > 0.0 {
+                stiffening = stiffening.max(km / kk);
+            }
+            c_total.add_element(i, j, e.damping);
+            k0.add_element(i, j, kk);
+            k_max.add_element(i, j, km);
+            elements.push(Element {
+                i,
+                j,
+                law: e
+                    .hysteresis
+                    .try_build_law()
+                    .map_err(|err| err.prefixed(&format!("elements[{q}].hysteresis")))?,
+                c: e.damping,
+            });
+        }
+        let mass_factor = mass
+            .cholesky()
+            .ok_or_else(|| StructureError::invalid("mass", "must be positive definite"))?;
+        let inv_lumped = mass
+            .is_diagonal()
+            .then(|| mass.diagonal().iter().map(|m| 1.0 / m).collect());
+        Ok(MatrixStructure {
+            n,
+            interface: spec.interface_dof,
+            mass,
+            inv_lumped,
+            mass_factor,
+            k,
+            c,
+            c_total,
+            k0,
+            k_max,
+            ground_load: a.ground,
+            elements,
+            stiffening,
+            scratch: vec![0.0; n],
+        })
+    }
+
+    /// Number of DOFs.
+    pub fn dofs(&self) -> usize {
+        self.n
+    }
+
+    /// Interface DOF.
+    pub fn interface(&self) -> usize {
+        self.interface
+    }
+
+    /// Number of nonlinear elements.
+    pub fn elements(&self) -> usize {
+        self.elements.len()
+    }
+
+    /// Half-bandwidth of the matrices.
+    pub fn bandwidth(&self) -> usize {
+        self.k0.bandwidth()
+    }
+
+    /// `out = M⁻¹ b` in place.
+    #[inline]
+    pub(crate) fn mass_solve(&self, b: &mut [f64]) {
+        match &self.inv_lumped {
+            Some(im) => {
+                for (bj, ij) in b.iter_mut().zip(im) {
+                    *bj *= ij;
+                }
+            }
+            None => self.mass_factor.solve_in_place(b),
+        }
+    }
+
+    /// Internal forces `r = K x + C v + Σ_e (h_e(u_e) + c_e u̇_e)` (assembled), stepping every
+    /// law at the deformations of `x` (trial + commit), with the element deformations,
+    /// hysteretic and total forces.
+    #[inline]
+    pub(crate) fn element_pass(
+        &mut self,
+        x: &[f64],
+        v: &[f64],
+        r: &mut [f64],
+        drift: &mut [f64],
+        hforce: &mut [f64],
+        sforce: &mut [f64],
+    ) {
+        self.k.matvec(x, r);
+        self.c.matvec(v, &mut self.scratch);
+        for (rj, cj) in r.iter_mut().zip(&self.scratch) {
+            *rj += cj;
+        }
+        for (q, e) in self.elements.iter_mut().enumerate() {
+            let u = e.deformation(x);
+            let rate = e.deformation(v);
+            let h = e.law.step(u);
+            let f = h + e.c * rate;
+            r[e.i] += f;
+            if let Some(j) = e.j {
+                r[j] -= f;
+            }
+            drift[q] = u;
+            hforce[q] = h;
+            sforce[q] = f;
+        }
+    }
+
+    /// Element forces `h + c u̇` at the rates of `v`.
+    #[inline]
+    pub(crate) fn element_forces(&self, v: &[f64], hforce: &[f64], out: &mut [f64]) {
+        for (q, e) in self.elements.iter().enumerate() {
+            out[q] = hforce[q] + e.c * e.deformation(v);
+        }
+    }
+
+    /// Element deformations at `x`.
+    pub(crate) fn drifts(&self, x: &[f64], out: &mut [f64]) {
+        for (q, e) in self.elements.iter().enumerate() {
+            out[q] = e.deformation(x);
+        }
+    }
+
+    /// Trial (not committed) nodal internal forces without damping, `K x + Σ h_e`, and the
+    /// tangent `K + Σ k_t,e` written into `kt` (same bandwidth as `K_0`).
+    pub(crate) fn trial_static(
+        &mut self,
+        x: &[f64],
+        fs: &mut [f64],
+        kt: &mut SymBanded,
+        hforce: &mut [f64],
+    ) {
+        self.k.matvec(x, fs);
+        *kt = self.k.combine(1.0, &self.k0, 0.0);
+        for (q, e) in self.elements.iter_mut().enumerate() {
+            let (h, t) = e.law.trial(e.deformation(x));
+            fs[e.i] += h;
+            if let Some(j) = e.j {
+                fs[j] -= h;
+            }
+            kt.add_element(e.i, e.j, t);
+            hforce[q] = h;
+        }
+    }
+
+    /// Load vector `p = ground_load·d̈ + e_i f_ext`.
+    #[inline]
+    pub(crate) fn load(&self, ground_acc: f64, f_ext: f64, p: &mut [f64]) {
+        for (pj, gj) in p.iter_mut().zip(&self.ground_load) {
+            *pj = gj * ground_acc;
+        }
+        p[self.interface] += f_ext;
+    }
+
+    pub(crate) fn commit(&mut self) {
+        for e in &mut self.elements {
+            e.law.commit();
+        }
+    }
+
+    pub(crate) fn revert(&mut self) {
+        for e in &mut self.elements {
+            e.law.revert();
+        }
+    }
+
+    pub(crate) fn reset(&mut self) {
+        for e in &mut self.elements {
+            e.law.reset();
+        }
+    }
+
+    /// Highest natural frequency (rad/s) of `(M, K_max)`: dense eigenvalues up to
+    /// [`DENSE_EIGEN_MAX`] DOFs, above by power iteration on `M⁻¹ K_max` (an estimate from
+    /// below, raised by 1 % as a margin).
+    pub(crate) fn omega_max(&self, k: &SymBanded) -> Result<f64, StructureError> {
+        if self.n <= DENSE_EIGEN_MAX {
+            let (w, _) =
+                crate::linear_model::generalized_eigen(&self.mass.to_dense(), &k.to_dense())?;
+            return Ok(w.into_iter().fold(0.0, f64::max));
+        }
+        let mut x: Vec<f64> = (0..self.n)
+            .map(|j| 1.0 + 0.37 * ((j * 7919) % 101) as f64 / 101.0)
+            .collect();
+        let mut y = vec![0.0; self.n];
+        let mut lam = 0.0;
+        for _ in 0..POWER_ITERATIONS {
+            k.matvec(&x, &mut y);
+            self.mass_solve(&mut y);
+            let norm = y.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let xn = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if !(norm.is_finite() && norm > 0.0) {
+                break;
+            }
+            lam = norm / xn;
+            for (xj, yj) in x.iter_mut().zip(&y) {
+                *xj = yj / norm;
+            }
+        }
+        Ok(1.01 * lam.sqrt())
+    }
+}
+
+/// Largest size for the dense eigenvalue problem of the stability checks.
+pub(crate) const DENSE_EIGEN_MAX: usize = 400;
+/// Power iterations of the stability checks above [`DENSE_EIGEN_MAX`] DOFs.
+const POWER_ITERATIONS: usize = 300;
