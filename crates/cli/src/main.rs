@@ -48,6 +48,7 @@ enum Command {
     Identify(cmd::identify::Args),
     Rig(cmd::rig::Args),
     Run(cmd::run::Args),
+    Benchmark(cmd::benchmark::Args),
 }
 
 /// The error and its causes, each cause only where its text is not already part of the message
@@ -89,6 +90,7 @@ fn main() -> ExitCode {
         Command::Identify(a) => cmd::identify::run(a),
         Command::Rig(a) => cmd::rig::run(a),
         Command::Run(a) => cmd::run::run(a),
+        Command::Benchmark(a) => cmd::benchmark::run(a),
     };
     match result {
         Ok(code) => ExitCode::from(code),

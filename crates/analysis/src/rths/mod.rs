@@ -276,6 +276,9 @@ pub fn description(
     ctrl.insert("beta".into(), opts.params.beta_per_s.into());
     ctrl.insert("b".into(), opts.params.b_per_s.into());
     ctrl.insert("properness_corner".into(), opts.params.corner_rad_s.into());
+    // The reduced NLSC form has an unstable internal mode with this fifth-order plant (it grows
+    // from round-off, 1e-136 m to 1e-10 m in 5 s, and then dominates): the block form is used.
+    ctrl.insert("nlsc_form".into(), "block".into());
     ctrl.insert(
         "hs".into(),
         toml::Value::Table(toml::toml! {
@@ -410,6 +413,19 @@ pub fn campaign(opts: &Options) -> Result<Vec<Trial>> {
         }
     }
     let u = uncertainty(opts.seed);
+    // The nominal description of each case and scheme (first input), for `dss simulate` and
+    // `dss analyze` to run on their own.
+    for (case, input, motion, _, trial, scheme) in &jobs {
+        if *trial == 0 && *input == opts.inputs[0] {
+            let mut t = description(case, motion, *scheme, opts, 0)?;
+            partition(&mut t, case)?;
+            let path = opts
+                .work_dir
+                .join(format!("case-{}-{}.toml", case.number, scheme.name()));
+            let text = toml::to_string(&t).map_err(|e| AnalysisError::Numerical(e.to_string()))?;
+            std::fs::write(&path, text).map_err(|e| AnalysisError::io(&path, e))?;
+        }
+    }
     jobs.par_iter()
         .map(|(case, input, motion, r, trial, scheme)| {
             let base = description(case, motion, *scheme, opts, *trial)?;
@@ -452,4 +468,159 @@ pub fn percentiles(v: &[f64]) -> [f64; 3] {
         }
     };
     [q(0.5), q(0.95), s[s.len() - 1]]
+}
+
+/// Percentiles of J1–J9 (and the noise floor, the roughness and the peak force) over the trials
+/// of one case, input and scheme that are not void.
+#[derive(Debug, Clone, Serialize)]
+pub struct Group {
+    /// Partitioning case.
+    pub case: u8,
+    /// Input.
+    pub input: Input,
+    /// Scheme.
+    pub scheme: &'static str,
+    /// Trials run.
+    pub trials: usize,
+    /// Void trials (capacity exceeded or not completed).
+    pub void: usize,
+    /// Names of the rows of `median`, `p95` and `worst`.
+    pub names: Vec<&'static str>,
+    /// Medians.
+    pub median: Vec<f64>,
+    /// 95th percentiles.
+    pub p95: Vec<f64>,
+    /// Largest values.
+    pub worst: Vec<f64>,
+}
+
+/// Names of the per-trial figures summarised in a [`Group`], in order.
+pub const GROUP_NAMES: [&str; 12] = [
+    "J1_ms",
+    "J2_pct",
+    "J3_pct",
+    "J4_pct",
+    "J5_pct",
+    "J6_pct",
+    "J7_pct",
+    "J8_pct",
+    "J9_pct",
+    "J2_noise_floor_pct",
+    "command_roughness",
+    "peak_force_N",
+];
+
+fn figures(t: &Trial) -> [f64; 12] {
+    let j = t.criteria.as_array();
+    [
+        j[0],
+        j[1],
+        j[2],
+        j[3],
+        j[4],
+        j[5],
+        j[6],
+        j[7],
+        j[8],
+        t.j2_noise_floor_pct,
+        t.command_roughness,
+        t.peak_force_n,
+    ]
+}
+
+/// Groups the trials by case, input and scheme, with percentiles over the trials that are not
+/// void.
+pub fn groups(trials: &[Trial]) -> Vec<Group> {
+    let mut keys: Vec<(u8, Input, &'static str)> =
+        trials.iter().map(|t| (t.case, t.input, t.scheme)).collect();
+    keys.sort();
+    keys.dedup();
+    keys.into_iter()
+        .map(|(case, input, scheme)| {
+            let all: Vec<&Trial> = trials
+                .iter()
+                .filter(|t| t.case == case && t.input == input && t.scheme == scheme)
+                .collect();
+            let ok: Vec<[f64; 12]> = all.iter().filter(|t| !t.void).map(|t| figures(t)).collect();
+            let mut median = Vec::new();
+            let mut p95 = Vec::new();
+            let mut worst = Vec::new();
+            for i in 0..GROUP_NAMES.len() {
+                let col: Vec<f64> = ok.iter().map(|f| f[i]).collect();
+                let [m, p, w] = percentiles(&col);
+                median.push(m);
+                p95.push(p);
+                worst.push(w);
+            }
+            Group {
+                case,
+                input,
+                scheme,
+                trials: all.len(),
+                void: all.len() - ok.len(),
+                names: GROUP_NAMES.to_vec(),
+                median,
+                p95,
+                worst,
+            }
+        })
+        .collect()
+}
+
+/// Writes `trials.csv` (one row per run) and `summary.json` (the options' loop parameters and
+/// the groups) into `dir`; returns the files written.
+///
+/// # Errors
+/// A file cannot be written.
+pub fn write(dir: &Path, opts: &Options, trials: &[Trial]) -> Result<Vec<PathBuf>> {
+    use dss::engine::schema::Kind::Real;
+    use dss::table::CsvWriter;
+    let csv = dir.join("trials.csv");
+    let mut names: Vec<String> = ["case", "input", "trial", "scheme", "outcome", "void"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    names.extend(GROUP_NAMES.iter().map(|s| s.to_string()));
+    let keys: Vec<String> = uncertainty(0).std.keys().cloned().collect();
+    names.extend(keys.iter().cloned());
+    let file = std::fs::File::create(&csv).map_err(|e| AnalysisError::io(&csv, e))?;
+    let io = |e: std::io::Error| AnalysisError::io(&csv, e);
+    let mut w = CsvWriter::new(std::io::BufWriter::new(file), &names, None).map_err(io)?;
+    for t in trials {
+        w.value(t.case as f64, dss::engine::schema::Kind::Integer)
+            .map_err(io)?;
+        w.text(t.input.name()).map_err(io)?;
+        w.value(t.trial as f64, dss::engine::schema::Kind::Integer)
+            .map_err(io)?;
+        w.text(t.scheme).map_err(io)?;
+        w.text(&t.outcome).map_err(io)?;
+        w.text(if t.void { "true" } else { "false" }).map_err(io)?;
+        for v in figures(t) {
+            w.value(v, Real).map_err(io)?;
+        }
+        for k in &keys {
+            match t.drawn.iter().find(|(n, _)| n == k) {
+                Some((_, v)) => w.value(*v, Real).map_err(io)?,
+                None => w.empty().map_err(io)?,
+            }
+        }
+        w.end_row().map_err(io)?;
+    }
+    w.flush().map_err(io)?;
+    let json = dir.join("summary.json");
+    let body = serde_json::json!({
+        "benchmark": "RTHS benchmark (Silva et al. 2020)",
+        "sample_rate_Hz": SAMPLE_RATE,
+        "capacity_N": CAPACITY_N,
+        "noise": opts.noise,
+        "seed": opts.seed,
+        "perturbed_trials": opts.trials,
+        "loop": opts.params,
+        "hs": { "order": opts.hs.order, "horizon_s": opts.hs.horizon },
+        "groups": groups(trials),
+    });
+    let text =
+        serde_json::to_string_pretty(&body).map_err(|e| AnalysisError::Numerical(e.to_string()))?;
+    std::fs::write(&json, text + "\n").map_err(|e| AnalysisError::io(&json, e))?;
+    Ok(vec![csv, json])
 }

@@ -1,6 +1,7 @@
 //! One module per subcommand (`rig` dispatches to `rig_serve` and `rig_identify`).
 
 pub mod analyze;
+pub mod benchmark;
 pub mod design;
 pub mod identify;
 pub mod reproduce;

@@ -1,0 +1,195 @@
+//! `dss benchmark rths`: the RTHS benchmark problem (Silva et al. 2020), ported.
+
+use std::path::PathBuf;
+
+use dss::config::Scheme;
+use dss_analysis::rths::{self, Input, LoopParams, Options};
+
+use crate::common::{claim_out, finish_out};
+
+/// Standard benchmark problems.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(subcommand)]
+    pub which: Which,
+}
+
+/// The benchmarks.
+#[derive(clap::Subcommand, Debug)]
+pub enum Which {
+    Rths(RthsArgs),
+}
+
+/// The RTHS benchmark problem (Silva, Gomez, Maghareh, Dyke & Spencer 2020): a 3-storey frame
+/// whose first-storey column is tested on the benchmark's servo-hydraulic actuator with
+/// control-structure interaction, the rest simulated, at 4096 Hz; four partitioning cases,
+/// three records at 0.4 scale and a 0 -> 10 Hz chirp, one nominal and N perturbed plants, HS,
+/// LSC and NLSC designed from the nominal models; J1-J9 as the benchmark defines them, the
+/// 8,900 N capacity check, percentiles over the trials.
+///
+/// Reads the benchmark's numbers from DIR/rths-benchmark/ (--shared, default $DSS_SHARED_DIR).
+/// Writes OUT/trials.csv (one row per run: J1-J9, J2's noise floor, the command's roughness,
+/// the peak actuator force, the drawn parameters) and OUT/summary.json (median, 95th percentile
+/// and worst per case, input and scheme).
+#[derive(clap::Args, Debug)]
+#[command(
+    after_help = "EXAMPLES:\n  dss benchmark rths --out out/rths                           the full campaign (4 cases x 4 inputs x 21 trials x HS/LSC/NLSC)\n  dss benchmark rths --cases 1 --inputs elcentro --trials 0   one nominal run of each scheme\n  dss benchmark rths --cases 2 --schemes nlsc --trials 10000 --out out/mc   a Monte Carlo of 10,000 perturbed plants\n  dss benchmark rths --no-noise --beta 600 --b 150 --corner 8000"
+)]
+pub struct RthsArgs {
+    /// The shared data folder (holding rths-benchmark/); default $DSS_SHARED_DIR.
+    #[arg(long, value_name = "DIR")]
+    pub shared: Option<PathBuf>,
+    /// Partitioning cases, comma-separated (1 to 4).
+    #[arg(long, value_delimiter = ',', default_values_t = vec![1u8, 2, 3, 4],
+          value_parser = clap::value_parser!(u8).range(1..=4))]
+    pub cases: Vec<u8>,
+    /// Inputs, comma-separated.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "elcentro,kobe,morgan-hill,chirp"
+    )]
+    pub inputs: Vec<InputArg>,
+    /// Perturbed trials after the nominal one (a Monte Carlo with thousands works the same).
+    #[arg(long, default_value_t = 20)]
+    pub trials: u64,
+    /// Schemes, comma-separated.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "hs,lsc,nlsc")]
+    pub schemes: Vec<SchemeArg>,
+    /// Ideal sensors (no noise; the 18-bit converters are kept).
+    #[arg(long)]
+    pub no_noise: bool,
+    /// Seed of the perturbations and the sensor noise.
+    #[arg(long, default_value_t = 123)]
+    pub seed: u64,
+    /// beta of the LSC/NLSC error loop (1/s).
+    #[arg(long, default_value_t = 300.0)]
+    pub beta: f64,
+    /// b of the error loop (1/s).
+    #[arg(long, default_value_t = 75.0)]
+    pub b: f64,
+    /// Corner of the properness low-pass (rad/s).
+    #[arg(long, default_value_t = 3000.0)]
+    pub corner: f64,
+    /// HS: order of the polynomial extrapolation (0: none).
+    #[arg(long, default_value_t = 0)]
+    pub hs_order: usize,
+    /// HS: extrapolation horizon (s).
+    #[arg(long, default_value_t = 0.0)]
+    pub hs_horizon: f64,
+    /// Output directory.
+    #[arg(long, default_value = "out/rths", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Write into DIR even if it holds files that dss did not write there.
+    #[arg(long)]
+    pub force: bool,
+    /// No summary on stdout.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// An input on the command line.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum InputArg {
+    Elcentro,
+    Kobe,
+    MorganHill,
+    Chirp,
+}
+
+/// A scheme on the command line.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum SchemeArg {
+    Hs,
+    Lsc,
+    Nlsc,
+}
+
+pub fn run(args: Args) -> anyhow::Result<u8> {
+    match args.which {
+        Which::Rths(a) => run_rths(a),
+    }
+}
+
+fn run_rths(a: RthsArgs) -> anyhow::Result<u8> {
+    let Some(shared) = a
+        .shared
+        .clone()
+        .or_else(|| std::env::var_os("DSS_SHARED_DIR").map(PathBuf::from))
+    else {
+        anyhow::bail!(
+            "the benchmark's numbers are needed: give --shared DIR (the folder holding \
+             rths-benchmark/) or set DSS_SHARED_DIR"
+        );
+    };
+    let inputs: Vec<Input> = a
+        .inputs
+        .iter()
+        .map(|i| match i {
+            InputArg::Elcentro => Input::Elcentro,
+            InputArg::Kobe => Input::Kobe,
+            InputArg::MorganHill => Input::MorganHill,
+            InputArg::Chirp => Input::Chirp,
+        })
+        .collect();
+    let schemes: Vec<Scheme> = a
+        .schemes
+        .iter()
+        .map(|s| match s {
+            SchemeArg::Hs => Scheme::Hs,
+            SchemeArg::Lsc => Scheme::Lsc,
+            SchemeArg::Nlsc => Scheme::Nlsc,
+        })
+        .collect();
+    let out = claim_out(&a.out, "benchmark rths", &[], a.force)?;
+    let opts = Options {
+        shared,
+        cases: a.cases.clone(),
+        inputs,
+        trials: a.trials,
+        schemes,
+        noise: !a.no_noise,
+        seed: a.seed,
+        params: LoopParams {
+            beta_per_s: a.beta,
+            b_per_s: a.b,
+            corner_rad_s: a.corner,
+        },
+        hs: dss::controller::HsCompensation {
+            order: a.hs_order,
+            horizon: a.hs_horizon,
+            inverse_actuator: None,
+        },
+        work_dir: a.out.clone(),
+    };
+    let started = std::time::Instant::now();
+    let result = rths::campaign(&opts).and_then(|t| Ok((rths::write(&a.out, &opts, &t)?, t)));
+    finish_out(&out, false);
+    let (files, trials) = result?;
+    if !a.quiet {
+        for g in rths::groups(&trials) {
+            outln!(
+                "case {} {:<12} {:<5} {} runs ({} void)  J2 median {:.3} % worst {:.3} %  J4 median {:.3} % worst {:.3} %  J1 median {:.2} ms",
+                g.case,
+                g.input.name(),
+                g.scheme,
+                g.trials,
+                g.void,
+                g.median[1],
+                g.worst[1],
+                g.median[3],
+                g.worst[3],
+                g.median[0]
+            );
+        }
+        outln!(
+            "{} runs in {:.1} s; wrote {} files to {}",
+            trials.len(),
+            started.elapsed().as_secs_f64(),
+            files.len(),
+            a.out.display()
+        );
+    }
+    Ok(crate::EXIT_OK)
+}
