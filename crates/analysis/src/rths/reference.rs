@@ -17,7 +17,7 @@ use nalgebra::{DMatrix, DVector};
 use crate::error::{AnalysisError, Result};
 
 /// Floor displacements (m) `x[j][k]` of the structure (M, C, K) under the ground acceleration
-/// `ag` (m/s², sample k held over [kT, (k+1)T)), x[·][0] = 0.
+/// `ag` (m/s², sample k held over `[kT, (k+1)T)`), with `x[·][0] = 0`.
 ///
 /// # Errors
 /// A singular mass matrix, or a discretisation that fails.
