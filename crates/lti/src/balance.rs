@@ -102,7 +102,7 @@ fn norm_and_max(it: impl Iterator<Item = f64>) -> (f64, f64) {
 
 /// Balances a square matrix in place by a diagonal similarity `D^{-1}·A·D` with powers of two
 /// (exact: no rounding). Returns the diagonal of `D`.
-pub(crate) fn balance_matrix(a: &mut DMatrix<f64>) -> Vec<f64> {
+pub fn balance_matrix(a: &mut DMatrix<f64>) -> Vec<f64> {
     let n = a.nrows();
     // The three closures need shared and mutable access to `a` in turn (never at the same
     // time), so route them through one cell.

@@ -90,6 +90,7 @@ mod tf;
 mod timebase;
 mod zpk;
 
+pub use balance::balance_matrix;
 pub use error::LtiError;
 pub use filter::{DiscreteFilter, SosFilter, StateSpaceFilter};
 pub use method::{Method, tustin_constant};

@@ -30,57 +30,10 @@
 use crate::command::PieceLength;
 use nalgebra::{DMatrix, DVector, SMatrix};
 
-/// Balances `m` in place by a diagonal similarity with powers of two (Parlett–Reinsch) and
-/// returns the diagonal d, so that the balanced matrix is D⁻¹ M D.
-fn balance(m: &mut DMatrix<f64>) -> Vec<f64> {
-    let n = m.nrows();
-    let mut d = vec![1.0; n];
-    for _sweep in 0..100 {
-        let mut done = true;
-        for i in 0..n {
-            let mut c = 0.0;
-            let mut r = 0.0;
-            for j in 0..n {
-                if j != i {
-                    c += m[(j, i)].abs();
-                    r += m[(i, j)].abs();
-                }
-            }
-            if c == 0.0 || r == 0.0 {
-                continue;
-            }
-            let s = c + r;
-            let mut f = 1.0;
-            let mut g = r / 2.0;
-            while c < g {
-                f *= 2.0;
-                c *= 4.0;
-            }
-            g = r * 2.0;
-            while c > g {
-                f /= 2.0;
-                c /= 4.0;
-            }
-            if (c + r) / f < 0.95 * s {
-                done = false;
-                d[i] *= f;
-                for j in 0..n {
-                    m[(i, j)] /= f;
-                    m[(j, i)] *= f;
-                }
-            }
-        }
-        if done {
-            break;
-        }
-    }
-    d
-}
-
 /// exp(M) computed on the balanced matrix.
 pub(crate) fn expm_balanced(m: &DMatrix<f64>) -> DMatrix<f64> {
     let mut b = m.clone();
-    let d = balance(&mut b);
+    let d = dss_lti::balance_matrix(&mut b);
     let e = b.exp();
     let n = m.nrows();
     DMatrix::from_fn(n, n, |i, j| d[i] * e[(i, j)] / d[j])

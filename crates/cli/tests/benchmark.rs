@@ -1,0 +1,90 @@
+//! `dss benchmark rths` from the command line. The runs need the shared data
+//! (`DSS_SHARED_DIR` with `rths-benchmark/`) and skip with a message where it is absent.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn dss() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_dss"))
+}
+
+fn shared() -> Option<PathBuf> {
+    let d = PathBuf::from(std::env::var_os("DSS_SHARED_DIR")?);
+    d.join("rths-benchmark/case-1.toml").exists().then_some(d)
+}
+
+#[test]
+fn bad_arguments_are_usage_errors() {
+    for args in [
+        &["benchmark", "rths", "--cases", "5"][..],
+        &["benchmark", "rths", "--inputs", "northridge"],
+        &["benchmark", "rths", "--schemes", "pid"],
+    ] {
+        let out = dss().args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
+    }
+}
+
+#[test]
+fn without_the_shared_data_the_message_says_where_to_find_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dss()
+        .args(["benchmark", "rths", "--out"])
+        .arg(dir.path().join("o"))
+        .env_remove("DSS_SHARED_DIR")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--shared") && err.contains("DSS_SHARED_DIR"),
+        "{err}"
+    );
+}
+
+/// One nominal LSC run of case 1 under the chirp (about 80,000 samples at 4096 Hz): completed,
+/// within the capacity, J2 near its noise floor. `#[ignore]`: ≈ 10 s in the test profile; run
+/// with `cargo test -p dss-cli --test benchmark -- --ignored`.
+#[test]
+#[ignore]
+fn one_nominal_run_writes_trials_and_summary() {
+    let Some(shared) = shared() else {
+        eprintln!("skipped: DSS_SHARED_DIR (with rths-benchmark/) is not set or absent");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("o");
+    let out = dss()
+        .args([
+            "benchmark",
+            "rths",
+            "--cases",
+            "1",
+            "--inputs",
+            "chirp",
+            "--trials",
+            "0",
+        ])
+        .args(["--schemes", "lsc", "--shared"])
+        .arg(&shared)
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    let csv = std::fs::read_to_string(out_dir.join("trials.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let row: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| row[head.iter().position(|h| *h == n).unwrap()];
+    assert_eq!(col("outcome"), "completed");
+    assert_eq!(col("void"), "false");
+    let j2: f64 = col("J2_pct").parse().unwrap();
+    let floor: f64 = col("J2_noise_floor_pct").parse().unwrap();
+    assert!(j2 >= floor && j2 < floor + 0.3, "J2 {j2} floor {floor}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["groups"].as_array().unwrap().len(), 1);
+    assert!(out_dir.join("case-1-lsc.toml").exists());
+}
