@@ -43,10 +43,8 @@ fn without_the_shared_data_the_message_says_where_to_find_it() {
 }
 
 /// One nominal LSC run of case 1 under the chirp (about 80,000 samples at 4096 Hz): completed,
-/// within the capacity, J2 near its noise floor. `#[ignore]`: ≈ 10 s in the test profile; run
-/// with `cargo test -p dss-cli --test benchmark -- --ignored`.
+/// within the capacity, J2 within 0.3 percentage points of its noise floor (< 1 s).
 #[test]
-#[ignore]
 fn one_nominal_run_writes_trials_and_summary() {
     let Some(shared) = shared() else {
         eprintln!("skipped: DSS_SHARED_DIR (with rths-benchmark/) is not set or absent");
