@@ -100,7 +100,7 @@ fn columns(sim: dss::Simulation) -> Columns {
     let reference = sim
         .reference
         .as_ref()
-        .map(|r| r.displacement(sim.config.numerical.interface_dof));
+        .map(|r| r.displacement(sim.config.numerical.interface_dof()));
     let n = sim.outcome.record.len();
     let width = sim.outcome.record.width();
     let mut record: Vec<Option<Vec<f64>>> = sim
