@@ -279,9 +279,28 @@ pub fn run_observed<W: LogSink>(
             if lines.is_empty() || error.is_some() {
                 return;
             }
-            match file.write_all(lines) {
+            // Written piece by piece, so that a short write before the failure keeps the
+            // complete rows it carried (the file is cut back to the last of them).
+            let mut written = 0;
+            let result = loop {
+                if written == lines.len() {
+                    break Ok(());
+                }
+                match file.write(&lines[written..]) {
+                    Ok(0) => break Err(io::Error::from(io::ErrorKind::WriteZero)),
+                    Ok(n) => written += n,
+                    Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                    Err(e) => break Err(e),
+                }
+            };
+            match result {
                 Ok(()) => bytes += lines.len() as u64,
                 Err(e) => {
+                    let whole = lines[..written]
+                        .iter()
+                        .rposition(|&b| b == b'\n')
+                        .map_or(0, |i| i + 1);
+                    bytes += whole as u64;
                     failed.store(true, Ordering::Release);
                     // Cut back now: a write that failed half-way may have left part of a row.
                     let cut = match file.finish(bytes) {
