@@ -223,6 +223,14 @@ impl NumericalSpec {
         }
     }
 
+    /// Read the matrices given as files (relative to `base`); a shear building has none.
+    pub fn resolve_files(&mut self, base: &std::path::Path) -> Result<(), StructureError> {
+        match self {
+            NumericalSpec::ShearBuilding(_) => Ok(()),
+            NumericalSpec::Matrices(m) => m.resolve_files(base),
+        }
+    }
+
     /// Check the description; errors name the key.
     pub fn validate(&self) -> Result<(), StructureError> {
         match self {

@@ -421,15 +421,28 @@ impl TestConfig {
         }
         cfg.base_dir = base_dir.to_path_buf();
         cfg.origin = doc.origin().to_string();
-        cfg.validate().map_err(|e| match e {
-            ConfigError::Invalid { file, at, key, msg } => ConfigError::Invalid {
-                at: if at.is_empty() { doc.at(&key) } else { at },
-                file,
-                key,
-                msg,
-            },
-            other => other,
-        })?;
+        // Matrices given as files are read once, here (relative to the description's folder).
+        let resolved = cfg
+            .numerical
+            .resolve_files(base_dir)
+            .map_err(|e| cfg.structure_error("numerical", e))
+            .and_then(|()| match &mut cfg.design.numerical {
+                Some(n) => n
+                    .resolve_files(base_dir)
+                    .map_err(|e| cfg.structure_error("design.numerical", e)),
+                None => Ok(()),
+            });
+        resolved
+            .and_then(|()| cfg.validate())
+            .map_err(|e| match e {
+                ConfigError::Invalid { file, at, key, msg } => ConfigError::Invalid {
+                    at: if at.is_empty() { doc.at(&key) } else { at },
+                    file,
+                    key,
+                    msg,
+                },
+                other => other,
+            })?;
         Ok(cfg)
     }
 

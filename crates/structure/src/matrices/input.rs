@@ -2,6 +2,7 @@
 //! and its checked symmetric form [`SymSparse`].
 
 use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
@@ -29,6 +30,14 @@ pub enum MatrixInput {
         size: usize,
         /// `[row, column, value]` entries.
         entries: Vec<(usize, usize, f64)>,
+    },
+    /// A matrix file.
+    File {
+        /// The file (`.mtx`, `.npy`, `.npz`, `.mat`).
+        file: PathBuf,
+        /// The array's name in a `.npz` or `.mat` file (needed when it holds several).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
     },
 }
 
@@ -118,7 +127,18 @@ impl MatrixInput {
             MatrixInput::Rows(r) => r.len(),
             MatrixInput::Diagonal(d) => d.len(),
             MatrixInput::Triplets { size, .. } => *size,
+            MatrixInput::File { .. } => self.to_sym("").map_or(0, |s| s.n),
         }
+    }
+
+    /// Read a [`MatrixInput::File`] (relative to `base`) into triplets; other forms are kept.
+    pub fn resolve_file(&mut self, base: &Path, key: &str) -> Result<(), StructureError> {
+        if let MatrixInput::File { file, name } = self {
+            let path = crate::matrices::files::resolve(base, file);
+            let m = crate::matrices::files::read_matrix(&path, name.as_deref(), key)?;
+            *self = m.to_input();
+        }
+        Ok(())
     }
 
     /// Check (finite, square, symmetric) and convert; errors name `key`.
@@ -174,6 +194,9 @@ impl MatrixInput {
             }
             MatrixInput::Triplets { size, entries } => {
                 triplets_to_sym(*size, entries.iter().copied(), key)
+            }
+            MatrixInput::File { file, name } => {
+                crate::matrices::files::read_matrix(file, name.as_deref(), key)
             }
         }
     }

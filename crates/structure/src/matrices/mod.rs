@@ -24,6 +24,7 @@ mod central_difference;
 mod core;
 mod cr;
 mod explicit_newmark;
+mod files;
 mod input;
 mod kr_alpha;
 mod model;

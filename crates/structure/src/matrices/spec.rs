@@ -102,6 +102,17 @@ impl MatrixSpec {
         self.mass.size()
     }
 
+    /// Read every matrix given as a file (paths relative to `base`, the description's folder)
+    /// into the description itself, so that it is read once; errors name the key and the file.
+    pub fn resolve_files(&mut self, base: &std::path::Path) -> Result<(), StructureError> {
+        self.mass.resolve_file(base, "mass")?;
+        self.stiffness.resolve_file(base, "stiffness")?;
+        if let Some(d) = &mut self.damping {
+            d.resolve_file(base, "damping")?;
+        }
+        Ok(())
+    }
+
     /// Check the description and assemble its matrices; errors name the key (`stiffness`,
     /// `elements[2].dofs`, `interface_dof`, ...).
     pub fn assemble(&self) -> Result<Assembled, StructureError> {
