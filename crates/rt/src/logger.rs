@@ -427,9 +427,8 @@ mod tests {
         };
         let failed = Arc::new(AtomicBool::new(false));
         let f = failed.clone();
-        let h = std::thread::spawn(move || {
-            run_observed(c, &columns, sink, keep, &f, &mut observer)
-        });
+        let h =
+            std::thread::spawn(move || run_observed(c, &columns, sink, keep, &f, &mut observer));
         for k in 0..1000 {
             let mut row = vec![k as f64 * 1e-3; width];
             row[test_width] = if k < 900 { 0.0 } else { 1.0 };
