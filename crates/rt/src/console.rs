@@ -3,8 +3,8 @@
 //! button that triggers the controlled stop.
 //!
 //! * **Never slows the loop** — the loop only pushes its row into the logger's lock-free ring,
-//!   as it always does; the console is fed on the **logging thread's side** ([`Tap`], installed
-//!   process-wide with [`install`] and taken by [`crate::logger::run`]): every `stride`-th row is
+//!   as it always does; the console is fed on the **logging thread's side** ([`Tap`], given to
+//!   [`crate::run_observed`] as a [`TapObserver`]): every `stride`-th row is
 //!   offered to a bounded channel with `try_send`, so that a console that falls behind drops
 //!   frames (counted) and never blocks the logger either.
 //! * **STOP needs the token** printed at start ([`Console::token`]): `POST /stop` with header
