@@ -203,17 +203,7 @@ impl OpenFrescoSite {
         sessions: Option<usize>,
         on_session: &mut dyn FnMut(&SiteReport),
     ) -> Result<usize, RtError> {
-        let mut done = 0;
-        while sessions.is_none_or(|n| done < n) {
-            match self.serve_session(stop)? {
-                Some(r) => {
-                    done += 1;
-                    on_session(&r);
-                }
-                None => break,
-            }
-        }
-        Ok(done)
+        crate::server::serve_sessions(stop, sessions, |stop| self.serve_session(stop), on_session)
     }
 
     /// Wait for OpenSees to connect and serve it to the end; `None` if `stop` came first.

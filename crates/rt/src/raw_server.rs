@@ -124,17 +124,7 @@ impl RawServer {
         sessions: Option<usize>,
         on_session: &mut dyn FnMut(&SessionReport),
     ) -> Result<usize, RtError> {
-        let mut done = 0;
-        while sessions.is_none_or(|n| done < n) {
-            match self.serve_session(stop)? {
-                Some(r) => {
-                    done += 1;
-                    on_session(&r);
-                }
-                None => break,
-            }
-        }
-        Ok(done)
+        crate::server::serve_sessions(stop, sessions, |stop| self.serve_session(stop), on_session)
     }
 
     /// Wait for a controller's first datagram and serve it until the session ends; `None` when

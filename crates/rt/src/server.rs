@@ -307,17 +307,7 @@ impl RigServer {
         sessions: Option<usize>,
         on_session: &mut dyn FnMut(&SessionReport),
     ) -> Result<usize, RtError> {
-        let mut done = 0;
-        while sessions.is_none_or(|n| done < n) {
-            match self.serve_session(stop)? {
-                Some(r) => {
-                    done += 1;
-                    on_session(&r);
-                }
-                None => break,
-            }
-        }
-        Ok(done)
+        crate::server::serve_sessions(stop, sessions, |stop| self.serve_session(stop), on_session)
     }
 
     /// Wait for a controller and serve its session to the end. `None` when `stop` was set before a
@@ -805,6 +795,28 @@ fn fill(
             Meas::FPTrue => truth.map_or(f64::NAN, |t| t.f_p),
         };
     }
+}
+
+/// The session loop every rig-side server shares (dss's protocol, the raw profile, the OpenFresco
+/// site): serve sessions with `serve_session` until `stop` is set or `sessions` are done (None:
+/// forever), handing each finished one to `on_session`; returns how many were served.
+pub(crate) fn serve_sessions<R>(
+    stop: &AtomicBool,
+    sessions: Option<usize>,
+    mut serve_session: impl FnMut(&AtomicBool) -> Result<Option<R>, RtError>,
+    on_session: &mut dyn FnMut(&R),
+) -> Result<usize, RtError> {
+    let mut done = 0;
+    while sessions.is_none_or(|n| done < n) {
+        match serve_session(stop)? {
+            Some(r) => {
+                done += 1;
+                on_session(&r);
+            }
+            None => break,
+        }
+    }
+    Ok(done)
 }
 
 #[cfg(test)]
