@@ -412,7 +412,8 @@ fn the_console_streams_a_loopback_test_and_stops_it_with_the_token_only() {
     let mut run = dss()
         .args(["run", "--no-plots", "-q", "--console"])
         .arg(format!("127.0.0.1:{cport}"))
-        .args(["--console-linger", "2"])
+        // The test starts once the page is connected: a loaded machine cannot end it unseen.
+        .args(["--console-linger", "2", "--console-wait", "120"])
         .args(["--set", "duration=30", "--set", "ground_motion.scale=0.3"])
         .args(["--set", "realtime.priority=0"])
         .args([
@@ -551,4 +552,126 @@ fn the_console_streams_a_loopback_test_and_stops_it_with_the_token_only() {
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert!(rows.iter().all(|r| r.len() == header.len()));
     assert!(rows.iter().any(|r| r[phase] == "0") && rows.last().unwrap()[phase] == "1");
+}
+
+/// `dss run`'s relaxations of a loaded test machine (as in the console test above), against the
+/// rig on `rig_port`, for `duration` s.
+fn run_against(rig_port: u16, duration: u32, out: &Path) -> Child {
+    dss()
+        .args(["run", "--no-plots", "-q"])
+        .args(["--set", &format!("duration={duration}")])
+        .args(["--set", "realtime.priority=0", "--set", "safety.max_lateness=10"])
+        .args(["--set", "safety.link_loss=1000000", "--set", "safety.spike_force=1e9"])
+        .args(["--set", "safety.spike_displacement=1", "--set", "safety.velocity=100"])
+        .args(["--set", "safety.tracking_error=1", "--set", "realtime.watchdog=1.0"])
+        .args(["--set", "realtime.max_rtt=1.0", "--set", "realtime.latency_probe=0.2"])
+        .args(["--set", "realtime.max_wake_lateness=1.0"])
+        .arg("--rig")
+        .arg(format!("udp://127.0.0.1:{rig_port}"))
+        .arg("--out")
+        .arg(out)
+        .arg(example("realtime-loopback.toml"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
+#[test]
+fn the_rig_console_shows_the_rig_side_and_its_stop_brings_the_rig_to_rest() {
+    let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(b) = Browser::start() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let rig_port = free_udp_port();
+    let cport = free_port();
+    let mut rig = dss()
+        .args(["rig", "serve", "--once", "--priority", "0"])
+        .args(["--set", "realtime.watchdog=1.0", "--set", "realtime.session_timeout=5.0"])
+        .arg("--listen")
+        .arg(format!("127.0.0.1:{rig_port}"))
+        .arg("--console")
+        .arg(format!("127.0.0.1:{cport}"))
+        .args(["--console-linger", "10"])
+        .arg(example("realtime-loopback.toml"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = rig.stderr.take().unwrap();
+    let mut first = Vec::new();
+    let mut byte = [0u8; 1];
+    while stderr.read(&mut byte).unwrap_or(0) == 1 && byte[0] != b'\n' {
+        first.push(byte[0]);
+    }
+    let first = String::from_utf8_lossy(&first).to_string();
+    let token = first
+        .split("STOP token: ")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no token in {first:?}"))
+        .trim()
+        .to_string();
+    b.open(&format!("http://127.0.0.1:{cport}/"));
+    assert!(b.wait(
+        "return document.body.dataset.phase === 'waiting for a controller'",
+        30.0
+    ));
+    let mut run = run_against(rig_port, 30, &dir.path().join("run"));
+    // The commands received, the rig's response, the loop and the tick lateness draw.
+    assert!(
+        b.wait(
+            "return document.body.dataset.phase === 'test' \
+             && ['c_ux','c_err','c_loop','c_f'].every(id => Number(document.getElementById(id).dataset.points) > 20) \
+             && Number(document.getElementById('c_hist').dataset.points) > 100",
+            90.0
+        ),
+        "no live data: {}",
+        b.js("return [document.body.dataset.frames, document.body.dataset.phase]")
+    );
+    assert_eq!(
+        b.js("return document.getElementById('watchdog').textContent"),
+        json!("armed")
+    );
+    assert!(
+        b.js("return document.getElementById('link').textContent")
+            .as_str()
+            .unwrap()
+            .contains("received")
+    );
+    b.screenshot("rig-console.png");
+    // Read-only without the token.
+    assert_eq!(
+        b.js("return document.getElementById('stop').disabled"),
+        json!(true)
+    );
+    let refused = b.js_async(
+        "const done = arguments[arguments.length - 1]; fetch('/stop', {method: 'POST'}).then(r => done(r.status));",
+    );
+    assert_eq!(refused, json!(403));
+    assert!(run.try_wait().unwrap().is_none(), "a refused STOP stopped the test");
+    // With it: the rig ramps to rest; the session's end is listed on the page.
+    b.js(&format!(
+        "const t = document.getElementById('token'); t.value = '{token}'; t.dispatchEvent(new Event('input'));\
+         document.getElementById('stop').click();"
+    ));
+    assert!(b.wait("return document.body.dataset.stopStatus === '200'", 10.0));
+    assert!(
+        b.wait("return document.body.dataset.sessions === '1'", 60.0),
+        "the session's end did not show"
+    );
+    let table = b.js("return document.getElementById('sessions').textContent");
+    assert!(
+        table.as_str().unwrap().contains("ramped to rest"),
+        "{table}"
+    );
+    let t0 = Instant::now();
+    let code = loop {
+        if let Some(s) = run.try_wait().unwrap() {
+            break s.code();
+        }
+        assert!(t0.elapsed() < Duration::from_secs(60), "dss run did not stop");
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    assert!(matches!(code, Some(3..=5)), "{code:?}");
+    let status = rig.wait().unwrap();
+    assert_eq!(status.code(), Some(0));
 }

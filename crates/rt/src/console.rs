@@ -29,8 +29,13 @@ use std::time::Duration;
 
 use crate::RtError;
 
+pub mod rig;
+
 /// The page, compiled into the binary.
 pub const PAGE: &str = include_str!("console/console.html");
+
+/// The strip-chart drawing both pages share (the project's own, inlined into each page).
+const STRIP_JS: &str = include_str!("console/strip.js");
 
 /// Channels the console shows (ring-row names), when the test has them.
 pub const SIGNALS: [&str; 11] = [
@@ -134,6 +139,10 @@ struct Shared {
     stop_requested: AtomicBool,
     dropped: Arc<AtomicU64>,
     title: String,
+    /// The page, its title and script filled in.
+    page: String,
+    /// Event streams opened so far.
+    viewers: AtomicU64,
     closed: AtomicBool,
 }
 
@@ -153,19 +162,6 @@ impl Console {
         sample_time: f64,
         title: &str,
     ) -> Result<Console, RtError> {
-        if !addr.ip().is_loopback() && !allow_remote {
-            return Err(RtError::Address {
-                given: addr.to_string(),
-                msg: "the console listens on a loopback address (127.0.0.1 or [::1]) unless \
-                         --console-remote is given"
-                    .to_string(),
-            });
-        }
-        let listener = TcpListener::bind(addr)
-            .map_err(|e| RtError::io(format!("console: listen on {addr}"), e))?;
-        let addr = listener
-            .local_addr()
-            .map_err(|e| RtError::io("console: local address".to_string(), e))?;
         let (tx, rx) = sync_channel(CHANNEL_ROWS);
         let dropped = Arc::new(AtomicU64::new(0));
         let stride = ((1.0 / RATE_HZ) / sample_time).round().max(1.0) as u64;
@@ -176,37 +172,11 @@ impl Console {
             seen: AtomicU64::new(0),
             dropped: dropped.clone(),
         });
-        let shared = Arc::new(Shared {
-            frames: Mutex::new(VecDeque::new()),
-            latest: Mutex::new("{}".to_string()),
-            outcome: Mutex::new(None),
-            token: token(),
-            addr,
-            stop,
-            stop_requested: AtomicBool::new(false),
-            dropped,
-            title: title.to_string(),
-            closed: AtomicBool::new(false),
-        });
+        let shared = listen(addr, allow_remote, stop, title, PAGE, dropped)?;
         let s = shared.clone();
         std::thread::Builder::new()
             .name("console-frames".into())
             .spawn(move || frames(rx, &s))
-            .map_err(|e| RtError::io("console: thread".to_string(), e))?;
-        let s = shared.clone();
-        std::thread::Builder::new()
-            .name("console-http".into())
-            .spawn(move || {
-                for conn in listener.incoming() {
-                    let Ok(conn) = conn else { continue };
-                    let s = s.clone();
-                    let _ = std::thread::Builder::new()
-                        .name("console-conn".into())
-                        .spawn(move || {
-                            let _ = serve(conn, &s);
-                        });
-                }
-            })
             .map_err(|e| RtError::io("console: thread".to_string(), e))?;
         Ok(Console { shared, tap })
     }
@@ -232,6 +202,12 @@ impl Console {
         self.shared.dropped.load(Ordering::Relaxed)
     }
 
+    /// Waits until a page has connected to the event stream, at most `timeout`; whether one
+    /// did (`dss run --console-wait`).
+    pub fn wait_for_viewer(&self, timeout: Duration) -> bool {
+        wait_viewer(&self.shared, timeout)
+    }
+
     /// Whether STOP was pressed (with the token).
     pub fn stop_requested(&self) -> bool {
         self.shared.stop_requested.load(Ordering::SeqCst)
@@ -251,6 +227,85 @@ impl Console {
         std::thread::sleep(linger);
         self.shared.closed.store(true, Ordering::SeqCst);
     }
+}
+
+/// Binds the console's HTTP server on `addr` (loopback unless `allow_remote`) serving `page`
+/// (its `{{TITLE}}` and `{{STRIP}}` filled in), with STOP raising `stop`.
+fn listen(
+    addr: SocketAddr,
+    allow_remote: bool,
+    stop: Arc<AtomicBool>,
+    title: &str,
+    page: &str,
+    dropped: Arc<AtomicU64>,
+) -> Result<Arc<Shared>, RtError> {
+    if !addr.ip().is_loopback() && !allow_remote {
+        return Err(RtError::Address {
+            given: addr.to_string(),
+            msg: "the console listens on a loopback address (127.0.0.1 or [::1]) unless \
+                  --console-remote is given"
+                .to_string(),
+        });
+    }
+    let listener = TcpListener::bind(addr)
+        .map_err(|e| RtError::io(format!("console: listen on {addr}"), e))?;
+    let addr = listener
+        .local_addr()
+        .map_err(|e| RtError::io("console: local address".to_string(), e))?;
+    let shared = Arc::new(Shared {
+        frames: Mutex::new(VecDeque::new()),
+        latest: Mutex::new("{}".to_string()),
+        outcome: Mutex::new(None),
+        token: token(),
+        addr,
+        stop,
+        stop_requested: AtomicBool::new(false),
+        dropped,
+        title: title.to_string(),
+        page: page
+            .replace("{{STRIP}}", STRIP_JS)
+            .replace("{{TITLE}}", &html_escape(title)),
+        viewers: AtomicU64::new(0),
+        closed: AtomicBool::new(false),
+    });
+    let s = shared.clone();
+    std::thread::Builder::new()
+        .name("console-http".into())
+        .spawn(move || {
+            for conn in listener.incoming() {
+                let Ok(conn) = conn else { continue };
+                let s = s.clone();
+                let _ = std::thread::Builder::new()
+                    .name("console-conn".into())
+                    .spawn(move || {
+                        let _ = serve(conn, &s);
+                    });
+            }
+        })
+        .map_err(|e| RtError::io("console: thread".to_string(), e))?;
+    Ok(shared)
+}
+
+/// Makes `frame` the latest one and queues it for the event streams (the last 64 are kept).
+fn publish(s: &Shared, seq: u64, frame: String) {
+    *s.latest.lock().unwrap_or_else(|e| e.into_inner()) = frame.clone();
+    let mut f = s.frames.lock().unwrap_or_else(|e| e.into_inner());
+    f.push_back((seq, frame));
+    while f.len() > 64 {
+        f.pop_front();
+    }
+}
+
+/// Waits until a page has opened the event stream, at most `timeout`; whether one did.
+fn wait_viewer(s: &Shared, timeout: Duration) -> bool {
+    let t0 = std::time::Instant::now();
+    while s.viewers.load(Ordering::SeqCst) == 0 {
+        if t0.elapsed() >= timeout {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    true
 }
 
 /// A 128-bit random token from the OS.
@@ -355,12 +410,7 @@ fn frames(rx: Receiver<Vec<f64>>, s: &Shared) {
         })
         .to_string();
         batch.clear();
-        *s.latest.lock().unwrap_or_else(|e| e.into_inner()) = frame.clone();
-        let mut f = s.frames.lock().unwrap_or_else(|e| e.into_inner());
-        f.push_back((seq, frame));
-        while f.len() > 64 {
-            f.pop_front();
-        }
+        publish(s, seq, frame);
         seq += 1;
     }
 }
@@ -451,8 +501,7 @@ fn serve(mut conn: TcpStream, s: &Shared) -> std::io::Result<()> {
     }
     match (req.method.as_str(), req.path.as_str()) {
         ("GET", "/") | ("GET", "/index.html") => {
-            let page = PAGE.replace("{{TITLE}}", &html_escape(&s.title));
-            respond(&mut conn, "200 OK", "text/html; charset=utf-8", &page)
+            respond(&mut conn, "200 OK", "text/html; charset=utf-8", &s.page)
         }
         ("GET", "/status") => {
             let f = s.latest.lock().unwrap_or_else(|e| e.into_inner()).clone();
@@ -503,6 +552,7 @@ fn events(mut conn: TcpStream, s: &Shared) -> std::io::Result<()> {
         conn,
         "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-store\r\nConnection: keep-alive\r\n\r\n"
     )?;
+    s.viewers.fetch_add(1, Ordering::SeqCst);
     let mut next = 0u64;
     loop {
         let pending: Vec<(u64, String)> = s

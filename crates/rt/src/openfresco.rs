@@ -48,6 +48,7 @@ use dss_rig::{Rig, RigSpec, VirtualRig};
 use serde::Serialize;
 
 use crate::RtError;
+use crate::console::rig::{RigPhase, RigSample, RigTap};
 use crate::ramp::Ramp;
 use crate::server::ServerOptions;
 
@@ -122,6 +123,8 @@ pub struct OpenFrescoSite {
     spec: RigSpec,
     opts: ServerOptions,
     actuator: Actuator,
+    /// The console's end, when `dss rig serve --console` shows the rig's side.
+    tap: Option<RigTap>,
 }
 
 /// One session's state.
@@ -135,6 +138,30 @@ struct Site {
     last_u: f64,
     prev_u: f64,
     force: f64,
+    /// The console's end for the session (the site's, given back at its end).
+    tap: Option<RigTap>,
+    /// Rig samples stepped, for the console's time axis.
+    samples: u64,
+}
+
+impl Site {
+    /// One rig step on the console, if there is one (allocation-free, lock-free).
+    fn show(&mut self, phase: RigPhase, m: &dss_rig::Measurement) {
+        let t_s = self.samples as f64 * self.ts;
+        crate::console::rig::offer(
+            &mut self.tap,
+            &RigSample {
+                phase,
+                t_s,
+                u_m: self.last_u,
+                x_p_m: m.x_p,
+                f_p_N: m.f_p,
+                status: m.status.0,
+                lateness_s: f64::NAN,
+                ..RigSample::default()
+            },
+        );
+    }
 }
 
 impl OpenFrescoSite {
@@ -167,7 +194,14 @@ impl OpenFrescoSite {
             spec: spec.clone(),
             opts,
             actuator,
+            tap: None,
         })
+    }
+
+    /// Show every rig step on a rig console ([`crate::console::rig`]): one allocation-free push
+    /// per step into its preallocated ring.
+    pub fn set_console(&mut self, tap: RigTap) {
+        self.tap = Some(tap);
     }
 
     /// The address bound.
@@ -239,9 +273,13 @@ impl OpenFrescoSite {
             last_u: 0.0,
             prev_u: 0.0,
             force: m0.f_p,
+            tap: self.tap.take(),
+            samples: 0,
         };
+        site.show(RigPhase::Session, &m0);
         let end = self.session(stream, &mut site, &mut report, stop);
         report.end = self.to_rest(&mut site, &end);
+        self.tap = site.tap.take();
         Ok(Some(report))
     }
 
@@ -407,6 +445,8 @@ impl OpenFrescoSite {
                         site.last_u = u;
                         site.force = m.f_p;
                         report.rig_samples += 1;
+                        site.samples += 1;
+                        site.show(RigPhase::Test, &m);
                     }
                 }
             }
@@ -444,10 +484,12 @@ impl OpenFrescoSite {
         );
         for _ in 0..=bound {
             let u = ramp.step();
-            if site.rig.step(u).is_err() {
+            let Ok(m) = site.rig.step(u) else {
                 break;
-            }
+            };
             site.last_u = u;
+            site.samples += 1;
+            site.show(RigPhase::ToRest, &m);
             if ramp.done() {
                 break;
             }

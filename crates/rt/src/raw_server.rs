@@ -22,6 +22,7 @@ use dss_rig::{Measurement, Rig, RigSpec, RigStatus, RigTruth, VirtualRig};
 
 use crate::RtError;
 use crate::clock::now_ns;
+use crate::console::rig::{RigPhase, RigSample, RigTap};
 use crate::faults::FaultInjector;
 use crate::link::{LinkStats, wait_readable};
 use crate::protocol::channel;
@@ -38,6 +39,8 @@ pub struct RawServer {
     ts: f64,
     cmd: RawLayout,
     meas: RawLayout,
+    /// The console's end, when `dss rig serve --console` shows the rig's side.
+    tap: Option<RigTap>,
 }
 
 /// Where a session stands.
@@ -85,7 +88,14 @@ impl RawServer {
             link: link.clone(),
             opts,
             ts,
+            tap: None,
         })
+    }
+
+    /// Show every step on a rig console ([`crate::console::rig`]): one allocation-free push per
+    /// step into its preallocated ring.
+    pub fn set_console(&mut self, tap: RigTap) {
+        self.tap = Some(tap);
     }
 
     /// The address bound.
@@ -155,6 +165,7 @@ impl RawServer {
             }
         };
         let mut s = self.open(peer, before)?;
+        self.show(&s, RigPhase::Session, &Measurement::default(), 0);
         let end = self.run(&mut s, first, stop);
         s.report.end = end;
         s.report.ticks = s.next;
@@ -308,11 +319,34 @@ impl RawServer {
     }
 
     /// Step the rig with `u`: the measurement of the next sample.
-    fn step(&self, s: &mut Session, u: f64) -> Result<Measurement, dss_rig::RigError> {
+    fn step(&mut self, s: &mut Session, u: f64) -> Result<Measurement, dss_rig::RigError> {
         s.prev_u = s.last_u;
         s.last_u = u;
         s.next += 1;
-        s.rig.step(u)
+        let m = s.rig.step(u)?;
+        self.show(s, RigPhase::Test, &m, 0);
+        Ok(m)
+    }
+
+    /// One step on the console, if there is one (allocation-free, lock-free); `after` = steps
+    /// of the ramp to rest after the last command.
+    fn show(&mut self, s: &Session, phase: RigPhase, m: &Measurement, after: u64) {
+        crate::console::rig::offer(
+            &mut self.tap,
+            &RigSample {
+                phase,
+                t_s: (s.next + after) as f64 * self.ts,
+                u_m: s.last_u,
+                x_p_m: m.x_p,
+                f_p_N: m.f_p,
+                status: m.status.0,
+                held: false,
+                watchdog_tripped: s.report.watchdog_tripped_at_s.is_some(),
+                lateness_s: f64::NAN,
+                link: s.stats,
+                faults: s.injector.counts,
+            },
+        );
     }
 
     /// Send a measurement with `counter` (through the fault injector once the test runs).
@@ -338,7 +372,7 @@ impl RawServer {
 
     /// The rig ramped from its last command to the safe position (with the ramp's velocity
     /// and acceleration limits), then the session ends with `why`.
-    fn to_rest(&self, s: &mut Session, why: &str) -> String {
+    fn to_rest(&mut self, s: &mut Session, why: &str) -> String {
         if !s.started {
             return why.to_string();
         }
@@ -360,10 +394,13 @@ impl RawServer {
             o.ramp_acceleration,
             self.ts,
         );
+        let mut ramped = 0;
         for _ in 0..=bound {
             let u = ramp.step();
-            let _ = s.rig.step(u);
+            let m = s.rig.step(u).unwrap_or_default();
             s.last_u = u;
+            ramped += 1;
+            self.show(s, RigPhase::ToRest, &m, ramped);
             if ramp.done() {
                 break;
             }

@@ -32,6 +32,7 @@ use serde::Serialize;
 
 use crate::RtError;
 use crate::clock::now_ns;
+use crate::console::rig::{RigPhase, RigSample, RigTap};
 use crate::faults::{FaultCounts, FaultInjector, FaultSpec};
 use crate::histogram::Histogram;
 use crate::link::{Dropped, Link, LinkStats};
@@ -180,6 +181,8 @@ pub struct RigServer {
     spec: RigSpec,
     opts: ServerOptions,
     rejected_hellos: u64,
+    /// The console's end, when `dss rig serve --console` shows the rig's side.
+    tap: Option<RigTap>,
 }
 
 /// Tracks the earliest arrival offset of commands over windows of one second and slews the ticks.
@@ -250,6 +253,8 @@ struct Session {
     values: [f64; MAX_CHANNELS],
     drift: Drift,
     tick_lateness: Histogram,
+    /// The server was asked to stop: the rig ramps to rest, then the session ends.
+    stopping: bool,
     report: SessionReport,
 }
 
@@ -265,7 +270,14 @@ impl RigServer {
             spec: spec.clone(),
             opts,
             rejected_hellos: 0,
+            tap: None,
         })
+    }
+
+    /// Show every step on a rig console ([`crate::console::rig`]): one allocation-free push per
+    /// step into its preallocated ring.
+    pub fn set_console(&mut self, tap: RigTap) {
+        self.tap = Some(tap);
     }
 
     /// The address the server listens on.
@@ -483,6 +495,7 @@ impl RigServer {
             values: [0.0; MAX_CHANNELS],
             drift: Drift::new((1.0 / ts).round() as u32),
             tick_lateness: Histogram::new(),
+            stopping: false,
             report: SessionReport {
                 peer: from.to_string(),
                 session: format!("{id:016x}"),
@@ -492,6 +505,13 @@ impl RigServer {
             },
         };
         self.send_welcome(&mut s);
+        self.show(
+            &s,
+            RigPhase::Session,
+            &Measurement::default(),
+            RigStatus::OK,
+            f64::NAN,
+        );
         Ok(s)
     }
 
@@ -512,7 +532,13 @@ impl RigServer {
     fn run_session(&mut self, s: &mut Session, stop: &AtomicBool) -> String {
         let timeout_ns = (self.opts.session_timeout * 1e9) as i64;
         loop {
-            if stop.load(Ordering::Relaxed) {
+            if stop.load(Ordering::Relaxed) && s.started && !s.stopping {
+                // Brought to rest first: the rig's own ramp, ticking on (INTERLOCK reported).
+                s.stopping = true;
+                self.trip(s);
+            }
+            let at_rest = s.trip.as_ref().is_none_or(Ramp::done);
+            if stop.load(Ordering::Relaxed) && (at_rest || !s.started) {
                 let bye = Bye {
                     reason: ByeReason::Shutdown,
                     message: "the rig server is shutting down".into(),
@@ -520,7 +546,14 @@ impl RigServer {
                 if let Ok(n) = self.link.encode(Kind::Bye, s.k, |b, h| bye.encode(b, h)) {
                     self.link.send_encoded(n, None);
                 }
-                return "stopped: the server was asked to stop".to_string();
+                return if s.stopping {
+                    format!(
+                        "stopped: the server was asked to stop; the rig ramped to rest at {:.4} m",
+                        s.u
+                    )
+                } else {
+                    "stopped: the server was asked to stop".to_string()
+                };
             }
             let now = now_ns();
             let next_tick = if s.started {
@@ -548,7 +581,7 @@ impl RigServer {
             let now = now_ns();
             if s.started && now >= due {
                 s.tick_lateness.record(now - due);
-                self.tick(s);
+                self.tick(s, (now - due) as f64 * 1e-9);
             }
             let now = now_ns();
             let since = s.silent_since.unwrap_or(s.last_rx_ns);
@@ -690,7 +723,7 @@ impl RigServer {
     }
 
     /// Step the rig with the command of sample k and send the measurement of k + 1.
-    fn tick(&mut self, s: &mut Session) {
+    fn tick(&mut self, s: &mut Session, lateness_s: f64) {
         let k = s.k;
         let ts = self.spec.sample_time;
         let mut status = RigStatus::OK;
@@ -730,15 +763,7 @@ impl RigServer {
             }
         };
         if s.trip.is_none() && s.missing_run >= self.opts.watchdog_samples {
-            let v0 = (s.u - s.u_prev) / ts;
-            s.trip = Some(Ramp::new(
-                s.u,
-                v0,
-                self.opts.safe_position,
-                self.opts.ramp_velocity,
-                self.opts.ramp_acceleration,
-                ts,
-            ));
+            self.trip(s);
             s.report.watchdog_tripped_at_s = Some(k as f64 * ts);
             status.insert(RigStatus::INTERLOCK);
         }
@@ -757,6 +782,12 @@ impl RigServer {
         let n = s.map.len();
         fill(&s.map, &m, truth.as_ref(), status, &mut s.values[..n]);
         s.injector.sensors(k + 1, &mut s.values[..n]);
+        let phase = if s.trip.is_some() {
+            RigPhase::ToRest
+        } else {
+            RigPhase::Test
+        };
+        self.show(s, phase, &m, status, lateness_s);
         let t = (k + 1) as f64 * ts;
         if s.injector.silent(t) {
             s.silent_since.get_or_insert(now_ns());
@@ -775,6 +806,40 @@ impl RigServer {
         injector.outgoing(t, now_ns(), &bytes[..len], &mut |b: &[u8]| {
             link.send_bytes(b);
         });
+    }
+}
+
+impl RigServer {
+    /// The rig's own ramp from its last command to the safe position (the watchdog, STOP).
+    fn trip(&self, s: &mut Session) {
+        let v0 = (s.u - s.u_prev) / self.spec.sample_time;
+        s.trip = Some(Ramp::new(
+            s.u,
+            v0,
+            self.opts.safe_position,
+            self.opts.ramp_velocity,
+            self.opts.ramp_acceleration,
+            self.spec.sample_time,
+        ));
+    }
+
+    /// One step on the console, if there is one (allocation-free, lock-free).
+    fn show(&mut self, s: &Session, phase: RigPhase, m: &Measurement, extra: RigStatus, late: f64) {
+        if let Some(tap) = self.tap.as_mut() {
+            tap.offer(&RigSample {
+                phase,
+                t_s: s.k as f64 * self.spec.sample_time,
+                u_m: s.u,
+                x_p_m: m.x_p,
+                f_p_N: m.f_p,
+                status: (m.status | extra).0,
+                held: extra.contains(RigStatus::DEADLINE_MISS),
+                watchdog_tripped: s.report.watchdog_tripped_at_s.is_some(),
+                lateness_s: late,
+                link: self.link.stats,
+                faults: s.injector.counts,
+            });
+        }
     }
 }
 

@@ -18,7 +18,7 @@ use crate::common::Overrides;
 /// (flags win), seeded: packet faults act on the measurement datagrams.
 #[derive(clap::Args, Debug)]
 #[command(
-    after_help = "EXAMPLES:\n  dss rig serve examples/realtime-loopback.toml --listen 127.0.0.1:9000\n  dss rig serve examples/realtime-loopback.toml --listen 0.0.0.0:9000 --drop 0.01 --reorder 0.01 --fault-seed 7\n  dss rig serve examples/realtime-loopback.toml --sensor-spike 2.0 --sensor-channel f_p_N --spike-value 20e3\n  dss rig serve examples/realtime-loopback.toml --stop-answering 3.0 --once\n  dss rig serve examples/realtime-raw.toml --listen 127.0.0.1:9001        # raw UDP profile ([link], docs/lab-links.md)\n  dss rig serve --protocol openfresco --listen 127.0.0.1:8090 examples/openfresco.toml [--ideal]   # docs/openfresco.md\n\nStops on Ctrl-C (a session in progress is told so with a Bye)."
+    after_help = "EXAMPLES:\n  dss rig serve examples/realtime-loopback.toml --listen 127.0.0.1:9000\n  dss rig serve examples/realtime-loopback.toml --listen 0.0.0.0:9000 --drop 0.01 --reorder 0.01 --fault-seed 7\n  dss rig serve examples/realtime-loopback.toml --sensor-spike 2.0 --sensor-channel f_p_N --spike-value 20e3\n  dss rig serve examples/realtime-loopback.toml --stop-answering 3.0 --once\n  dss rig serve examples/realtime-raw.toml --listen 127.0.0.1:9001        # raw UDP profile ([link], docs/lab-links.md)\n  dss rig serve --protocol openfresco --listen 127.0.0.1:8090 examples/openfresco.toml [--ideal]   # docs/openfresco.md\n  dss rig serve examples/realtime-loopback.toml --console 127.0.0.1:8089   # the rig's side in a browser (docs/console.md)\n\nStops on Ctrl-C (a session in progress is told so with a Bye)."
 )]
 pub struct Args {
     /// The test description (TOML); its [rig], [realtime], [safety] and [faults] are used.
@@ -91,6 +91,8 @@ pub struct Args {
     #[arg(long)]
     pub json: bool,
     #[command(flatten)]
+    pub console: super::console::ConsoleArgs,
+    #[command(flatten)]
     pub overrides: Overrides,
 }
 
@@ -160,8 +162,34 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         eprintln!("warning: {w}");
     }
     let opts = rt.server_options(cfg.sample_time);
+    let title = format!("rig of {}", args.config.display());
+    let mut console =
+        super::console::start_rig(&args.console, stop.clone(), cfg.sample_time, &title)?;
+    let tap = console.as_mut().and_then(|c| c.take_tap());
+    let code = serve(&args, &cfg, &rt, opts, addr, &stop, tap, console.as_ref());
+    super::console::finish_rig(console, &args.console);
+    code
+}
+
+/// The session loop of the protocol asked for; `tap`/`console`: the rig's console.
+#[allow(clippy::too_many_arguments)]
+fn serve(
+    args: &Args,
+    cfg: &dss::TestConfig,
+    rt: &dss_rt::RtSettings,
+    opts: dss_rt::ServerOptions,
+    addr: std::net::SocketAddr,
+    stop: &std::sync::atomic::AtomicBool,
+    tap: Option<dss_rt::console::rig::RigTap>,
+    console: Option<&dss_rt::console::rig::RigConsole>,
+) -> anyhow::Result<u8> {
+    let ended = |r: serde_json::Value| {
+        if let Some(c) = console {
+            c.session_ended(r);
+        }
+    };
     if args.protocol.as_deref() == Some("openfresco") {
-        return serve_openfresco(&args, &cfg, opts, &stop);
+        return serve_openfresco(args, cfg, opts, stop, tap, &ended);
     }
     let raw = match args.protocol.as_deref() {
         Some(p) => p == "raw",
@@ -170,13 +198,17 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     if raw {
         let mut server =
             dss_rt::raw_server::RawServer::bind(addr, &cfg.rig, &rt.link, opts, cfg.sample_time)?;
+        if let Some(t) = tap {
+            server.set_console(t);
+        }
         outln!(
             "dss rig serve: listening on udp://{} (raw profile of [link])",
             server.local_addr()?
         );
         outln!("  {}", server.description());
         let json = args.json;
-        let served = server.serve(&stop, args.once.then_some(1), &mut |r| {
+        let served = server.serve(stop, args.once.then_some(1), &mut |r| {
+            ended(serde_json::to_value(r).unwrap_or_default());
             print_session(json, r)
         })?;
         if stop.load(Ordering::Relaxed) {
@@ -185,6 +217,9 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         return Ok(crate::EXIT_OK);
     }
     let mut server = dss_rt::RigServer::bind(addr, &cfg.rig, opts.clone())?;
+    if let Some(t) = tap {
+        server.set_console(t);
+    }
     let local = server.local_addr()?;
     outln!("dss rig serve: listening on udp://{local}");
     outln!("  {}", server.description());
@@ -200,7 +235,8 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         }
     );
     let json = args.json;
-    let served = server.serve(&stop, args.once.then_some(1), &mut |r| {
+    let served = server.serve(stop, args.once.then_some(1), &mut |r| {
+        ended(serde_json::to_value(r).unwrap_or_default());
         print_session(json, r)
     })?;
     if stop.load(Ordering::Relaxed) {
@@ -262,6 +298,8 @@ fn serve_openfresco(
     cfg: &dss::TestConfig,
     opts: dss_rt::ServerOptions,
     stop: &std::sync::atomic::AtomicBool,
+    tap: Option<dss_rt::console::rig::RigTap>,
+    ended: &dyn Fn(serde_json::Value),
 ) -> anyhow::Result<u8> {
     use dss_rt::openfresco::{Actuator, OpenFrescoSite};
     let addr: std::net::SocketAddr = args.listen.parse().with_context(|| {
@@ -276,6 +314,9 @@ fn serve_openfresco(
         Actuator::Rig
     };
     let mut site = OpenFrescoSite::bind(addr, &cfg.rig, opts, actuator)?;
+    if let Some(t) = tap {
+        site.set_console(t);
+    }
     outln!(
         "dss rig serve: listening on tcp://{} (OpenFresco experimental site)",
         site.local_addr()?
@@ -283,6 +324,7 @@ fn serve_openfresco(
     outln!("  {}", site.description());
     let json = args.json;
     let served = site.serve(stop, args.once.then_some(1), &mut |r| {
+        ended(serde_json::to_value(r).unwrap_or_default());
         let line = if json {
             serde_json::to_string(r).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
         } else {
