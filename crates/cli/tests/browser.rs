@@ -487,7 +487,8 @@ fn the_console_streams_a_loopback_test_and_stops_it_with_the_token_only() {
     assert!(
         b.wait(
             "return Number(document.body.dataset.frames || 0) > 10 && document.getElementById('phase').textContent === 'test' \
-             && ['c_x','c_e','c_loop','c_acc','c_u'].every(id => Number(document.getElementById(id).dataset.points) > 20)",
+             && ['c_x','c_e','c_loop','c_acc','c_u'].every(id => Number(document.getElementById(id).dataset.points) > 20) \
+             && document.body.dataset.interlocks === '5' && Number(document.getElementById('c_hist').dataset.points) > 100",
             60.0
         ),
         "no live data: {}; dss run: {:?}",
@@ -495,6 +496,13 @@ fn the_console_streams_a_loopback_test_and_stops_it_with_the_token_only() {
         log.lock().unwrap()
     );
     b.screenshot("console.png");
+    // Each interlock's limit and margin: the stroke row names its key and shows a margin.
+    let stroke = b.js("return document.getElementById('interlocks').rows[1].textContent");
+    let stroke = stroke.as_str().unwrap();
+    assert!(
+        stroke.contains("safety.stroke") && stroke.contains("120 mm") && stroke.contains('%'),
+        "{stroke}"
+    );
     // Without the token the page is read-only and the server refuses STOP.
     assert_eq!(
         b.js("return document.getElementById('stop').disabled"),
@@ -560,11 +568,36 @@ fn run_against(rig_port: u16, duration: u32, out: &Path) -> Child {
     dss()
         .args(["run", "--no-plots", "-q"])
         .args(["--set", &format!("duration={duration}")])
-        .args(["--set", "realtime.priority=0", "--set", "safety.max_lateness=10"])
-        .args(["--set", "safety.link_loss=1000000", "--set", "safety.spike_force=1e9"])
-        .args(["--set", "safety.spike_displacement=1", "--set", "safety.velocity=100"])
-        .args(["--set", "safety.tracking_error=1", "--set", "realtime.watchdog=1.0"])
-        .args(["--set", "realtime.max_rtt=1.0", "--set", "realtime.latency_probe=0.2"])
+        .args([
+            "--set",
+            "realtime.priority=0",
+            "--set",
+            "safety.max_lateness=10",
+        ])
+        .args([
+            "--set",
+            "safety.link_loss=1000000",
+            "--set",
+            "safety.spike_force=1e9",
+        ])
+        .args([
+            "--set",
+            "safety.spike_displacement=1",
+            "--set",
+            "safety.velocity=100",
+        ])
+        .args([
+            "--set",
+            "safety.tracking_error=1",
+            "--set",
+            "realtime.watchdog=1.0",
+        ])
+        .args([
+            "--set",
+            "realtime.max_rtt=1.0",
+            "--set",
+            "realtime.latency_probe=0.2",
+        ])
         .args(["--set", "realtime.max_wake_lateness=1.0"])
         .arg("--rig")
         .arg(format!("udp://127.0.0.1:{rig_port}"))
@@ -586,7 +619,12 @@ fn the_rig_console_shows_the_rig_side_and_its_stop_brings_the_rig_to_rest() {
     let cport = free_port();
     let mut rig = dss()
         .args(["rig", "serve", "--once", "--priority", "0"])
-        .args(["--set", "realtime.watchdog=1.0", "--set", "realtime.session_timeout=5.0"])
+        .args([
+            "--set",
+            "realtime.watchdog=1.0",
+            "--set",
+            "realtime.session_timeout=5.0",
+        ])
         .arg("--listen")
         .arg(format!("127.0.0.1:{rig_port}"))
         .arg("--console")
@@ -647,7 +685,10 @@ fn the_rig_console_shows_the_rig_side_and_its_stop_brings_the_rig_to_rest() {
         "const done = arguments[arguments.length - 1]; fetch('/stop', {method: 'POST'}).then(r => done(r.status));",
     );
     assert_eq!(refused, json!(403));
-    assert!(run.try_wait().unwrap().is_none(), "a refused STOP stopped the test");
+    assert!(
+        run.try_wait().unwrap().is_none(),
+        "a refused STOP stopped the test"
+    );
     // With it: the rig ramps to rest; the session's end is listed on the page.
     b.js(&format!(
         "const t = document.getElementById('token'); t.value = '{token}'; t.dispatchEvent(new Event('input'));\
@@ -668,7 +709,10 @@ fn the_rig_console_shows_the_rig_side_and_its_stop_brings_the_rig_to_rest() {
         if let Some(s) = run.try_wait().unwrap() {
             break s.code();
         }
-        assert!(t0.elapsed() < Duration::from_secs(60), "dss run did not stop");
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "dss run did not stop"
+        );
         std::thread::sleep(Duration::from_millis(200));
     };
     assert!(matches!(code, Some(3..=5)), "{code:?}");

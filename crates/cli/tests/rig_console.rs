@@ -79,7 +79,12 @@ fn the_rig_console_shows_the_session_and_its_stop_brings_the_rig_to_rest() {
         .trim_end_matches('/')
         .parse()
         .unwrap();
-    let token = first.split("STOP token: ").nth(1).unwrap().trim().to_string();
+    let token = first
+        .split("STOP token: ")
+        .nth(1)
+        .unwrap()
+        .trim()
+        .to_string();
     let t0 = Instant::now();
     while status(console)["phase"].is_null() && t0.elapsed() < Duration::from_secs(10) {
         std::thread::sleep(Duration::from_millis(50));
@@ -93,8 +98,18 @@ fn the_rig_console_shows_the_session_and_its_stop_brings_the_rig_to_rest() {
         .args(["--set", "safety.link_loss=1000000"])
         .args(["--set", "safety.spike_force=1e9"])
         .args(["--set", "safety.spike_displacement=1"])
-        .args(["--set", "safety.velocity=100", "--set", "safety.tracking_error=1"])
-        .args(["--set", "realtime.watchdog=1.0", "--set", "realtime.max_rtt=1.0"])
+        .args([
+            "--set",
+            "safety.velocity=100",
+            "--set",
+            "safety.tracking_error=1",
+        ])
+        .args([
+            "--set",
+            "realtime.watchdog=1.0",
+            "--set",
+            "realtime.max_rtt=1.0",
+        ])
         .args(["--set", "realtime.latency_probe=0.2"])
         .args(["--set", "realtime.max_wake_lateness=1.0"])
         .arg("--rig")
@@ -123,7 +138,10 @@ fn the_rig_console_shows_the_session_and_its_stop_brings_the_rig_to_rest() {
     assert_eq!(http(console, "POST", "/stop", None).0, 403);
     assert_eq!(http(console, "POST", "/stop", Some("00")).0, 403);
     std::thread::sleep(Duration::from_millis(300));
-    assert!(run.try_wait().unwrap().is_none(), "a refused STOP stopped the test");
+    assert!(
+        run.try_wait().unwrap().is_none(),
+        "a refused STOP stopped the test"
+    );
     // With it: the rig ramps to rest, then the session and the server end.
     assert_eq!(http(console, "POST", "/stop", Some(&token)).0, 200);
     let t0 = Instant::now();
@@ -131,7 +149,10 @@ fn the_rig_console_shows_the_session_and_its_stop_brings_the_rig_to_rest() {
         if let Some(s) = rig.try_wait().unwrap() {
             break s;
         }
-        assert!(t0.elapsed() < Duration::from_secs(60), "the rig did not stop");
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "the rig did not stop"
+        );
         std::thread::sleep(Duration::from_millis(100));
     };
     assert_eq!(served.code(), Some(0));
@@ -143,7 +164,10 @@ fn the_rig_console_shows_the_session_and_its_stop_brings_the_rig_to_rest() {
         if let Some(s) = run.try_wait().unwrap() {
             break s.code();
         }
-        assert!(t0.elapsed() < Duration::from_secs(60), "dss run did not stop");
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "dss run did not stop"
+        );
         std::thread::sleep(Duration::from_millis(100));
     };
     assert!(

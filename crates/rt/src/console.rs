@@ -38,7 +38,7 @@ pub const PAGE: &str = include_str!("console/console.html");
 const STRIP_JS: &str = include_str!("console/strip.js");
 
 /// Channels the console shows (ring-row names), when the test has them.
-pub const SIGNALS: [&str; 11] = [
+pub const SIGNALS: [&str; 12] = [
     "t_s",
     "x_n_m",
     "x_p_m",
@@ -50,7 +50,37 @@ pub const SIGNALS: [&str; 11] = [
     "lateness_s",
     "interlock",
     "link_missed",
+    "missed_consecutive",
 ];
+
+/// Lateness histogram bins: 0–1000 µs in 20 bins of 50 µs, and one above.
+const BINS: usize = 21;
+
+/// The interlocks whose margins the console shows: (name, `[safety]` key, unit).
+pub const INTERLOCKS: [(&str, &str, &str); 5] = [
+    ("stroke |x_p|, |u|", "safety.stroke", "m"),
+    ("force |f_p|", "safety.force", "N"),
+    ("tracking error |e|", "safety.tracking_error", "m"),
+    ("lateness", "safety.max_lateness", "s"),
+    ("link: missed in a row", "safety.link_loss", "samples"),
+];
+
+/// The limits of [`INTERLOCKS`] in `[safety]`, in that order.
+pub fn limits_of(s: &crate::safety::SafetySpec) -> [f64; 5] {
+    [
+        s.stroke,
+        s.force,
+        s.tracking_error,
+        s.max_lateness,
+        f64::from(s.link_loss),
+    ]
+}
+
+/// The values of a row the limits of [`INTERLOCKS`] are about (`r` in [`SIGNALS`] order).
+fn interlock_values(r: &[f64]) -> [f64; 5] {
+    let a = |i: usize| r.get(i).map_or(f64::NAN, |v| v.abs());
+    [a(2).max(a(6)), a(4), a(3), r[8], r[11]]
+}
 
 /// Rows offered per second to the console (the rest are skipped by stride).
 pub const RATE_HZ: f64 = 100.0;
@@ -66,6 +96,10 @@ pub struct Tap {
     stride: u64,
     seen: AtomicU64,
     dropped: Arc<AtomicU64>,
+    /// The lateness of every test sample (phase 0), counted in 50 µs bins.
+    hist: [AtomicU64; BINS],
+    /// The largest value (f64 bits; non-negative) of each of [`INTERLOCKS`] over every row.
+    peaks: [AtomicU64; 5],
 }
 
 impl Tap {
@@ -74,8 +108,43 @@ impl Tap {
         &self.names
     }
 
-    /// Offer one row; `pick[i]` is the row index of `SIGNALS[i]` (`None`: absent).
+    fn new(tx: SyncSender<Vec<f64>>, stride: u64, dropped: Arc<AtomicU64>) -> Tap {
+        Tap {
+            tx,
+            names: SIGNALS.iter().map(|s| s.to_string()).collect(),
+            stride,
+            seen: AtomicU64::new(0),
+            dropped,
+            hist: std::array::from_fn(|_| AtomicU64::new(0)),
+            peaks: std::array::from_fn(|_| AtomicU64::new(0)),
+        }
+    }
+
+    /// Offer one row; `pick[i]` is the row index of `SIGNALS[i]` (`None`: absent). Every row's
+    /// lateness goes into the histogram and its interlock values into the peaks (atomics: no
+    /// allocation, no lock); every `stride`-th row is sent on for the traces.
     pub fn offer(&self, row: &[f64], pick: &[Option<usize>]) {
+        let get = |i: usize| {
+            pick.get(i)
+                .copied()
+                .flatten()
+                .and_then(|j| row.get(j).copied())
+                .unwrap_or(f64::NAN)
+        };
+        let (phase, late) = (get(7), get(8));
+        if phase == 0.0 && late.is_finite() {
+            let us = (late * 1e6).max(0.0);
+            self.hist[((us / 50.0) as usize).min(BINS - 1)].fetch_add(1, Ordering::Relaxed);
+        }
+        let mut r = [f64::NAN; SIGNALS.len()];
+        for (i, v) in r.iter_mut().enumerate() {
+            *v = get(i);
+        }
+        for (p, v) in self.peaks.iter().zip(interlock_values(&r)) {
+            if v.is_finite() && v > 0.0 {
+                p.fetch_max(v.to_bits(), Ordering::Relaxed);
+            }
+        }
         let k = self.seen.fetch_add(1, Ordering::Relaxed);
         if k % self.stride != 0 {
             return;
@@ -143,6 +212,8 @@ struct Shared {
     page: String,
     /// Event streams opened so far.
     viewers: AtomicU64,
+    /// The limits of [`INTERLOCKS`], when the test has a `[safety]` table.
+    limits: Mutex<Option<[f64; 5]>>,
     closed: AtomicBool,
 }
 
@@ -165,18 +236,12 @@ impl Console {
         let (tx, rx) = sync_channel(CHANNEL_ROWS);
         let dropped = Arc::new(AtomicU64::new(0));
         let stride = ((1.0 / RATE_HZ) / sample_time).round().max(1.0) as u64;
-        let tap = Arc::new(Tap {
-            tx,
-            names: SIGNALS.iter().map(|s| s.to_string()).collect(),
-            stride,
-            seen: AtomicU64::new(0),
-            dropped: dropped.clone(),
-        });
+        let tap = Arc::new(Tap::new(tx, stride, dropped.clone()));
         let shared = listen(addr, allow_remote, stop, title, PAGE, dropped)?;
-        let s = shared.clone();
+        let (s, t) = (shared.clone(), tap.clone());
         std::thread::Builder::new()
             .name("console-frames".into())
-            .spawn(move || frames(rx, &s))
+            .spawn(move || frames(rx, &s, &t))
             .map_err(|e| RtError::io("console: thread".to_string(), e))?;
         Ok(Console { shared, tap })
     }
@@ -200,6 +265,11 @@ impl Console {
     /// Frames dropped because the console fell behind.
     pub fn dropped(&self) -> u64 {
         self.shared.dropped.load(Ordering::Relaxed)
+    }
+
+    /// The limits of [`INTERLOCKS`] (from [`limits_of`]): the page shows each one's margin.
+    pub fn set_limits(&self, limits: [f64; 5]) {
+        *self.shared.limits.lock().unwrap_or_else(|e| e.into_inner()) = Some(limits);
     }
 
     /// Waits until a page has connected to the event stream, at most `timeout`; whether one
@@ -266,6 +336,7 @@ fn listen(
             .replace("{{STRIP}}", STRIP_JS)
             .replace("{{TITLE}}", &html_escape(title)),
         viewers: AtomicU64::new(0),
+        limits: Mutex::new(None),
         closed: AtomicBool::new(false),
     });
     let s = shared.clone();
@@ -333,11 +404,9 @@ fn token() -> String {
 
 /// Gathers rows into frames of about 50 ms: the signals, the lateness histogram so far and
 /// the counters.
-fn frames(rx: Receiver<Vec<f64>>, s: &Shared) {
+fn frames(rx: Receiver<Vec<f64>>, s: &Shared, tap: &Tap) {
     let mut seq = 0u64;
     let mut batch: Vec<Vec<f64>> = Vec::new();
-    // Lateness histogram: 0–1000 µs in 20 bins of 50 µs, and a last bin above.
-    let mut hist = [0u64; 21];
     let mut max_late = 0.0f64;
     let mut seen_test = false;
     // The state of the last row seen (a frame without new rows keeps showing it).
@@ -371,13 +440,11 @@ fn frames(rx: Receiver<Vec<f64>>, s: &Shared) {
                 })
                 .collect()
         };
+        let hist: [u64; BINS] = std::array::from_fn(|i| tap.hist[i].load(Ordering::Relaxed));
+        let peaks: [f64; 5] =
+            std::array::from_fn(|i| f64::from_bits(tap.peaks[i].load(Ordering::Relaxed)));
+        max_late = max_late.max(peaks[3]);
         for r in &batch {
-            let late = r[8];
-            if late.is_finite() && r[7] == 0.0 {
-                let us = (late * 1e6).max(0.0);
-                hist[((us / 50.0) as usize).min(20)] += 1;
-                max_late = max_late.max(late);
-            }
             if r[7] == 0.0 {
                 seen_test = true;
             }
@@ -392,6 +459,31 @@ fn frames(rx: Receiver<Vec<f64>>, s: &Shared) {
             Some(p) if p.is_finite() => "ramp-in",
             _ => "waiting",
         };
+        let limits = *s.limits.lock().unwrap_or_else(|e| e.into_inner());
+        let now = last.map_or([f64::NAN; 5], |r| interlock_values(r));
+        let num = |v: f64| {
+            if v.is_finite() {
+                serde_json::json!(v)
+            } else {
+                serde_json::Value::Null
+            }
+        };
+        let interlocks: Vec<serde_json::Value> = limits
+            .iter()
+            .flat_map(|l| {
+                INTERLOCKS
+                    .iter()
+                    .enumerate()
+                    .map(move |(i, (name, key, unit))| (i, name, key, unit, l[i]))
+            })
+            .map(|(i, name, key, unit, limit)| {
+                serde_json::json!({
+                    "name": name, "key": key, "unit": unit, "limit": num(limit),
+                    "now": num(now[i]), "peak": num(peaks[i]),
+                    "margin": num(limit - now[i]), "peak_margin": num(limit - peaks[i]),
+                })
+            })
+            .collect();
         let frame = serde_json::json!({
             "seq": seq,
             "title": s.title,
@@ -399,6 +491,7 @@ fn frames(rx: Receiver<Vec<f64>>, s: &Shared) {
             "acc": col(5), "u": col(6),
             "phase": phase,
             "interlock": last.map(|r| r[9]).filter(|v| v.is_finite()),
+            "interlocks": interlocks,
             "link_missed": last.map(|r| r[10]).filter(|v| v.is_finite()),
             "lateness_hist_50us": hist,
             "max_lateness_s": max_late,
@@ -651,19 +744,22 @@ mod tests {
         let stop = Arc::new(AtomicBool::new(false));
         let (tx, _rx) = sync_channel(4);
         let dropped = Arc::new(AtomicU64::new(0));
-        let tap = Tap {
-            tx,
-            names: vec![],
-            stride: 1,
-            seen: AtomicU64::new(0),
-            dropped: dropped.clone(),
-        };
-        let pick = pick(&["t_s"]);
+        let tap = Tap::new(tx, 1, dropped.clone());
+        let pick = pick(&["t_s", "phase", "lateness_s", "x_p_m", "u_m"]);
         // Nobody reads: 4 rows fit, the other 996 are dropped at once.
         for k in 0..1000 {
-            tap.offer(&[k as f64], &pick);
+            let x = if k == 500 { -0.05 } else { 0.01 };
+            let late = if k % 10 == 0 { 2e-3 } else { 75e-6 };
+            tap.offer(&[k as f64, 0.0, late, x, 0.02], &pick);
         }
         assert_eq!(dropped.load(Ordering::Relaxed), 996);
+        // Yet every row's lateness is in the histogram and every row's stroke in the peak.
+        let hist: Vec<u64> = tap.hist.iter().map(|h| h.load(Ordering::Relaxed)).collect();
+        assert_eq!(hist[1], 900);
+        assert_eq!(hist[BINS - 1], 100);
+        assert_eq!(hist.iter().sum::<u64>(), 1000);
+        assert_eq!(f64::from_bits(tap.peaks[0].load(Ordering::Relaxed)), 0.05);
+        assert_eq!(f64::from_bits(tap.peaks[3].load(Ordering::Relaxed)), 2e-3);
         assert!(!stop.load(Ordering::SeqCst));
         assert!(Console::start("0.0.0.0:0".parse().unwrap(), false, stop, 1e-3, "t").is_err());
     }

@@ -124,6 +124,9 @@ fn run_into(
         .clone()
         .unwrap_or_else(|| args.config.display().to_string());
     let console = super::console::start(&args.console, stop.clone(), cfg.sample_time, &title)?;
+    if let Some(c) = &console {
+        c.set_limits(dss_rt::console::limits_of(&rt.safety));
+    }
     let opts = dss_rt::RunOptions {
         rig,
         out_dir: args.out.clone(),
