@@ -18,8 +18,8 @@ one() { # $1 = off|on, $2 = index
     sleep 0.5
     local extra=()
     if [ "$1" = on ]; then
-        extra=(--console 127.0.0.1:$cport --console-linger 0)
-        ( sleep 2; curl -sN --max-time "$((SECS + 10))" http://127.0.0.1:$cport/events >/dev/null 2>&1 || true ) &
+        extra=(--console 127.0.0.1:$cport --console-linger 0 --console-wait 10)
+        ( sleep 1; curl -sN --max-time "$((SECS + 10))" http://127.0.0.1:$cport/events >/dev/null 2>&1 || true ) &
     fi
     # shellcheck disable=SC2086
     "$DSS" run examples/realtime-loopback.toml --rig udp://127.0.0.1:$port --set duration="$SECS" \

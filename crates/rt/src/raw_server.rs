@@ -372,6 +372,8 @@ impl RawServer {
 
     /// The rig ramped from its last command to the safe position (with the ramp's velocity
     /// and acceleration limits), then the session ends with `why`.
+    // `&mut self`: the console's tap is the server's; "to rest" is not a conversion.
+    #[allow(clippy::wrong_self_convention)]
     fn to_rest(&mut self, s: &mut Session, why: &str) -> String {
         if !s.started {
             return why.to_string();
