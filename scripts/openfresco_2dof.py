@@ -3,7 +3,7 @@
 bearing as a genericClient element served by `dss rig serve --protocol openfresco`.
 
     python3 scripts/openfresco_2dof.py monolithic OUT.json
-    python3 scripts/openfresco_2dof.py hybrid OUT.json --port 8090 [--explicit] [--duration 10]
+    python3 scripts/openfresco_2dof.py hybrid OUT.json --port 8090 [--explicit] [--duration 10] [--udp]
 
 Values of examples/openfresco.toml (Enokida, Stoten & Kajiwara 2016, section 2.2): m_0n = 9885 kg,
 m_1n = 10000 kg, bearing m_p = 114.3 kg, c_p = 354.6 N s/m, k_p = 158.4 kN/m; first storey
@@ -33,7 +33,7 @@ def ground(t, amp=0.5, f=0.45, td=8.0):
     return amp * math.sin(2 * math.pi * f * t) * math.sin(math.pi * t / td) ** 2
 
 
-def build(hybrid, port, dt, n):
+def build(hybrid, port, dt, n, udp=False):
     ops.wipe()
     ops.model("basic", "-ndm", 1, "-ndf", 1)
     ops.node(1, 0.0)
@@ -51,7 +51,9 @@ def build(hybrid, port, dt, n):
     ops.uniaxialMaterial("Parallel", 3, 1, 2)
     ops.element("zeroLength", 2, 2, 3, "-mat", 3, "-dir", 1)
     if hybrid:
-        ops.element("genericClient", 1, "-node", 2, "-dof", 1, "-server", port, "127.0.0.1")
+        # -udp: OpenSees's UDP_Socket instead of TCP_Socket (dss rig serve --transport udp)
+        ops.element("genericClient", 1, "-node", 2, "-dof", 1, "-server", port, "127.0.0.1",
+                    *(["-udp"] if udp else []))
     else:
         ops.uniaxialMaterial("Elastic", 4, KP)
         ops.uniaxialMaterial("Viscous", 5, CP, 1.0)
@@ -77,10 +79,12 @@ def main():
     p.add_argument("--duration", type=float, default=10.0)
     p.add_argument("--explicit", action="store_true",
                    help="explicit Newmark (one trial per step, as a real-time hybrid test)")
+    p.add_argument("--udp", action="store_true",
+                   help="genericClient over UDP (-udp) instead of TCP")
     a = p.parse_args()
     n = int(round(a.duration / a.dt))
     hybrid = a.mode == "hybrid"
-    build(hybrid, a.port, a.dt, n)
+    build(hybrid, a.port, a.dt, n, a.udp)
     ops.constraints("Plain")
     ops.numberer("Plain")
     ops.system("FullGeneral")

@@ -107,9 +107,30 @@ fn j(reference: &[f64], test: &[f64]) -> (f64, f64) {
 /// (NormDispIncr 1e-13; observed some 1e-11 m on 76 mm).
 #[test]
 fn an_ideal_site_reproduces_opensees_monolithic_response() {
+    ideal_site_reproduces_monolithic(false);
+}
+
+/// The same over UDP (`genericClient … -udp`, `dss rig serve --transport udp`): the same
+/// messages, one datagram each.
+#[test]
+fn an_ideal_site_over_udp_reproduces_opensees_monolithic_response() {
+    ideal_site_reproduces_monolithic(true);
+}
+
+/// `--transport udp` for the site, `--udp` for the script.
+fn over(udp: bool) -> (&'static [&'static str], &'static [&'static str]) {
+    if udp {
+        (&["--transport", "udp"], &["--udp"])
+    } else {
+        (&[], &[])
+    }
+}
+
+fn ideal_site_reproduces_monolithic(udp: bool) {
     if !opensees() {
         return;
     }
+    let (site_t, script_t) = over(udp);
     let dir = tempfile::tempdir().unwrap();
     let (mono, hyb) = (dir.path().join("mono.json"), dir.path().join("hyb.json"));
     let st = script(&["monolithic", "--duration", "5"], &mono)
@@ -117,11 +138,14 @@ fn an_ideal_site_reproduces_opensees_monolithic_response() {
         .unwrap();
     assert!(st.success());
     let port = free_port();
-    let s = site(port, &["--once", "--ideal"]);
+    let s = site(port, &[&["--once", "--ideal"], site_t].concat());
     let p = port.to_string();
-    let st = script(&["hybrid", "--duration", "5", "--port", &p], &hyb)
-        .status()
-        .unwrap();
+    let st = script(
+        &[&["hybrid", "--duration", "5", "--port", &p], script_t].concat(),
+        &hyb,
+    )
+    .status()
+    .unwrap();
     let (code, r) = report(s);
     assert!(st.success(), "{r}");
     assert_eq!(code, Some(0));
@@ -139,6 +163,7 @@ fn an_ideal_site_reproduces_opensees_monolithic_response() {
     }
     assert!(r["end"].as_str().unwrap().contains("DIE"), "{r}");
     assert_eq!(r["commits"], 1000);
+    assert_eq!(r["transport"], if udp { "udp" } else { "tcp" });
 }
 
 /// With the paper's actuator (6 ms delay, first-order servo, control-structure interaction) and
@@ -180,24 +205,40 @@ fn the_papers_actuator_without_compensation_has_an_error_that_is_reported() {
 
 #[test]
 fn killing_opensees_ends_the_session_and_brings_the_rig_to_rest() {
+    killing_opensees_brings_the_rig_to_rest(false);
+}
+
+/// Over UDP there is no connection to close: the site takes `realtime.session_timeout` of
+/// silence as OpenSees gone.
+#[test]
+fn killing_opensees_over_udp_ends_the_session_and_brings_the_rig_to_rest() {
+    killing_opensees_brings_the_rig_to_rest(true);
+}
+
+fn killing_opensees_brings_the_rig_to_rest(udp: bool) {
     if !opensees() {
         return;
     }
+    let (site_t, script_t) = over(udp);
     let dir = tempfile::tempdir().unwrap();
     let port = free_port();
-    let s = site(port, &["--once"]);
+    let s = site(port, &[&["--once"], site_t].concat());
     let p = port.to_string();
     let mut py = script(
         &[
-            "hybrid",
-            "--duration",
-            "60",
-            "--dt",
-            "0.001",
-            "--explicit",
-            "--port",
-            &p,
-        ],
+            &[
+                "hybrid",
+                "--duration",
+                "60",
+                "--dt",
+                "0.001",
+                "--explicit",
+                "--port",
+                &p,
+            ],
+            script_t,
+        ]
+        .concat(),
         &dir.path().join("h.json"),
     )
     .spawn()
@@ -212,30 +253,47 @@ fn killing_opensees_ends_the_session_and_brings_the_rig_to_rest() {
         end.contains("went away") && end.contains("ramped to rest"),
         "{end}"
     );
+    if udp {
+        assert!(end.contains("silent for"), "{end}");
+    }
     assert!(r["rig_samples"].as_u64().unwrap() > 0);
 }
 
 #[test]
 fn stopping_the_site_ends_opensees_cleanly() {
+    stopping_the_site_ends_opensees(false);
+}
+
+#[test]
+fn stopping_the_site_over_udp_ends_opensees_cleanly() {
+    stopping_the_site_ends_opensees(true);
+}
+
+fn stopping_the_site_ends_opensees(udp: bool) {
     if !opensees() {
         return;
     }
+    let (site_t, script_t) = over(udp);
     let dir = tempfile::tempdir().unwrap();
     let port = free_port();
-    let s = site(port, &["--once"]);
+    let s = site(port, &[&["--once"], site_t].concat());
     let p = port.to_string();
     let out = dir.path().join("h.json");
     let mut py = script(
         &[
-            "hybrid",
-            "--duration",
-            "60",
-            "--dt",
-            "0.001",
-            "--explicit",
-            "--port",
-            &p,
-        ],
+            &[
+                "hybrid",
+                "--duration",
+                "60",
+                "--dt",
+                "0.001",
+                "--explicit",
+                "--port",
+                &p,
+            ],
+            script_t,
+        ]
+        .concat(),
         &out,
     )
     .spawn()
@@ -302,4 +360,282 @@ fn malformed_messages_are_refused_without_crashing() {
             .contains("unknown action code 42"),
         "{r}"
     );
+}
+
+/// Over UDP: a first datagram that is not OpenSees's one-byte hello, a sizes datagram of the
+/// wrong length, and an unknown action code are refused; the site stays alive and exits
+/// normally. Datagrams from another address during a session are not the session's.
+#[test]
+fn malformed_datagrams_are_refused_without_crashing() {
+    use std::net::UdpSocket;
+    let at = |port: u16| -> UdpSocket {
+        let c = UdpSocket::bind("127.0.0.1:0").unwrap();
+        c.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+        c.connect(("127.0.0.1", port)).unwrap();
+        c
+    };
+    let udp = ["--once", "--transport", "udp"];
+
+    let port = free_udp_port();
+    let s = site(port, &udp);
+    at(port).send(b"hello").unwrap();
+    let (code, r) = report(s);
+    assert_eq!(code, Some(0));
+    assert_eq!(r["refused"], true);
+    assert!(r["end"].as_str().unwrap().contains("1-byte hello"), "{r}");
+
+    let port = free_udp_port();
+    let s = site(port, &udp);
+    let c = at(port);
+    c.send(b"a").unwrap();
+    let mut b = [0u8; 16];
+    assert_eq!(
+        c.recv(&mut b).unwrap(),
+        1,
+        "the handshake answer is one byte"
+    );
+    let sizes: [i32; 10] = [1, 1, 1, 0, 1, 0, 0, 0, 1, 0];
+    let bytes: Vec<u8> = sizes.iter().flat_map(|x| x.to_le_bytes()).collect();
+    c.send(&bytes).unwrap();
+    let (code, r) = report(s);
+    assert_eq!(code, Some(0));
+    assert_eq!(r["refused"], true);
+    assert!(
+        r["end"]
+            .as_str()
+            .unwrap()
+            .contains("40-byte datagram where 44"),
+        "{r}"
+    );
+
+    let port = free_udp_port();
+    let s = site(port, &udp);
+    let c = at(port);
+    c.send(b"a").unwrap();
+    assert_eq!(c.recv(&mut b).unwrap(), 1);
+    let sizes: [i32; 11] = [1, 1, 1, 0, 1, 0, 0, 0, 1, 0, 8];
+    let bytes: Vec<u8> = sizes.iter().flat_map(|x| x.to_le_bytes()).collect();
+    c.send(&bytes).unwrap();
+    // Another sender's well-formed request is not answered (the site serves its peer only).
+    let other = at(port);
+    let mut msg = [0.0f64; 8];
+    msg[0] = 10.0;
+    let get_force: Vec<u8> = msg.iter().flat_map(|x| x.to_le_bytes()).collect();
+    other.send(&get_force).unwrap();
+    other
+        .set_read_timeout(Some(Duration::from_millis(300)))
+        .unwrap();
+    assert!(other.recv(&mut b).is_err(), "a stranger was answered");
+    // The peer's is.
+    c.send(&get_force).unwrap();
+    let mut ans = [0u8; 64];
+    assert_eq!(c.recv(&mut ans).unwrap(), 64, "dataSize doubles");
+    msg[0] = 42.0;
+    let bytes: Vec<u8> = msg.iter().flat_map(|x| x.to_le_bytes()).collect();
+    c.send(&bytes).unwrap();
+    let (code, r) = report(s);
+    assert_eq!(code, Some(0));
+    assert!(
+        r["end"]
+            .as_str()
+            .unwrap()
+            .contains("unknown action code 42"),
+        "{r}"
+    );
+    assert_eq!(r["forces"], 1);
+}
+
+fn free_udp_port() -> u16 {
+    std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// A second `dss rig serve --protocol dss` process standing in for the lab's rig.
+fn real_rig(port: u16) -> Child {
+    let c = dss()
+        .args(["rig", "serve", "--protocol", "dss", "--json", "--once"])
+        .arg("--listen")
+        .arg(format!("127.0.0.1:{port}"))
+        .arg(root().join("examples/openfresco.toml"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    c
+}
+
+/// The site as the controller side of dss's protocol to a "real rig" (another process over
+/// loopback): OpenSees's trials drive it in real time, its measured forces come back, and the
+/// hybrid response is the one the site gets with the same virtual rig in its own process, to
+/// within what real-time pacing changes (a late command, a stood-in measurement).
+#[test]
+fn the_site_drives_a_real_rig_through_dss_link() {
+    if !opensees() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let common = ["--duration", "3", "--dt", "0.002", "--explicit"];
+    let (mono, hyb) = (dir.path().join("mono.json"), dir.path().join("hyb.json"));
+    let mut a = vec!["monolithic"];
+    a.extend(common);
+    assert!(script(&a, &mono).status().unwrap().success());
+
+    let rig_port = free_udp_port();
+    let rig = real_rig(rig_port);
+    let port = free_port();
+    let url = format!("udp://127.0.0.1:{rig_port}");
+    // OpenSees is not a real-time program: under load a step can take longer than a sample.
+    let s = site(
+        port,
+        &["--once", "--rig", &url, "--set", "safety.link_loss=500"],
+    );
+    let p = port.to_string();
+    let mut a = vec!["hybrid", "--port", &p];
+    a.extend(common);
+    let st = script(&a, &hyb).status().unwrap();
+    let (code, r) = report(s);
+    assert!(st.success() && code == Some(0), "{r}");
+    let (rcode, rr) = report(rig);
+    assert_eq!(rcode, Some(0), "{rr}");
+    let (m, h) = (read(&mono), read(&hyb));
+    assert_eq!(h.status, "completed");
+    // 3 s at T = 1 ms, plus the ramp to rest; the real rig applied the commands.
+    assert!(r["rig_samples"].as_u64().unwrap() >= 3000, "{r}");
+    let link = &r["rig_link"];
+    assert_eq!(link["protocol"], "dss", "{r}");
+    assert!(rr["commands"].as_u64().unwrap() >= 3000, "{rr}");
+    assert!(rr["started"].as_bool().unwrap(), "{rr}");
+    let (j1, j2) = j(&m.x0, &h.x0);
+    eprintln!(
+        "HS through dss's link to a rig process: bearing J1 = {j1:.4}, J2 = {j2:.4}; {} missed, {} late, rtt p50 {:.0} µs; rig: {} commands late, {} held",
+        link["missed"],
+        link["late"],
+        1e6 * link["rtt"]["p50"].as_f64().unwrap_or(f64::NAN),
+        rr["commands_late"],
+        rr["held"]
+    );
+    // The actuator's lag shows as with the in-process rig (J1 0.099 there), bounded.
+    assert!(j1 > 1e-3 && j1 < 1.0, "J1 = {j1}");
+    assert!(j2 > 1e-3 && j2 < 1.0, "J2 = {j2}");
+    assert!(r["end"].as_str().unwrap().contains("ramped to rest"), "{r}");
+}
+
+/// Killing the real rig mid-test: the site's link is lost (`safety.link_loss` missed
+/// measurements), the session ends as a rig fault, and OpenSees is told (NaN forces) and ends.
+/// (`link_loss` is raised so that OpenSees's own slowness under load does not end it first.)
+#[test]
+fn killing_the_real_rig_ends_the_site_and_opensees() {
+    if !opensees() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let rig_port = free_udp_port();
+    let mut rig = real_rig(rig_port);
+    let port = free_port();
+    let url = format!("udp://127.0.0.1:{rig_port}");
+    let s = site(
+        port,
+        &["--once", "--rig", &url, "--set", "safety.link_loss=500"],
+    );
+    let p = port.to_string();
+    let out = dir.path().join("h.json");
+    let mut py = script(
+        &[
+            "hybrid",
+            "--duration",
+            "60",
+            "--dt",
+            "0.002",
+            "--explicit",
+            "--port",
+            &p,
+        ],
+        &out,
+    )
+    .spawn()
+    .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    rig.kill().unwrap();
+    let _ = rig.wait();
+    let status = wait_or_kill(&mut py, 20, "OpenSees did not end after the rig was killed");
+    let (code, r) = report(s);
+    assert_eq!(code, Some(0), "{r}");
+    let end = r["end"].as_str().unwrap();
+    assert!(end.contains("rig fault") && end.contains("NaN"), "{end}");
+    // The link was lost after the kill, not before.
+    assert!(r["last_time_s"].as_f64().unwrap() > 0.3, "{r}");
+    assert_eq!(r["refused"], true);
+    assert_eq!(
+        status.code(),
+        Some(3),
+        "the script reports the stopped site"
+    );
+}
+
+/// Killing the site mid-test: the real rig's session times out on the silence and ends with its
+/// rig at rest (its watchdog); the rig process exits normally.
+#[test]
+fn killing_the_site_ends_the_real_rigs_session() {
+    if !opensees() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let rig_port = free_udp_port();
+    let rig = real_rig(rig_port);
+    let port = free_port();
+    let url = format!("udp://127.0.0.1:{rig_port}");
+    let mut s = site(
+        port,
+        &["--once", "--rig", &url, "--set", "safety.link_loss=500"],
+    );
+    let p = port.to_string();
+    let mut py = script(
+        &[
+            "hybrid",
+            "--duration",
+            "60",
+            "--dt",
+            "0.002",
+            "--explicit",
+            "--port",
+            &p,
+        ],
+        &dir.path().join("h.json"),
+    )
+    .spawn()
+    .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    s.kill().unwrap();
+    let _ = s.wait();
+    let (rcode, rr) = report(rig);
+    // OpenSees's TCP_Socket does not notice the closed connection (see the module docs).
+    let _ = py.kill();
+    let _ = py.wait();
+    assert_eq!(rcode, Some(0), "{rr}");
+    assert!(rr["started"].as_bool().unwrap(), "{rr}");
+    assert!(
+        rr["end"]
+            .as_str()
+            .unwrap()
+            .contains("no datagram from the controller"),
+        "{rr}"
+    );
+}
+
+fn wait_or_kill(c: &mut Child, secs: u64, why: &str) -> std::process::ExitStatus {
+    let t0 = Instant::now();
+    loop {
+        if let Some(st) = c.try_wait().unwrap() {
+            return st;
+        }
+        if t0.elapsed() > Duration::from_secs(secs) {
+            let _ = c.kill();
+            panic!("{why}");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
 }

@@ -18,7 +18,7 @@ use crate::common::Overrides;
 /// (flags win), seeded: packet faults act on the measurement datagrams.
 #[derive(clap::Args, Debug)]
 #[command(
-    after_help = "EXAMPLES:\n  dss rig serve examples/realtime-loopback.toml --listen 127.0.0.1:9000\n  dss rig serve examples/realtime-loopback.toml --listen 0.0.0.0:9000 --drop 0.01 --reorder 0.01 --fault-seed 7\n  dss rig serve examples/realtime-loopback.toml --sensor-spike 2.0 --sensor-channel f_p_N --spike-value 20e3\n  dss rig serve examples/realtime-loopback.toml --stop-answering 3.0 --once\n  dss rig serve examples/realtime-raw.toml --listen 127.0.0.1:9001        # raw UDP profile ([link], docs/lab-links.md)\n  dss rig serve --protocol openfresco --listen 127.0.0.1:8090 examples/openfresco.toml [--ideal]   # docs/openfresco.md\n\nStops on Ctrl-C (a session in progress is told so with a Bye)."
+    after_help = "EXAMPLES:\n  dss rig serve examples/realtime-loopback.toml --listen 127.0.0.1:9000\n  dss rig serve examples/realtime-loopback.toml --listen 0.0.0.0:9000 --drop 0.01 --reorder 0.01 --fault-seed 7\n  dss rig serve examples/realtime-loopback.toml --sensor-spike 2.0 --sensor-channel f_p_N --spike-value 20e3\n  dss rig serve examples/realtime-loopback.toml --stop-answering 3.0 --once\n  dss rig serve examples/realtime-raw.toml --listen 127.0.0.1:9001        # raw UDP profile ([link], docs/lab-links.md)\n  dss rig serve --protocol openfresco --listen 127.0.0.1:8090 examples/openfresco.toml [--ideal]   # docs/openfresco.md\n  dss rig serve --protocol openfresco --transport udp --listen 127.0.0.1:8090 examples/openfresco.toml   # genericClient ... -udp\n\nStops on Ctrl-C (a session in progress is told so with a Bye)."
 )]
 pub struct Args {
     /// The test description (TOML); its [rig], [realtime], [safety] and [faults] are used.
@@ -39,6 +39,16 @@ pub struct Args {
     /// response) instead of the description's virtual rig.
     #[arg(long)]
     pub ideal: bool,
+    /// With --protocol openfresco: "tcp" (genericClient's default) or "udp" (genericClient
+    /// ... -udp: one datagram per message after a one-byte handshake, docs/openfresco.md).
+    /// (The dss protocol and the raw profile are UDP only.)
+    #[arg(long, value_parser = ["tcp", "udp"], value_name = "NAME")]
+    pub transport: Option<String>,
+    /// With --protocol openfresco: drive the rig at udp://HOST:PORT (another `dss rig serve`,
+    /// or the lab's rig controller) through the description's [link] (dss's protocol, or the
+    /// raw profile) instead of the virtual rig; one link session per OpenSees session.
+    #[arg(long, value_name = "udp://HOST:PORT")]
+    pub rig: Option<String>,
     /// Fraction of measurement datagrams dropped.
     #[arg(long, value_name = "P")]
     pub drop: Option<f64>,
@@ -161,7 +171,15 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     }
     let opts = rt.server_options(cfg.sample_time);
     if args.protocol.as_deref() == Some("openfresco") {
-        return serve_openfresco(&args, &cfg, opts, &stop);
+        return serve_openfresco(&args, &cfg, &rt, opts, &stop);
+    }
+    if args.rig.is_some() {
+        anyhow::bail!("--rig is for --protocol openfresco (the site driving a real rig)");
+    }
+    if args.transport.as_deref() == Some("tcp") {
+        anyhow::bail!(
+            "--transport tcp is for --protocol openfresco: the dss protocol and the raw profile are UDP"
+        );
     }
     let raw = match args.protocol.as_deref() {
         Some(p) => p == "raw",
@@ -256,14 +274,15 @@ fn print_session(json: bool, r: &dss_rt::SessionReport) {
     }
 }
 
-/// `--protocol openfresco`: OpenSees's genericClient elements over TCP.
+/// `--protocol openfresco`: OpenSees's genericClient elements over TCP or UDP.
 fn serve_openfresco(
     args: &Args,
     cfg: &dss::TestConfig,
+    rt: &dss_rt::RtSettings,
     opts: dss_rt::ServerOptions,
     stop: &std::sync::atomic::AtomicBool,
 ) -> anyhow::Result<u8> {
-    use dss_rt::openfresco::{Actuator, OpenFrescoSite};
+    use dss_rt::openfresco::{Actuator, OpenFrescoSite, TransportKind};
     let addr: std::net::SocketAddr = args.listen.parse().with_context(|| {
         format!(
             "--listen {}: expected ADDRESS:PORT, e.g. 127.0.0.1:8090",
@@ -275,9 +294,21 @@ fn serve_openfresco(
     } else {
         Actuator::Rig
     };
-    let mut site = OpenFrescoSite::bind(addr, &cfg.rig, opts, actuator)?;
+    let kind = if args.transport.as_deref() == Some("udp") {
+        TransportKind::Udp
+    } else {
+        TransportKind::Tcp
+    };
+    let mut site = OpenFrescoSite::bind(addr, kind, &cfg.rig, opts, actuator)?;
+    if let Some(url) = &args.rig {
+        if args.ideal {
+            anyhow::bail!("--ideal and --rig exclude each other: the ideal actuator drives no rig");
+        }
+        site = site.with_rig_link(dss_rt::parse_rig_url(url)?, rt.clone());
+    }
     outln!(
-        "dss rig serve: listening on tcp://{} (OpenFresco experimental site)",
+        "dss rig serve: listening on {}://{} (OpenFresco experimental site)",
+        kind.name(),
         site.local_addr()?
     );
     outln!("  {}", site.description());

@@ -13,6 +13,7 @@
 //! what the dry run reports about the session. Nothing in a sample allocates or locks; the loop
 //! calls the trait through `&mut dyn LabLink`, at a fixed cost.
 
+pub mod as_rig;
 pub mod dss;
 pub mod raw;
 

@@ -1,8 +1,10 @@
 //! `dss rig serve --protocol openfresco`: the description's rig as the experimental site of
-//! OpenSees's `genericClient` element (OpenFresco's remote-test messages over TCP).
+//! OpenSees's `genericClient` element (OpenFresco's remote-test messages over TCP, or over UDP
+//! with `--transport udp` for `genericClient … -udp`: [`transport`]).
 //!
-//! What OpenSees sends, as its `GenericClient` and `TCP_Socket` do it (native byte order: little
-//! endian on the x86 and ARM machines OpenSees runs on; no framing, no header):
+//! What OpenSees sends, as its `GenericClient` and `TCP_Socket`/`UDP_Socket` do it (native byte
+//! order: little endian on the x86 and ARM machines OpenSees runs on; no header; over UDP one
+//! datagram per message after a one-byte handshake, see [`transport`]):
 //!
 //! 1. On connecting, the **sizes**: 11 `int32` — the sizes of the control (trial) displacement,
 //!    velocity, acceleration, force and time, then of the data-acquisition displacement, velocity,
@@ -32,22 +34,28 @@
 //! Refused without crashing, the session ended and the rig brought to rest (ramped to
 //! `safety.safe_position`): sizes that are not one actuator's, a `dataSize` out of range, an
 //! unknown action code, a non-finite trial, a connection that closes or falls silent for
-//! `realtime.session_timeout` in the middle of a message.
+//! `realtime.session_timeout` in the middle of a message, a datagram of the wrong length (UDP).
 //!
 //! # Reference
 //! Schellenberg, A., Kim, H. K., Takahashi, Y., Fenves, G. L., Mahin, S. A. (2009),
 //! *OpenFresco command language manual* (the `genericClient` element and the remote-test
-//! actions); OpenSees, `SRC/element/generic/GenericClient.cpp`, `SRC/actor/channel/TCP_Socket.cpp`.
+//! actions); OpenSees, `SRC/element/generic/GenericClient.cpp`, `SRC/actor/channel/TCP_Socket.cpp`, `SRC/actor/channel/UDP_Socket.cpp`.
 
-use std::io::{ErrorKind, Read, Write};
-use std::net::{SocketAddr, TcpListener, TcpStream};
+pub mod transport;
+
+use std::net::SocketAddr;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
+
+pub use transport::TransportKind;
+use transport::{Arrival, Listener, Transport};
 
 use dss_rig::{Rig, RigSpec, VirtualRig};
 use serde::Serialize;
 
 use crate::RtError;
+use crate::config::RtSettings;
+use crate::links::as_rig::LinkRig;
 use crate::ramp::Ramp;
 use crate::server::ServerOptions;
 
@@ -92,6 +100,8 @@ pub enum Actuator {
 pub struct SiteReport {
     /// OpenSees's address.
     pub peer: String,
+    /// `tcp` or `udp`.
+    pub transport: String,
     /// The sizes it sent.
     pub sizes: Vec<i32>,
     /// Messages by kind.
@@ -114,19 +124,74 @@ pub struct SiteReport {
     pub end: String,
     /// It ended on a refused message or a broken connection.
     pub refused: bool,
+    /// The link to the real rig (`--rig`), if the site drove one.
+    pub rig_link: Option<RigLinkReport>,
+}
+
+/// What the link to a real rig did in one session.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct RigLinkReport {
+    /// The rig's address.
+    pub address: String,
+    /// `dss` or `raw`.
+    pub protocol: String,
+    /// Measurements that did not arrive in time (stood in for).
+    pub missed: u64,
+    /// Measurements that arrived after their sample (dropped).
+    pub late: u64,
+    /// Round trips measured (s).
+    pub rtt: crate::histogram::Quantiles,
+}
+
+/// The rig a session drives.
+enum SiteRig {
+    Virtual(Box<VirtualRig>),
+    Linked(LinkRig),
+}
+
+impl SiteRig {
+    fn rig(&mut self) -> &mut dyn Rig {
+        match self {
+            Self::Virtual(r) => r.as_mut(),
+            Self::Linked(r) => r,
+        }
+    }
+
+    fn report(&self) -> Option<RigLinkReport> {
+        let Self::Linked(r) = self else { return None };
+        let l = r.link();
+        Some(RigLinkReport {
+            address: l.rig_summary().address,
+            protocol: l.protocol().to_string(),
+            missed: r.missed(),
+            late: l.stats().late,
+            rtt: l.rtt().quantiles(),
+        })
+    }
 }
 
 /// The experimental site.
 pub struct OpenFrescoSite {
-    listener: TcpListener,
+    listener: Listener,
+    kind: TransportKind,
+    /// A real rig behind a lab link (its address, and the description's link settings).
+    remote: Option<(SocketAddr, RtSettings)>,
     spec: RigSpec,
     opts: ServerOptions,
     actuator: Actuator,
 }
 
+/// One session's message buffers and the element's sizes.
+struct Frame {
+    sizes: Vec<i32>,
+    msg: Vec<u8>,
+    vals: Vec<f64>,
+    out: Vec<u8>,
+}
+
 /// One session's state.
 struct Site {
-    rig: VirtualRig,
+    rig: SiteRig,
     ts: f64,
     d: f64,
     v: f64,
@@ -138,13 +203,14 @@ struct Site {
 }
 
 impl OpenFrescoSite {
-    /// Listen on `addr` (TCP) for OpenSees's `genericClient` elements.
+    /// Listen on `addr` (TCP or UDP, as `kind`) for OpenSees's `genericClient` elements.
     ///
     /// # Errors
     /// The rig cannot be built; the ideal actuator needs a linear specimen; the port cannot be
     /// bound.
     pub fn bind(
         addr: SocketAddr,
+        kind: TransportKind,
         spec: &RigSpec,
         opts: ServerOptions,
         actuator: Actuator,
@@ -157,34 +223,50 @@ impl OpenFrescoSite {
                 "the ideal actuator of the OpenFresco site needs a linear specimen (stiffness)",
             ));
         }
-        let listener =
-            TcpListener::bind(addr).map_err(|e| RtError::io(format!("bind TCP {addr}"), e))?;
-        listener
-            .set_nonblocking(true)
-            .map_err(|e| RtError::io("non-blocking listener", e))?;
+        let listener = Listener::bind(addr, kind)?;
         Ok(Self {
             listener,
+            kind,
+            remote: None,
             spec: spec.clone(),
             opts,
             actuator,
         })
     }
 
+    /// Drive the rig at `peer` through the lab link of `settings` (`[link]`: dss's protocol,
+    /// or the raw profile) instead of the virtual rig — a session of the link per OpenSees
+    /// session, paced by the rig's clock (one sample of T per command; OpenSees must keep up
+    /// with real time, or commands arrive late and measurements are stood in for, and after
+    /// `safety.link_loss` missed ones the session ends as a rig fault).
+    pub fn with_rig_link(mut self, peer: SocketAddr, settings: RtSettings) -> Self {
+        self.remote = Some((peer, settings));
+        self
+    }
+
     /// The address bound.
     pub fn local_addr(&self) -> Result<SocketAddr, RtError> {
-        self.listener
-            .local_addr()
-            .map_err(|e| RtError::io("local address", e))
+        self.listener.local_addr()
     }
 
     /// What it serves, in one line.
     pub fn description(&self) -> String {
         let s = &self.spec.specimen;
         format!(
-            "OpenFresco experimental site (genericClient over TCP), {}: specimen m = {} kg, c = {} N·s/m, k = {}",
+            "OpenFresco experimental site (genericClient over {}), {}: specimen m = {} kg, c = {} N·s/m, k = {}",
+            self.kind.name().to_uppercase(),
             match self.actuator {
                 Actuator::Ideal => "ideal actuator".to_string(),
-                Actuator::Rig => format!("the virtual rig at T = {} s (HS)", self.spec.sample_time),
+                Actuator::Rig => match &self.remote {
+                    None => format!("the virtual rig at T = {} s (HS)", self.spec.sample_time),
+                    Some((peer, st)) => format!(
+                        "the rig at udp://{peer} through the {} link (HS)",
+                        match st.link.protocol {
+                            crate::raw::Protocol::Dss => "dss",
+                            crate::raw::Protocol::Raw => "raw",
+                        }
+                    ),
+                },
             },
             s.mass,
             s.damping,
@@ -211,27 +293,81 @@ impl OpenFrescoSite {
     /// # Errors
     /// The listener fails, or the rig cannot be built.
     pub fn serve_session(&mut self, stop: &AtomicBool) -> Result<Option<SiteReport>, RtError> {
-        let (stream, peer) = loop {
-            if stop.load(Ordering::Relaxed) {
-                return Ok(None);
-            }
-            match self.listener.accept() {
-                Ok(c) => break c,
-                Err(e) if e.kind() == ErrorKind::WouldBlock => {
-                    std::thread::sleep(Duration::from_millis(10));
-                }
-                Err(e) => return Err(RtError::io("accept", e)),
+        let (stream, peer) = match self.listener.accept(stop)? {
+            None => return Ok(None),
+            Some(Arrival::Session(t, peer)) => (t, peer),
+            Some(Arrival::Refused(peer, why)) => {
+                return Ok(Some(SiteReport {
+                    peer: peer.to_string(),
+                    transport: self.kind.name().into(),
+                    end: format!("{why}; the rig did not move"),
+                    refused: true,
+                    ..SiteReport::default()
+                }));
             }
         };
         let mut report = SiteReport {
             peer: peer.to_string(),
+            transport: self.kind.name().into(),
             ..SiteReport::default()
         };
-        let mut rig = VirtualRig::new(&self.spec)?;
-        let m0 = rig.start()?;
-        let mut site = Site {
+        let mut s = stream;
+        let timeout = Duration::from_secs_f64(self.opts.session_timeout.max(0.01));
+        report.end = match self.handshake(s.as_mut(), timeout, stop) {
+            Err(why) => {
+                report.refused = true;
+                format!("{why}; the rig did not move")
+            }
+            Ok(mut frame) => {
+                report.sizes.clone_from(&frame.sizes);
+                match self.new_site(stop) {
+                    Ok(Some(mut site)) => {
+                        let end =
+                            self.exchange(s.as_mut(), &mut frame, &mut site, &mut report, stop);
+                        let end = self.to_rest(&mut site, &end);
+                        let _ = site.rig.rig().stop();
+                        report.rig_link = site.rig.report();
+                        end
+                    }
+                    Ok(None) => {
+                        let told = tell_stopped(s.as_mut(), &mut frame.msg, &mut frame.out);
+                        format!("stopped (Ctrl-C) before the rig answered; {told}")
+                    }
+                    Err(e) => {
+                        report.refused = true;
+                        let told = tell_stopped(s.as_mut(), &mut frame.msg, &mut frame.out);
+                        format!("the rig could not be started: {e}; {told}")
+                    }
+                }
+            }
+        };
+        Ok(Some(report))
+    }
+
+    /// The rig of one session, started: the virtual rig, or the rig at the end of a lab link
+    /// ([`with_rig_link`](Self::with_rig_link)); `None` if `stop` came while it was awaited.
+    fn new_site(&self, stop: &AtomicBool) -> Result<Option<Site>, RtError> {
+        let (mut rig, ts) = match &self.remote {
+            None => (
+                SiteRig::Virtual(Box::new(VirtualRig::new(&self.spec)?)),
+                self.spec.sample_time,
+            ),
+            Some((peer, settings)) => {
+                let ts = self.spec.sample_time;
+                let Some(link) = crate::links::connect_until(*peer, settings, ts, stop)? else {
+                    return Ok(None);
+                };
+                let ts = link.sample_time();
+                (
+                    SiteRig::Linked(LinkRig::new(link, settings.safety.link_loss)),
+                    ts,
+                )
+            }
+        };
+        let m0 = rig.rig().start()?;
+        Ok(Some(Site {
             rig,
-            ts: self.spec.sample_time,
+            ts,
             d: 0.0,
             v: 0.0,
             a: 0.0,
@@ -239,36 +375,23 @@ impl OpenFrescoSite {
             last_u: 0.0,
             prev_u: 0.0,
             force: m0.f_p,
-        };
-        let end = self.session(stream, &mut site, &mut report, stop);
-        report.end = self.to_rest(&mut site, &end);
-        Ok(Some(report))
+        }))
     }
 
-    fn session(
+    /// The element's sizes: one actuator's, and a `dataSize` in range; the message buffers.
+    fn handshake(
         &self,
-        mut s: TcpStream,
-        site: &mut Site,
-        report: &mut SiteReport,
+        s: &mut dyn Transport,
+        timeout: Duration,
         stop: &AtomicBool,
-    ) -> String {
-        let _ = s.set_nonblocking(false);
-        let _ = s.set_nodelay(true);
-        let timeout = Duration::from_secs_f64(self.opts.session_timeout.max(0.01));
-        let _ = s.set_read_timeout(Some(Duration::from_millis(50)));
-        let refuse = |why: String, report: &mut SiteReport| {
-            report.refused = true;
-            why
-        };
+    ) -> Result<Frame, String> {
         let mut head = [0u8; 44];
-        if let Err(e) = read_full(&mut s, &mut head, timeout, stop) {
-            return refuse(format!("no sizes from OpenSees: {e}"), report);
-        }
+        s.recv(&mut head, timeout, stop)
+            .map_err(|e| format!("no sizes from OpenSees: {e}"))?;
         let sizes: Vec<i32> = head
             .chunks_exact(4)
             .map(|c| i32::from_le_bytes([c[0], c[1], c[2], c[3]]))
             .collect();
-        report.sizes = sizes.clone();
         let n = sizes[0];
         let data_size = sizes[10];
         if n != 1
@@ -278,36 +401,57 @@ impl OpenFrescoSite {
                 .chain(&sizes[5..8])
                 .any(|&x| x != 0 && x != 1)
         {
-            let _ = s.shutdown(std::net::Shutdown::Both);
-            return refuse(
-                format!(
-                    "refused: the site has one actuator, the element asked for sizes {sizes:?}"
-                ),
-                report,
-            );
+            s.close();
+            return Err(format!(
+                "refused: the site has one actuator, the element asked for sizes {sizes:?}"
+            ));
         }
         let need = 1 + sizes[..5].iter().sum::<i32>();
         if !(need..=MAX_DATA_SIZE).contains(&data_size) {
-            let _ = s.shutdown(std::net::Shutdown::Both);
-            return refuse(
-                format!("refused: dataSize {data_size} (expected {need} to {MAX_DATA_SIZE})"),
-                report,
-            );
+            s.close();
+            return Err(format!(
+                "refused: dataSize {data_size} (expected {need} to {MAX_DATA_SIZE})"
+            ));
         }
         let len = data_size as usize;
-        let mut msg = vec![0u8; 8 * len];
-        let mut vals = vec![0.0f64; len];
-        let mut out = vec![0u8; 8 * len];
+        Ok(Frame {
+            sizes,
+            msg: vec![0u8; 8 * len],
+            vals: vec![0.0f64; len],
+            out: vec![0u8; 8 * len],
+        })
+    }
+
+    /// OpenSees's messages answered until the end of the session; how it ended.
+    fn exchange(
+        &self,
+        s: &mut dyn Transport,
+        frame: &mut Frame,
+        site: &mut Site,
+        report: &mut SiteReport,
+        stop: &AtomicBool,
+    ) -> String {
+        let timeout = Duration::from_secs_f64(self.opts.session_timeout.max(0.01));
+        let refuse = |why: String, report: &mut SiteReport| {
+            report.refused = true;
+            why
+        };
+        let Frame {
+            sizes,
+            msg,
+            vals,
+            out,
+        } = frame;
         let (iv, ia, it) = (
             1 + sizes[0] as usize,
             1 + (sizes[0] + sizes[1]) as usize,
             1 + (sizes[0] + sizes[1] + sizes[2] + sizes[3]) as usize,
         );
         loop {
-            match read_full(&mut s, &mut msg, timeout, stop) {
+            match s.recv(msg, timeout, stop) {
                 Ok(()) => {}
                 Err(e) if stop.load(Ordering::Relaxed) => {
-                    let told = tell_stopped(&mut s, &mut msg, &mut out);
+                    let told = tell_stopped(s, msg, out);
                     return format!("{e}; {told}");
                 }
                 Err(e) => return refuse(format!("OpenSees went away: {e}"), report),
@@ -334,7 +478,9 @@ impl OpenFrescoSite {
                     report.trials += 1;
                     report.peak_displacement_m = report.peak_displacement_m.max(d.abs());
                     if let Err(e) = self.trial(site, d, v, a, t, report) {
-                        return refuse(format!("rig fault: {e}"), report);
+                        // OpenSees would wait for ever for its next answer: told, as on Ctrl-C.
+                        let told = tell_stopped(s, msg, out);
+                        return refuse(format!("rig fault: {e}; {told}"), report);
                     }
                     None
                 }
@@ -365,7 +511,7 @@ impl OpenFrescoSite {
             if let Some(first) = answer {
                 out.fill(0);
                 out[..8].copy_from_slice(&first.to_le_bytes());
-                if let Err(e) = s.write_all(&out) {
+                if let Err(e) = s.send(out) {
                     return refuse(format!("OpenSees went away: {e}"), report);
                 }
             }
@@ -402,7 +548,7 @@ impl OpenFrescoSite {
                     let steps = steps.min(1e6) as u64;
                     for i in 1..=steps {
                         let u = site.d + (d - site.d) * i as f64 / steps as f64;
-                        let m = site.rig.step(u)?;
+                        let m = site.rig.rig().step(u)?;
                         site.prev_u = site.last_u;
                         site.last_u = u;
                         site.force = m.f_p;
@@ -444,7 +590,7 @@ impl OpenFrescoSite {
         );
         for _ in 0..=bound {
             let u = ramp.step();
-            if site.rig.step(u).is_err() {
+            if site.rig.rig().step(u).is_err() {
                 break;
             }
             site.last_u = u;
@@ -459,12 +605,12 @@ impl OpenFrescoSite {
 /// The site stops (Ctrl-C) while OpenSees is in its analysis: OpenSees would wait for its next
 /// answer for ever on a closed connection, so its requests are answered with NaN forces for up
 /// to two seconds — until it ends the element (DIE) — and then the connection is closed.
-fn tell_stopped(s: &mut TcpStream, msg: &mut [u8], out: &mut [u8]) -> String {
+fn tell_stopped(s: &mut dyn Transport, msg: &mut [u8], out: &mut [u8]) -> String {
     let never = AtomicBool::new(false);
     let until = std::time::Instant::now() + Duration::from_secs(2);
     let mut told = 0;
     while std::time::Instant::now() < until {
-        if read_full(s, msg, Duration::from_millis(500), &never).is_err() {
+        if s.recv(msg, Duration::from_millis(500), &never).is_err() {
             break;
         }
         let code = f64::from_le_bytes(msg[..8].try_into().unwrap_or([0; 8]));
@@ -478,7 +624,7 @@ fn tell_stopped(s: &mut TcpStream, msg: &mut [u8], out: &mut [u8]) -> String {
                 for c in out.chunks_exact_mut(8) {
                     c.copy_from_slice(&f64::NAN.to_le_bytes());
                 }
-                if s.write_all(out).is_err() {
+                if s.send(out).is_err() {
                     break;
                 }
                 told += 1;
@@ -486,63 +632,6 @@ fn tell_stopped(s: &mut TcpStream, msg: &mut [u8], out: &mut [u8]) -> String {
             _ => {}
         }
     }
-    let _ = s.shutdown(std::net::Shutdown::Both);
+    s.close();
     format!("OpenSees was answered with NaN forces {told} times; connection closed")
-}
-
-/// Acknowledge at once (Linux `TCP_QUICKACK`, which the kernel clears again): OpenSees writes
-/// a trial and the force request back to back without `TCP_NODELAY`, so Nagle's algorithm holds
-/// the request until the trial is acknowledged — 40 ms of delayed ACK per step otherwise.
-fn quick_ack(s: &TcpStream) {
-    use std::os::fd::AsRawFd;
-    let one: libc::c_int = 1;
-    // SAFETY: a valid socket and a c_int option of its size.
-    unsafe {
-        libc::setsockopt(
-            s.as_raw_fd(),
-            libc::IPPROTO_TCP,
-            libc::TCP_QUICKACK,
-            (&one as *const libc::c_int).cast(),
-            std::mem::size_of::<libc::c_int>() as libc::socklen_t,
-        );
-    }
-}
-
-/// Read exactly `buf.len()` bytes; silence longer than `timeout`, EOF or `stop` is an error.
-fn read_full(
-    s: &mut TcpStream,
-    buf: &mut [u8],
-    timeout: Duration,
-    stop: &AtomicBool,
-) -> Result<(), String> {
-    let mut got = 0;
-    let mut idle = Duration::ZERO;
-    while got < buf.len() {
-        quick_ack(s);
-        if stop.load(Ordering::Relaxed) {
-            return Err("stopped (Ctrl-C)".into());
-        }
-        match s.read(&mut buf[got..]) {
-            Ok(0) => {
-                return Err(if got == 0 {
-                    "the connection closed".into()
-                } else {
-                    format!("the connection closed after {got} of {} bytes", buf.len())
-                });
-            }
-            Ok(k) => {
-                got += k;
-                idle = Duration::ZERO;
-            }
-            Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {
-                idle += Duration::from_millis(50);
-                if idle >= timeout {
-                    return Err(format!("silent for {:.1} s", timeout.as_secs_f64()));
-                }
-            }
-            Err(e) if e.kind() == ErrorKind::Interrupted => {}
-            Err(e) => return Err(e.to_string()),
-        }
-    }
-    Ok(())
 }
