@@ -162,6 +162,22 @@ fn is_timeout(e: &std::io::Error) -> bool {
     matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut)
 }
 
+/// A read that returned `e`: one more poll interval of silence (an error once `idle` reaches
+/// `timeout`), a signal (nothing), or the error itself.
+fn waited(e: &std::io::Error, idle: &mut Duration, timeout: Duration) -> Result<(), String> {
+    if is_timeout(e) {
+        *idle += POLL;
+        if *idle >= timeout {
+            return Err(format!("silent for {:.1} s", timeout.as_secs_f64()));
+        }
+        Ok(())
+    } else if e.kind() == ErrorKind::Interrupted {
+        Ok(())
+    } else {
+        Err(e.to_string())
+    }
+}
+
 /// OpenSees's `TCP_Socket`: a byte stream without framing.
 struct Tcp(TcpStream);
 
@@ -186,14 +202,7 @@ impl Transport for Tcp {
                     got += k;
                     idle = Duration::ZERO;
                 }
-                Err(e) if is_timeout(&e) => {
-                    idle += POLL;
-                    if idle >= timeout {
-                        return Err(format!("silent for {:.1} s", timeout.as_secs_f64()));
-                    }
-                }
-                Err(e) if e.kind() == ErrorKind::Interrupted => {}
-                Err(e) => return Err(e.to_string()),
+                Err(e) => waited(&e, &mut idle, timeout)?,
             }
         }
         Ok(())
@@ -256,14 +265,11 @@ impl Transport for Udp {
                     got += n;
                     idle = Duration::ZERO;
                 }
-                Err(e) if is_timeout(&e) || e.kind() == ErrorKind::ConnectionRefused => {
-                    idle += POLL;
-                    if idle >= timeout {
-                        return Err(format!("silent for {:.1} s", timeout.as_secs_f64()));
-                    }
+                // An ICMP "port unreachable" for an answer: the peer is not (yet) gone for good.
+                Err(e) if e.kind() == ErrorKind::ConnectionRefused => {
+                    waited(&ErrorKind::TimedOut.into(), &mut idle, timeout)?;
                 }
-                Err(e) if e.kind() == ErrorKind::Interrupted => {}
-                Err(e) => return Err(e.to_string()),
+                Err(e) => waited(&e, &mut idle, timeout)?,
             }
         }
         Ok(())
