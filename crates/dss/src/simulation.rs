@@ -253,7 +253,11 @@ fn specimen_law(cfg: &TestConfig) -> HysteresisSpec {
 
 /// Design the controllers of a description (`None` for HS).
 pub fn design(cfg: &TestConfig) -> Result<Design, DssError> {
-    Ok(Design::new(&cfg.linear_models()?, &cfg.design_params())?)
+    Ok(Design::with_reduction(
+        &cfg.linear_models()?,
+        &cfg.design_params(),
+        &cfg.reduction_params(),
+    )?)
 }
 
 /// Build the controller a description asks for.

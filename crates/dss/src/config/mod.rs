@@ -195,6 +195,22 @@ pub struct DesignConfig {
     /// Numerical model for design (either form); default: the linearised `[numerical]`.
     #[serde(default)]
     pub numerical: Option<NumericalSpec>,
+    /// `reduction = { max_frequency_hz, tolerance }`: the reduced interface model of a numerical
+    /// model above [`crate::design::reduction::DIRECT_MAX_DOFS`] DOFs (see docs/configuration.md).
+    #[serde(default)]
+    pub reduction: Option<ReductionConfig>,
+}
+
+/// `[design] reduction`: the frequency range and error of the reduced interface model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReductionConfig {
+    /// Highest frequency (Hz) checked; default the transfer system's bandwidth `a/(2π)`.
+    #[serde(default)]
+    pub max_frequency_hz: Option<f64>,
+    /// Largest relative frequency-response error (default 0.01).
+    #[serde(default)]
+    pub tolerance: Option<f64>,
 }
 
 /// `[limits]`: when a virtual test is declared unstable and stopped.
@@ -590,6 +606,18 @@ impl TestConfig {
             physical: self.design.physical.clone(),
             transfer: self.design.transfer.clone(),
         })
+    }
+
+    /// The reduced interface model's parameters of `[design] reduction`.
+    pub fn reduction_params(&self) -> crate::design::ReductionParams {
+        let d = crate::design::ReductionParams::default();
+        match self.design.reduction {
+            Some(r) => crate::design::ReductionParams {
+                max_frequency_hz: r.max_frequency_hz,
+                tolerance: r.tolerance.unwrap_or(d.tolerance),
+            },
+            None => d,
+        }
     }
 
     /// The design parameters of `[controller]`.

@@ -147,8 +147,8 @@ fn every_example_loads_and_designs() {
         }
         let cfg =
             TestConfig::load(&path, &[]).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        // HS needs no design; an FE-size example (examples/fe-frame.toml, 72 DOF) has no
-        // interface model small enough for one (docs/configuration.md).
+        // HS needs no design; an FE-size example (examples/fe-frame.toml, 72 DOF) is designed
+        // from a reduced interface model (design::reduction).
         if cfg.controller.scheme != crate::config::Scheme::Hs {
             crate::simulation::design(&cfg).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         }

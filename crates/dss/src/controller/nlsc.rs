@@ -38,7 +38,19 @@ pub struct NlscBlock {
 
 impl NlscBlock {
     /// Build from a design at sample time `ts`.
+    /// Refused for a reduced interface model (a finite-element numerical substructure): its
+    /// parallel linear model would be the reduced one, whose interface acceleration misses the
+    /// truncated modes that the full model's `ẍ_n` contains, so `σ̈` is dominated by the
+    /// reduction's error (measured on `examples/fe-frame.toml`: diverged at 0.14 s); the reduced
+    /// form needs only `x_n, ẋ_n, ẍ_n` of the full model (docs/design.md).
     pub fn new(design: &Design, ts: f64) -> Result<Self, DesignError> {
+        if let crate::design::InterfaceModel::Reduced(r) = &design.interface_model {
+            return Err(DesignError::Unrealisable(format!(
+                "nlsc_form = \"block\" needs the exact linear model of the numerical substructure; \
+                 this one ({} DOF) is designed from a reduced interface model: use nlsc_form = \"reduced\"",
+                r.dofs
+            )));
+        }
         Ok(Self {
             k_dd: SosFilter::tustin(&design.k_dd, ts, None)?,
             k_e: SosFilter::tustin(&design.k_e, ts, None)?,

@@ -42,10 +42,12 @@ pub mod mck;
 mod models;
 mod print;
 mod reduced;
+pub mod reduction;
 
 pub use models::{PhysicalModel, TransferModel};
 pub use print::{design_json, design_text};
 pub use reduced::{Feedforward, ReducedNlsc, poly_divide};
+pub use reduction::{InterfaceModel, ReducedModel, ReductionParams};
 
 use dss_lti::{Continuous, LtiError, SosFilter, Zpk};
 use dss_structure::LinearModel;
@@ -151,35 +153,33 @@ pub struct Design {
     pub h0: Zpk<Continuous>,
     /// The reduced NLSC realisation.
     pub reduced: ReducedNlsc,
+    /// How `Ḡn` and `Ḡ1` were obtained: exactly, or from a reduced-order model (with its size and
+    /// measured error), see [`reduction`].
+    pub interface_model: InterfaceModel,
 }
 
 /// Relative tolerance for cancelling pole/zero pairs during the design algebra.
 pub const CANCEL_TOL: f64 = 1e-9;
 
 impl Design {
-    /// Design LSC/NLSC from the linear models.
+    /// Design LSC/NLSC from the linear models; a numerical model of more than
+    /// [`reduction::DIRECT_MAX_DOFS`] DOFs is reduced with the default [`ReductionParams`].
     pub fn new(models: &LinearModels, params: &DesignParams) -> Result<Self, DesignError> {
+        Self::with_reduction(models, params, &ReductionParams::default())
+    }
+
+    /// [`Design::new`] with the reduced interface model's frequency range and error given.
+    pub fn with_reduction(
+        models: &LinearModels,
+        params: &DesignParams,
+        reduction: &ReductionParams,
+    ) -> Result<Self, DesignError> {
         if !(params.beta.is_finite() && params.beta > 0.0) {
             return Err(DesignError::Parameter {
                 key: "beta",
                 msg: format!("must be a positive number, got {}", params.beta),
             });
         }
-        let lm = &models.numerical;
-        let n = lm.m.nrows();
-        let iface = lm.interface;
-        let e_i = nalgebra::DVector::from_fn(n, |r, _| if r == iface { 1.0 } else { 0.0 });
-        let (num_n, den) = mck::mck_transfer(&lm.m, &lm.c, &lm.k, &e_i, iface)?;
-        let (num_1, den_1) = mck::mck_transfer(&lm.m, &lm.c, &lm.k, &lm.ground, iface)?;
-        // Both share det(M s² + C s + K); use the first computation's roots for both so that the
-        // numerical substructure's poles cancel between identical floats.
-        let den_roots = algebra::roots(&den);
-        let g_n = algebra::zpk_from_parts(&num_n, den[0], &den_roots)?;
-        let g1 = if den_1 == den {
-            algebra::zpk_from_parts(&num_1, den[0], &den_roots)?
-        } else {
-            algebra::zpk_from_parts(&num_1, den_1[0], &algebra::roots(&den_1))?
-        };
         let g_p = models.physical.zpk()?;
         let g_ts = models.transfer.zpk()?;
         if g_ts.relative_degree() < 0 {
@@ -211,11 +211,32 @@ impl Design {
             }
             None => a_eq.as_ref().map(|a| 10.0 * a).map_err(|e| e.to_string()),
         };
+        let (g_n, g1, interface_model, second) = interface_transfer(
+            &models.numerical,
+            reduction,
+            a_eq.as_ref().copied().map_err(|e| e.to_string()),
+        )?;
         let a = a_eq.unwrap_or(f64::NAN);
 
         let g0 = algebra::mul(&algebra::mul(&g_n, &g_p)?, &g_ts)?;
         let g2 = g_ts.clone();
-        let gu = algebra::add(&g0, &g2)?;
+        let gu = match (&second, &models.physical) {
+            // A reduced model: Ḡu = Ḡts (1 + Ḡn Ḡp) from the coupled model's eigenvalues, no
+            // polynomial sum of the model's order.
+            (
+                Some(so),
+                PhysicalModel::Sdof {
+                    mass,
+                    damping,
+                    stiffness,
+                },
+            ) => {
+                let (zeros, lead) = so.coupled(*mass, *damping, *stiffness)?;
+                let one_plus = algebra::zpk(zeros, g_n.poles().to_vec(), lead)?;
+                algebra::mul(&g_ts, &one_plus)?
+            }
+            _ => algebra::add(&g0, &g2)?,
+        };
         let gd = g1.clone();
         let inv_gu = algebra::inv(&gu)?;
         check_minimum_phase(&gu)?;
@@ -271,6 +292,7 @@ impl Design {
             h1,
             h0,
             reduced,
+            interface_model,
         })
     }
 
@@ -302,6 +324,44 @@ impl Design {
             k_r: tustin(&self.reduced.k_r)?,
         })
     }
+}
+
+/// `(Ḡn, Ḡ1, how they were obtained, the reduced second-order model if any)`.
+type InterfaceTransfer = (
+    Zpk<Continuous>,
+    Zpk<Continuous>,
+    InterfaceModel,
+    Option<reduction::SecondOrder>,
+);
+
+/// `Ḡn`, `Ḡ1` with shared poles: exactly from `M, C, K` for small models, from a reduced-order
+/// model above [`reduction::DIRECT_MAX_DOFS`] DOFs (`default_max` is the reduction's default
+/// frequency, rad/s).
+fn interface_transfer(
+    numerical: &LinearModel,
+    reduction: &ReductionParams,
+    default_max: Result<f64, String>,
+) -> Result<InterfaceTransfer, DesignError> {
+    if numerical.m.nrows() > reduction::DIRECT_MAX_DOFS {
+        let (g_n, g1, r, second) = reduction::reduce(numerical, reduction, default_max)?;
+        return Ok((g_n, g1, InterfaceModel::Reduced(r), Some(second)));
+    }
+    let lm = numerical;
+    let n = lm.m.nrows();
+    let iface = lm.interface;
+    let e_i = nalgebra::DVector::from_fn(n, |r, _| if r == iface { 1.0 } else { 0.0 });
+    let (num_n, den) = mck::mck_transfer(&lm.m, &lm.c, &lm.k, &e_i, iface)?;
+    let (num_1, den_1) = mck::mck_transfer(&lm.m, &lm.c, &lm.k, &lm.ground, iface)?;
+    // Both share det(M s² + C s + K); use the first computation's roots for both so that the
+    // numerical substructure's poles cancel between identical floats.
+    let den_roots = algebra::roots(&den);
+    let g_n = algebra::zpk_from_parts(&num_n, den[0], &den_roots)?;
+    let g1 = if den_1 == den {
+        algebra::zpk_from_parts(&num_1, den[0], &den_roots)?
+    } else {
+        algebra::zpk_from_parts(&num_1, den_1[0], &algebra::roots(&den_1))?
+    };
+    Ok((g_n, g1, InterfaceModel::Direct { dofs: n }, None))
 }
 
 /// The design's runtime filters at one sample time.

@@ -45,6 +45,10 @@ pub fn design_json(d: &Design, dd: &DiscreteDesign) -> Value {
             "K_r": poly_json(&d.reduced.k_r),
         }),
     );
+    obj.insert(
+        "interface_model".to_string(),
+        serde_json::to_value(&d.interface_model).unwrap_or(Value::Null),
+    );
     obj.insert("poles_zeros".to_string(), Value::Object(pz));
     obj.insert(
         "discrete".to_string(),
@@ -85,6 +89,21 @@ pub fn design_text(d: &Design, dd: &DiscreteDesign, digits: usize) -> String {
             String::new()
         }
     ));
+    if let super::InterfaceModel::Reduced(r) = &d.interface_model {
+        out.push_str(&format!(
+            "Numerical model reduced for the design: {} DOF -> {} modes (up to {} Hz) + {} Ritz \
+             vector(s), {} states; error up to {} Hz: Gn {}, G1 {} (allowed {})\n\n",
+            r.dofs,
+            r.modes,
+            super::sig(r.highest_mode_hz, 4),
+            r.ritz_vectors,
+            r.states,
+            super::sig(r.max_frequency_hz, 4),
+            super::sig(r.error_g_n, 3),
+            super::sig(r.error_g1, 3),
+            super::sig(r.tolerance, 3)
+        ));
+    }
     out.push_str("Linear models (eq. 17):\n");
     line(&mut out, "G1", "ground acceleration → x_n", &d.g1);
     line(
