@@ -127,9 +127,19 @@ impl TrueSubstructures {
     }
 }
 
-/// `e_iᵀ (M s² + C s + K)⁻¹ e_i` of a linear model, with the interface DOF `i`.
+/// `e_iᵀ (M s² + C s + K)⁻¹ e_i` of a linear model, with the interface DOF `i`: exact up to
+/// [`dss::design::reduction::DIRECT_MAX_DOFS`] DOFs, above from the design's reduced interface
+/// model (1 % up to 1 kHz; docs/design.md §4b).
 pub fn interface_compliance(lm: &LinearModel) -> Result<Zpk<Continuous>> {
     let n = lm.m.nrows();
+    if n > dss::design::reduction::DIRECT_MAX_DOFS {
+        let p = dss::design::ReductionParams {
+            max_frequency_hz: Some(1000.0),
+            ..Default::default()
+        };
+        let (g_n, _, _, _) = dss::design::reduction::reduce(lm, &p, Err(String::new()))?;
+        return Ok(g_n);
+    }
     let e_i = DVector::from_fn(n, |r, _| if r == lm.interface { 1.0 } else { 0.0 });
     let (num, den) = dss::design::mck::mck_transfer(&lm.m, &lm.c, &lm.k, &e_i, lm.interface)?;
     let roots = algebra::roots(&den);

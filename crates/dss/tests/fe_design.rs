@@ -218,7 +218,13 @@ fn lsc_and_nlsc_run_the_frame() {
 /// NLSC's block form is refused at FE size, with the way out named.
 #[test]
 fn the_block_form_is_refused_for_a_reduced_model() {
-    let cfg = example("fe-frame.toml", &["controller.nlsc_form=\"block\""]);
+    let cfg = example(
+        "fe-frame.toml",
+        &[
+            "controller.scheme=\"nlsc\"",
+            "controller.nlsc_form=\"block\"",
+        ],
+    );
     let err = match simulate(&cfg, &mut |_, _| {}) {
         Err(e) => e.to_string(),
         Ok(s) => panic!("ran: {:?}", s.summary.outcome),
