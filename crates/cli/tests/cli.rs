@@ -177,6 +177,38 @@ fn simulate_writes_csv_json_and_figures() {
     assert_eq!(s["outcome"]["kind"], "completed");
     assert_eq!(s["linear"]["stable"], true);
     assert_eq!(s["remarks"], serde_json::json!([]));
+    // J4–J9 against the reference: J4 and J5 recomputed here from the CSV's measured x_p and the
+    // reference's x_n (sample std, as the RTHS benchmark's F4_evaluation.m).
+    let col = |name: &str| -> Vec<f64> {
+        let i = strict.column(name).unwrap();
+        strict.rows.iter().map(|r| r[i].parse().unwrap()).collect()
+    };
+    let (xp, xr) = (col("x_p_m"), col("x_n_reference_m"));
+    let std = |v: &[f64]| {
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+    };
+    let d: Vec<f64> = xp.iter().zip(&xr).map(|(a, b)| a - b).collect();
+    let peak = |v: &[f64]| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let v = &s["vs_reference"];
+    let close = |got: &serde_json::Value, want: f64| {
+        let got = got.as_f64().unwrap();
+        assert!((got - want).abs() <= 1e-9 * want.abs(), "{got} vs {want}");
+    };
+    close(&v["J4_percent"], 100.0 * std(&d) / std(&xr));
+    close(&v["J5_percent"], 100.0 * peak(&d) / peak(&xr));
+    // Two DOFs, the interface DOF 0: one floor after it (J6, J8), none for J7, J9.
+    assert_eq!(v["floor_dofs"], serde_json::json!([1]));
+    assert!(v["J6_percent"].as_f64().unwrap() > 0.0 && v["J8_percent"].as_f64().unwrap() > 0.0);
+    assert!(
+        v["J7_percent"].is_null() && v["J9_percent"].is_null(),
+        "{v}"
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("J4 = ") && text.contains("J8 = ") && !text.contains("J9"),
+        "{text}"
+    );
     for f in [
         "time-history.png",
         "time-history.svg",

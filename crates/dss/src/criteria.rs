@@ -193,6 +193,88 @@ impl Criteria {
     ];
 }
 
+/// J4–J9 of a test against its monolithic reference, as `summary.json` (`vs_reference`) and the
+/// text report of `dss simulate` and `dss run` give them: J4 and J5 compare the measured
+/// interface displacement with the reference's, J6–J9 the numerical substructure's other floors
+/// (its DOFs but the interface, in order: `floor_dofs`) with the reference's same DOFs. A
+/// criterion of a floor that the structure does not have is `null`; a reference that failed
+/// counts up to its last step.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[allow(non_snake_case)]
+pub struct VsReference {
+    /// J4: 100 · std(x_p − x_ref) / std(x_ref) at the interface (%).
+    pub J4_percent: f64,
+    /// J5: 100 · max|x_p − x_ref| / max|x_ref| at the interface (%).
+    pub J5_percent: f64,
+    /// J6: the first floor after the interface, std (%).
+    pub J6_percent: Option<f64>,
+    /// J7: the second floor after the interface, std (%).
+    pub J7_percent: Option<f64>,
+    /// J8: the first floor after the interface, peak (%).
+    pub J8_percent: Option<f64>,
+    /// J9: the second floor after the interface, peak (%).
+    pub J9_percent: Option<f64>,
+    /// The numerical DOFs (0-based) of J6/J8, J7/J9 and the floors beyond (in
+    /// `floor_std_percent`, `floor_peak_percent`).
+    pub floor_dofs: Vec<usize>,
+    /// 100 · std(x_j − x_ref,j) / std(x_ref,j) of every floor of `floor_dofs` (%).
+    pub floor_std_percent: Vec<f64>,
+    /// 100 · max|x_j − x_ref,j| / max|x_ref,j| of every floor of `floor_dofs` (%).
+    pub floor_peak_percent: Vec<f64>,
+}
+
+impl VsReference {
+    /// The criteria of a test: `measured` the measured interface displacement, `displacement(j)`
+    /// the numerical substructure's DOF j, `reference(j)` the reference's, for `dofs` DOFs with
+    /// the interface at `interface`.
+    pub fn evaluate(
+        measured: &[f64],
+        interface: usize,
+        dofs: usize,
+        displacement: impl Fn(usize) -> Vec<f64>,
+        reference: impl Fn(usize) -> Vec<f64>,
+    ) -> Self {
+        let floor_dofs: Vec<usize> = (0..dofs).filter(|&j| j != interface).collect();
+        let r1 = reference(interface);
+        let floors: Vec<(Vec<f64>, Vec<f64>)> = floor_dofs
+            .iter()
+            .map(|&j| (displacement(j), reference(j)))
+            .collect();
+        let floor_std: Vec<f64> = floors.iter().map(|(x, r)| std_percent(x, r)).collect();
+        let floor_peak: Vec<f64> = floors.iter().map(|(x, r)| peak_percent(x, r)).collect();
+        VsReference {
+            J4_percent: std_percent(measured, &r1),
+            J5_percent: peak_percent(measured, &r1),
+            J6_percent: floor_std.first().copied(),
+            J7_percent: floor_std.get(1).copied(),
+            J8_percent: floor_peak.first().copied(),
+            J9_percent: floor_peak.get(1).copied(),
+            floor_dofs,
+            floor_std_percent: floor_std,
+            floor_peak_percent: floor_peak,
+        }
+    }
+
+    /// `J4 = … %, J5 = … %` and J6–J9 where the floors exist, for the text report.
+    pub fn text(&self) -> String {
+        let mut out = format!(
+            "J4 = {:.2} %, J5 = {:.2} %",
+            self.J4_percent, self.J5_percent
+        );
+        for (name, v) in [
+            ("J6", self.J6_percent),
+            ("J7", self.J7_percent),
+            ("J8", self.J8_percent),
+            ("J9", self.J9_percent),
+        ] {
+            if let Some(v) = v {
+                out.push_str(&format!(", {name} = {v:.2} %"));
+            }
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -239,6 +321,43 @@ mod tests {
         assert!(close(c.j7_percent, 200.0));
         assert!(close(c.j9_percent, 200.0));
         assert_eq!(c.floor_std_percent.len(), 2);
+    }
+
+    /// The summary's form: the interface is DOF 1 of three, so J6/J8 are DOF 0 and J7/J9 DOF 2;
+    /// the same hand values as `j4_to_j9_by_hand`. With two DOFs J7 and J9 are absent.
+    #[test]
+    fn vs_reference_names_the_floors_after_the_interface() {
+        let xt = [0.0, 1.0, 0.0, -1.0, 0.0, 1.0, 0.0, -1.0];
+        let mut xm = xt;
+        xm[0] += 0.1;
+        let r2: Vec<f64> = (0..8).map(f64::from).collect();
+        let mut xn2 = r2.clone();
+        xn2[7] += 0.8;
+        let xn3: Vec<f64> = r2.iter().map(|v| -v).collect();
+        let numerical = |j: usize| match j {
+            0 => xn2.clone(),
+            2 => xn3.clone(),
+            _ => xt.to_vec(),
+        };
+        let reference = |j: usize| match j {
+            1 => xt.iter().map(|v| 2.0 * v).collect(),
+            _ => r2.clone(),
+        };
+        let v = VsReference::evaluate(&xm, 1, 3, numerical, reference);
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-10 * b.abs().max(1.0);
+        assert!(close(v.J4_percent, 100.0 * (4.00875_f64 / 16.0).sqrt()));
+        assert!(close(v.J5_percent, 50.0));
+        assert!(close(
+            v.J6_percent.unwrap(),
+            100.0 * (0.56_f64 / 42.0).sqrt()
+        ));
+        assert!(close(v.J8_percent.unwrap(), 100.0 * 0.8 / 7.0));
+        assert!(close(v.J7_percent.unwrap(), 200.0) && close(v.J9_percent.unwrap(), 200.0));
+        assert_eq!(v.floor_dofs, [0, 2]);
+        assert!(v.text().contains("J9 = 200.00 %"), "{}", v.text());
+        let two = VsReference::evaluate(&xm, 1, 2, numerical, reference);
+        assert_eq!((two.J7_percent, two.J9_percent), (None, None));
+        assert!(two.J6_percent.is_some() && !two.text().contains("J7"));
     }
 
     /// A pure delay of 3 samples of a signal without periodicity over the window is found.

@@ -49,24 +49,49 @@ pub fn header<S: AsRef<str>>(names: impl IntoIterator<Item = S>, rows: usize) ->
     out
 }
 
-/// Write a `.npy` file of `rows` records named `names`: `row(k, buf)` fills record k's values.
-pub fn write<W: Write, S: AsRef<str>>(
+/// Samples gathered per write: 4096 records of a 20-column table are 640 KiB, written with one
+/// call, into one buffer reused for the whole file (no per-record call, no page faults of a
+/// buffer as large as the file).
+const CHUNK_ROWS: usize = 4096;
+
+/// Write a `.npy` file of `rows` records named `names`, record k's field j being `columns[j][k]`
+/// (NaN where a column is shorter than `rows`). The records are gathered from the columns in
+/// chunks into one reused buffer and handed to `w` with one `write_all` per chunk, so `w` needs
+/// no buffering of its own (a `File` is fine).
+///
+/// # Panics
+/// If `columns` is not as long as `names` (a programming error).
+pub fn write_columns<W: Write, S: AsRef<str>>(
     mut w: W,
-    names: impl IntoIterator<Item = S> + Clone,
+    names: impl IntoIterator<Item = S>,
+    columns: &[&[f64]],
     rows: usize,
-    row: &mut dyn FnMut(usize, &mut [f64]),
 ) -> std::io::Result<W> {
-    let width = names.clone().into_iter().count();
-    w.write_all(&header(names, rows))?;
-    let mut values = vec![0.0; width];
-    let mut bytes = Vec::with_capacity(8 * width);
-    for k in 0..rows {
-        row(k, &mut values);
+    let names: Vec<S> = names.into_iter().collect();
+    assert_eq!(names.len(), columns.len(), "one column per name");
+    w.write_all(&header(&names, rows))?;
+    let width = columns.len();
+    let mut bytes: Vec<u8> = Vec::with_capacity(8 * width * CHUNK_ROWS.min(rows));
+    let mut start = 0;
+    while start < rows {
+        let end = (start + CHUNK_ROWS).min(rows);
         bytes.clear();
-        for v in &values {
-            bytes.extend_from_slice(&v.to_le_bytes());
+        bytes.resize(8 * width * (end - start), 0);
+        // Column by column into the record-major chunk: each column is read sequentially.
+        for (j, col) in columns.iter().enumerate() {
+            let have = col.len().clamp(start, end);
+            let mut at = 8 * j;
+            for &v in col.get(start..have).unwrap_or(&[]) {
+                bytes[at..at + 8].copy_from_slice(&v.to_le_bytes());
+                at += 8 * width;
+            }
+            for _ in have..end {
+                bytes[at..at + 8].copy_from_slice(&f64::NAN.to_le_bytes());
+                at += 8 * width;
+            }
         }
         w.write_all(&bytes)?;
+        start = end;
     }
     w.flush()?;
     Ok(w)
@@ -90,11 +115,7 @@ mod tests {
             dict,
             "{'descr': [('t_s', '<f8'), ('x_n_m', '<f8'), ], 'fortran_order': False, 'shape': (3,), }"
         );
-        let data = write(Vec::new(), ["a", "b"], 2, &mut |k, v| {
-            v[0] = k as f64;
-            v[1] = -0.5;
-        })
-        .unwrap();
+        let data = write_columns(Vec::new(), ["a", "b"], &[&[0.0, 1.0], &[-0.5, -0.5]], 2).unwrap();
         let body = &data[header(["a", "b"], 2).len()..];
         assert_eq!(body.len(), 2 * 2 * 8);
         assert_eq!(f64::from_le_bytes(body[16..24].try_into().unwrap()), 1.0);
@@ -106,5 +127,28 @@ mod tests {
         let len = u32::from_le_bytes([h[8], h[9], h[10], h[11]]) as usize;
         assert_eq!(12 + len, h.len());
         assert_eq!(h.len() % 64, 0);
+    }
+
+    #[test]
+    fn records_span_chunks_and_short_columns_end_in_nan() {
+        // More rows than one chunk, with a column that ends early: every record's fields are
+        // the columns' values at that index, in the order of the names.
+        let rows = 2 * CHUNK_ROWS + 7;
+        let a: Vec<f64> = (0..rows).map(|k| k as f64).collect();
+        let b: Vec<f64> = (0..rows).map(|k| -(k as f64) * 0.5).collect();
+        let c: Vec<f64> = (0..CHUNK_ROWS + 3).map(|k| 1e-3 * k as f64).collect();
+        let data = write_columns(Vec::new(), ["a", "b", "c"], &[&a, &b, &c], rows).unwrap();
+        let body = &data[header(["a", "b", "c"], rows).len()..];
+        assert_eq!(body.len(), rows * 3 * 8);
+        let at = |k: usize, j: usize| {
+            let i = 8 * (3 * k + j);
+            f64::from_le_bytes(body[i..i + 8].try_into().unwrap())
+        };
+        for k in [0, 1, CHUNK_ROWS - 1, CHUNK_ROWS, CHUNK_ROWS + 2, rows - 1] {
+            assert_eq!(at(k, 0), k as f64, "a[{k}]");
+            assert_eq!(at(k, 1), -(k as f64) * 0.5, "b[{k}]");
+        }
+        assert_eq!(at(CHUNK_ROWS + 2, 2), 1e-3 * (CHUNK_ROWS + 2) as f64);
+        assert!(at(CHUNK_ROWS + 3, 2).is_nan() && at(rows - 1, 2).is_nan());
     }
 }

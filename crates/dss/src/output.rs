@@ -4,7 +4,6 @@
 //! against drift; `f_p` against `x_p`), with the monolithic reference where there is one.
 
 use std::fs::File;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use dss_plot::{Figure, Marker, Panel, Series, save_all};
@@ -114,7 +113,7 @@ pub fn write_timeseries_npy(sim: &Simulation, dir: &Path) -> Result<PathBuf, Dss
     let reference = reference_column(sim);
     let record = &sim.outcome.record;
     let names: Vec<&str> = schema.names().collect();
-    // Each column's values, looked up once: a sample's row is then one gather.
+    // Each column's values, looked up once; the reference is NaN past its end.
     let columns: Vec<&[f64]> = schema
         .columns()
         .iter()
@@ -126,13 +125,7 @@ pub fn write_timeseries_npy(sim: &Simulation, dir: &Path) -> Result<PathBuf, Dss
             }
         })
         .collect();
-    let w = BufWriter::with_capacity(1 << 16, f);
-    crate::npy::write(w, &names, record.len(), &mut |k, out| {
-        for (v, col) in out.iter_mut().zip(&columns) {
-            *v = col.get(k).copied().unwrap_or(f64::NAN);
-        }
-    })
-    .map_err(io_err(&path))?;
+    crate::npy::write_columns(f, &names, &columns, record.len()).map_err(io_err(&path))?;
     Ok(path)
 }
 
@@ -333,6 +326,25 @@ pub fn html_report(sim: &Simulation) -> dss_plot::html::Report {
     row("peak x_n (mm)", format!("{:.2}", 1e3 * s.peak_x_n_m));
     if let Some(d) = s.max_abs_error_vs_reference_m {
         row("max \\|x_n − reference\\| (mm)", format!("{:.3}", 1e3 * d));
+    }
+    if let Some(v) = &s.vs_reference {
+        row(
+            "J4, J5 against the reference (%)",
+            format!("{:.2}, {:.2}", v.J4_percent, v.J5_percent),
+        );
+        for (name, v) in [
+            ("J6", v.J6_percent),
+            ("J7", v.J7_percent),
+            ("J8", v.J8_percent),
+            ("J9", v.J9_percent),
+        ] {
+            if let Some(v) = v {
+                row(
+                    &format!("{name} against the reference (%)"),
+                    format!("{v:.2}"),
+                );
+            }
+        }
     }
     row("steps", s.steps.to_string());
     let mut r = Report::new(title_of(sim));

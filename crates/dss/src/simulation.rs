@@ -140,6 +140,9 @@ pub struct Summary {
     pub J2_percent: f64,
     /// RTHS benchmark J3, normalised peak error (%).
     pub J3_percent: f64,
+    /// RTHS benchmark J4–J9 against the monolithic reference ([`crate::criteria::VsReference`]);
+    /// `null` without a reference.
+    pub vs_reference: Option<crate::criteria::VsReference>,
     /// Peak |x_n| (m).
     pub peak_x_n_m: f64,
     /// Peak |x_p| measured (m).
@@ -486,6 +489,16 @@ pub fn summarise(
         J1_ms: metrics::j1_ms(x_n, x_p, ts, 0.1),
         J2_percent: metrics::j2_percent(x_n, x_p),
         J3_percent: metrics::j3_percent(x_n, x_p),
+        vs_reference: reference.map(|run| {
+            let numerical = cfg.numerical.dofs();
+            crate::criteria::VsReference::evaluate(
+                x_p,
+                cfg.numerical.interface_dof(),
+                numerical,
+                |j| r.get(&format!("x_{j}_m")).unwrap_or_default().to_vec(),
+                |j| run.response.displacement(j),
+            )
+        }),
         peak_x_n_m: metrics::max_abs(x_n),
         peak_x_p_m: metrics::max_abs(x_p),
         peak_drift_m,
@@ -618,6 +631,10 @@ pub fn one_line(s: &Summary) -> String {
         ),
         (Some(d), Some(_)) => format!(", |x_n − reference| ≤ {:.3} mm", 1e3 * d),
         _ => String::new(),
+    };
+    let reference = match &s.vs_reference {
+        Some(v) => format!("{reference}, {} against the reference", v.text()),
+        None => reference,
     };
     let tracking = match s.tracking.worst_relative_error {
         Some(w) => format!(

@@ -156,6 +156,8 @@ pub struct CsvWriter<W: Write> {
     quoter: csv_core::Writer,
     float: zmij::Buffer,
     time: Option<DecimalTime>,
+    /// Buffered bytes at which finished rows go to the inner writer.
+    flush_at: usize,
 }
 
 /// Buffered bytes at which a finished row is handed to the inner writer.
@@ -190,6 +192,7 @@ impl<W: Write> CsvWriter<W> {
             quoter: csv_core::Writer::new(),
             float: zmij::Buffer::new(),
             time: sample_time.and_then(DecimalTime::new),
+            flush_at: FLUSH_AT,
         }
     }
 
@@ -275,7 +278,7 @@ impl<W: Write> CsvWriter<W> {
         self.buf.push(b'\n');
         self.fields = 0;
         self.row_start = self.buf.len();
-        if self.buf.len() >= FLUSH_AT {
+        if self.buf.len() >= self.flush_at {
             self.write_buffer()?;
         }
         Ok(())
@@ -344,6 +347,28 @@ impl<W: Write> Drop for CsvWriter<W> {
     fn drop(&mut self) {
         // As `csv::Writer`: what was written is not lost when the writer goes out of scope.
         let _ = self.flush();
+    }
+}
+
+impl CsvWriter<std::io::Sink> {
+    /// A headerless writer of rows of `width` fields that keeps every row in its own buffer until
+    /// they are taken ([`rows`](Self::rows), [`clear_rows`](Self::clear_rows)): one part of a
+    /// table formatted apart from the others (on another thread), then written in order.
+    pub fn in_memory(width: usize, sample_time: Option<f64>) -> Self {
+        let mut me = Self::headerless(std::io::sink(), width, sample_time);
+        me.flush_at = usize::MAX;
+        me
+    }
+
+    /// The complete rows formatted since the last [`clear_rows`](Self::clear_rows).
+    pub fn rows(&self) -> &[u8] {
+        &self.buf[..self.row_start]
+    }
+
+    /// Forget the complete rows (the buffer's memory is kept for the next ones).
+    pub fn clear_rows(&mut self) {
+        self.buf.drain(..self.row_start);
+        self.row_start = 0;
     }
 }
 

@@ -114,7 +114,7 @@ impl GroundMotion {
             name: self.name.clone(),
             dt: self.dt,
             acc: self.acc.iter().map(|a| a * factor).collect(),
-            source: format!("{} scaled by {factor}", self.source),
+            source: format!("{}, scaled by {factor}", self.source),
             reading: self.reading.clone(),
         }
     }
@@ -145,7 +145,7 @@ impl GroundMotion {
             name: self.name.clone(),
             dt: self.dt,
             acc: self.acc[..n_keep].to_vec(),
-            source: format!("{} truncated to {duration} s", self.source),
+            source: format!("{}, truncated to {duration} s", self.source),
             reading: self.reading.clone(),
         })
     }
@@ -161,7 +161,7 @@ impl GroundMotion {
             name: self.name.clone(),
             dt: self.dt,
             acc,
-            source: format!("{} padded with {zeros_s} s of zeros", self.source),
+            source: format!("{}, padded with {zeros_s} s of zeros", self.source),
             reading: self.reading.clone(),
         })
     }
@@ -176,7 +176,7 @@ impl GroundMotion {
             name: self.name.clone(),
             dt: dt_new,
             acc,
-            source: format!("{} resampled to dt = {dt_new} s", self.source),
+            source: format!("{}, resampled to dt = {dt_new} s", self.source),
             reading: self.reading.clone(),
         })
     }
@@ -202,7 +202,7 @@ impl GroundMotion {
             name: self.name.clone(),
             dt: self.dt,
             acc,
-            source: format!("{} baseline-corrected ({baseline})", self.source),
+            source: format!("{}, baseline-corrected ({baseline})", self.source),
             reading: self.reading.clone(),
         })
     }
@@ -333,6 +333,22 @@ mod tests {
         assert_eq!(&p.acc[5..], &[0.0, 0.0, 0.0]);
         assert!(g.truncated(-1.0).is_err());
         assert!(g.padded(f64::NAN).is_err());
+    }
+
+    #[test]
+    fn derived_sources_are_a_comma_separated_history() {
+        let g = ramp()
+            .scaled(2.0)
+            .truncated(0.03)
+            .unwrap()
+            .padded(0.02)
+            .unwrap()
+            .resample(0.005)
+            .unwrap();
+        assert_eq!(
+            g.source,
+            "test, scaled by 2, truncated to 0.03 s, padded with 0.02 s of zeros, resampled to dt = 0.005 s"
+        );
     }
 
     #[test]

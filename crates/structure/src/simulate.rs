@@ -147,16 +147,7 @@ pub fn simulate<S: StructureSpec + ?Sized>(
     ground_acc: &[f64],
     interface_force: Option<&[f64]>,
 ) -> Result<Response, StructureError> {
-    let n = spec.dofs();
-    simulate_from(
-        spec,
-        method,
-        dt,
-        ground_acc,
-        interface_force,
-        &vec![0.0; n],
-        &vec![0.0; n],
-    )
+    simulate_partial(spec, method, dt, ground_acc, interface_force)?.into_result()
 }
 
 /// As [`simulate`], from initial displacements `x0` (m) and velocities `v0` (m/s); the laws are
@@ -170,11 +161,7 @@ pub fn simulate_from<S: StructureSpec + ?Sized>(
     x0: &[f64],
     v0: &[f64],
 ) -> Result<Response, StructureError> {
-    let run = simulate_partial_from(spec, method, dt, ground_acc, interface_force, x0, v0)?;
-    match run.failure {
-        None => Ok(run.response),
-        Some(e) => Err(e),
-    }
+    simulate_partial_from(spec, method, dt, ground_acc, interface_force, x0, v0)?.into_result()
 }
 
 /// A simulation that may have stopped before the end of its input.
@@ -185,6 +172,16 @@ pub struct PartialResponse {
     /// Why the simulation stopped early ([`StructureError::NoConvergence`] or
     /// [`StructureError::Diverged`], at the sample after the last one in `response`).
     pub failure: Option<StructureError>,
+}
+
+impl PartialResponse {
+    /// The whole response, or the failure that stopped it.
+    pub fn into_result(self) -> Result<Response, StructureError> {
+        match self.failure {
+            None => Ok(self.response),
+            Some(e) => Err(e),
+        }
+    }
 }
 
 /// As [`simulate`], but a failure during the integration (no convergence, divergence) keeps the

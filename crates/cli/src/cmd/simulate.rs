@@ -10,7 +10,8 @@ use crate::common::{MotionArgs, Overrides, claim_out, finish_out, load_config, p
 /// pandas.read_csv reads it with no options; docs/outputs.md lists the channels), or
 /// DIR/timeseries.npy with --format npy (numpy.load; a structured array with the same column
 /// names), DIR/summary.json (the outcome, the linear verdict of the loop and the remarks, max |e|,
-/// J1-J3, the tracking check's worst window, peaks, the monolithic reference, the sample time) and
+/// J1-J3, J4-J9 against the monolithic reference (vs_reference), the tracking check's worst
+/// window, peaks, the monolithic reference, the sample time) and
 /// figures (time-history.png/svg, hysteresis.png/svg). DIR holds only this run's files: those of
 /// an earlier dss run there are removed, other files refuse the folder unless --force
 /// (DIR/.dss-run.json lists the run's files).

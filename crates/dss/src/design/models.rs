@@ -43,18 +43,18 @@ impl PhysicalModel {
                     ("physical.damping", damping),
                     ("physical.stiffness", stiffness),
                 ] {
-                    if !v.is_finite() || v < 0.0 {
+                    // A specimen without mass, damping or stiffness is not the one-DOF model
+                    // (a zero coefficient drops an order of Ḡp and changes the controllers'
+                    // structure): use `num`/`den` for such a model.
+                    if !(v.is_finite() && v > 0.0) {
                         return Err(DesignError::Parameter {
                             key,
-                            msg: format!("must be a finite non-negative number, got {v}"),
+                            msg: format!(
+                                "must be a finite positive number, got {v} (a model without \
+                                 it is a transfer function: physical = {{ num = [...], den = [...] }})"
+                            ),
                         });
                     }
-                }
-                if mass == 0.0 && damping == 0.0 && stiffness == 0.0 {
-                    return Err(DesignError::Parameter {
-                        key: "physical",
-                        msg: "mass, damping and stiffness are all zero".to_string(),
-                    });
                 }
                 algebra::polynomial(&[mass, damping, stiffness])
             }
