@@ -176,6 +176,13 @@ impl GroundMotionSpec {
     fn check_values(&self) -> std::result::Result<(), dss_check::Invalid> {
         if let Some(v) = self.scale {
             dss_check::finite("scale", v)?;
+            if v == 0.0 {
+                return Err(dss_check::Invalid::new(
+                    "scale",
+                    "= 0 makes the ground motion identically zero: give a non-zero factor \
+                     (negative flips its sign)",
+                ));
+            }
         }
         if let Some(v) = self.pga {
             dss_check::positive("pga", v)?;

@@ -266,6 +266,7 @@ fn every_numeric_key_is_checked_and_named() {
         ("design.physical.damping=-364", "design.physical.damping"),
         ("design.transfer.a=-1", "design.transfer.a"),
         ("ground_motion.scale=nan", "ground_motion.scale"),
+        ("ground_motion.scale=0", "ground_motion.scale"),
         ("ground_motion.pga=-1", "ground_motion.pga"),
         ("ground_motion.duration=-1", "ground_motion.duration"),
         (
