@@ -261,17 +261,22 @@ impl VsReference {
             "J4 = {:.2} %, J5 = {:.2} %",
             self.J4_percent, self.J5_percent
         );
-        for (name, v) in [
+        for (name, v) in self.floors() {
+            out.push_str(&format!(", {name} = {v:.2} %"));
+        }
+        out
+    }
+
+    /// J6–J9 by name, those the structure has.
+    pub fn floors(&self) -> impl Iterator<Item = (&'static str, f64)> {
+        [
             ("J6", self.J6_percent),
             ("J7", self.J7_percent),
             ("J8", self.J8_percent),
             ("J9", self.J9_percent),
-        ] {
-            if let Some(v) = v {
-                out.push_str(&format!(", {name} = {v:.2} %"));
-            }
-        }
-        out
+        ]
+        .into_iter()
+        .filter_map(|(name, v)| v.map(|v| (name, v)))
     }
 }
 

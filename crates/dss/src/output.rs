@@ -332,18 +332,11 @@ pub fn html_report(sim: &Simulation) -> dss_plot::html::Report {
             "J4, J5 against the reference (%)",
             format!("{:.2}, {:.2}", v.J4_percent, v.J5_percent),
         );
-        for (name, v) in [
-            ("J6", v.J6_percent),
-            ("J7", v.J7_percent),
-            ("J8", v.J8_percent),
-            ("J9", v.J9_percent),
-        ] {
-            if let Some(v) = v {
-                row(
-                    &format!("{name} against the reference (%)"),
-                    format!("{v:.2}"),
-                );
-            }
+        for (name, v) in v.floors() {
+            row(
+                &format!("{name} against the reference (%)"),
+                format!("{v:.2}"),
+            );
         }
     }
     row("steps", s.steps.to_string());

@@ -185,9 +185,7 @@ impl Record {
             .map_or(1, |n| n.get())
             .clamp(1, CSV_THREADS);
         if threads == 1 || rows < 2 * CSV_PART_ROWS {
-            for k in 0..rows {
-                table.row(k, &mut out)?;
-            }
+            table.rows(0..rows, &mut out)?;
             return out.into_inner();
         }
         let mut w = out.into_inner()?;
@@ -207,10 +205,10 @@ impl Record {
                     .enumerate()
                     .map(|(i, part)| {
                         let r = range(i + 1);
-                        s.spawn(move || r.into_iter().try_for_each(|k| table.row(k, part)))
+                        s.spawn(move || table.rows(r, part))
                     })
                     .collect();
-                range(0).try_for_each(|k| table.row(k, first))?;
+                table.rows(range(0), first)?;
                 others.into_iter().try_for_each(|h| {
                     h.join()
                         .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
@@ -253,6 +251,18 @@ impl CsvColumns<'_> {
             out.value(v, kind)?;
         }
         out.end_row()
+    }
+
+    /// Format the rows of the samples in `range`.
+    fn rows<W: Write>(
+        &self,
+        range: std::ops::Range<usize>,
+        out: &mut CsvWriter<W>,
+    ) -> std::io::Result<()> {
+        for k in range {
+            self.row(k, out)?;
+        }
+        Ok(())
     }
 }
 
