@@ -260,8 +260,13 @@ fn every_numeric_key_is_checked_and_named() {
         ("design.numerical.masses.0=0", "design.numerical.masses[0]"),
         ("design.physical.mass=nan", "design.physical.mass"),
         ("design.physical.stiffness=-1", "design.physical.stiffness"),
+        ("design.physical.mass=0", "design.physical.mass"),
+        ("design.physical.damping=0", "design.physical.damping"),
+        ("design.physical.stiffness=0", "design.physical.stiffness"),
+        ("design.physical.damping=-364", "design.physical.damping"),
         ("design.transfer.a=-1", "design.transfer.a"),
         ("ground_motion.scale=nan", "ground_motion.scale"),
+        ("ground_motion.scale=0", "ground_motion.scale"),
         ("ground_motion.pga=-1", "ground_motion.pga"),
         ("ground_motion.duration=-1", "ground_motion.duration"),
         (
