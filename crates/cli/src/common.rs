@@ -29,20 +29,22 @@ pub struct MotionArgs {
     #[arg(long = "ground-motion", value_name = "FILE")]
     pub ground_motion: Option<PathBuf>,
     /// Column of the acceleration in a text record (1-based). A time column is never taken for it.
-    #[arg(long, default_value_t = 1, value_name = "N")]
+    #[arg(long, default_value_t = 1, value_name = "N", requires = "ground_motion")]
     pub column: usize,
     /// Column of the time in a text record (1-based). Default: a column named t/time, or a first
     /// column that increases by a constant step.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", requires = "ground_motion")]
     pub time_column: Option<usize>,
     /// Units of the record's values: g, m/s2, cm/s2 (gal). Default: from the file's header.
-    #[arg(long, value_name = "UNIT")]
+    #[arg(long, value_name = "UNIT", requires = "ground_motion")]
     pub units: Option<String>,
-    /// Factor applied to the record (e.g. 0.3 for the paper's Kobe ×0.3).
-    #[arg(long, value_name = "X")]
+    /// Factor applied to the record (e.g. 0.3 for the paper's Kobe ×0.3). This and the other
+    /// record options need --ground-motion (a usage error, exit 2, without it); to scale the
+    /// description's own motion use `--set ground_motion.scale=X`.
+    #[arg(long, value_name = "X", requires = "ground_motion")]
     pub scale: Option<f64>,
     /// Time step of the record (s), when the file does not say (where it does, it must agree).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", requires = "ground_motion")]
     pub dt: Option<f64>,
     /// Use --dt even where the file's header or time column states another time step.
     #[arg(long, requires = "dt")]

@@ -1149,3 +1149,23 @@ fn erzincan_x015_completes_with_a_reference() {
         assert_eq!(out.status.code(), Some(0), "{extra:?}");
     }
 }
+
+#[test]
+fn record_options_without_a_record_are_a_usage_error() {
+    // `--scale 0` without `--ground-motion` used to be ignored silently (exit 0, the
+    // description's own motion unscaled).
+    let cfg = example("enokida2016.toml");
+    for flags in [
+        &["--scale", "0"][..],
+        &["--units", "g"],
+        &["--dt", "0.01"],
+        &["--column", "2"],
+        &["--time-column", "1"],
+    ] {
+        let mut args = vec!["simulate", "--no-plots"];
+        args.extend_from_slice(flags);
+        let (code, err, _) = run_on(&args, &cfg);
+        assert_eq!(code, Some(2), "{flags:?}: {err}");
+        assert!(err.contains("--ground-motion"), "{flags:?}: {err}");
+    }
+}
