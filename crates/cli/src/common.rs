@@ -84,9 +84,24 @@ impl MotionArgs {
     }
 }
 
-/// Load a description with overrides.
+/// Load a description with overrides; `beta = "auto"` is resolved here (`dss_analysis::tune`),
+/// the choice noted on stderr.
 pub fn load_config(path: &std::path::Path, overrides: &Overrides) -> anyhow::Result<TestConfig> {
-    Ok(TestConfig::load(path, &overrides.set)?)
+    let mut cfg = TestConfig::load(path, &overrides.set)?;
+    if let Some(r) = dss_analysis::tune::resolve(&mut cfg)? {
+        let c = &cfg.controller;
+        eprintln!(
+            "beta = \"auto\": beta = {:.4} 1/s, b = {:.4} 1/s{} ({} over {} plant(s); `dss tune` shows why)",
+            c.beta,
+            c.b.unwrap_or(f64::NAN),
+            c.properness_corner
+                .map(|w| format!(", properness_corner = {w:.4} rad/s"))
+                .unwrap_or_default(),
+            r.scheme,
+            r.plants
+        );
+    }
+    Ok(cfg)
 }
 
 /// A progress bar on stderr (hidden when stderr is not a terminal or `quiet`).

@@ -49,6 +49,7 @@ enum Command {
     Rig(cmd::rig::Args),
     Run(cmd::run::Args),
     Benchmark(cmd::benchmark::Args),
+    Tune(cmd::tune::Args),
 }
 
 /// The error and its causes, each cause only where its text is not already part of the message
@@ -91,6 +92,7 @@ fn main() -> ExitCode {
         Command::Rig(a) => cmd::rig::run(a),
         Command::Run(a) => cmd::run::run(a),
         Command::Benchmark(a) => cmd::benchmark::run(a),
+        Command::Tune(a) => cmd::tune::run(a),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -253,6 +253,14 @@ fn specimen_law(cfg: &TestConfig) -> HysteresisSpec {
 
 /// Design the controllers of a description (`None` for HS).
 pub fn design(cfg: &TestConfig) -> Result<Design, DssError> {
+    if cfg.controller.beta_auto() {
+        return Err(crate::design::DesignError::Parameter {
+            key: "controller.beta",
+            msg: "is \"auto\": choose it first (dss_analysis::tune::resolve; the dss commands do)"
+                .into(),
+        }
+        .into());
+    }
     Ok(Design::new(&cfg.linear_models()?, &cfg.design_params())?)
 }
 

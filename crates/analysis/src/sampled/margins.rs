@@ -198,7 +198,7 @@ pub struct SampledCrossover {
 }
 
 /// `L(e^{jωT})` on the Hessenberg form `A = Q H Qᵀ`.
-struct FreqResponse {
+pub struct FreqResponse {
     h: DMatrix<f64>,
     qb: DVector<f64>,
     cq: DVector<f64>,
@@ -206,7 +206,8 @@ struct FreqResponse {
 }
 
 impl FreqResponse {
-    fn new(open: &OpenLoop) -> Self {
+    /// One Hessenberg reduction of `open.a`.
+    pub fn new(open: &OpenLoop) -> Self {
         let (q, h) = nalgebra::linalg::Hessenberg::new(open.a.clone()).unpack();
         FreqResponse {
             qb: q.transpose() * &open.b,
@@ -217,10 +218,19 @@ impl FreqResponse {
     }
 
     /// `L = −Cᵀ Q (zI − H)⁻¹ Qᵀ B` at `z = e^{jωT}` (non-finite at a pole).
-    fn eval(&self, omega: f64) -> Complex64 {
+    pub fn eval(&self, omega: f64) -> Complex64 {
+        let y = self.solve(omega);
+        -y.iter()
+            .zip(self.cq.iter())
+            .map(|(yi, ci)| yi * *ci)
+            .sum::<Complex64>()
+    }
+
+    /// `(zI − H)⁻¹ Qᵀ B` at `z = e^{jωT}`.
+    fn solve(&self, omega: f64) -> Vec<Complex64> {
         let n = self.h.nrows();
         if n == 0 {
-            return Complex64::new(0.0, 0.0);
+            return Vec::new();
         }
         let z = Complex64::from_polar(1.0, omega * self.ts);
         // Dense copy of zI − H (upper Hessenberg) and the right-hand side.
@@ -262,10 +272,7 @@ impl FreqResponse {
             }
             y[i] = acc / m[i * n + i];
         }
-        -y.iter()
-            .zip(self.cq.iter())
-            .map(|(yi, ci)| yi * *ci)
-            .sum::<Complex64>()
+        y
     }
 }
 

@@ -12,3 +12,4 @@ pub mod rig_serve;
 pub mod run;
 pub mod simulate;
 pub mod sweep;
+pub mod tune;

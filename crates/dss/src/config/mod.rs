@@ -163,8 +163,14 @@ pub enum NlscForm {
 pub struct ControllerConfig {
     /// The scheme.
     pub scheme: Scheme,
-    /// `β` of the error loop (1/s).
-    #[serde(default = "default_beta")]
+    /// `β` of the error loop (1/s). `beta = "auto"` in the description is held as NaN (see
+    /// [`ControllerConfig::beta_auto`]): `dss_analysis::tune` chooses β (and b, the properness
+    /// corner where not given) before the test is built; written back as `"auto"`.
+    #[serde(
+        default = "default_beta",
+        deserialize_with = "beta_or_auto",
+        serialize_with = "write_beta"
+    )]
     pub beta: f64,
     /// `b` of the error loop (1/s); default `a/4`.
     #[serde(default)]
@@ -182,6 +188,39 @@ pub struct ControllerConfig {
 
 fn default_beta() -> f64 {
     100.0
+}
+
+impl ControllerConfig {
+    /// `beta = "auto"`: β (and b, the corner, where not given) are to be chosen by
+    /// `dss_analysis::tune` from the sampled loop's margins.
+    pub fn beta_auto(&self) -> bool {
+        self.beta.is_nan()
+    }
+}
+
+/// `beta`: a number, or `"auto"` (held as NaN).
+fn beta_or_auto<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Beta {
+        Value(f64),
+        Word(String),
+    }
+    match Beta::deserialize(d)? {
+        Beta::Value(v) => Ok(v),
+        Beta::Word(w) if w == "auto" => Ok(f64::NAN),
+        Beta::Word(w) => Err(serde::de::Error::custom(format!(
+            "expected a number (1/s) or \"auto\", got \"{w}\""
+        ))),
+    }
+}
+
+fn write_beta<S: serde::Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+    if v.is_nan() {
+        s.serialize_str("auto")
+    } else {
+        s.serialize_f64(*v)
+    }
 }
 
 /// `[design]`: the estimated linear models.
@@ -375,6 +414,14 @@ pub struct TestConfig {
     /// `[link]`: the protocol of the link to the rig (read and checked by `dss-rt`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub link: Option<toml::Table>,
+    /// `[uncertainty]`: standard deviations of parameters for perturbed plants (read and checked
+    /// by `dss_analysis::uncertainty`; `dss tune` and `beta = "auto"` use them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<toml::Table>,
+    /// `[tune]`: the targets of `beta = "auto"` / `dss tune` (read and checked by
+    /// `dss_analysis::tune`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tune: Option<toml::Table>,
     /// Directory that relative paths are resolved against (the config file's).
     #[serde(skip)]
     pub base_dir: PathBuf,
@@ -512,7 +559,9 @@ impl TestConfig {
         let c = &self.controller;
         let k = dss_check::Keys::new("controller");
         let check = |r: dss_check::Result<f64>| r.map(drop).map_err(|e| self.checked(e));
-        check(k.positive("beta", c.beta))?;
+        if !c.beta_auto() {
+            check(k.positive("beta", c.beta))?;
+        }
         if let Some(b) = c.b {
             check(k.positive("b", b))?;
         }

@@ -1,0 +1,192 @@
+//! `dss_analysis::tune`: the chosen β, b (and corner) meet the stated margins by the sampled
+//! analysis's own margins (`stability::analyse`, `margins::gain_margin`, a delay scan) on every
+//! plant, and the virtual test runs stably with them; the candidates it rejects do violate a
+//! target; bad targets are clear errors.
+
+use std::path::{Path, PathBuf};
+
+use dss::TestConfig;
+use dss_analysis::loops::SchemeKind;
+use dss_analysis::models::{Linearisation, TrueSubstructures};
+use dss_analysis::sampled::{SampledLoop, margins};
+use dss_analysis::tune::{self, Failure, Targets};
+
+fn examples() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
+}
+
+fn paper() -> TestConfig {
+    TestConfig::load(&examples().join("enokida2016.toml"), &[]).unwrap()
+}
+
+/// The sampled gain margin and delay margin of `cfg` (its β, b, corner) for `kind`, computed
+/// without the tuner: the gain margin by `margins::gain_margin`, the delay margin by a fine scan
+/// of the delays from τ to τ + 4 Δ.
+fn margins_of(cfg: &TestConfig, kind: SchemeKind, delta: f64) -> (bool, Option<f64>, Option<f64>) {
+    let truth = TrueSubstructures::new(cfg, &Linearisation::default()).unwrap();
+    let design = dss::simulation::design(cfg).unwrap();
+    let hs = &cfg.controller.hs;
+    let l = SampledLoop::new(kind, &truth, Some(&design), hs, &cfg.integrator).unwrap();
+    let bounded = !margins::grows(&l.phi).unwrap();
+    let gm = margins::gain_margin(&l.open).unwrap();
+    let scan =
+        margins::delay_intervals(truth.delay, truth.delay + 4.0 * delta, 64, 1e-7, &mut |t| {
+            let l = SampledLoop::with_delay(kind, &truth, Some(&design), hs, &cfg.integrator, t)?;
+            margins::grows(&l.phi)
+        })
+        .unwrap();
+    (bounded, gm, scan.margin_at(truth.delay))
+}
+
+fn with_uncertainty(mut cfg: TestConfig) -> TestConfig {
+    let u: toml::Table = toml::from_str(
+        "seed = 7\n\"rig.transfer.a\" = 6.0\n\"rig.delay\" = 3e-4\n\"rig.specimen.stiffness\" = 8e3\n",
+    )
+    .unwrap();
+    cfg.uncertainty = Some(u);
+    cfg
+}
+
+#[test]
+fn paper_plant_choice_meets_the_margins_and_runs_stably() {
+    let cfg = with_uncertainty(paper());
+    let mut t = Targets::defaults(cfg.sample_time);
+    t.trials = 4;
+    t.points = 12;
+    let plants = tune::plants(&cfg, t.trials).unwrap();
+    assert_eq!(plants.len(), 5);
+    // The perturbed plants differ from the nominal one.
+    assert_ne!(plants[1].rig.delay, plants[0].rig.delay);
+    let r = tune::tune(&plants, SchemeKind::Lsc, &t).unwrap();
+    let c = r.choice().expect("a choice").clone();
+    assert!(c.feasible());
+    assert!(r.binding.is_some());
+    // Independent check of the margins on every plant.
+    for (i, p) in plants.iter().enumerate() {
+        let mut p = p.clone();
+        p.controller.beta = c.beta_per_s;
+        p.controller.b = Some(c.b_per_s);
+        let (bounded, gm, dm) = margins_of(&p, SchemeKind::Lsc, t.delay_margin_s);
+        assert!(bounded, "plant {i}");
+        assert!(
+            gm.is_none_or(|g| g >= t.gain_margin),
+            "plant {i}: gm {gm:?}"
+        );
+        assert!(
+            dm.is_none_or(|d| d >= t.delay_margin_s),
+            "plant {i}: delay margin {dm:?}"
+        );
+    }
+    // A rejected candidate with a gain-margin failure does violate it.
+    if let Some(x) = r
+        .candidates
+        .iter()
+        .find(|x| matches!(x.nominal, Some(Failure::GainMargin { factor }) if factor > 1.0))
+    {
+        let mut p = plants[0].clone();
+        p.controller.beta = x.beta_per_s;
+        p.controller.b = Some(x.b_per_s);
+        let (bounded, gm, _) = margins_of(&p, SchemeKind::Lsc, t.delay_margin_s);
+        assert!(
+            bounded && gm.is_some_and(|g| g < t.gain_margin),
+            "{x:?}: {gm:?}"
+        );
+    }
+    // Faster candidates exist and fail: the choice is not the grid's end by default.
+    assert!(
+        r.candidates
+            .iter()
+            .any(|x| x.beta_per_s > c.beta_per_s && x.nominal.is_some()),
+        "{}",
+        tune::report_text(&r)
+    );
+    // The virtual test with the choice completes and tracks (10 s of the built-in motion).
+    let mut run = paper();
+    tune::apply(&mut run, &r).unwrap();
+    run.duration = Some(10.0);
+    run.controller.scheme = dss::Scheme::Lsc;
+    let sim = dss::simulation::simulate(&run, &mut |_, _| {}).unwrap();
+    assert_eq!(sim.outcome.outcome.kind.name(), "completed");
+}
+
+#[test]
+fn beta_auto_is_read_and_resolved() {
+    let text = std::fs::read_to_string(examples().join("enokida2016.toml")).unwrap();
+    let cfg = TestConfig::from_toml(
+        &text,
+        "enokida2016.toml",
+        &examples(),
+        &[
+            "controller.beta=auto".into(),
+            "tune.trials=0".into(),
+            "tune.points=8".into(),
+        ],
+    )
+    .unwrap();
+    assert!(cfg.controller.beta_auto());
+    // Unresolved, the design refuses it by name.
+    let e = dss::simulation::design(&cfg).unwrap_err().to_string();
+    assert!(e.contains("controller.beta") && e.contains("auto"), "{e}");
+    let mut cfg = cfg;
+    let r = tune::resolve(&mut cfg).unwrap().expect("tuned");
+    assert!(!cfg.controller.beta_auto());
+    assert_eq!(cfg.controller.beta, r.choice().unwrap().beta_per_s);
+    assert!(dss::simulation::design(&cfg).is_ok());
+    // A word other than "auto" is refused, naming the key.
+    let e = TestConfig::from_toml(
+        &text,
+        "x.toml",
+        &examples(),
+        &["controller.beta=fast".into()],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("beta") && e.contains("auto"), "{e}");
+}
+
+#[test]
+fn bad_targets_are_clear_errors() {
+    for (toml_text, key) in [
+        ("gain_margin = 0.5", "tune.gain_margin"),
+        ("delay_margin = -1e-3", "tune.delay_margin"),
+        ("beta_min = 100.0\nbeta_max = 10.0", "tune.beta_max"),
+        ("b_ratios = []", "tune.b_ratios"),
+        ("points = 0", "tune.points"),
+        ("trials = -1", "tune.trials"),
+        ("gain = 2.0", "tune.gain"),
+        ("corner_ratios = [1.0, \"x\"]", "tune.corner_ratios"),
+    ] {
+        let t: toml::Table = toml::from_str(toml_text).unwrap();
+        let e = Targets::from_table(Some(&t), 1e-3).unwrap_err().to_string();
+        assert!(e.starts_with(key), "{toml_text}: {e}");
+    }
+    // HS has no error loop.
+    let cfg = paper();
+    let e = tune::tune(&[cfg], SchemeKind::Hs, &Targets::defaults(1e-3))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("HS"), "{e}");
+}
+
+/// Targets no loop can meet: no choice, and `resolve` says which constraint failed.
+#[test]
+fn unreachable_targets_name_the_failure() {
+    let text = std::fs::read_to_string(examples().join("enokida2016.toml")).unwrap();
+    let mut cfg = TestConfig::from_toml(
+        &text,
+        "enokida2016.toml",
+        &examples(),
+        &[
+            "controller.beta=auto".into(),
+            "tune.trials=0".into(),
+            "tune.points=4".into(),
+            "tune.gain_margin=1000".into(),
+        ],
+    )
+    .unwrap();
+    let e = tune::resolve(&mut cfg).unwrap_err().to_string();
+    assert!(
+        e.contains("controller.beta") && e.contains("gain margin"),
+        "{e}"
+    );
+}
