@@ -280,6 +280,8 @@ pub struct Candidate {
     /// The perturbed plants: `None` not checked; `Some(None)` every one meets the targets;
     /// `Some(Some((trial, failure)))` the first that does not.
     pub perturbed: Option<Option<(u64, Failure)>>,
+    /// Index of the candidate's (b, corner) ratios in the grid (same for every β).
+    pub family: usize,
 }
 
 impl Candidate {
@@ -465,6 +467,7 @@ pub fn bandwidth(l: &SampledLoop) -> f64 {
 
 struct Grid {
     design: std::result::Result<Design, String>,
+    family: usize,
     beta: f64,
     b: f64,
     corner: Option<f64>,
@@ -495,8 +498,10 @@ fn grid(cfg: &TestConfig, t: &Targets) -> Result<Vec<Grid>> {
         vec![None]
     };
     let mut out = Vec::new();
+    let mut family = 0;
     for rb in &b_r {
         for rf in &f_r {
+            family += 1;
             for beta in t.betas() {
                 let b = rb.map_or(c.b.unwrap_or(f64::NAN), |r| r * beta);
                 let corner = if uses_corner {
@@ -511,6 +516,7 @@ fn grid(cfg: &TestConfig, t: &Targets) -> Result<Vec<Grid>> {
                 };
                 out.push(Grid {
                     design: Design::new(&models, &params).map_err(|e| e.to_string()),
+                    family,
                     beta,
                     b,
                     corner,
@@ -564,6 +570,7 @@ pub fn tune(plants: &[TestConfig], kind: SchemeKind, t: &Targets) -> Result<Tune
                 bandwidth_rad_s: bw,
                 nominal,
                 perturbed: None,
+                family: g.family,
             })
         })
         .collect::<Result<Vec<_>>>()?;
@@ -616,17 +623,10 @@ pub fn tune(plants: &[TestConfig], kind: SchemeKind, t: &Targets) -> Result<Tune
 }
 
 /// What stops a faster loop than candidate `i`: the failure of the candidate with the next larger
-/// β on the same ratios, else the end of the grid.
+/// β on the same (b, corner) ratios, else the end of the grid.
 fn binding(c: &[Candidate], i: usize) -> String {
     let me = &c[i];
-    let same = |x: &Candidate| {
-        (x.b_per_s / x.beta_per_s - me.b_per_s / me.beta_per_s).abs() < 1e-9
-            && match (x.corner_rad_s, me.corner_rad_s) {
-                (Some(a), Some(b)) => (a / x.beta_per_s - b / me.beta_per_s).abs() < 1e-9,
-                (None, None) => true,
-                _ => false,
-            }
-    };
+    let same = |x: &Candidate| x.family == me.family;
     let next = c
         .iter()
         .filter(|x| same(x) && x.beta_per_s > me.beta_per_s)

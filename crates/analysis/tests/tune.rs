@@ -190,3 +190,53 @@ fn unreachable_targets_name_the_failure() {
         "{e}"
     );
 }
+
+/// On the RTHS benchmark's plant (case 1; LSC and the block-form NLSC the benchmark runs; the
+/// nominal and four perturbed plants): the choice meets the margins on every plant by the
+/// independent computation. Needs `DSS_SHARED_DIR` with `rths-benchmark/`.
+#[test]
+fn benchmark_plant_choice_meets_the_margins() {
+    use dss_analysis::rths::{self, Case, Input, Options};
+    let Some(shared) = std::env::var_os("DSS_SHARED_DIR")
+        .map(PathBuf::from)
+        .filter(|d| rths::case::folder(d).join("case-1.toml").exists())
+    else {
+        eprintln!("skipped: DSS_SHARED_DIR (with rths-benchmark/) is not set or absent");
+        return;
+    };
+    let work = tempfile::tempdir().unwrap();
+    let mut targets = Targets::defaults(1.0 / rths::SAMPLE_RATE);
+    targets.trials = 4;
+    targets.points = 10;
+    targets.corner_ratios = vec![10.0];
+    let opts = Options {
+        shared: shared.clone(),
+        cases: vec![1],
+        inputs: vec![Input::Elcentro],
+        trials: 4,
+        schemes: vec![dss::Scheme::Lsc, dss::Scheme::Nlsc],
+        noise: false,
+        seed: 123,
+        params: None,
+        targets: targets.clone(),
+        hs: Default::default(),
+        work_dir: work.path().to_path_buf(),
+    };
+    let case = Case::load(&shared, 1).unwrap();
+    let motion = rths::ground_motion(Input::Elcentro, &shared, work.path()).unwrap();
+    for (scheme, kind) in [
+        (dss::Scheme::Lsc, SchemeKind::Lsc),
+        (dss::Scheme::Nlsc, SchemeKind::NlscBlock),
+    ] {
+        let (p, r) = rths::tune_case(&case, &motion, scheme, &opts).unwrap();
+        assert_eq!(r.plants, 5);
+        let plants = rths::plants(&case, &motion, scheme, &opts, Some(&p), 4).unwrap();
+        for (i, cfg) in plants.iter().enumerate() {
+            assert_eq!(cfg.controller.beta, p.beta_per_s);
+            let (bounded, gm, dm) = margins_of(cfg, kind, targets.delay_margin_s);
+            assert!(bounded, "{scheme:?} plant {i}");
+            assert!(gm.is_none_or(|g| g >= 2.0), "{scheme:?} plant {i}: {gm:?}");
+            assert!(dm.is_none_or(|d| d >= 1e-3), "{scheme:?} plant {i}: {dm:?}");
+        }
+    }
+}

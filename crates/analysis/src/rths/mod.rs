@@ -92,8 +92,11 @@ pub struct Options {
     pub noise: bool,
     /// Seed of the perturbations and of the sensor noise.
     pub seed: u64,
-    /// β, b, corner for LSC and NLSC.
-    pub params: LoopParams,
+    /// β, b, corner for LSC and NLSC (`None`: chosen by dss for each case and scheme,
+    /// [`tune_case`]).
+    pub params: Option<LoopParams>,
+    /// The targets of the choice (`params = None`).
+    pub targets: crate::tune::Targets,
     /// HS compensation (polynomial extrapolation order and horizon, s).
     pub hs: dss::controller::HsCompensation,
     /// Where the chirp's samples are written (a file the descriptions name).
@@ -200,6 +203,7 @@ pub fn description(
     motion: &toml::Table,
     scheme: Scheme,
     opts: &Options,
+    params: Option<&LoopParams>,
     trial: u64,
 ) -> Result<toml::Table> {
     let p = nominal_plant();
@@ -273,9 +277,18 @@ pub fn description(
     t.insert("design".into(), toml::Value::Table(design));
     let mut ctrl = toml::Table::new();
     ctrl.insert("scheme".into(), scheme.name().into());
-    ctrl.insert("beta".into(), opts.params.beta_per_s.into());
-    ctrl.insert("b".into(), opts.params.b_per_s.into());
-    ctrl.insert("properness_corner".into(), opts.params.corner_rad_s.into());
+    match params {
+        Some(p) => {
+            ctrl.insert("beta".into(), p.beta_per_s.into());
+            ctrl.insert("b".into(), p.b_per_s.into());
+            if p.corner_rad_s.is_finite() {
+                ctrl.insert("properness_corner".into(), p.corner_rad_s.into());
+            }
+        }
+        None => {
+            ctrl.insert("beta".into(), "auto".into());
+        }
+    }
     // The reduced NLSC form has an unstable internal mode with this fifth-order plant (it grows
     // from round-off, 1e-136 m to 1e-10 m in 5 s, and then dominates): the block form is used.
     ctrl.insert("nlsc_form".into(), "block".into());
@@ -344,6 +357,8 @@ pub struct Trial {
     pub j2_noise_floor_pct: f64,
     /// RMS of the command's increments over the RMS of x_t's increments.
     pub command_roughness: f64,
+    /// The error loop's β, b, corner of the run (`None`: HS).
+    pub params: Option<LoopParams>,
 }
 
 /// Runs one description and evaluates it against `reference` (floors × samples).
@@ -413,11 +428,40 @@ pub fn campaign(opts: &Options) -> Result<Vec<Trial>> {
         }
     }
     let u = uncertainty(opts.seed);
+    // β, b, corner of each case and scheme: given, or chosen by dss (in parallel).
+    let mut wanted = Vec::new();
+    for (case, input, motion, _, trial, scheme) in &jobs {
+        if *trial == 0 && *input == opts.inputs[0] && *scheme != Scheme::Hs {
+            wanted.push((case, motion, *scheme));
+        }
+    }
+    let chosen: Vec<((u8, Scheme), LoopParams)> = match opts.params {
+        Some(p) => wanted.iter().map(|(c, _, s)| ((c.number, *s), p)).collect(),
+        None => wanted
+            .par_iter()
+            .map(|(case, motion, scheme)| {
+                let (p, r) = tune_case(case, motion, *scheme, opts)?;
+                let path =
+                    opts.work_dir
+                        .join(format!("tune-case-{}-{}.txt", case.number, scheme.name()));
+                std::fs::write(&path, crate::tune::report_text(&r))
+                    .map_err(|e| AnalysisError::io(&path, e))?;
+                Ok(((case.number, *scheme), p))
+            })
+            .collect::<Result<Vec<_>>>()?,
+    };
+    let params_of = |case: u8, scheme: Scheme| {
+        chosen
+            .iter()
+            .find(|(k, _)| *k == (case, scheme))
+            .map(|(_, p)| *p)
+    };
     // The nominal description of each case and scheme (first input), for `dss simulate` and
     // `dss analyze` to run on their own.
     for (case, input, motion, _, trial, scheme) in &jobs {
         if *trial == 0 && *input == opts.inputs[0] {
-            let mut t = description(case, motion, *scheme, opts, 0)?;
+            let p = params_of(case.number, *scheme).unwrap_or(HS_PARAMS);
+            let mut t = description(case, motion, *scheme, opts, Some(&p), 0)?;
             partition(&mut t, case)?;
             let path = opts
                 .work_dir
@@ -428,7 +472,15 @@ pub fn campaign(opts: &Options) -> Result<Vec<Trial>> {
     }
     jobs.par_iter()
         .map(|(case, input, motion, r, trial, scheme)| {
-            let base = description(case, motion, *scheme, opts, *trial)?;
+            let params = params_of(case.number, *scheme);
+            let base = description(
+                case,
+                motion,
+                *scheme,
+                opts,
+                Some(&params.unwrap_or(HS_PARAMS)),
+                *trial,
+            )?;
             let drawn = u.draw(&base, *trial)?;
             let mut t = u.perturbed(&base, *trial)?;
             partition(&mut t, case)?;
@@ -446,9 +498,71 @@ pub fn campaign(opts: &Options) -> Result<Vec<Trial>> {
                 criteria,
                 j2_noise_floor_pct: floor,
                 command_roughness: rough,
+                params,
             })
         })
         .collect()
+}
+
+/// The (unused) loop parameters written into an HS description.
+const HS_PARAMS: LoopParams = LoopParams {
+    beta_per_s: 100.0,
+    b_per_s: 25.0,
+    corner_rad_s: 1000.0,
+};
+
+/// The descriptions of `case` and `scheme` for the nominal plant and the perturbed plants
+/// 1…`trials` (the campaign's draws), with the loop parameters `params` (`None`: `"auto"`).
+///
+/// # Errors
+/// A description is refused.
+pub fn plants(
+    case: &Case,
+    motion: &toml::Table,
+    scheme: Scheme,
+    opts: &Options,
+    params: Option<&LoopParams>,
+    trials: u64,
+) -> Result<Vec<TestConfig>> {
+    let u = uncertainty(opts.seed);
+    (0..=trials)
+        .map(|trial| {
+            let base = description(case, motion, scheme, opts, params, trial)?;
+            let mut t = u.perturbed(&base, trial)?;
+            partition(&mut t, case)?;
+            let text = toml::to_string(&t).map_err(|e| AnalysisError::Numerical(e.to_string()))?;
+            let origin = format!("RTHS benchmark case {}, plant {trial}", case.number);
+            Ok(TestConfig::from_toml(&text, &origin, &opts.work_dir, &[])?)
+        })
+        .collect()
+}
+
+/// β, b and the properness corner of `scheme` for `case`, chosen by [`crate::tune`] over the
+/// nominal plant and the perturbed plants 1…`opts.targets.trials` (the campaign's own draws of
+/// the same seed) with the targets `opts.targets`; and the report of the choice.
+///
+/// # Errors
+/// A description is refused; no candidate meets the targets (naming the failure).
+pub fn tune_case(
+    case: &Case,
+    motion: &toml::Table,
+    scheme: Scheme,
+    opts: &Options,
+) -> Result<(LoopParams, crate::tune::TuneReport)> {
+    let plants = plants(case, motion, scheme, opts, None, opts.targets.trials)?;
+    let kind = crate::tune::kind_for(&plants[0], Some(scheme));
+    let r = crate::tune::tune(&plants, kind, &opts.targets)?;
+    let mut check = plants[0].clone();
+    crate::tune::apply(&mut check, &r)?;
+    let c = &check.controller;
+    Ok((
+        LoopParams {
+            beta_per_s: c.beta,
+            b_per_s: c.b.unwrap_or(f64::NAN),
+            corner_rad_s: c.properness_corner.unwrap_or(f64::NAN),
+        },
+        r,
+    ))
 }
 
 /// Median, 95th percentile and worst (largest) of `v` (NaN dropped; NaN if none).
@@ -567,6 +681,21 @@ pub fn groups(trials: &[Trial]) -> Vec<Group> {
         .collect()
 }
 
+/// The loop parameters of each case and scheme of `trials`.
+fn loops(trials: &[Trial]) -> Vec<serde_json::Value> {
+    let mut seen: Vec<(u8, &str)> = Vec::new();
+    let mut out = Vec::new();
+    for t in trials {
+        if let Some(p) = t.params
+            && !seen.contains(&(t.case, t.scheme))
+        {
+            seen.push((t.case, t.scheme));
+            out.push(serde_json::json!({ "case": t.case, "scheme": t.scheme, "params": p }));
+        }
+    }
+    out
+}
+
 /// Writes `trials.csv` (one row per run) and `summary.json` (the options' loop parameters and
 /// the groups) into `dir`; returns the files written.
 ///
@@ -581,6 +710,7 @@ pub fn write(dir: &Path, opts: &Options, trials: &[Trial]) -> Result<Vec<PathBuf
         .map(|s| s.to_string())
         .collect();
     names.extend(GROUP_NAMES.iter().map(|s| s.to_string()));
+    names.extend(["beta_per_s", "b_per_s", "corner_rad_s"].map(String::from));
     let keys: Vec<String> = uncertainty(0).std.keys().cloned().collect();
     names.extend(keys.iter().cloned());
     let file = std::fs::File::create(&csv).map_err(|e| AnalysisError::io(&csv, e))?;
@@ -597,6 +727,18 @@ pub fn write(dir: &Path, opts: &Options, trials: &[Trial]) -> Result<Vec<PathBuf
         w.text(if t.void { "true" } else { "false" }).map_err(io)?;
         for v in figures(t) {
             w.value(v, Real).map_err(io)?;
+        }
+        match t.params {
+            Some(p) => {
+                for v in [p.beta_per_s, p.b_per_s, p.corner_rad_s] {
+                    w.value(v, Real).map_err(io)?;
+                }
+            }
+            None => {
+                for _ in 0..3 {
+                    w.empty().map_err(io)?;
+                }
+            }
         }
         for k in &keys {
             match t.drawn.iter().find(|(n, _)| n == k) {
@@ -616,6 +758,9 @@ pub fn write(dir: &Path, opts: &Options, trials: &[Trial]) -> Result<Vec<PathBuf
         "seed": opts.seed,
         "perturbed_trials": opts.trials,
         "loop": opts.params,
+        "loop_chosen_by_dss": opts.params.is_none(),
+        "targets": opts.targets,
+        "loops": loops(trials),
         "hs": { "order": opts.hs.order, "horizon_s": opts.hs.horizon },
         "groups": groups(trials),
     });

@@ -33,7 +33,7 @@ pub enum Which {
 /// and worst per case, input and scheme).
 #[derive(clap::Args, Debug)]
 #[command(
-    after_help = "EXAMPLES:\n  dss benchmark rths --out out/rths                           the full campaign (4 cases x 4 inputs x 21 trials x HS/LSC/NLSC)\n  dss benchmark rths --cases 1 --inputs elcentro --trials 0   one nominal run of each scheme\n  dss benchmark rths --cases 2 --schemes nlsc --trials 10000 --out out/mc   a Monte Carlo of 10,000 perturbed plants\n  dss benchmark rths --no-noise --beta 600 --b 150 --corner 8000"
+    after_help = "EXAMPLES:\n  dss benchmark rths --out out/rths                           the full campaign (4 cases x 4 inputs x 21 trials x HS/LSC/NLSC)\n  dss benchmark rths --cases 1 --inputs elcentro --trials 0   one nominal run of each scheme\n  dss benchmark rths --cases 2 --schemes nlsc --trials 10000 --out out/mc   a Monte Carlo of 10,000 perturbed plants\n  dss benchmark rths --no-noise --beta 600 --b 150 --corner 8000   fixed loop parameters instead of dss's choice\n  dss benchmark rths --delay-margin 2e-3 --gain-margin 3   dss's choice with other targets"
 )]
 pub struct RthsArgs {
     /// The shared data folder (holding rths-benchmark/); default $DSS_SHARED_DIR.
@@ -63,15 +63,26 @@ pub struct RthsArgs {
     /// Seed of the perturbations and the sensor noise.
     #[arg(long, default_value_t = 123)]
     pub seed: u64,
-    /// beta of the LSC/NLSC error loop (1/s).
-    #[arg(long, default_value_t = 300.0)]
-    pub beta: f64,
-    /// b of the error loop (1/s).
-    #[arg(long, default_value_t = 75.0)]
-    pub b: f64,
-    /// Corner of the properness low-pass (rad/s).
-    #[arg(long, default_value_t = 3000.0)]
-    pub corner: f64,
+    /// beta of the LSC/NLSC error loop (1/s), or "auto": beta, b and the corner chosen by dss
+    /// for each case and scheme (`dss tune`'s method over the nominal and the first
+    /// --tune-trials perturbed plants; reports OUT/tune-case-N-SCHEME.txt).
+    #[arg(long, default_value = "auto")]
+    pub beta: String,
+    /// b of the error loop (1/s), with a numeric --beta (default beta/4).
+    #[arg(long)]
+    pub b: Option<f64>,
+    /// Corner of the properness low-pass (rad/s), with a numeric --beta (default 10 beta).
+    #[arg(long)]
+    pub corner: Option<f64>,
+    /// --beta auto: the delay margin to keep on every plant (s).
+    #[arg(long, default_value_t = dss_analysis::tune::DEFAULT_DELAY_MARGIN_S)]
+    pub delay_margin: f64,
+    /// --beta auto: the gain margin to keep on every plant (factor > 1).
+    #[arg(long, default_value_t = dss_analysis::tune::DEFAULT_GAIN_MARGIN)]
+    pub gain_margin: f64,
+    /// --beta auto: perturbed plants the choice must hold for (the campaign's trials 1..N).
+    #[arg(long, default_value_t = dss_analysis::tune::DEFAULT_TRIALS)]
+    pub tune_trials: u64,
     /// HS: order of the polynomial extrapolation (0: none).
     #[arg(long, default_value_t = 0)]
     pub hs_order: usize,
@@ -112,6 +123,12 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     }
 }
 
+/// A usage error of the options: the message on stderr, exit status 2.
+fn usage(msg: &str) -> u8 {
+    eprintln!("error: {msg}");
+    crate::EXIT_USAGE
+}
+
 fn run_rths(a: RthsArgs) -> anyhow::Result<u8> {
     let Some(shared) = a
         .shared
@@ -142,6 +159,33 @@ fn run_rths(a: RthsArgs) -> anyhow::Result<u8> {
             SchemeArg::Nlsc => Scheme::Nlsc,
         })
         .collect();
+    let params = match a.beta.as_str() {
+        "auto" => {
+            if a.b.is_some() || a.corner.is_some() {
+                return Ok(usage(
+                    "--b and --corner go with a numeric --beta (with --beta auto dss chooses them)",
+                ));
+            }
+            None
+        }
+        v => {
+            let Some(beta) = v.parse::<f64>().ok().filter(|b| b.is_finite() && *b > 0.0) else {
+                return Ok(usage(&format!(
+                    "--beta: expected a positive number (1/s) or \"auto\", got \"{v}\""
+                )));
+            };
+            Some(LoopParams {
+                beta_per_s: beta,
+                b_per_s: a.b.unwrap_or(beta / 4.0),
+                corner_rad_s: a.corner.unwrap_or(10.0 * beta),
+            })
+        }
+    };
+    let mut targets = dss_analysis::tune::Targets::defaults(1.0 / rths::SAMPLE_RATE);
+    targets.delay_margin_s = a.delay_margin;
+    targets.gain_margin = a.gain_margin;
+    targets.trials = a.tune_trials;
+    targets.validate()?;
     let out = claim_out(&a.out, "benchmark rths", &[], a.force)?;
     let opts = Options {
         shared,
@@ -151,11 +195,8 @@ fn run_rths(a: RthsArgs) -> anyhow::Result<u8> {
         schemes,
         noise: !a.no_noise,
         seed: a.seed,
-        params: LoopParams {
-            beta_per_s: a.beta,
-            b_per_s: a.b,
-            corner_rad_s: a.corner,
-        },
+        params,
+        targets,
         hs: dss::controller::HsCompensation {
             order: a.hs_order,
             horizon: a.hs_horizon,
