@@ -19,6 +19,10 @@
 //!   every gain factor `k` on the command in `[1/g, g]` (checked at `k = g^{±j/4}`, j = 1…4;
 //!   `g = gain_margin`, default 2, i.e. 6 dB); and for every delay in `[τ, τ + Δ]` (checked at
 //!   `τ + jΔ/4`; `Δ = delay_margin`, default 1 ms).
+//! * **Bounded**: spectral radius ≤ 1 + [`RADIUS_TOL`]. The tolerance is wider than the
+//!   stability analysis's 1e-9 because structural eigenvalues on the unit circle (the block-form
+//!   NLSC's Tustin differentiator pole at z = −1, the error loop's integrators) come out of the
+//!   eigenvalue solver a few 1e-7 off; 1e-6 per sample is an e-fold in 10⁶ samples.
 //! * **Search**: every candidate on the nominal plant (in parallel); then, in order of decreasing
 //!   `ω_B` (ties: the smaller β), the perturbed plants, until a candidate passes them all. That is
 //!   the choice; the **binding constraint** is the first failure of the candidate with the next
@@ -79,6 +83,17 @@ pub struct Targets {
     pub b_ratios: Vec<f64>,
     /// `ω_f/β` candidates (used where the design needs a properness stage).
     pub corner_ratios: Vec<f64>,
+}
+
+/// Spectral radius above 1 that counts as growing (see the module docs).
+pub const RADIUS_TOL: f64 = 1e-6;
+
+/// The loop `phi` grows: its spectral radius exceeds `1 + RADIUS_TOL`.
+///
+/// # Errors
+/// The eigenvalue solver fails.
+pub fn grows(phi: &nalgebra::DMatrix<f64>) -> Result<bool> {
+    Ok(crate::sampled::spectral_radius(&crate::pade::eigenvalues(phi)?) > 1.0 + RADIUS_TOL)
 }
 
 /// Default Δ (s).
@@ -305,7 +320,7 @@ impl Candidate {
 /// The sampled margins of the chosen candidate on the nominal plant (for the report).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ChosenMargins {
-    /// The smallest gain factor > 1 at which the loop grows.
+    /// The smallest gain factor > 1 at which the loop grows (`None`: not up to 1000).
     pub gain_margin: Option<f64>,
     /// How much more delay the loop takes (s), searched to `τ + 20Δ` (`None`: none found there).
     pub delay_margin_s: Option<f64>,
@@ -397,7 +412,7 @@ fn check(
     let hs = &cfg.controller.hs;
     let l0 = SampledLoop::new(kind, truth, Some(design), hs, &cfg.integrator)?;
     let rho = crate::sampled::spectral_radius(&crate::pade::eigenvalues(&l0.phi)?);
-    if rho > 1.0 + crate::sampled::UNIT_CIRCLE_TOL {
+    if rho > 1.0 + RADIUS_TOL {
         return Ok((
             Some(Failure::Unstable {
                 spectral_radius: rho,
@@ -406,7 +421,7 @@ fn check(
         ));
     }
     for k in gain_factors(t.gain_margin) {
-        if margins::grows(&l0.open.closed(k))? {
+        if grows(&l0.open.closed(k))? {
             return Ok((Some(Failure::GainMargin { factor: k }), l0));
         }
     }
@@ -421,7 +436,7 @@ fn check(
                 &cfg.integrator,
                 truth.delay + extra,
             )?;
-            if margins::grows(&l.phi)? {
+            if grows(&l.phi)? {
                 return Ok((Some(Failure::DelayMargin { extra_s: extra }), l0));
             }
         }
@@ -648,6 +663,31 @@ fn binding(c: &[Candidate], i: usize) -> String {
     }
 }
 
+/// The smallest factor `k > 1` on the command at which the loop grows (by [`grows`]; scanned
+/// logarithmically to 1000, 20 steps a decade, bisected to 1e-6 in ln k).
+fn gain_margin(open: &crate::sampled::OpenLoop) -> Result<Option<f64>> {
+    let n = 60;
+    let top = 1e3_f64.ln();
+    let mut prev = 0.0;
+    for i in 1..=n {
+        let lk = top * i as f64 / n as f64;
+        if grows(&open.closed(lk.exp()))? {
+            let (mut a, mut b) = (prev, lk);
+            while b - a > 1e-6 {
+                let m = 0.5 * (a + b);
+                if grows(&open.closed(m.exp()))? {
+                    b = m;
+                } else {
+                    a = m;
+                }
+            }
+            return Ok(Some((0.5 * (a + b)).exp()));
+        }
+        prev = lk;
+    }
+    Ok(None)
+}
+
 fn chosen_margins(
     kind: SchemeKind,
     cfg: &TestConfig,
@@ -664,10 +704,10 @@ fn chosen_margins(
     let span = 20.0 * t.delay_margin_s.max(cfg.sample_time);
     let scan = margins::delay_intervals(truth.delay, truth.delay + span, 40, 1e-7, &mut |tau| {
         let l = SampledLoop::with_delay(kind, truth, Some(d), hs, &cfg.integrator, tau)?;
-        margins::grows(&l.phi)
+        grows(&l.phi)
     })?;
     Ok(ChosenMargins {
-        gain_margin: margins::gain_margin(&l0.open)?,
+        gain_margin: gain_margin(&l0.open)?,
         delay_margin_s: scan.margin_at(truth.delay),
         spectral_radius: rho,
     })

@@ -38,6 +38,29 @@ fn margins_of(cfg: &TestConfig, kind: SchemeKind, delta: f64) -> (bool, Option<f
     (bounded, gm, scan.margin_at(truth.delay))
 }
 
+/// The largest spectral radius of the sampled loop of `cfg` over 33 gain factors in `[1/g, g]`
+/// and 17 delays in `[τ, τ + Δ]` (a finer grid than the tuner's eight factors and four delays).
+fn worst_radius(cfg: &TestConfig, kind: SchemeKind, g: f64, delta: f64) -> f64 {
+    let truth = TrueSubstructures::new(cfg, &Linearisation::default()).unwrap();
+    let design = dss::simulation::design(cfg).unwrap();
+    let hs = &cfg.controller.hs;
+    let rho = |phi: &nalgebra::DMatrix<f64>| {
+        dss_analysis::sampled::spectral_radius(&dss_analysis::pade::eigenvalues(phi).unwrap())
+    };
+    let l = SampledLoop::new(kind, &truth, Some(&design), hs, &cfg.integrator).unwrap();
+    let mut worst = 0.0_f64;
+    for j in -16..=16 {
+        worst = worst.max(rho(&l.open.closed(g.powf(j as f64 / 16.0))));
+    }
+    for j in 1..=16 {
+        let t = truth.delay + delta * j as f64 / 16.0;
+        let l =
+            SampledLoop::with_delay(kind, &truth, Some(&design), hs, &cfg.integrator, t).unwrap();
+        worst = worst.max(rho(&l.phi));
+    }
+    worst
+}
+
 fn with_uncertainty(mut cfg: TestConfig) -> TestConfig {
     let u: toml::Table = toml::from_str(
         "seed = 7\n\"rig.transfer.a\" = 6.0\n\"rig.delay\" = 3e-4\n\"rig.specimen.stiffness\" = 8e3\n",
@@ -233,10 +256,12 @@ fn benchmark_plant_choice_meets_the_margins() {
         let plants = rths::plants(&case, &motion, scheme, &opts, Some(&p), 4).unwrap();
         for (i, cfg) in plants.iter().enumerate() {
             assert_eq!(cfg.controller.beta, p.beta_per_s);
-            let (bounded, gm, dm) = margins_of(cfg, kind, targets.delay_margin_s);
-            assert!(bounded, "{scheme:?} plant {i}");
-            assert!(gm.is_none_or(|g| g >= 2.0), "{scheme:?} plant {i}: {gm:?}");
-            assert!(dm.is_none_or(|d| d >= 1e-3), "{scheme:?} plant {i}: {dm:?}");
+            let worst = worst_radius(cfg, kind, 2.0, 1e-3);
+            assert!(
+                worst <= 1.0 + tune::RADIUS_TOL,
+                "{scheme:?} plant {i}: spectral radius {worst} within the margins\n{}",
+                tune::report_text(&r)
+            );
         }
     }
 }
