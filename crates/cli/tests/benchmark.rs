@@ -19,6 +19,8 @@ fn bad_arguments_are_usage_errors() {
         &["benchmark", "rths", "--cases", "5"][..],
         &["benchmark", "rths", "--inputs", "northridge"],
         &["benchmark", "rths", "--schemes", "pid"],
+        &["benchmark", "rths", "--beta", "fast"],
+        &["benchmark", "rths", "--beta", "auto", "--b", "30"],
     ] {
         let out = dss().args(args).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
@@ -62,6 +64,8 @@ fn one_nominal_run_writes_trials_and_summary() {
             "chirp",
             "--trials",
             "0",
+            "--tune-trials",
+            "2",
         ])
         .args(["--schemes", "lsc", "--shared"])
         .arg(&shared)
@@ -85,4 +89,10 @@ fn one_nominal_run_writes_trials_and_summary() {
             .unwrap();
     assert_eq!(summary["groups"].as_array().unwrap().len(), 1);
     assert!(out_dir.join("case-1-lsc.toml").exists());
+    // β, b and the corner were chosen by dss and are reported with the run.
+    assert_eq!(summary["loop_chosen_by_dss"], true);
+    let beta: f64 = col("beta_per_s").parse().unwrap();
+    assert!(beta > 0.0 && beta != 300.0, "{beta}");
+    let report = std::fs::read_to_string(out_dir.join("tune-case-1-lsc.txt")).unwrap();
+    assert!(report.contains("← chosen"), "{report}");
 }
