@@ -9,9 +9,12 @@ pandas, python-control and Jupyter:
   (``control.TransferFunction`` objects too when python-control is installed) and the runtime
   filters as second-order sections;
 * :func:`simulate` — a virtual test: the time series as a pandas DataFrame (numpy arrays without
-  pandas) and the summary as a dict, exactly the CLI's ``timeseries.csv`` and ``summary.json``;
+  pandas) and the summary as a dict, exactly the CLI's ``timeseries.csv`` and ``summary.json``
+  (and with ``out=`` the CLI's whole output folder: files, figures, ``report.html``);
 * :func:`analyze_stability`, :func:`rlocus`, :func:`sweep`, :func:`identify` — the analyses;
 * :func:`load_motion`, :func:`motion` — ground motions from files or arrays;
+* :func:`benchmark_rths` — the RTHS benchmark problem (Silva et al. 2020), as ``dss benchmark
+  rths``: the per-trial J1–J9 and their percentiles;
 * :func:`campaign` — thousands of virtual tests over records, scale factors, estimates, delays
   and perturbed plants, in parallel locally or on a ``dask.distributed`` cluster, written to
   Parquet as they finish and resumable.
@@ -51,10 +54,12 @@ from ._api import (
     simulate,
     sweep,
 )
+from .benchmark import BenchmarkResult, benchmark_rths
 from .campaign import CampaignResult, campaign, cell_seed
 
 __all__ = [
     "AnalysisError",
+    "BenchmarkResult",
     "CampaignResult",
     "Description",
     "DescriptionError",
@@ -69,6 +74,7 @@ __all__ = [
     "UnstableTestError",
     "__version__",
     "analyze_stability",
+    "benchmark_rths",
     "campaign",
     "cell_seed",
     "design",

@@ -254,14 +254,21 @@ def design(description: Source, overrides: Overrides = None) -> Design:
 # virtual tests
 
 
-class Simulation(NamedTuple):
-    """A virtual test (:func:`simulate`): unpack as ``timeseries, summary = dss.simulate(d)``."""
-
-    #: Every channel of ``timeseries.csv``: a pandas DataFrame (a dict of numpy arrays without
-    #: pandas, or with ``frame=False``), the columns over the engine's own buffers (no copy).
+class _SimulationFields(NamedTuple):
     timeseries: Any
-    #: ``summary.json`` as a dict (outcome, linear verdict, remarks, max |e|, J1–J3, peaks, …).
     summary: Dict[str, Any]
+
+
+class Simulation(_SimulationFields):
+    """A virtual test (:func:`simulate`): unpack as ``timeseries, summary = dss.simulate(d)``.
+
+    ``timeseries``: every channel of ``timeseries.csv``, a pandas DataFrame (a dict of numpy
+    arrays without pandas, or with ``frame=False``), the columns over the engine's own buffers
+    (no copy). ``summary``: ``summary.json`` as a dict (outcome, linear verdict, remarks,
+    max |e|, J1–J3, peaks, …). ``files``: what was written into ``out`` (empty without it).
+    """
+
+    files: List[str] = []
 
     @property
     def outcome(self) -> Dict[str, Any]:
@@ -296,6 +303,11 @@ def simulate(
     linear: bool = True,
     check: bool = False,
     frame: Optional[bool] = None,
+    out: Optional[PathLike] = None,
+    plots: bool = True,
+    html: bool = False,
+    format: str = "csv",
+    force: bool = False,
 ) -> Simulation:
     """Run a virtual test against the virtual rig (``dss simulate``), faster than real time.
 
@@ -318,12 +330,20 @@ def simulate(
     frame
         ``True``: a pandas DataFrame (pandas required); ``False``: a dict of numpy arrays;
         default: a DataFrame when pandas is installed.
+    out
+        A folder: also write the test's files there exactly as ``dss simulate --out`` does
+        (the same library function): ``timeseries.csv`` (``format="npy"``:
+        ``timeseries.npy``), ``summary.json``, the figures (``plots``: ``time-history.png/svg``,
+        ``hysteresis.png/svg``) and with ``html=True`` the interactive ``report.html``. The
+        folder is claimed as the CLI claims it: files of an earlier dss run there are replaced,
+        other files refuse it (:class:`Error` naming them) unless ``force=True``. The summary
+        then always carries the linear verdict, as the CLI's does.
 
     Returns
     -------
     Simulation
         ``(timeseries, summary)``: the columns and values of ``timeseries.csv`` and the dict of
-        ``summary.json``.
+        ``summary.json``; ``files`` lists what was written into ``out``.
 
     The GIL is released while the test runs; Ctrl-C stops it (``KeyboardInterrupt``).
 
@@ -335,13 +355,17 @@ def simulate(
     if motion is not None and not isinstance(motion, Motion):
         acc, dt = motion
         motion = globals()["motion"](acc, dt)
-    names, columns, summary_text, warning = _dss.simulate(d, motion, linear)
+    names, columns, summary_text, warns, files = _dss.simulate(
+        d, motion, linear, None if out is None else os.fspath(out), plots, html, format, force
+    )
     summary = json.loads(summary_text)
-    if warning:
+    if warns:
         import warnings  # noqa: PLC0415
 
-        warnings.warn(warning, RuntimeWarning, stacklevel=2)
+        for w in warns:
+            warnings.warn(w, RuntimeWarning, stacklevel=2)
     sim = Simulation(_frame(names, columns, frame), summary)
+    sim.files = list(files)
     if check and not sim.completed:
         o = summary["outcome"]
         err = UnstableTestError(f"the virtual test ended {o['kind']} at {o['at_s']} s: {o['reason']}")

@@ -86,8 +86,15 @@ class Motion:
 
 def json_to_toml(text: str) -> str: ...
 def simulate(
-    description: Description, motion: Optional[Motion] = ..., linear: bool = ...
-) -> Tuple[List[str], List[npt.NDArray[np.float64]], str, Optional[str]]: ...
+    description: Description,
+    motion: Optional[Motion] = ...,
+    linear: bool = ...,
+    out: Optional[_Path] = ...,
+    figures: bool = ...,
+    html: bool = ...,
+    format: str = ...,
+    force: bool = ...,
+) -> Tuple[List[str], List[npt.NDArray[np.float64]], str, List[str], List[str]]: ...
 def design(description: Description) -> str: ...
 def analyze_stability(
     description: Description,
@@ -130,3 +137,29 @@ def run_cell(
     linear: bool = ...,
     pade_order: int = ...,
 ) -> str: ...
+def run_cells(
+    description: Description,
+    overrides: List[List[str]],
+    records: List[int],
+    scales: List[float],
+    motions: List[Optional[Motion]],
+    j1: bool = ...,
+    linear: bool = ...,
+    pade_order: int = ...,
+) -> str: ...
+def benchmark_rths(
+    shared: _Path,
+    work_dir: _Path,
+    cases: List[int],
+    inputs: List[str],
+    trials: int,
+    schemes: List[str],
+    noise: bool,
+    seed: int,
+    beta: float,
+    b: float,
+    corner: float,
+    hs_order: int,
+    hs_horizon: float,
+    write: bool,
+) -> Tuple[Tuple[List[str], List[List[float]], List[Tuple[str, List[str]]]], str, List[str]]: ...

@@ -115,15 +115,59 @@ def _row(cell: Dict[str, Any], result: Dict[str, Any]) -> Dict[str, Any]:
     return row
 
 
-def _run_batch(spec: _Spec, cells: List[Dict[str, Any]]) -> List[Dict[str, Any]]:
-    """Run cells (on a worker): one row per cell, in order."""
+class _Work(NamedTuple):
+    """A batch as a worker receives it: per cell only its overrides, record and scale (the
+    campaign itself reaches the worker once: :class:`_Spec`)."""
+
+    first: int
+    overrides: Tuple[Tuple[str, ...], ...]
+    records: Tuple[int, ...]
+    scales: Tuple[float, ...]
+
+
+def _work(cells: List[Dict[str, Any]]) -> _Work:
+    return _Work(
+        cells[0]["index"],
+        tuple(c["overrides"] for c in cells),
+        tuple(c["record_index"] for c in cells),
+        tuple(c["scale"] for c in cells),
+    )
+
+
+def _compute(spec: _Spec, work: _Work) -> str:
+    """Run a batch's cells (on a worker, one native call without the GIL): their results as one
+    JSON array, in order. The rows are assembled where the campaign runs (:func:`_rows`), so
+    that only this compact text travels back."""
     d = _worker_description(spec)
-    rows = []
-    for c in cells:
-        m = _worker_motion(spec, c["record_index"])
-        text = _dss.run_cell(d, list(c["overrides"]), m, float(c["scale"]), spec.j1, spec.linear, 8)
-        rows.append(_row(c, json.loads(text)))
-    return rows
+    used = sorted(set(work.records))
+    motions = [_worker_motion(spec, i) for i in used]
+    at = {r: j for j, r in enumerate(used)}
+    return _dss.run_cells(d, [list(o) for o in work.overrides], [at[r] for r in work.records], list(work.scales), motions, spec.j1, spec.linear, 8)
+
+
+def _rows(cells: List[Dict[str, Any]], text: str) -> List[Dict[str, Any]]:
+    results = json.loads(text)
+    if len(results) != len(cells):
+        raise RuntimeError(f"campaign: a batch of {len(cells)} cells came back with {len(results)} rows (a bug: please report it)")
+    return [_row(c, r) for c, r in zip(cells, results)]
+
+
+def _run_batch(spec: _Spec, cells: List[Dict[str, Any]]) -> List[Dict[str, Any]]:
+    """Run cells: one row per cell, in order."""
+    return _rows(cells, _compute(spec, _work(cells)))
+
+
+#: The campaigns a Dask worker process knows (token → spec), installed once per worker by
+#: :class:`dss._dask.SpecPlugin`.
+_worker_specs: Dict[str, _Spec] = {}
+
+
+def _compute_on_worker(token: str, work: _Work) -> str:
+    """A Dask task: :func:`_compute` with the campaign that the worker plugin installed."""
+    spec = _worker_specs.get(token)
+    if spec is None:
+        raise RuntimeError(f"campaign {token}: this worker has no description (its plugin was not installed)")
+    return _compute(spec, work)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -357,6 +401,13 @@ class CampaignResult(NamedTuple):
     summary: Dict[str, Any]
 
 
+def _default_batch(n: int, workers: int) -> int:
+    """Cells per task: about 8 tasks per worker (each task costs the Dask path a few
+    milliseconds whatever its size), at most 128 cells (what a killed worker's running task
+    loses, what Ctrl-C waits for)."""
+    return max(1, min(128, math.ceil(n / (8 * max(1, workers)))))
+
+
 def _batches(cells: List[Dict[str, Any]], size: int) -> List[List[Dict[str, Any]]]:
     return [cells[i : i + size] for i in range(0, len(cells), size)]
 
@@ -416,7 +467,7 @@ def campaign(
         package and the record files at the same paths). Default: threads of this process
         (``workers``, default the number of cores; the cells release the GIL).
     batch
-        Cells per task (default: about 40 tasks per worker, at most 64 cells a task).
+        Cells per task (default: about 8 tasks per worker, at most 128 cells a task).
     parquet
         A folder: every finished batch is written there as a Parquet part at once, so that an
         interrupted campaign loses at most its running batches; run it again with the same
@@ -465,7 +516,7 @@ def campaign(
 
     n_workers = workers or (len(client.scheduler_info()["workers"]) if client is not None else os.cpu_count() or 1)
     if batch is None:
-        batch = max(1, min(64, math.ceil(len(todo) / (40 * max(1, n_workers)))))
+        batch = _default_batch(len(todo), n_workers)
     batches = _batches(todo, batch)
     bar = _Progress(len(cells), len(done), progress)
     rows: List[Dict[str, Any]] = []
@@ -519,16 +570,26 @@ def _run_local(spec: _Spec, batches: List[List[Dict[str, Any]]], n_workers: int,
 def _run_dask(client: Any, spec: _Spec, batches: List[List[Dict[str, Any]]], take: Any) -> None:
     from dask.distributed import as_completed  # noqa: PLC0415
 
-    futures = [
-        client.submit(_run_batch, spec, b, key=f"dss-cells-{spec.token}-{b[0]['index']}", pure=False, retries=2)
-        for b in batches
-    ]
+    from ._dask import install, uninstall  # noqa: PLC0415
+
+    # The description and the records go to each worker once (a worker plugin: workers that
+    # join later, e.g. the replacement of a killed one, get it too); a task carries only its
+    # cells' overrides, records and scales, and brings back one JSON text.
+    name = install(client, spec)
     try:
-        for f in as_completed(futures):
-            take(f.result())
-    except BaseException:
-        client.cancel(futures)
-        raise
+        futures = {
+            client.submit(_compute_on_worker, spec.token, _work(b), key=f"dss-cells-{spec.token}-{b[0]['index']}",
+                          pure=False, retries=2): b
+            for b in batches
+        }
+        try:
+            for f in as_completed(list(futures)):
+                take(_rows(futures[f], f.result()))
+        except BaseException:
+            client.cancel(list(futures))
+            raise
+    finally:
+        uninstall(client, name)
 
 
 def _assemble(previous: Any, rows: List[Dict[str, Any]], n: int) -> Any:

@@ -1,14 +1,68 @@
-//! One campaign cell: the description with the cell's overrides, its virtual test over a ground
+//! Campaign cells: the description with a cell's overrides, its virtual test over a ground
 //! motion, and optionally the linear verdict of its loop, through `dss_analysis::cell` (the code
 //! of `dss sweep`'s cells).
 
+use std::sync::Arc;
+
+use dss::config::TestConfig;
 use dss_analysis::cell;
 use dss_analysis::models::Linearisation;
+use dss_motion::GroundMotion;
 use pyo3::prelude::*;
 
 use crate::description::Description;
 use crate::errors;
 use crate::motion::Motion;
+
+/// What every cell of a batch shares.
+struct Shared<'a> {
+    base: &'a TestConfig,
+    text: &'a str,
+    overrides: &'a [String],
+    j1: bool,
+    linear: bool,
+    pade_order: usize,
+}
+
+/// One cell's row as JSON: the virtual test's figures, or `{"error": ...}` when the cell cannot
+/// be run (the design refuses its estimates).
+fn one(
+    s: &Shared<'_>,
+    overrides: &[String],
+    given: Option<&Arc<GroundMotion>>,
+    scale: f64,
+) -> serde_json::Value {
+    let mut all = s.overrides.to_vec();
+    all.extend(overrides.iter().cloned());
+    let (c, design) = match cell::configure(s.text, &s.base.origin, &s.base.base_dir, &all) {
+        Ok(x) => x,
+        Err(e) => return serde_json::json!({ "error": e.to_string() }),
+    };
+    let run = || -> dss_analysis::error::Result<serde_json::Value> {
+        let g = match given {
+            Some(g) => dss::simulation::fit_motion((**g).clone(), c.sample_time, c.duration)?,
+            None => dss::simulation::prepare_motion(
+                &c.ground_motion,
+                &c.base_dir,
+                c.sample_time,
+                c.duration,
+            )?,
+        };
+        let g = if scale == 1.0 { g } else { g.scaled(scale) };
+        let mut row = serde_json::to_value(cell::virtual_test(&c, design.as_ref(), &g, s.j1)?)
+            .map_err(|e| dss_analysis::error::AnalysisError::Numerical(e.to_string()))?;
+        if s.linear {
+            let l = cell::linear(&c, design.as_ref(), s.pade_order, &Linearisation::default())?;
+            if let (Some(r), Ok(serde_json::Value::Object(l))) =
+                (row.as_object_mut(), serde_json::to_value(l))
+            {
+                r.extend(l);
+            }
+        }
+        Ok(row)
+    };
+    run().unwrap_or_else(|e| serde_json::json!({ "error": e.to_string() }))
+}
 
 /// Run one cell (the native half of `dss.campaign`'s cells): the description with `overrides`,
 /// over `motion` (default: the description's) times `scale`. Returns the row as JSON text:
@@ -28,44 +82,71 @@ pub fn run_cell(
     linear: bool,
     pade_order: usize,
 ) -> PyResult<String> {
-    let base = &description.config;
-    let text = &description.text;
-    let mut all = description.overrides.clone();
-    all.extend(overrides);
-    let given = motion.map(|m| m.motion.clone());
-    let row = py.detach(|| -> Result<serde_json::Value, String> {
-        let (c, design) = match cell::configure(text, &base.origin, &base.base_dir, &all) {
-            Ok(x) => x,
-            Err(e) => return Err(e.to_string()),
-        };
-        let run = || -> dss_analysis::error::Result<serde_json::Value> {
-            let g = match &given {
-                Some(g) => dss::simulation::fit_motion((**g).clone(), c.sample_time, c.duration)?,
-                None => dss::simulation::prepare_motion(
-                    &c.ground_motion,
-                    &c.base_dir,
-                    c.sample_time,
-                    c.duration,
-                )?,
-            };
-            let g = if scale == 1.0 { g } else { g.scaled(scale) };
-            let mut row = serde_json::to_value(cell::virtual_test(&c, design.as_ref(), &g, j1)?)
-                .map_err(|e| dss_analysis::error::AnalysisError::Numerical(e.to_string()))?;
-            if linear {
-                let l = cell::linear(&c, design.as_ref(), pade_order, &Linearisation::default())?;
-                if let (Some(r), Ok(serde_json::Value::Object(l))) =
-                    (row.as_object_mut(), serde_json::to_value(l))
-                {
-                    r.extend(l);
-                }
-            }
-            Ok(row)
-        };
-        run().map_err(|e| e.to_string())
-    });
-    let row = match row {
-        Ok(v) => v,
-        Err(msg) => serde_json::json!({ "error": msg }),
+    let s = Shared {
+        base: &description.config,
+        text: &description.text,
+        overrides: &description.overrides,
+        j1,
+        linear,
+        pade_order,
     };
+    let given = motion.map(|m| m.motion.clone());
+    let row = py.detach(|| one(&s, &overrides, given.as_ref(), scale));
     errors::json(&row)
+}
+
+/// Run a batch of cells in order with the GIL released once (a campaign task's work): cell `i`
+/// has the overrides `overrides[i]`, the motion `motions[records[i]]` (`None`: the
+/// description's) and the scale `scales[i]`. Returns the rows as one JSON array (each row as
+/// [`run_cell`] gives it).
+#[pyfunction]
+#[pyo3(signature = (description, overrides, records, scales, motions, j1 = true, linear = false, pade_order = 8))]
+#[allow(clippy::too_many_arguments)]
+pub fn run_cells(
+    py: Python<'_>,
+    description: &Description,
+    overrides: Vec<Vec<String>>,
+    records: Vec<usize>,
+    scales: Vec<f64>,
+    motions: Vec<Option<PyRef<'_, Motion>>>,
+    j1: bool,
+    linear: bool,
+    pade_order: usize,
+) -> PyResult<String> {
+    if records.len() != overrides.len() || scales.len() != overrides.len() {
+        return Err(errors::value(format!(
+            "run_cells: {} cells' overrides, {} records, {} scales: expected one of each per cell",
+            overrides.len(),
+            records.len(),
+            scales.len()
+        )));
+    }
+    if let Some(r) = records.iter().find(|r| **r >= motions.len()) {
+        return Err(errors::value(format!(
+            "run_cells: record {r} out of the {} motions given",
+            motions.len()
+        )));
+    }
+    let given: Vec<Option<Arc<GroundMotion>>> = motions
+        .iter()
+        .map(|m| m.as_ref().map(|m| m.motion.clone()))
+        .collect();
+    let s = Shared {
+        base: &description.config,
+        text: &description.text,
+        overrides: &description.overrides,
+        j1,
+        linear,
+        pade_order,
+    };
+    let rows = py.detach(|| {
+        let rows: Vec<serde_json::Value> = overrides
+            .iter()
+            .zip(&records)
+            .zip(&scales)
+            .map(|((o, &r), &scale)| one(&s, o, given[r].as_ref(), scale))
+            .collect();
+        serde_json::Value::Array(rows)
+    });
+    errors::json(&rows)
 }

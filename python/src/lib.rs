@@ -10,7 +10,8 @@
 //! * `run`: the virtual test (the GIL released, Ctrl-C stops it), its channels as numpy arrays
 //!   that own the engine's buffers (no copy);
 //! * `analysis`: the design, stability, root loci, sweeps and identification;
-//! * `cell`: one campaign cell, through `dss_analysis::cell` as `dss sweep`'s cells;
+//! * `cell`: campaign cells, through `dss_analysis::cell` as `dss sweep`'s cells;
+//! * `benchmark`: the RTHS benchmark, through `dss_analysis::rths` as `dss benchmark rths`;
 //! * `errors`: one Python exception class per kind of error, with dss's own message and the
 //!   file, line and key where dss knows them.
 //!
@@ -20,6 +21,7 @@
 use pyo3::prelude::*;
 
 mod analysis;
+mod benchmark;
 mod cell;
 mod description;
 mod errors;
@@ -40,6 +42,8 @@ fn _dss(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analysis::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::identify, m)?)?;
     m.add_function(wrap_pyfunction!(cell::run_cell, m)?)?;
+    m.add_function(wrap_pyfunction!(cell::run_cells, m)?)?;
+    m.add_function(wrap_pyfunction!(benchmark::benchmark_rths, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

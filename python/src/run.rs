@@ -1,12 +1,14 @@
 //! The virtual test: the GIL released while it runs, Ctrl-C (KeyboardInterrupt) stops it at the
 //! next sample, and its channels become numpy arrays that own the engine's buffers.
 
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::time::Duration;
 
 use dss::engine::schema::Kind;
 use dss::table::DecimalTime;
+use dss_analysis::test_outputs::{self, FolderOptions};
 use dss_rig::{Measurement, Rig, RigError, RigTruth, VirtualRig};
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -141,25 +143,82 @@ fn columns(sim: dss::Simulation) -> Columns {
     (names, values)
 }
 
+/// The output folder of `dss.simulate(..., out=DIR)`: the folder, claimed as `dss simulate`
+/// claims it, and what goes into it.
+struct Folder {
+    out: dss::out_dir::OutDir,
+    opts: FolderOptions,
+}
+
+/// Claim `out` as `dss simulate --out` does (the notes on kept foreign files come back as
+/// warnings); `format` is `csv` or `npy`.
+fn claim(
+    py: Python<'_>,
+    out: Option<PathBuf>,
+    figures: bool,
+    html: bool,
+    format: &str,
+    force: bool,
+    warnings: &mut Vec<String>,
+) -> PyResult<Option<Folder>> {
+    let Some(dir) = out else {
+        return Ok(None);
+    };
+    let format = match format {
+        "csv" => dss::output::Format::Csv,
+        "npy" => dss::output::Format::Npy,
+        other => {
+            return Err(errors::value(format!(
+                "simulate: format: `{other}` is not a time-series format (expected csv or npy)"
+            )));
+        }
+    };
+    let (out, notes) = dss::out_dir::OutDir::claim(&dir, "simulate", &[], force)
+        .map_err(|e| errors::dss(py, &e))?;
+    warnings.extend(notes);
+    Ok(Some(Folder {
+        out,
+        opts: FolderOptions {
+            figures,
+            format,
+            html,
+        },
+    }))
+}
+
+/// What `simulate` hands back to Python: the column names, the columns (numpy arrays owning the
+/// engine's buffers), `summary.json` as text, the warnings and the files written.
+type Simulated<'py> = (
+    Vec<String>,
+    Vec<Bound<'py, PyArray1<f64>>>,
+    String,
+    Vec<String>,
+    Vec<String>,
+);
+
 /// Run a virtual test (the native half of `dss.simulate`). Returns the column names, the columns
-/// (numpy arrays owning the engine's buffers), `summary.json` as text, and the monolithic
-/// reference's warning (if it stopped early).
+/// (numpy arrays owning the engine's buffers), `summary.json` as text, the warnings (the
+/// monolithic reference stopped early, no linear verdict, foreign files kept in `out`) and,
+/// with `out`, the files written there by `dss_analysis::test_outputs::write_folder` (the
+/// function `dss simulate --out` calls).
 #[pyfunction]
-#[pyo3(signature = (description, motion = None, linear = true))]
-#[allow(clippy::type_complexity)]
+#[pyo3(signature = (description, motion = None, linear = true, out = None, figures = true, html = false, format = "csv", force = false))]
+#[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
     description: &Description,
     motion: Option<&Motion>,
     linear: bool,
-) -> PyResult<(
-    Vec<String>,
-    Vec<Bound<'py, PyArray1<f64>>>,
-    String,
-    Option<String>,
-)> {
+    out: Option<PathBuf>,
+    figures: bool,
+    html: bool,
+    format: &str,
+    force: bool,
+) -> PyResult<Simulated<'py>> {
     let cfg = &description.config;
     let given = motion.map(|m| m.motion.clone());
+    let mut warnings = Vec::new();
+    let folder = claim(py, out, figures, html, format, force, &mut warnings)?;
     let result = interruptible(py, |stop| -> Result<_, dss::DssError> {
         let motion = match given {
             Some(g) => dss::simulation::fit_motion((*g).clone(), cfg.sample_time, cfg.duration)?,
@@ -178,25 +237,41 @@ pub fn simulate<'py>(
         if stop.load(Ordering::Relaxed) {
             return Ok(None);
         }
-        if linear {
-            // As `dss simulate` qualifies the outcome.
-            if let Ok(l) = dss_analysis::reproduce::analyse_linear(cfg) {
-                sim.summary.set_linear(l);
-            }
+        let mut warnings = Vec::new();
+        // As `dss simulate` qualifies the outcome (a folder always has the verdict).
+        if linear || folder.is_some() {
+            warnings.extend(test_outputs::qualify(&mut sim, cfg));
         }
+        warnings.extend(sim.reference_failure.as_ref().map(|f| f.reason.clone()));
+        let files = match &folder {
+            Some(f) => test_outputs::write_folder(&sim, f.out.path(), &f.opts)?,
+            None => Vec::new(),
+        };
         let summary = serde_json::to_string(&sim.summary)
             .map_err(|e| dss::DssError::Other(format!("summary: {e}")))?;
-        let warning = sim.reference_failure.as_ref().map(|f| f.reason.clone());
-        Ok(Some((columns(sim), summary, warning)))
+        Ok(Some((columns(sim), summary, warnings, files)))
     })?;
-    let Some(((names, values), summary, warning)) = result.map_err(|e| errors::dss(py, &e))? else {
+    if let Some(f) = &folder {
+        // Whatever the result, as the CLI does: the files of this run go into the manifest.
+        if let Err(e) = f.out.finish(false) {
+            warnings.push(format!(
+                "the files of this run could not be recorded in {}/{}: {e}",
+                f.out.path().display(),
+                dss::out_dir::MANIFEST
+            ));
+        }
+    }
+    let Some(((names, values), summary, more, files)) = result.map_err(|e| errors::dss(py, &e))?
+    else {
         return Err(pyo3::exceptions::PyKeyboardInterrupt::new_err(
             "the virtual test was stopped",
         ));
     };
+    warnings.extend(more);
     let arrays = values
         .into_iter()
         .map(|v| PyArray1::from_vec(py, v))
         .collect();
-    Ok((names, arrays, summary, warning))
+    let files = files.iter().map(|f| f.display().to_string()).collect();
+    Ok((names, arrays, summary, warnings, files))
 }

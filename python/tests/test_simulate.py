@@ -127,3 +127,54 @@ def test_ctrl_c_stops_a_simulation_with_keyboard_interrupt():
     # The whole test takes several seconds; it stopped soon after the signal.
     full = dss.simulate(d.with_overrides(["duration=200"]), linear=False, frame=False).summary["wall_time_s"] * 10
     assert stopped < 0.3 + max(0.5, 0.5 * full), (stopped, full)
+
+
+def _files(d):
+    return sorted(p for p in os.listdir(d) if not p.startswith("."))
+
+
+def test_out_writes_the_cli_folder(cli, tmp_path):
+    # The same description through `dss simulate --out` and `dss.simulate(out=...)`: the same
+    # files, the same time series byte for byte, the same summary, the same figures.
+    a, b = tmp_path / "cli", tmp_path / "py"
+    cli("simulate", EXAMPLE, "--set", "duration=4", "--html", "-q", "--out", a)
+    sim = dss.simulate(EXAMPLE, overrides={"duration": 4.0}, out=b, html=True, linear=False)
+    assert _files(a) == _files(b) == sorted(
+        ["timeseries.csv", "summary.json", "time-history.png", "time-history.svg", "hysteresis.png",
+         "hysteresis.svg", "report.html"])
+    assert sorted(os.path.basename(f) for f in sim.files) == _files(b)
+    assert (a / "timeseries.csv").read_bytes() == (b / "timeseries.csv").read_bytes()
+    for name in ("time-history.svg", "hysteresis.svg"):
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+    sa, sb = read_json(a / "summary.json"), read_json(b / "summary.json")
+    for k in TIMING:
+        sa.pop(k), sb.pop(k)
+    assert sa == sb
+    # With out=, the summary has the linear verdict as the CLI's has (even with linear=False).
+    assert "linear" in sim.summary and sim.summary["linear"] == sa["linear"]
+    # The returned frame is the folder's time series.
+    csv = pd.read_csv(b / "timeseries.csv", float_precision="round_trip")
+    pd.testing.assert_frame_equal(sim.timeseries, csv, check_dtype=False, check_exact=True)
+    # The folder is the CLI's: its manifest says so, and the CLI may run into it again.
+    assert read_json(b / ".dss-run.json")["command"] == "simulate"
+    cli("simulate", EXAMPLE, "--set", "duration=4", "--no-plots", "-q", "--out", b)
+    assert _files(b) == ["summary.json", "timeseries.csv"]
+
+
+def test_out_npy_and_no_plots_and_a_foreign_folder(tmp_path):
+    d = tmp_path / "o"
+    sim = dss.simulate(EXAMPLE, overrides={"duration": 2.0}, out=d, plots=False, format="npy")
+    assert _files(d) == ["summary.json", "timeseries.npy"]
+    arr = np.load(d / "timeseries.npy")
+    assert list(arr.dtype.names) == list(sim.timeseries.columns)
+    np.testing.assert_array_equal(arr["x_n_m"], sim.timeseries["x_n_m"].to_numpy())
+    with pytest.raises(ValueError, match="csv or npy"):
+        dss.simulate(EXAMPLE, overrides={"duration": 2.0}, out=d, format="parquet")
+    foreign = tmp_path / "mine"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("mine")
+    with pytest.raises(dss.Error, match="notes.txt"):
+        dss.simulate(EXAMPLE, overrides={"duration": 2.0}, out=foreign, plots=False)
+    with pytest.warns(RuntimeWarning, match="notes.txt"):
+        dss.simulate(EXAMPLE, overrides={"duration": 2.0}, out=foreign, plots=False, force=True)
+    assert (foreign / "notes.txt").read_text() == "mine" and (foreign / "timeseries.csv").exists()

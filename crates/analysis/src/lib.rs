@@ -58,6 +58,7 @@ pub mod sampled;
 mod ser;
 pub mod stability;
 pub mod sweep;
+pub mod test_outputs;
 pub mod uncertainty;
 
 pub use error::{AnalysisError, Result};

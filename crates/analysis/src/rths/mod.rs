@@ -510,7 +510,8 @@ pub const GROUP_NAMES: [&str; 12] = [
     "peak_force_N",
 ];
 
-fn figures(t: &Trial) -> [f64; 12] {
+/// The per-trial figures of [`GROUP_NAMES`], in order (a row of `trials.csv`).
+pub fn figures(t: &Trial) -> [f64; 12] {
     let j = t.criteria.as_array();
     [
         j[0],

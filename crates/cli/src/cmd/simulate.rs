@@ -85,18 +85,19 @@ fn simulate_into(args: &Args, cfg: &dss::TestConfig) -> anyhow::Result<u8> {
     })?;
     pb.finish_and_clear();
     let mut sim = sim;
-    match dss_analysis::reproduce::analyse_linear(cfg) {
-        Ok(l) => sim.summary.set_linear(l),
-        Err(e) => eprintln!("warning: no linear verdict beside the outcome: {e}"),
+    if let Some(w) = dss_analysis::test_outputs::qualify(&mut sim, cfg) {
+        eprintln!("warning: {w}");
     }
     let format = match args.format.as_str() {
         "npy" => dss::output::Format::Npy,
         _ => dss::output::Format::Csv,
     };
-    let mut files = dss::output::write_all_as(&sim, &args.out, !args.no_plots, format)?;
-    if args.html {
-        files.push(dss::output::html_report(&sim).write(&args.out.join("report.html"))?);
-    }
+    let folder = dss_analysis::test_outputs::FolderOptions {
+        figures: !args.no_plots,
+        format,
+        html: args.html,
+    };
+    let files = dss_analysis::test_outputs::write_folder(&sim, &args.out, &folder)?;
     let s = &sim.summary;
     if let Some(f) = &sim.reference_failure {
         eprintln!("warning: {}", f.reason);

@@ -1,0 +1,130 @@
+//! The RTHS benchmark problem (Silva et al. 2020) from Python: `dss_analysis::rths::campaign`,
+//! the function `dss benchmark rths` calls, with the same options, its trials as columns (those
+//! of `trials.csv`) and its groups (those of `summary.json`).
+
+use std::path::PathBuf;
+
+use dss::config::Scheme;
+use dss_analysis::rths::{self, Input, LoopParams, Options};
+use pyo3::prelude::*;
+
+use crate::errors;
+
+/// The trials as the columns of `trials.csv`: names, numeric columns (NaN where empty) and the
+/// text columns (`input`, `scheme`, `outcome`).
+type TrialColumns = (Vec<String>, Vec<Vec<f64>>, Vec<(String, Vec<String>)>);
+
+fn trial_columns(trials: &[rths::Trial]) -> TrialColumns {
+    let keys: Vec<String> = rths::uncertainty(0).std.keys().cloned().collect();
+    let mut names: Vec<String> = vec!["case".into(), "trial".into(), "void".into()];
+    names.extend(rths::GROUP_NAMES.iter().map(|s| s.to_string()));
+    names.extend(keys.iter().cloned());
+    let mut cols = vec![Vec::with_capacity(trials.len()); names.len()];
+    let mut text = vec![
+        ("input".to_string(), Vec::new()),
+        ("scheme".to_string(), Vec::new()),
+        ("outcome".to_string(), Vec::new()),
+    ];
+    for t in trials {
+        let mut row = vec![
+            t.case as f64,
+            t.trial as f64,
+            if t.void { 1.0 } else { 0.0 },
+        ];
+        row.extend(rths::figures(t));
+        row.extend(keys.iter().map(|k| {
+            t.drawn
+                .iter()
+                .find(|(n, _)| n == k)
+                .map_or(f64::NAN, |(_, v)| *v)
+        }));
+        for (c, v) in cols.iter_mut().zip(row) {
+            c.push(v);
+        }
+        text[0].1.push(t.input.name().to_string());
+        text[1].1.push(t.scheme.to_string());
+        text[2].1.push(t.outcome.clone());
+    }
+    (names, cols, text)
+}
+
+/// Run the RTHS benchmark (the native half of `dss.benchmark_rths`): the options of
+/// `dss benchmark rths`; the chirp's samples and the nominal descriptions are written into
+/// `work_dir`, and with `write` also `trials.csv` and `summary.json` (`rths::write`). Returns
+/// the trial columns, the groups as JSON text and the files written. The GIL is released while
+/// it runs (Ctrl-C is seen when it returns).
+#[pyfunction]
+#[pyo3(signature = (shared, work_dir, cases, inputs, trials, schemes, noise, seed, beta, b, corner, hs_order, hs_horizon, write))]
+#[allow(clippy::too_many_arguments)]
+pub fn benchmark_rths(
+    py: Python<'_>,
+    shared: PathBuf,
+    work_dir: PathBuf,
+    cases: Vec<u8>,
+    inputs: Vec<String>,
+    trials: u64,
+    schemes: Vec<String>,
+    noise: bool,
+    seed: u64,
+    beta: f64,
+    b: f64,
+    corner: f64,
+    hs_order: usize,
+    hs_horizon: f64,
+    write: bool,
+) -> PyResult<(TrialColumns, String, Vec<String>)> {
+    if let Some(c) = cases.iter().find(|c| !(1..=4).contains(*c)) {
+        return Err(errors::value(format!(
+            "benchmark_rths: cases: {c} is not a partitioning case (1 to 4)"
+        )));
+    }
+    let inputs = inputs
+        .iter()
+        .map(|s| Input::parse(s))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| errors::analysis(py, &e))?;
+    let schemes = schemes
+        .iter()
+        .map(|s| {
+            s.parse::<Scheme>()
+                .map_err(|e| errors::value(format!("benchmark_rths: schemes: {e}")))
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    let opts = Options {
+        shared,
+        cases,
+        inputs,
+        trials,
+        schemes,
+        noise,
+        seed,
+        params: LoopParams {
+            beta_per_s: beta,
+            b_per_s: b,
+            corner_rad_s: corner,
+        },
+        hs: dss::controller::HsCompensation {
+            order: hs_order,
+            horizon: hs_horizon,
+            inverse_actuator: None,
+        },
+        work_dir,
+    };
+    let result = py.detach(|| -> dss_analysis::Result<_> {
+        std::fs::create_dir_all(&opts.work_dir)
+            .map_err(|e| dss_analysis::AnalysisError::io(&opts.work_dir, e))?;
+        let t = rths::campaign(&opts)?;
+        let files = if write {
+            rths::write(&opts.work_dir, &opts, &t)?
+        } else {
+            Vec::new()
+        };
+        let groups = serde_json::to_string(&rths::groups(&t))
+            .map_err(|e| dss_analysis::AnalysisError::Numerical(e.to_string()))?;
+        Ok((trial_columns(&t), groups, files))
+    });
+    py.check_signals()?;
+    let (columns, groups, files) = result.map_err(|e| errors::analysis(py, &e))?;
+    let files = files.iter().map(|f| f.display().to_string()).collect();
+    Ok((columns, groups, files))
+}
