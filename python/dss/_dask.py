@@ -7,7 +7,8 @@ from typing import Any
 
 from distributed import WorkerPlugin
 
-from . import campaign as _campaign
+# The dict itself (the package's name `campaign` is the function, not the module).
+from .campaign import _worker_specs
 
 
 class SpecPlugin(WorkerPlugin):
@@ -18,10 +19,10 @@ class SpecPlugin(WorkerPlugin):
         self.spec = spec
 
     def setup(self, worker: Any) -> None:
-        _campaign._worker_specs[self.spec.token] = self.spec
+        _worker_specs[self.spec.token] = self.spec
 
     def teardown(self, worker: Any) -> None:
-        _campaign._worker_specs.pop(self.spec.token, None)
+        _worker_specs.pop(self.spec.token, None)
 
 
 def install(client: Any, spec: Any) -> str:

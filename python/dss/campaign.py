@@ -464,7 +464,9 @@ def campaign(
         The campaign's seed: the cells' sensor-noise seeds (:func:`cell_seed`) and the sample.
     client
         A ``dask.distributed.Client``: run the cells on its cluster (its workers need this
-        package and the record files at the same paths). Default: threads of this process
+        package and the record files at the same paths). The description and the records go
+        to each worker once (a worker plugin, removed at the end); a task carries only its
+        cells' overrides and brings back one compact text. Default: threads of this process
         (``workers``, default the number of cores; the cells release the GIL).
     batch
         Cells per task (default: about 8 tasks per worker, at most 128 cells a task).
