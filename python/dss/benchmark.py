@@ -59,9 +59,9 @@ def benchmark_rths(
     schemes: Sequence[str] = SCHEMES,
     noise: bool = True,
     seed: int = 123,
-    beta: float = 300.0,
-    b: float = 75.0,
-    corner: float = 3000.0,
+    beta: Union[float, str] = "auto",
+    b: Optional[float] = None,
+    corner: Optional[float] = None,
     hs_order: int = 0,
     hs_horizon: float = 0.0,
     out: Optional[Union[str, "os.PathLike[str]"]] = None,
@@ -93,6 +93,9 @@ def benchmark_rths(
         Seed of the perturbations and of the sensor noise.
     beta, b, corner
         The LSC/NLSC error loop's β (1/s), b (1/s) and the properness low-pass' corner (rad/s).
+        ``beta="auto"`` (the default, as the CLI's ``--beta auto``): dss chooses all three per
+        case and scheme from the sampled loop's margins over the campaign's perturbed plants
+        (``dss tune``); with a numeric ``beta``, ``b`` defaults to β/4 and ``corner`` to 10β.
     hs_order, hs_horizon
         HS: the polynomial extrapolation's order (0: none) and horizon (s).
     out
@@ -122,9 +125,9 @@ def benchmark_rths(
         [str(s) for s in schemes],
         bool(noise),
         int(seed),
-        float(beta),
-        float(b),
-        float(corner),
+        None if beta == "auto" else float(beta),
+        None if b is None else float(b),
+        None if corner is None else float(corner),
         int(hs_order),
         float(hs_horizon),
     )

@@ -66,9 +66,9 @@ pub fn benchmark_rths(
     schemes: Vec<String>,
     noise: bool,
     seed: u64,
-    beta: f64,
-    b: f64,
-    corner: f64,
+    beta: Option<f64>,
+    b: Option<f64>,
+    corner: Option<f64>,
     hs_order: usize,
     hs_horizon: f64,
     write: bool,
@@ -90,6 +90,26 @@ pub fn benchmark_rths(
                 .map_err(|e| errors::value(format!("benchmark_rths: schemes: {e}")))
         })
         .collect::<PyResult<Vec<_>>>()?;
+    // None: dss chooses β, b and the corner per case and scheme (`dss benchmark rths`'s
+    // default `--beta auto`); b and the corner go with a given β.
+    let params = match beta {
+        None if b.is_some() || corner.is_some() => {
+            return Err(errors::value(
+                "benchmark_rths: b and corner go with a numeric beta (with beta=\"auto\" dss chooses them)",
+            ));
+        }
+        None => None,
+        Some(beta) if !(beta.is_finite() && beta > 0.0) => {
+            return Err(errors::value(format!(
+                "benchmark_rths: beta: expected a positive number (1/s) or \"auto\", got {beta}"
+            )));
+        }
+        Some(beta) => Some(LoopParams {
+            beta_per_s: beta,
+            b_per_s: b.unwrap_or(beta / 4.0),
+            corner_rad_s: corner.unwrap_or(10.0 * beta),
+        }),
+    };
     let opts = Options {
         shared,
         cases,
@@ -98,11 +118,8 @@ pub fn benchmark_rths(
         schemes,
         noise,
         seed,
-        params: LoopParams {
-            beta_per_s: beta,
-            b_per_s: b,
-            corner_rad_s: corner,
-        },
+        params,
+        targets: dss_analysis::tune::Targets::defaults(1.0 / rths::SAMPLE_RATE),
         hs: dss::controller::HsCompensation {
             order: hs_order,
             horizon: hs_horizon,

@@ -25,8 +25,11 @@ impl Description {
         base_dir: PathBuf,
         overrides: Vec<String>,
     ) -> PyResult<Self> {
-        let config = TestConfig::from_toml(&text, origin, &base_dir, &overrides)
+        let mut config = TestConfig::from_toml(&text, origin, &base_dir, &overrides)
             .map_err(|e| errors::config(py, &e))?;
+        // `beta = "auto"`: chosen here, as the CLI's commands do (`dss tune` shows why).
+        py.detach(|| dss_analysis::tune::resolve(&mut config))
+            .map_err(|e| errors::analysis(py, &e))?;
         Ok(Self {
             config,
             text,

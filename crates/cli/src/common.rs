@@ -90,7 +90,14 @@ impl MotionArgs {
 /// the choice noted on stderr.
 pub fn load_config(path: &std::path::Path, overrides: &Overrides) -> anyhow::Result<TestConfig> {
     let mut cfg = TestConfig::load(path, &overrides.set)?;
-    if let Some(r) = dss_analysis::tune::resolve(&mut cfg)? {
+    resolve_auto(&mut cfg)?;
+    Ok(cfg)
+}
+
+/// `beta = "auto"`: choose β, b and the properness corner (`dss_analysis::tune`) and note the
+/// choice on stderr; a description with a numeric β is left as it is.
+pub fn resolve_auto(cfg: &mut TestConfig) -> anyhow::Result<()> {
+    if let Some(r) = dss_analysis::tune::resolve(cfg)? {
         let c = &cfg.controller;
         eprintln!(
             "beta = \"auto\": beta = {:.4} 1/s, b = {:.4} 1/s{} ({} over {} plant(s); `dss tune` shows why)",
@@ -103,7 +110,7 @@ pub fn load_config(path: &std::path::Path, overrides: &Overrides) -> anyhow::Res
             r.plants
         );
     }
-    Ok(cfg)
+    Ok(())
 }
 
 /// A progress bar on stderr (hidden when stderr is not a terminal or `quiet`).

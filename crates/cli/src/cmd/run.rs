@@ -96,6 +96,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         overrides.push(format!("realtime.cpu={v}"));
     }
     let (mut cfg, rt) = dss_rt::load(&args.config, &overrides)?;
+    crate::common::resolve_auto(&mut cfg)?;
     if let Some(spec) = args.motion.spec()? {
         cfg.ground_motion = spec;
     }
