@@ -104,7 +104,7 @@ impl TrueSubstructures {
             stiffness: k0 * lin.specimen_stiffness,
         };
         let g_p = specimen.zpk()?;
-        let plant = RigPlant::new(&cfg.rig.transfer, specimen);
+        let plant = RigPlant::new(&cfg.rig.transfer, specimen)?;
         let g_ts = plant.g_ts()?;
         Ok(Self {
             numerical,

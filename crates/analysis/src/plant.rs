@@ -67,17 +67,13 @@ impl LinearSpecimen {
     }
 }
 
-/// The transfer system from the interpolated delayed command `w` to the plate motion.
+/// The transfer system from the interpolated delayed command `w` to the plate motion: the rig's
+/// own model ([`TransferSpec::state_space`]) with the output rows `x_p`, `ẋ_p`, `ẍ_p` and the
+/// inputs `[w, ẇ, ẅ]` (the columns of `B` for `ẇ`, `ẅ` are zero), and the specimen.
 #[derive(Debug, Clone)]
 pub struct RigPlant {
-    /// State matrix.
-    pub a: DMatrix<f64>,
-    /// Input vector (from `w`).
-    pub b: DVector<f64>,
-    /// Rows: `x_p`, `ẋ_p`, `ẍ_p` from the state.
-    pub c: DMatrix<f64>,
-    /// Rows: `x_p`, `ẋ_p`, `ẍ_p`; columns: `w`, `ẇ`, `ẅ`.
-    pub d: DMatrix<f64>,
+    /// The model: inputs `[w, ẇ, ẅ]`, outputs `[x_p, ẋ_p, ẍ_p]`.
+    pub ss: Ss<Continuous>,
     /// The specimen (the load cell's force law).
     pub specimen: LinearSpecimen,
 }
@@ -85,21 +81,45 @@ pub struct RigPlant {
 impl RigPlant {
     /// The plant of a rig description with the given linear specimen (for a hysteretic specimen,
     /// its initial or tangent stiffness).
-    pub fn new(transfer: &TransferSpec, specimen: LinearSpecimen) -> Self {
+    ///
+    /// # Errors
+    /// The rig's error when the parameters give a non-finite model.
+    pub fn new(transfer: &TransferSpec, specimen: LinearSpecimen) -> Result<Self> {
         // The rig's own model (what the virtual rig integrates), rows x_p, ẋ_p, ẍ_p.
-        let ss = transfer.state_space(specimen.mass, specimen.damping, specimen.stiffness);
-        RigPlant {
-            c: ss.c.rows(0, 3).into_owned(),
-            d: ss.d.rows(0, 3).into_owned(),
-            a: ss.a,
-            b: ss.b,
-            specimen,
-        }
+        let full = transfer.state_space(specimen.mass, specimen.damping, specimen.stiffness)?;
+        let ss = Ss::new(
+            full.a().clone(),
+            full.b().clone(),
+            full.c().rows(0, 3).into_owned(),
+            full.d().rows(0, 3).into_owned(),
+            Continuous,
+        )?;
+        Ok(RigPlant { ss, specimen })
+    }
+
+    /// State matrix `A`.
+    pub fn a(&self) -> &DMatrix<f64> {
+        self.ss.a()
+    }
+
+    /// Input vector `b` (from `w`).
+    pub fn b(&self) -> DVector<f64> {
+        self.ss.b().column(0).into_owned()
+    }
+
+    /// Rows `x_p`, `ẋ_p`, `ẍ_p` from the state.
+    pub fn c(&self) -> &DMatrix<f64> {
+        self.ss.c()
+    }
+
+    /// Rows `x_p`, `ẋ_p`, `ẍ_p`; columns `w`, `ẇ`, `ẅ`.
+    pub fn d(&self) -> &DMatrix<f64> {
+        self.ss.d()
     }
 
     /// Number of states.
     pub fn order(&self) -> usize {
-        self.a.nrows()
+        self.ss.n_states()
     }
 
     /// `G_ts(s) = x_p/w` as zero–pole–gain (the delay excluded). The three plants have no finite
@@ -107,24 +127,18 @@ impl RigPlant {
     /// numerator (`a`, `a ω_v²`, or `K_q K_p ω_v² (4β_e/V_t) A/(m_a + m_p)`), which is `C Aⁿ⁻¹ B`.
     pub fn g_ts(&self) -> Result<Zpk<Continuous>> {
         let n = self.order();
-        let ss = Ss::new(
-            self.a.clone(),
-            DMatrix::from_column_slice(n, 1, self.b.as_slice()),
-            self.c.rows(0, 1).into_owned(),
-            DMatrix::from_element(1, 1, self.d[(0, 0)]),
-            Continuous,
-        )?;
+        let a = self.a();
         let poles = if n == 1 {
-            vec![Complex64::new(self.a[(0, 0)], 0.0)]
+            vec![Complex64::new(a[(0, 0)], 0.0)]
         } else {
-            ss.poles()?
+            self.ss.poles()?
         };
         // Markov parameter C A^(n-1) B: the numerator's only coefficient for an all-pole plant.
-        let mut v = self.b.clone();
+        let mut v = self.b();
         for _ in 1..n {
-            v = &self.a * v;
+            v = a * v;
         }
-        let k = (self.c.row(0) * v)[(0, 0)];
+        let k = (self.c().row(0) * v)[(0, 0)];
         Ok(Zpk::new(vec![], poles, k, Continuous)?)
     }
 }
@@ -150,7 +164,8 @@ mod tests {
                 servo_valve: None,
             }),
             paper_specimen(),
-        );
+        )
+        .unwrap();
         let g = p.g_ts().unwrap();
         let s = Complex64::new(0.0, 30.0);
         assert!((g.eval(s) - 75.0 / (s + 75.0)).norm() < 1e-14);
@@ -164,7 +179,8 @@ mod tests {
                 servo_valve: Some(v),
             }),
             paper_specimen(),
-        );
+        )
+        .unwrap();
         let g = p.g_ts().unwrap();
         let w = v.omega();
         for om in [1.0, 40.0, 700.0] {
@@ -178,7 +194,7 @@ mod tests {
     fn servo_hydraulic_static_gain_is_the_documented_one() {
         let spec = dss_rig::ServoHydraulicSpec::enokida2016();
         let sp = paper_specimen();
-        let p = RigPlant::new(&TransferSpec::ServoHydraulic(spec.clone()), sp);
+        let p = RigPlant::new(&TransferSpec::ServoHydraulic(spec.clone()), sp).unwrap();
         let g = p.g_ts().unwrap();
         let want = 1.0
             / (1.0 + spec.leakage * sp.stiffness / (spec.piston_area * spec.gain * spec.flow_gain));

@@ -771,7 +771,7 @@ fn sampled_summary(
         SAMPLED_DELAY_TOL,
         &mut |t| {
             let l = SampledLoop::with_delay(kind, truth, design, hs, &cfg.integrator, t)?;
-            margins::grows(&l.phi)
+            margins::grows(l.phi())
         },
     )?;
     let bounded = rho <= 1.0 + UNIT_CIRCLE_TOL;

@@ -108,7 +108,8 @@ fn the_rig_model_is_the_virtual_rig_sampled() {
                 damping: s.damping,
                 stiffness: s.initial_stiffness(),
             },
-        );
+        )
+        .unwrap();
         let model =
             RigDiscrete::new(&plant, spec.sample_time, spec.delay, spec.interpolation).unwrap();
         let mut z = DVector::zeros(model.order());

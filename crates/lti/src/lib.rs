@@ -14,7 +14,10 @@
 //!   - [`Tf`]: ratio of polynomials (the paper's printed form, via [`Tf::normalize`]);
 //!   - [`Zpk`]: zeros, poles and gain, with **exact** products, quotients and inverses — the
 //!     representation that keeps precision for high-order controllers with poles near `s = 0`;
-//!   - [`Ss`]: state space (MIMO-capable), balanced realisations, conversions.
+//!   - [`Ss`]: state space (MIMO-capable), balanced realisations, conversions, series /
+//!     parallel / feedback connections ([`Ss::series`], [`Ss::parallel`], [`Ss::feedback`]).
+//!     It is the workspace's one state-space type: the rig's models and the analyses' loops
+//!     are `Ss` values (or wrap one).
 //! - Discretisation `sample(ts, Method)` on all three: [`Method::Tustin`],
 //!   [`Method::TustinPrewarp`] and [`Method::Zoh`] (augmented matrix exponential); [`pade`]
 //!   approximants of a delay.
@@ -79,6 +82,7 @@ mod balance;
 mod conjugate;
 mod error;
 pub mod filter;
+mod interconnect;
 mod method;
 mod ops;
 mod pade;

@@ -78,6 +78,14 @@ impl<T: Timebase> Ss<T> {
         &self.d
     }
 
+    pub(crate) fn c_mut(&mut self) -> &mut DMatrix<f64> {
+        &mut self.c
+    }
+
+    pub(crate) fn d_mut(&mut self) -> &mut DMatrix<f64> {
+        &mut self.d
+    }
+
     /// The timebase.
     pub fn timebase(&self) -> T {
         self.tb

@@ -16,11 +16,12 @@
 //! (the identified first-order model and delay).
 
 use crate::linear_plant::{LinearModel, OUTPUTS};
+use crate::RigError;
 use crate::servo_valve::ServoValve;
 use nalgebra::{DMatrix, DVector};
 
 /// The continuous model of a/(s+a) (and the optional servo-valve stage) from w to x_p.
-pub(crate) fn model(a: f64, valve: Option<ServoValve>) -> LinearModel {
+pub(crate) fn model(a: f64, valve: Option<ServoValve>) -> Result<LinearModel, RigError> {
     match valve {
         None => {
             // ẋ = a(w − x); v = a(w − x); ẍ = a(ẇ − v) = a ẇ − a² w + a² x.
@@ -34,15 +35,7 @@ pub(crate) fn model(a: f64, valve: Option<ServoValve>) -> LinearModel {
             c[(2, 0)] = a * a;
             d[(2, 0)] = -a * a;
             d[(2, 1)] = a;
-            LinearModel {
-                a: am,
-                b: bm,
-                c,
-                d,
-                ix: 0,
-                iv: None,
-                has_force: false,
-            }
+            LinearModel::new("rig.transfer.a", am, &bm, c, d, (0, None, false))
         }
         Some(sv) => {
             let (w2, dw) = (sv.omega * sv.omega, 2.0 * sv.damping * sv.omega);
@@ -55,15 +48,8 @@ pub(crate) fn model(a: f64, valve: Option<ServoValve>) -> LinearModel {
             c[(2, 0)] = w2;
             c[(2, 1)] = -w2;
             c[(2, 2)] = -dw;
-            LinearModel {
-                a: am,
-                b: bm,
-                c,
-                d: DMatrix::zeros(OUTPUTS, 3),
-                ix: 1,
-                iv: Some(2),
-                has_force: false,
-            }
+            let d = DMatrix::zeros(OUTPUTS, 3);
+            LinearModel::new("rig.transfer.servo_valve", am, &bm, c, d, (1, Some(2), false))
         }
     }
 }
@@ -75,7 +61,7 @@ mod tests {
 
     #[test]
     fn frequency_response_is_first_order() {
-        let m = model(75.0, None);
+        let m = model(75.0, None).unwrap();
         for f in [0.0, 1.0, 10.0, 50.0] {
             let w = 2.0 * std::f64::consts::PI * f;
             let h = m.frequency_response(w);
@@ -87,7 +73,7 @@ mod tests {
     #[test]
     fn cascade_frequency_response() {
         let sv = ServoValve::new(100.0, 0.6);
-        let m = model(75.0, Some(sv));
+        let m = model(75.0, Some(sv)).unwrap();
         for f in [0.5, 5.0, 40.0, 150.0] {
             let w = 2.0 * std::f64::consts::PI * f;
             let s = Complex64::new(0.0, w);

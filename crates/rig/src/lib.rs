@@ -184,6 +184,7 @@ mod command;
 mod discretise;
 mod error;
 mod first_order;
+mod linear;
 mod linear_plant;
 mod rig;
 mod sensors;
@@ -197,10 +198,11 @@ mod virtual_rig;
 
 pub use error::RigError;
 pub use rig::{Measurement, Rig, RigTruth};
+pub use linear::LinearSpec;
 pub use silva2020::Silva2020Spec;
 pub use spec::{
     FirstOrderSpec, FlowModel, Interpolation, LimitsSpec, RigSpec, SensorSpec, SensorsSpec,
-    ServoHydraulicSpec, ServoValveSpec, SpecimenSpec, TransferSpec, TransferStateSpace,
+    ServoHydraulicSpec, ServoValveSpec, SpecimenSpec, TransferSpec,
 };
 pub use status::RigStatus;
 pub use virtual_rig::VirtualRig;

@@ -11,6 +11,8 @@
 
 use crate::command::{CommandPath, Taps};
 use crate::discretise::ExactPieces;
+use crate::RigError;
+use dss_lti::{Continuous, Ss};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use num_complex::Complex64;
 
@@ -30,12 +32,13 @@ const ROW_FDYN: usize = 6;
 
 /// Continuous-time linear model ż = A z + B w with outputs y = C z + D [w, ẇ, ẅ]ᵀ, the rows of
 /// y being [x_p, ẋ_p, ẍ_p, f_actuator, valve] (zeros where the model has no such quantity).
+///
+/// The matrices are one [`Ss`] with the three inputs `[w, ẇ, ẅ]` (the columns of `B` for `ẇ`
+/// and `ẅ` are zero: the derivatives of the command enter the outputs only).
 #[derive(Clone, Debug)]
 pub(crate) struct LinearModel {
-    pub a: DMatrix<f64>,
-    pub b: DVector<f64>,
-    pub c: DMatrix<f64>,
-    pub d: DMatrix<f64>,
+    /// The model: 3 inputs `[w, ẇ, ẅ]`, [`OUTPUTS`] outputs.
+    pub ss: Ss<Continuous>,
     /// Index of the displacement state (clamped at the end stops).
     pub ix: usize,
     /// Index of the velocity state, if the model has one.
@@ -45,26 +48,51 @@ pub(crate) struct LinearModel {
 }
 
 impl LinearModel {
-    /// Frequency response from w to x_p at ω (rad/s): C_x (jωI − A)⁻¹ B + D_x [1, jω, (jω)²].
-    pub fn frequency_response(&self, omega: f64) -> Complex64 {
-        let n = self.a.nrows();
-        let s = Complex64::new(0.0, omega);
-        let m = DMatrix::from_fn(n, n, |i, j| {
-            let d = if i == j { s } else { Complex64::new(0.0, 0.0) };
-            d - Complex64::new(self.a[(i, j)], 0.0)
-        });
-        let rhs = DVector::from_fn(n, |i, _| Complex64::new(self.b[i], 0.0));
-        let sol = match m.lu().solve(&rhs) {
-            Some(v) => v,
-            // A pole on the imaginary axis at this frequency: unbounded response.
-            None => return Complex64::new(f64::INFINITY, 0.0),
-        };
-        let mut y =
-            Complex64::new(self.d[(0, 0)], 0.0) + s * self.d[(0, 1)] + s * s * self.d[(0, 2)];
-        for j in 0..n {
-            y += sol[j] * self.c[(0, j)];
+    /// The model `ż = A z + b w`, `y = C z + D [w, ẇ, ẅ]ᵀ` (`C` with [`OUTPUTS`] rows, `D`
+    /// [`OUTPUTS`] × 3).
+    ///
+    /// # Errors
+    /// [`RigError::InvalidSpec`] under `key` when an entry is not finite (parameters whose
+    /// quotients overflow) or the sizes do not match.
+    pub fn new(
+        key: &str,
+        a: DMatrix<f64>,
+        b: &DVector<f64>,
+        c: DMatrix<f64>,
+        d: DMatrix<f64>,
+        (ix, iv, has_force): (usize, Option<usize>, bool),
+    ) -> Result<Self, RigError> {
+        let n = a.nrows();
+        let mut b3 = DMatrix::zeros(n, 3);
+        if b.len() == n {
+            b3.set_column(0, b);
         }
-        y
+        let ss = Ss::new(a, b3, c, d, Continuous)
+            .map_err(|e| RigError::invalid(key, format!("the model's state space: {e}")))?;
+        Ok(LinearModel {
+            ss,
+            ix,
+            iv,
+            has_force,
+        })
+    }
+
+    /// State matrix A.
+    pub fn a(&self) -> &DMatrix<f64> {
+        self.ss.a()
+    }
+
+    /// Input vector b (from w).
+    pub fn b(&self) -> DVector<f64> {
+        self.ss.b().column(0).into_owned()
+    }
+
+    /// Frequency response from w to x_p at ω (rad/s): C_x (jωI − A)⁻¹ B + D_x [1, jω, (jω)²]
+    /// (an imaginary-axis pole at ω gives a non-finite value).
+    pub fn frequency_response(&self, omega: f64) -> Complex64 {
+        let s = Complex64::new(0.0, omega);
+        let h = self.ss.eval(s);
+        h[(0, 0)] + s * h[(0, 1)] + s * s * h[(0, 2)]
     }
 }
 
@@ -126,13 +154,14 @@ impl<const N: usize> LinearPlant<N> {
     /// # Panics
     /// If the model does not have N states (programmer error).
     pub fn new(model: &LinearModel, command: &CommandPath, mass: f64, damping: f64) -> Self {
-        let exact = ExactPieces::<N>::new(&model.a, &model.b, command.lengths());
+        let exact = ExactPieces::<N>::new(model.a(), &model.b(), command.lengths());
+        let (mc, md) = (model.ss.c(), model.ss.d());
         let mut c = [[0.0; N]; ROWS];
         for j in 0..N {
             for r in 0..OUTPUTS {
-                c[r][j] = model.c[(r, j)];
+                c[r][j] = mc[(r, j)];
             }
-            c[ROW_FDYN][j] = mass * model.c[(ROW_A, j)] + damping * model.c[(ROW_V, j)];
+            c[ROW_FDYN][j] = mass * mc[(ROW_A, j)] + damping * mc[(ROW_V, j)];
         }
         let pieces = command
             .pieces()
@@ -146,7 +175,7 @@ impl<const N: usize> LinearPlant<N> {
                 let mut e = [[0.0; 3]; ROWS];
                 for col in 0..3 {
                     for r in 0..OUTPUTS {
-                        e[r][col] = (0..3).map(|q| model.d[(r, q)] * w1[q][col]).sum();
+                        e[r][col] = (0..3).map(|q| md[(r, q)] * w1[q][col]).sum();
                     }
                     e[ROW_W][col] = w1[0][col];
                     e[ROW_FDYN][col] = mass * e[ROW_A][col] + damping * e[ROW_V][col];

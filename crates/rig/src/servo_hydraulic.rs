@@ -37,7 +37,7 @@ use crate::command::Jet;
 use crate::linear_plant::{Kinematics, LinearModel, OUTPUTS, pin};
 use crate::servo_valve::ServoValve;
 use crate::specimen::Specimen;
-use crate::{FlowModel, ServoHydraulicSpec};
+use crate::{FlowModel, RigError, ServoHydraulicSpec};
 use nalgebra::{DMatrix, DVector, SVector};
 
 /// Parameters of the servo-hydraulic model, in the symbols of the module documentation.
@@ -82,7 +82,7 @@ impl Params {
 
 /// The linear model (linearised flow, linear specimen of stiffness `k`), states
 /// [x_v, ẋ_v, p_L, x_p, ẋ_p].
-pub(crate) fn linear_model(p: &Params, k: f64) -> LinearModel {
+pub(crate) fn linear_model(p: &Params, k: f64) -> Result<LinearModel, RigError> {
     let w = p.valve.omega;
     let w2 = w * w;
     let dw = 2.0 * p.valve.damping * w;
@@ -103,15 +103,8 @@ pub(crate) fn linear_model(p: &Params, k: f64) -> LinearModel {
     }
     c[(3, 2)] = p.area;
     c[(4, 0)] = 1.0;
-    LinearModel {
-        a,
-        b,
-        c,
-        d: DMatrix::zeros(OUTPUTS, 3),
-        ix: 3,
-        iv: Some(4),
-        has_force: true,
-    }
+    let d = DMatrix::zeros(OUTPUTS, 3);
+    LinearModel::new("rig.transfer", a, &b, c, d, (3, Some(4), true))
 }
 
 /// The servo-hydraulic model integrated with RK4 (orifice law and/or hysteretic specimen).
@@ -233,7 +226,7 @@ mod tests {
         let sp = SpecimenSpec::enokida2016();
         let mut specimen = Specimen::new(&sp).unwrap();
         let p = Params::new(&spec, sp.mass, sp.damping);
-        let model = linear_model(&p, 158.4e3);
+        let model = linear_model(&p, 158.4e3).unwrap();
         let mut cmd = CommandPath::new(Interpolation::Quadratic, 1e-3, 10, 4.37e-3);
         let lengths = cmd.lengths();
         let mut exact = LinearPlant::<5>::new(&model, &cmd, sp.mass, sp.damping);

@@ -128,7 +128,12 @@ impl Silva2020Spec {
 }
 
 /// The linear model with the specimen m_e, c_e, k_e; states [q, q̇, F, x_p, ẋ_p].
-pub(crate) fn model(p: &Silva2020Spec, m_e: f64, c_e: f64, k_e: f64) -> LinearModel {
+pub(crate) fn model(
+    p: &Silva2020Spec,
+    m_e: f64,
+    c_e: f64,
+    k_e: f64,
+) -> Result<LinearModel, crate::RigError> {
     use nalgebra::{DMatrix, DVector};
     #[rustfmt::skip]
     let a = DMatrix::from_row_slice(5, 5, &[
@@ -147,16 +152,9 @@ pub(crate) fn model(p: &Silva2020Spec, m_e: f64, c_e: f64, k_e: f64) -> LinearMo
     }
     c[(3, 2)] = 1.0;
     c[(4, 0)] = 1.0;
-    LinearModel {
-        a,
-        b,
-        c,
-        d: DMatrix::zeros(OUTPUTS, 3),
-        ix: 3,
-        iv: Some(4),
-        // The actuator force is the load-cell force (no piston mass): no load pressure.
-        has_force: false,
-    }
+    let d = DMatrix::zeros(OUTPUTS, 3);
+    // The actuator force is the load-cell force (no piston mass): no load pressure.
+    LinearModel::new("rig.transfer", a, &b, c, d, (3, Some(4), false))
 }
 
 #[cfg(test)]
@@ -170,7 +168,7 @@ mod tests {
         let p = Silva2020Spec::nominal();
         let (m, k) = (29.13_f64, 1190e3_f64);
         let c = 2.0 * 0.0097 * (k * m).sqrt();
-        let lm = model(&p, m, c, k);
+        let lm = model(&p, m, c, k).unwrap();
         for f in [0.1, 1.0, 5.0, 20.0, 60.0, 200.0] {
             let w = 2.0 * std::f64::consts::PI * f;
             let s = Complex64::new(0.0, w);

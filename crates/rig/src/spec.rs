@@ -217,30 +217,29 @@ pub enum TransferSpec {
     /// `silva2020`: the RTHS benchmark's servo-hydraulic form (servo-valve a1β0/(s²+β1 s+β2),
     /// actuator 1/(s+a3), control–structure interaction a2·s, gain), loaded by the specimen.
     Silva2020(crate::Silva2020Spec),
-}
-
-/// The transfer system's continuous linear model for a linear specimen: `ż = A z + B w`, outputs
-/// `y = C z + D [w, ẇ, ẅ]ᵀ` with rows `[x_p, ẋ_p, ẍ_p, f_actuator, valve]` (zero rows where the
-/// model has no such quantity), `w` the interpolated delayed command. The virtual rig integrates
-/// exactly this model (linearised flow for the servo-hydraulic one); analyses linearise the rig
-/// with it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TransferStateSpace {
-    /// State matrix `A`.
-    pub a: nalgebra::DMatrix<f64>,
-    /// Input vector `B` (from `w`).
-    pub b: nalgebra::DVector<f64>,
-    /// Output matrix `C` (5 rows).
-    pub c: nalgebra::DMatrix<f64>,
-    /// Direct terms `D` (5 rows; columns `w`, `ẇ`, `ẅ`).
-    pub d: nalgebra::DMatrix<f64>,
+    /// `linear`: any linear actuator from the command and the specimen's displacement to the
+    /// force on the specimen, as transfer functions or a state space, loaded by the specimen.
+    Linear(crate::LinearSpec),
 }
 
 impl TransferSpec {
-    /// The linear model with a specimen of mass `mass` (kg), damping `damping` (N·s/m) and
-    /// stiffness `stiffness` (N/m); only the servo-hydraulic model depends on the specimen
-    /// (control–structure interaction).
-    pub fn state_space(&self, mass: f64, damping: f64, stiffness: f64) -> TransferStateSpace {
+    /// The transfer system's continuous linear model for a linear specimen of mass `mass` (kg),
+    /// damping `damping` (N·s/m) and stiffness `stiffness` (N/m): `ż = A z + B [w, ẇ, ẅ]ᵀ`,
+    /// `y = C z + D [w, ẇ, ẅ]ᵀ`, with `w` the interpolated delayed command (the columns of `B`
+    /// for `ẇ` and `ẅ` are zero) and the output rows `[x_p, ẋ_p, ẍ_p, f_actuator, valve]` (zero
+    /// rows where the model has no such quantity). The virtual rig integrates exactly this model
+    /// (linearised flow for the servo-hydraulic one); analyses linearise the rig with it. The
+    /// servo-hydraulic and silva2020 models depend on the specimen (control–structure
+    /// interaction).
+    ///
+    /// # Errors
+    /// [`RigError::InvalidSpec`] when the parameters give a non-finite model.
+    pub fn state_space(
+        &self,
+        mass: f64,
+        damping: f64,
+        stiffness: f64,
+    ) -> Result<dss_lti::Ss<dss_lti::Continuous>, RigError> {
         let m = match self {
             TransferSpec::FirstOrder(f) => crate::first_order::model(
                 f.a,
@@ -253,13 +252,9 @@ impl TransferSpec {
                 stiffness,
             ),
             TransferSpec::Silva2020(p) => crate::silva2020::model(p, mass, damping, stiffness),
-        };
-        TransferStateSpace {
-            a: m.a,
-            b: m.b,
-            c: m.c,
-            d: m.d,
-        }
+            TransferSpec::Linear(l) => crate::linear::model(l, mass, damping, stiffness),
+        }?;
+        Ok(m.ss)
     }
 }
 
@@ -687,6 +682,16 @@ impl RigSpec {
                         "rig.specimen.hysteresis",
                         "the transfer model \"silva2020\" is linear: give the specimen a linear \
                          `stiffness` (k_e), not a hysteresis law",
+                    ));
+                }
+            }
+            TransferSpec::Linear(l) => {
+                l.actuator("rig.transfer")?;
+                if self.specimen.stiffness.is_none() {
+                    return Err(RigError::invalid(
+                        "rig.specimen.hysteresis",
+                        "the transfer model \"linear\" is linear: give the specimen a linear \
+                         `stiffness`, not a hysteresis law",
                     ));
                 }
             }

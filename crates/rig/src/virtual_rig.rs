@@ -27,6 +27,57 @@ enum Plant {
     CsiRk4(NonlinearCsi),
     /// A five-state linear model with the specimen inside (`silva2020`), exact.
     Linear5(LinearPlant<5>),
+    /// A general linear model with the specimen inside (`linear`), exact.
+    General(GeneralPlant),
+}
+
+/// The general linear model's plant by its number of states (actuator states + 2).
+#[derive(Clone, Debug)]
+enum GeneralPlant {
+    N3(LinearPlant<3>),
+    N4(LinearPlant<4>),
+    N5(LinearPlant<5>),
+    N6(LinearPlant<6>),
+    N7(LinearPlant<7>),
+    N8(LinearPlant<8>),
+}
+
+/// Calls `$body` with `$p` bound to the general plant's `LinearPlant<N>`.
+macro_rules! with_general {
+    ($g:expr, $p:ident => $body:expr) => {
+        match $g {
+            GeneralPlant::N3($p) => $body,
+            GeneralPlant::N4($p) => $body,
+            GeneralPlant::N5($p) => $body,
+            GeneralPlant::N6($p) => $body,
+            GeneralPlant::N7($p) => $body,
+            GeneralPlant::N8($p) => $body,
+        }
+    };
+}
+
+impl GeneralPlant {
+    fn new(model: &LinearModel, command: &CommandPath, m_p: f64, c_p: f64) -> Result<Self, RigError> {
+        let n = model.a().nrows();
+        Ok(match n {
+            3 => GeneralPlant::N3(LinearPlant::new(model, command, m_p, c_p)),
+            4 => GeneralPlant::N4(LinearPlant::new(model, command, m_p, c_p)),
+            5 => GeneralPlant::N5(LinearPlant::new(model, command, m_p, c_p)),
+            6 => GeneralPlant::N6(LinearPlant::new(model, command, m_p, c_p)),
+            7 => GeneralPlant::N7(LinearPlant::new(model, command, m_p, c_p)),
+            8 => GeneralPlant::N8(LinearPlant::new(model, command, m_p, c_p)),
+            _ => {
+                return Err(RigError::invalid(
+                    "rig.transfer",
+                    format!(
+                        "the linear model with the specimen has {n} states; expected 3 to 8 \
+                         (1 to {} actuator states)",
+                        crate::linear::MAX_ACTUATOR_STATES
+                    ),
+                ));
+            }
+        })
+    }
 }
 
 /// A simulated rig: command path (hold, delay, interpolation), transfer system, specimen,
@@ -84,7 +135,7 @@ impl VirtualRig {
         let (plant, model) = match &spec.transfer {
             TransferSpec::FirstOrder(f) => {
                 let sv = f.servo_valve.as_ref().map(ServoValve::from);
-                let model = first_order::model(f.a, sv);
+                let model = first_order::model(f.a, sv)?;
                 let plant = match sv {
                     None => Plant::FirstOrder(LinearPlant::new(&model, &command, m_p, c_p)),
                     Some(_) => Plant::Cascade(LinearPlant::new(&model, &command, m_p, c_p)),
@@ -93,7 +144,7 @@ impl VirtualRig {
             }
             TransferSpec::ServoHydraulic(s) => {
                 let p = Params::new(s, specimen.mass, specimen.damping);
-                let model = servo_hydraulic::linear_model(&p, specimen.initial_stiffness());
+                let model = servo_hydraulic::linear_model(&p, specimen.initial_stiffness())?;
                 let plant = match (s.flow, specimen.linear_stiffness()) {
                     (FlowModel::Linearised, Some(_)) => {
                         Plant::Csi(LinearPlant::new(&model, &command, m_p, c_p), p)
@@ -103,8 +154,13 @@ impl VirtualRig {
                 (plant, model)
             }
             TransferSpec::Silva2020(p) => {
-                let model = crate::silva2020::model(p, m_p, c_p, specimen.initial_stiffness());
+                let model = crate::silva2020::model(p, m_p, c_p, specimen.initial_stiffness())?;
                 let plant = Plant::Linear5(LinearPlant::new(&model, &command, m_p, c_p));
+                (plant, model)
+            }
+            TransferSpec::Linear(l) => {
+                let model = crate::linear::model(l, m_p, c_p, specimen.initial_stiffness())?;
+                let plant = Plant::General(GeneralPlant::new(&model, &command, m_p, c_p)?);
                 (plant, model)
             }
         };
@@ -120,7 +176,9 @@ impl VirtualRig {
             force_limit: spec.limits.force,
             piston_area: match &spec.transfer {
                 TransferSpec::ServoHydraulic(s) => s.piston_area,
-                TransferSpec::FirstOrder(_) | TransferSpec::Silva2020(_) => 1.0,
+                TransferSpec::FirstOrder(_) | TransferSpec::Silva2020(_) | TransferSpec::Linear(_) => {
+                    1.0
+                }
             },
             sample: 0,
             running: false,
@@ -199,6 +257,7 @@ impl Rig for VirtualRig {
             Plant::Csi(p, _) => p.reset(),
             Plant::CsiRk4(p) => p.reset(),
             Plant::Linear5(p) => p.reset(),
+            Plant::General(g) => with_general!(g, p => p.reset()),
         }
         self.specimen.reset();
         self.lvdt.reset();
@@ -240,6 +299,9 @@ impl Rig for VirtualRig {
             }
             Plant::CsiRk4(p) => rk4_sample(p, &self.command, &mut self.specimen, limits),
             Plant::Linear5(p) => linear_sample(p, &self.command, &mut self.specimen, limits, None),
+            Plant::General(g) => with_general!(g, p => {
+                linear_sample(p, &self.command, &mut self.specimen, limits, None)
+            }),
         };
         self.sample += 1;
         let kin = end.kin;

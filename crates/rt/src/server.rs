@@ -289,6 +289,7 @@ impl RigServer {
             dss_rig::TransferSpec::Silva2020(_) => {
                 "RTHS-benchmark servo-hydraulic (CSI)".to_string()
             }
+            dss_rig::TransferSpec::Linear(_) => "linear (CSI)".to_string(),
         };
         format!(
             "dss virtual rig {}: {transfer}, delay {} ms, stroke ±{} mm, force ±{} kN",

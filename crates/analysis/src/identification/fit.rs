@@ -75,42 +75,14 @@ pub fn transfer_frf(
             damping: 0.0,
             stiffness: 0.0,
         },
-    );
+    )?;
     let own = interp.delay(ts);
     let rig = RigDiscrete::new(&plant, ts, p.tau.max(own), interp)?;
-    let n = rig.order();
-    let c0: Vec<f64> = (0..n).map(|j| rig.c[(0, j)]).collect();
     let out = freq_hz
         .iter()
         .map(|&f| {
-            let w = 2.0 * std::f64::consts::PI * f * ts;
-            let z = Complex64::from_polar(1.0, w);
-            let zi = z.inv();
-            // Σ_m Γ_m z^{−m} and Σ_m D_m[0] z^{−m}
-            let mut g = vec![Complex64::new(0.0, 0.0); n];
-            let mut d = Complex64::new(0.0, 0.0);
-            let mut zm = Complex64::new(1.0, 0.0);
-            for m in 0..=rig.depth {
-                for (i, gi) in g.iter_mut().enumerate() {
-                    *gi += rig.gamma[m][i] * zm;
-                }
-                d += rig.d[m][0] * zm;
-                zm *= zi;
-            }
-            let x = if n == 1 {
-                vec![g[0] / (z - rig.phi[(0, 0)])]
-            } else {
-                let mut a = DMatrix::from_fn(n, n, |i, j| Complex64::new(-rig.phi[(i, j)], 0.0));
-                for i in 0..n {
-                    a[(i, i)] += z;
-                }
-                let b = DVector::from_column_slice(&g);
-                match a.lu().solve(&b) {
-                    Some(v) => v.iter().copied().collect(),
-                    None => vec![Complex64::new(f64::NAN, f64::NAN); n],
-                }
-            };
-            let h: Complex64 = c0.iter().zip(&x).map(|(c, x)| c * x).sum::<Complex64>() + d;
+            let z = Complex64::from_polar(1.0, 2.0 * std::f64::consts::PI * f * ts);
+            let h = rig.transfer(z);
             p.gain * h
         })
         .collect();

@@ -19,8 +19,8 @@
 
 use dss::controller::HsCompensation;
 use dss::design::Design;
-use dss_lti::{Continuous, Method, Zpk};
-use nalgebra::{DMatrix, DVector};
+use dss_lti::{Continuous, Discrete, Method, Ss, Zpk};
+use nalgebra::DVector;
 
 use crate::error::Result;
 use crate::loops::{SchemeKind, lagrange_weights};
@@ -28,49 +28,41 @@ use crate::loops::{SchemeKind, lagrange_weights};
 /// A SISO discrete filter `x' = A x + b u`, `y = cᵀx + d u`.
 #[derive(Debug, Clone)]
 pub struct Filter {
-    a: DMatrix<f64>,
-    b: DVector<f64>,
-    c: DVector<f64>,
-    d: f64,
+    ss: Ss<Discrete>,
 }
 
 impl Filter {
     /// The Tustin image of `h` at sample time `ts`, realised with one state per pole.
     pub fn tustin(h: &Zpk<Continuous>, ts: f64) -> Result<Self> {
         let zd = h.sample(ts, Method::Tustin)?;
-        if zd.poles().is_empty() {
-            return Ok(Filter {
-                a: DMatrix::zeros(0, 0),
-                b: DVector::zeros(0),
-                c: DVector::zeros(0),
-                d: zd.gain(),
-            });
-        }
-        let ss = zd.to_ss()?;
-        let n = ss.n_states();
-        Ok(Filter {
-            a: ss.a().clone(),
-            b: DVector::from_iterator(n, ss.b().column(0).iter().copied()),
-            c: DVector::from_iterator(n, ss.c().row(0).iter().copied()),
-            d: ss.d()[(0, 0)],
-        })
+        let ss = if zd.poles().is_empty() {
+            Ss::siso_gain(zd.gain(), Discrete::new(ts)?)?
+        } else {
+            zd.to_ss()?
+        };
+        Ok(Filter { ss })
+    }
+
+    /// The realisation.
+    pub fn ss(&self) -> &Ss<Discrete> {
+        &self.ss
     }
 
     /// Number of states.
     pub fn order(&self) -> usize {
-        self.a.nrows()
+        self.ss.n_states()
     }
 
     /// `cᵀx` (the output with zero input).
     fn free(&self, x: &[f64]) -> f64 {
-        self.c.iter().zip(x).map(|(c, x)| c * x).sum()
+        self.ss.c().iter().zip(x).map(|(c, x)| c * x).sum()
     }
 
     /// Output and next state for input `u`.
     fn step(&self, x: &[f64], u: f64) -> (f64, Vec<f64>) {
-        let y = self.free(x) + self.d * u;
+        let y = self.free(x) + self.ss.d()[(0, 0)] * u;
         let xv = DVector::from_column_slice(x);
-        let next = &self.a * xv + &self.b * u;
+        let next = self.ss.a() * xv + self.ss.b().column(0) * u;
         (y, next.as_slice().to_vec())
     }
 }
@@ -269,8 +261,8 @@ impl ControllerDiscrete {
                 let (y_dd, s_dd) = k_dd.step(&c[r_dd], i.ground);
                 let (y_e, s_e) = k_e.step(&c[r_e], e);
                 let (a1, s_h1) = h1.step(&c[r_h1], i.ground);
-                let d0 = h0.d;
-                let ds = k_sd.d;
+                let d0 = h0.ss.d()[(0, 0)];
+                let ds = k_sd.ss.d()[(0, 0)];
                 let sigma_wo_u = i.a_n - a1 + h0.free(&c[r_h0.clone()]);
                 let r = y_dd + y_e + k_sd.free(&c[r_sd.clone()]) + ds * sigma_wo_u;
                 let u = r / (1.0 - ds * d0);

@@ -207,12 +207,12 @@ struct FreqResponse {
 
 impl FreqResponse {
     fn new(open: &OpenLoop) -> Self {
-        let (q, h) = nalgebra::linalg::Hessenberg::new(open.a.clone()).unpack();
+        let (q, h) = nalgebra::linalg::Hessenberg::new(open.a().clone()).unpack();
         FreqResponse {
-            qb: q.transpose() * &open.b,
-            cq: q.transpose() * &open.c,
+            qb: q.transpose() * open.b(),
+            cq: q.transpose() * open.c(),
             h,
-            ts: open.ts,
+            ts: open.ts(),
         }
     }
 
@@ -272,12 +272,12 @@ impl FreqResponse {
 /// The frequency grid on `(0, π/T)`: logarithmic from a hundredth of the slowest open-loop pole,
 /// refined around lightly damped poles (as `ln z / T`).
 fn grid(open: &OpenLoop, poles_z: &[Complex64], per_decade: usize) -> Vec<f64> {
-    let nyq = PI / open.ts;
+    let nyq = PI / open.ts();
     let hi = nyq * (1.0 - 1e-4);
     let s: Vec<Complex64> = poles_z
         .iter()
         .filter(|z| z.norm() > 0.0)
-        .map(|z| z_to_s(*z, open.ts))
+        .map(|z| z_to_s(*z, open.ts()))
         .collect();
     let slowest = s
         .iter()
@@ -294,7 +294,7 @@ fn grid(open: &OpenLoop, poles_z: &[Complex64], per_decade: usize) -> Vec<f64> {
 
 /// The gain crossovers of the sampled loop gain with their phase margins.
 pub fn phase_crossovers(open: &OpenLoop) -> Result<Vec<SampledCrossover>> {
-    let poles = crate::pade::eigenvalues(&open.a)?;
+    let poles = crate::pade::eigenvalues(open.a())?;
     let fr = FreqResponse::new(open);
     let w = grid(open, &poles, 200);
     let crossings = crate::delay::unit_gain_crossings(&w, |x| fr.eval(x).norm().ln());
@@ -325,12 +325,13 @@ mod tests {
     #[test]
     fn first_order_loop_margins_are_the_closed_forms() {
         let (p, g, ts) = (0.9, 0.5, 1e-3);
-        let open = OpenLoop {
-            a: DMatrix::from_element(1, 1, p),
-            b: DVector::from_element(1, 1.0),
-            c: DVector::from_element(1, -g),
+        let open = OpenLoop::new(
+            DMatrix::from_element(1, 1, p),
+            &DVector::from_element(1, 1.0),
+            &DVector::from_element(1, -g),
             ts,
-        };
+        )
+        .unwrap();
         let gm = gain_margin(&open).unwrap().unwrap();
         assert!((gm - (p + 1.0) / g).abs() < 1e-7 * gm, "{gm}");
         let cross = phase_crossovers(&open).unwrap();

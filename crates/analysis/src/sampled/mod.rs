@@ -32,6 +32,7 @@ pub mod rig;
 use dss::TestConfig;
 use dss::controller::HsCompensation;
 use dss::design::Design;
+use dss_lti::{Discrete, Ss};
 use dss_structure::IntegratorSpec;
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
@@ -52,16 +53,9 @@ pub const OUTPUTS: [&str; 5] = ["x_n_m", "x_p_m", "u_m", "e_m", "f_p_N"];
 pub struct SampledLoop {
     /// The scheme.
     pub kind: SchemeKind,
-    /// `Φ_cl`.
-    pub phi: DMatrix<f64>,
-    /// `Γ_cl` (ground acceleration input).
-    pub gamma: DVector<f64>,
-    /// Outputs [`OUTPUTS`] from the state.
-    pub c: DMatrix<f64>,
-    /// Outputs from the ground acceleration.
-    pub d: DVector<f64>,
-    /// Sample time (s).
-    pub ts: f64,
+    /// The closed loop: state matrix `Φ_cl`, input matrix `Γ_cl` (from the ground
+    /// acceleration), outputs [`OUTPUTS`].
+    pub sys: Ss<Discrete>,
     /// State sizes: rig, command history, integrator, controller.
     pub layout: [usize; 4],
     /// The same loop broken at the command into the rig.
@@ -80,20 +74,48 @@ pub struct SampledLoop {
 /// negative-feedback sign is `L(z) = −C (zI − A)⁻¹ B`.
 #[derive(Debug, Clone)]
 pub struct OpenLoop {
-    /// `A`.
-    pub a: DMatrix<f64>,
-    /// `B`.
-    pub b: DVector<f64>,
-    /// `C` (the controller's command).
-    pub c: DVector<f64>,
-    /// Sample time (s).
-    pub ts: f64,
+    /// The model from `v` to `u` (SISO, no feed-through).
+    pub ss: Ss<Discrete>,
 }
 
 impl OpenLoop {
-    /// The closed loop with the loop gain multiplied by `k`: `A + k B Cᵀ`.
+    /// The loop from `A` (n×n), `B` (from `v`) and `C` (the controller's command, as a column)
+    /// at sample time `ts` (s).
+    pub fn new(a: DMatrix<f64>, b: &DVector<f64>, c: &DVector<f64>, ts: f64) -> Result<Self> {
+        let n = a.nrows();
+        let ss = Ss::new(
+            a,
+            DMatrix::from_column_slice(n, 1, b.as_slice()),
+            DMatrix::from_row_slice(1, n, c.as_slice()),
+            DMatrix::zeros(1, 1),
+            Discrete::new(ts)?,
+        )?;
+        Ok(OpenLoop { ss })
+    }
+
+    /// `A`.
+    pub fn a(&self) -> &DMatrix<f64> {
+        self.ss.a()
+    }
+
+    /// `B` (from `v`).
+    pub fn b(&self) -> DVector<f64> {
+        self.ss.b().column(0).into_owned()
+    }
+
+    /// `C` (the controller's command), as a column.
+    pub fn c(&self) -> DVector<f64> {
+        self.ss.c().row(0).transpose()
+    }
+
+    /// Sample time (s).
+    pub fn ts(&self) -> f64 {
+        self.ss.ts()
+    }
+
+    /// The closed loop with the loop gain multiplied by `k`: `A + k B C`.
     pub fn closed(&self, k: f64) -> DMatrix<f64> {
-        &self.a + &self.b * self.c.transpose() * k
+        self.ss.a() + self.ss.b() * self.ss.c() * k
     }
 }
 
@@ -198,25 +220,24 @@ impl SampledLoop {
             open_a.set_column(j, &parts.step(&e, 0.0, Some(0.0)).0);
         }
         let (gamma, y) = parts.step(&DVector::zeros(n), 1.0, None);
-        let open = OpenLoop {
-            a: open_a,
-            b: parts.step(&DVector::zeros(n), 0.0, Some(1.0)).0,
-            c: c.row(2).transpose(),
-            ts,
-        };
         if phi.iter().chain(gamma.iter()).any(|v| !v.is_finite()) {
             return Err(AnalysisError::Numerical(format!(
                 "the sampled {} loop has non-finite coefficients",
                 kind.name()
             )));
         }
+        let open_b = parts.step(&DVector::zeros(n), 0.0, Some(1.0)).0;
+        let open = OpenLoop::new(open_a, &open_b, &c.row(2).transpose(), ts)?;
+        let sys = Ss::new(
+            phi,
+            DMatrix::from_column_slice(n, 1, gamma.as_slice()),
+            c,
+            DMatrix::from_column_slice(OUTPUTS.len(), 1, &y),
+            Discrete::new(ts)?,
+        )?;
         Ok(SampledLoop {
             kind,
-            phi,
-            gamma,
-            c,
-            d: DVector::from_column_slice(&y),
-            ts,
+            sys,
             layout: [
                 parts.rig.order(),
                 parts.hist,
@@ -227,9 +248,19 @@ impl SampledLoop {
         })
     }
 
+    /// `Φ_cl`.
+    pub fn phi(&self) -> &DMatrix<f64> {
+        self.sys.a()
+    }
+
+    /// Sample time (s).
+    pub fn ts(&self) -> f64 {
+        self.sys.ts()
+    }
+
     /// The eigenvalues of `Φ_cl`, largest modulus first.
     pub fn poles_z(&self) -> Result<Vec<Complex64>> {
-        let mut p = crate::pade::eigenvalues(&self.phi)?;
+        let mut p = crate::pade::eigenvalues(self.phi())?;
         p.sort_by(|a, b| {
             b.norm()
                 .total_cmp(&a.norm())
@@ -242,13 +273,15 @@ impl SampledLoop {
     /// Simulate from rest under the ground acceleration `ground` (m/s², one per sample); rows of
     /// [`OUTPUTS`].
     pub fn simulate(&self, ground: &[f64]) -> Vec<[f64; 5]> {
-        let n = self.phi.nrows();
+        let n = self.sys.n_states();
+        let (phi, gamma) = (self.sys.a(), self.sys.b().column(0));
+        let (c, d) = (self.sys.c(), self.sys.d().column(0));
         let mut xi = DVector::zeros(n);
         ground
             .iter()
             .map(|&g| {
-                let y = &self.c * &xi + &self.d * g;
-                xi = &self.phi * &xi + &self.gamma * g;
+                let y = c * &xi + d * g;
+                xi = phi * &xi + gamma * g;
                 [y[0], y[1], y[2], y[3], y[4]]
             })
             .collect()

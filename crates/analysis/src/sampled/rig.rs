@@ -32,8 +32,10 @@
 //! ch. IX (uniform B-splines); Franklin, G. F., Powell, J. D., Workman, M. L. (1998), *Digital
 //! Control of Dynamic Systems*, 3rd ed., §4.3.4 (fractional delays).
 
+use dss_lti::{Discrete, Ss};
 use dss_rig::Interpolation;
 use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
 
 use crate::error::{AnalysisError, Result};
 use crate::plant::{LinearSpecimen, RigPlant};
@@ -45,17 +47,14 @@ pub fn jet_weights(interp: Interpolation, t: f64, theta: f64) -> [[f64; 3]; 3] {
     interp.jet_weights(t, theta)
 }
 
-/// The rig's exact sampled model.
+/// The rig's exact sampled model: `z[k+1] = Φ z[k] + Σ_m Γ_m u[k−m]`, measurement
+/// `[x_p, ẋ_p, ẍ_p] = C z[k] + Σ_m D_m u[k−m]`, `m = 0 … depth`, as one discrete state space with
+/// the inputs `u[k], u[k−1], …, u[k−depth]` (column `m` of `B` is `Γ_m`, of `D` is `D_m`;
+/// `D_0 = 0`).
 #[derive(Debug, Clone)]
 pub struct RigDiscrete {
-    /// `Φ = e^{AT}`.
-    pub phi: DMatrix<f64>,
-    /// `Γ_m` on `u[k−m]`, `m = 0 … depth`.
-    pub gamma: Vec<DVector<f64>>,
-    /// Rows `x_p`, `ẋ_p`, `ẍ_p` of the measurement from the state.
-    pub c: DMatrix<f64>,
-    /// `D_m` (3-vectors) on `u[k−m]` of the measurement, `m = 0 … depth` (`D_0 = 0`).
-    pub d: Vec<DVector<f64>>,
+    /// The model: `A = Φ = e^{AT}`, inputs `u[k−m]`, outputs `x_p`, `ẋ_p`, `ẍ_p`.
+    pub ss: Ss<Discrete>,
     /// The specimen of the load cell.
     pub specimen: LinearSpecimen,
     /// The largest lag `m` used.
@@ -78,9 +77,10 @@ fn split(tau_eff: f64, t: f64) -> (usize, f64) {
 fn piece(plant: &RigPlant, h: f64) -> (DMatrix<f64>, DMatrix<f64>) {
     let n = plant.order();
     let mut f = DMatrix::zeros(n + 3, n + 3);
-    f.view_mut((0, 0), (n, n)).copy_from(&(&plant.a * h));
+    f.view_mut((0, 0), (n, n)).copy_from(&(plant.a() * h));
+    let b = plant.b();
     for i in 0..n {
-        f[(i, n)] = plant.b[i] * h;
+        f[(i, n)] = b[i] * h;
     }
     f[(n, n + 1)] = h;
     f[(n + 1, n + 2)] = h;
@@ -138,12 +138,12 @@ impl RigDiscrete {
         }
         // Measurement at t_k: the jet of w from the left, knot interval k − 1 − L at θ = 1 − δ/T.
         let wm = jet_weights(interp, t, 1.0 - delta / t);
-        spread(&mut d, &plant.d, &wm, l + 1);
+        spread(&mut d, plant.d(), &wm, l + 1);
+        let b = DMatrix::from_columns(&gamma);
+        let d = DMatrix::from_columns(&d);
+        let ss = Ss::new(phi_t, b, plant.c().clone(), d, Discrete::new(t)?)?;
         Ok(RigDiscrete {
-            phi: phi_t,
-            gamma,
-            c: plant.c.clone(),
-            d,
+            ss,
             specimen: plant.specimen,
             depth,
         })
@@ -151,14 +151,33 @@ impl RigDiscrete {
 
     /// Number of states.
     pub fn order(&self) -> usize {
-        self.phi.nrows()
+        self.ss.n_states()
+    }
+
+    /// `Φ = e^{AT}`.
+    pub fn phi(&self) -> &DMatrix<f64> {
+        self.ss.a()
+    }
+
+    /// The transfer function from the command `u` to `x_p` at `z` (rad/s scaled by `T`):
+    /// `C (zI − Φ)⁻¹ Σ_m Γ_m z^{−m} + Σ_m D_m[0] z^{−m}` (non-finite at a pole).
+    pub fn transfer(&self, z: Complex64) -> Complex64 {
+        let h = self.ss.eval(z);
+        let zi = z.inv();
+        let mut zm = Complex64::new(1.0, 0.0);
+        let mut sum = Complex64::new(0.0, 0.0);
+        for m in 0..=self.depth {
+            sum += h[(0, m)] * zm;
+            zm *= zi;
+        }
+        sum
     }
 
     /// Measurement `(x_p, f_p)` at `t_k` from the state and `hist[m−1] = u[k−m]`.
     pub fn measure(&self, z: &DVector<f64>, hist: &[f64]) -> (f64, f64) {
-        let mut y = &self.c * z;
+        let mut y = self.ss.c() * z;
         for m in 1..=self.depth {
-            y += &self.d[m] * hist[m - 1];
+            y += self.ss.d().column(m) * hist[m - 1];
         }
         let s = &self.specimen;
         (y[0], s.mass * y[2] + s.damping * y[1] + s.stiffness * y[0])
@@ -166,9 +185,10 @@ impl RigDiscrete {
 
     /// The state at `t_{k+1}` from the state at `t_k`, `u[k]` and `hist[m−1] = u[k−m]`.
     pub fn advance(&self, z: &DVector<f64>, u: f64, hist: &[f64]) -> DVector<f64> {
-        let mut next = &self.phi * z + &self.gamma[0] * u;
+        let b = self.ss.b();
+        let mut next = self.ss.a() * z + b.column(0) * u;
         for m in 1..=self.depth {
-            next += &self.gamma[m] * hist[m - 1];
+            next += b.column(m) * hist[m - 1];
         }
         next
     }
