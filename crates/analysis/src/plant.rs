@@ -122,12 +122,31 @@ impl RigPlant {
         self.ss.n_states()
     }
 
-    /// `G_ts(s) = x_p/w` as zero–pole–gain (the delay excluded). The three plants have no finite
+    /// `G_ts(s) = x_p/w` as zero–pole–gain (the delay excluded). The named plants have no finite
     /// zeros: the poles are the eigenvalues of `A`, the gain the leading coefficient of the
     /// numerator (`a`, `a ω_v²`, or `K_q K_p ω_v² (4β_e/V_t) A/(m_a + m_p)`), which is `C Aⁿ⁻¹ B`.
+    /// A general linear rig (`model = "linear"`) may have zeros: its relative degree `r` is that
+    /// of the first Markov parameter `C Aᵏ B` above round-off (relative to `‖C‖‖A‖ᵏ‖B‖`), and the
+    /// numerator of [`Ss::to_tf`] is kept to its degree `n − r`.
     pub fn g_ts(&self) -> Result<Zpk<Continuous>> {
         let n = self.order();
         let a = self.a();
+        let r = self.relative_degree();
+        if r < n && n > 1 {
+            let d = self.d();
+            let siso = Ss::new(
+                a.clone(),
+                self.ss.b().columns(0, 1).into_owned(),
+                self.c().rows(0, 1).into_owned(),
+                DMatrix::from_element(1, 1, d[(0, 0)]),
+                Continuous,
+            )?;
+            let tf = siso.to_tf()?;
+            let c = tf.num().coeffs();
+            let keep = (n - r + 1).min(c.len());
+            let num = dss_lti::Poly::new(&c[c.len() - keep..]);
+            return Ok(dss_lti::Tf::new(num, tf.den().clone(), Continuous)?.to_zpk());
+        }
         let poles = if n == 1 {
             vec![Complex64::new(a[(0, 0)], 0.0)]
         } else {
@@ -140,6 +159,28 @@ impl RigPlant {
         }
         let k = (self.c().row(0) * v)[(0, 0)];
         Ok(Zpk::new(vec![], poles, k, Continuous)?)
+    }
+
+    /// The relative degree of `x_p/w`: the smallest `k + 1` with `|C Aᵏ B|` above `1e-9
+    /// ‖C‖‖A‖ᵏ‖B‖` (`n` when no parameter up to `k = n − 1` is; the direct term counts as 0).
+    fn relative_degree(&self) -> usize {
+        let n = self.order();
+        if self.d()[(0, 0)] != 0.0 {
+            return 0;
+        }
+        let a = self.a();
+        let c = self.c().row(0).into_owned();
+        let na = a.norm();
+        let mut v = self.b();
+        let mut bound = c.norm() * v.norm();
+        for k in 0..n {
+            if (&c * &v)[(0, 0)].abs() > 1e-9 * bound {
+                return k + 1;
+            }
+            v = a * v;
+            bound *= na;
+        }
+        n
     }
 }
 

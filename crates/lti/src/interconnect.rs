@@ -65,7 +65,8 @@ impl<T: Timebase> Ss<T> {
         b.view_mut((n1, 0), (n2, m))
             .copy_from(&(next.b() * self.d()));
         let mut c = DMatrix::zeros(p, n);
-        c.view_mut((0, 0), (p, n1)).copy_from(&(next.d() * self.c()));
+        c.view_mut((0, 0), (p, n1))
+            .copy_from(&(next.d() * self.c()));
         c.view_mut((0, n1), (p, n2)).copy_from(next.c());
         Ss::new(a, b, c, next.d() * self.d(), tb)
     }

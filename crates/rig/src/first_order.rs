@@ -15,8 +15,8 @@
 //! control method to nonlinear 2-degree-of-freedom systems", J. Phys.: Conf. Ser. 744, 012039
 //! (the identified first-order model and delay).
 
-use crate::linear_plant::{LinearModel, OUTPUTS};
 use crate::RigError;
+use crate::linear_plant::{LinearModel, OUTPUTS};
 use crate::servo_valve::ServoValve;
 use nalgebra::{DMatrix, DVector};
 
@@ -49,7 +49,14 @@ pub(crate) fn model(a: f64, valve: Option<ServoValve>) -> Result<LinearModel, Ri
             c[(2, 1)] = -w2;
             c[(2, 2)] = -dw;
             let d = DMatrix::zeros(OUTPUTS, 3);
-            LinearModel::new("rig.transfer.servo_valve", am, &bm, c, d, (1, Some(2), false))
+            LinearModel::new(
+                "rig.transfer.servo_valve",
+                am,
+                &bm,
+                c,
+                d,
+                (1, Some(2), false),
+            )
         }
     }
 }

@@ -197,8 +197,8 @@ mod status;
 mod virtual_rig;
 
 pub use error::RigError;
-pub use rig::{Measurement, Rig, RigTruth};
 pub use linear::LinearSpec;
+pub use rig::{Measurement, Rig, RigTruth};
 pub use silva2020::Silva2020Spec;
 pub use spec::{
     FirstOrderSpec, FlowModel, Interpolation, LimitsSpec, RigSpec, SensorSpec, SensorsSpec,

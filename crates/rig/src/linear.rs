@@ -214,7 +214,11 @@ fn strip(v: &[f64]) -> Vec<f64> {
 }
 
 /// Observable canonical realisation of `[N_w/D, N_x/D]` (one output, two inputs), balanced.
-fn observable_form(den: &[f64], nw: &[f64], nx: &[f64]) -> Result<Ss<Continuous>, dss_lti::LtiError> {
+fn observable_form(
+    den: &[f64],
+    nw: &[f64],
+    nx: &[f64],
+) -> Result<Ss<Continuous>, dss_lti::LtiError> {
     let n = den.len() - 1;
     let lead = den[0];
     let a_coef: Vec<f64> = den.iter().map(|x| x / lead).collect();
@@ -253,7 +257,8 @@ pub(crate) fn model(
 ) -> Result<LinearModel, RigError> {
     let key = "rig.transfer";
     let act = spec.actuator(key)?;
-    let lti = |e: dss_lti::LtiError| RigError::invalid(key, format!("the loop with the specimen: {e}"));
+    let lti =
+        |e: dss_lti::LtiError| RigError::invalid(key, format!("the loop with the specimen: {e}"));
     let (m, c, k) = (mass, damping, stiffness);
     // The specimen F -> [x_p, ẋ_p, ẍ_p, F].
     let specimen = Ss::new(
@@ -333,7 +338,10 @@ mod tests {
             let z = m * s * s + c * s + k;
             let want = g / (z + g);
             let got = lm.frequency_response(w);
-            assert!((got - want).norm() < 1e-12 * want.norm(), "{w}: {got} vs {want}");
+            assert!(
+                (got - want).norm() < 1e-12 * want.norm(),
+                "{w}: {got} vs {want}"
+            );
         }
     }
 }

@@ -9,9 +9,9 @@
 // Small fixed-size kernels index several parallel arrays; index loops read best there.
 #![allow(clippy::needless_range_loop)]
 
+use crate::RigError;
 use crate::command::{CommandPath, Taps};
 use crate::discretise::ExactPieces;
-use crate::RigError;
 use dss_lti::{Continuous, Ss};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use num_complex::Complex64;

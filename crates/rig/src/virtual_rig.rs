@@ -57,7 +57,12 @@ macro_rules! with_general {
 }
 
 impl GeneralPlant {
-    fn new(model: &LinearModel, command: &CommandPath, m_p: f64, c_p: f64) -> Result<Self, RigError> {
+    fn new(
+        model: &LinearModel,
+        command: &CommandPath,
+        m_p: f64,
+        c_p: f64,
+    ) -> Result<Self, RigError> {
         let n = model.a().nrows();
         Ok(match n {
             3 => GeneralPlant::N3(LinearPlant::new(model, command, m_p, c_p)),
@@ -176,9 +181,9 @@ impl VirtualRig {
             force_limit: spec.limits.force,
             piston_area: match &spec.transfer {
                 TransferSpec::ServoHydraulic(s) => s.piston_area,
-                TransferSpec::FirstOrder(_) | TransferSpec::Silva2020(_) | TransferSpec::Linear(_) => {
-                    1.0
-                }
+                TransferSpec::FirstOrder(_)
+                | TransferSpec::Silva2020(_)
+                | TransferSpec::Linear(_) => 1.0,
             },
             sample: 0,
             running: false,

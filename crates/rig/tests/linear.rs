@@ -4,8 +4,7 @@
 //! `scripts/linear_rig_fixtures.py`); bad descriptions are refused naming the key.
 
 use dss_rig::{
-    Interpolation, LinearSpec, Rig, RigSpec, Silva2020Spec, SpecimenSpec, TransferSpec,
-    VirtualRig,
+    Interpolation, LinearSpec, Rig, RigSpec, Silva2020Spec, SpecimenSpec, TransferSpec, VirtualRig,
 };
 use num_complex::Complex64;
 use serde_json::Value;
@@ -75,7 +74,11 @@ fn named(fx: &Value) -> TransferSpec {
 fn the_benchmark_plant_as_tf_and_ss_has_python_controls_frequency_response() {
     let fx = fixture();
     let (re, im) = (floats(&fx["re"]), floats(&fx["im"]));
-    for (form, transfer) in [("tf", tf_form(&fx)), ("ss", ss_form(&fx)), ("named", named(&fx))] {
+    for (form, transfer) in [
+        ("tf", tf_form(&fx)),
+        ("ss", ss_form(&fx)),
+        ("named", named(&fx)),
+    ] {
         let rig = VirtualRig::new(&base(&fx, transfer)).unwrap();
         for (i, f) in floats(&fx["frequency_hz"]).iter().enumerate() {
             let want = Complex64::new(re[i], im[i]);
@@ -173,17 +176,26 @@ fn bad_descriptions_are_refused_naming_the_key() {
         "{e}"
     );
     let e = refusal(tf(vec![1.0, 3.0], vec![1.0, 2.0, 3.0], vec![0.0]));
-    assert!(e.contains("rig.transfer.num_command") && e.contains("improper"), "{e}");
+    assert!(
+        e.contains("rig.transfer.num_command") && e.contains("improper"),
+        "{e}"
+    );
     let e = refusal(tf(vec![0.0, 0.0], vec![1.0], vec![0.0]));
     assert!(e.contains("rig.transfer.den") && e.contains("zero"), "{e}");
     let e = refusal(tf(vec![1.0, f64::NAN], vec![1.0], vec![0.0]));
-    assert!(e.contains("rig.transfer.den") && e.contains("finite"), "{e}");
+    assert!(
+        e.contains("rig.transfer.den") && e.contains("finite"),
+        "{e}"
+    );
     let e = refusal(LinearSpec {
         den: Some(vec![1.0, 3.0]),
         num_command: Some(vec![1.0]),
         ..LinearSpec::default()
     });
-    assert!(e.contains("rig.transfer.num_displacement") && e.contains("missing"), "{e}");
+    assert!(
+        e.contains("rig.transfer.num_displacement") && e.contains("missing"),
+        "{e}"
+    );
     let ss = |a: Vec<Vec<f64>>, b: Vec<Vec<f64>>, c: Vec<Vec<f64>>| LinearSpec {
         a: Some(a),
         b: Some(b),
@@ -228,5 +240,8 @@ fn a_hysteretic_specimen_is_refused() {
         dss_structure::HysteresisSpec::Linear { k: 1.19e6 },
     );
     let e = VirtualRig::new(&spec).unwrap_err().to_string();
-    assert!(e.contains("rig.specimen.hysteresis") && e.contains("linear"), "{e}");
+    assert!(
+        e.contains("rig.specimen.hysteresis") && e.contains("linear"),
+        "{e}"
+    );
 }
