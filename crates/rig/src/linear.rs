@@ -88,8 +88,8 @@ impl LinearSpec {
                 "model \"linear\" needs the actuator: transfer functions (den, num_command, \
                  num_displacement) or a state space (a, b, c, d)",
             )),
-            (true, false) => self.from_tf(prefix),
-            (false, true) => self.from_ss(prefix),
+            (true, false) => self.tf_actuator(prefix),
+            (false, true) => self.ss_actuator(prefix),
         }?;
         if sys.n_states() > MAX_ACTUATOR_STATES {
             return Err(RigError::invalid(
@@ -103,7 +103,7 @@ impl LinearSpec {
         Ok(sys)
     }
 
-    fn from_tf(&self, prefix: &str) -> Result<Ss<Continuous>, RigError> {
+    fn tf_actuator(&self, prefix: &str) -> Result<Ss<Continuous>, RigError> {
         let key = |k: &str| format!("{prefix}.{k}");
         let need = |v: &Option<Vec<f64>>, k: &str| -> Result<Vec<f64>, RigError> {
             let v = v.as_ref().ok_or_else(|| {
@@ -149,7 +149,7 @@ impl LinearSpec {
             .map_err(|e| RigError::invalid(prefix, format!("the actuator model: {e}")))
     }
 
-    fn from_ss(&self, prefix: &str) -> Result<Ss<Continuous>, RigError> {
+    fn ss_actuator(&self, prefix: &str) -> Result<Ss<Continuous>, RigError> {
         let key = |k: &str| format!("{prefix}.{k}");
         let mat = |v: &Option<Vec<Vec<f64>>>, k: &str| -> Result<Vec<Vec<f64>>, RigError> {
             let v = v.as_ref().ok_or_else(|| {
