@@ -411,7 +411,7 @@ fn check(
 ) -> Result<(Option<Failure>, SampledLoop)> {
     let hs = &cfg.controller.hs;
     let l0 = SampledLoop::new(kind, truth, Some(design), hs, &cfg.integrator)?;
-    let rho = crate::sampled::spectral_radius(&crate::pade::eigenvalues(&l0.phi)?);
+    let rho = crate::sampled::spectral_radius(&crate::pade::eigenvalues(l0.phi())?);
     if rho > 1.0 + RADIUS_TOL {
         return Ok((
             Some(Failure::Unstable {
@@ -436,7 +436,7 @@ fn check(
                 &cfg.integrator,
                 truth.delay + extra,
             )?;
-            if grows(&l.phi)? {
+            if grows(l.phi())? {
                 return Ok((Some(Failure::DelayMargin { extra_s: extra }), l0));
             }
         }
@@ -453,7 +453,7 @@ pub fn bandwidth(l: &SampledLoop) -> f64 {
         let s = 1.0 / (1.0 + fr.eval(w));
         !s.norm().is_finite() || s.norm() >= FRAC_1_SQRT_2
     };
-    let nyq = PI / l.ts * (1.0 - 1e-6);
+    let nyq = PI / l.ts() * (1.0 - 1e-6);
     let lo = 1e-2_f64;
     if above(lo) {
         return 0.0;
@@ -477,7 +477,7 @@ pub fn bandwidth(l: &SampledLoop) -> f64 {
         }
         prev = w;
     }
-    PI / l.ts
+    PI / l.ts()
 }
 
 struct Grid {
@@ -700,11 +700,11 @@ fn chosen_margins(
     };
     let hs = &cfg.controller.hs;
     let l0 = SampledLoop::new(kind, truth, Some(d), hs, &cfg.integrator)?;
-    let rho = crate::sampled::spectral_radius(&crate::pade::eigenvalues(&l0.phi)?);
+    let rho = crate::sampled::spectral_radius(&crate::pade::eigenvalues(l0.phi())?);
     let span = 20.0 * t.delay_margin_s.max(cfg.sample_time);
     let scan = margins::delay_intervals(truth.delay, truth.delay + span, 40, 1e-7, &mut |tau| {
         let l = SampledLoop::with_delay(kind, truth, Some(d), hs, &cfg.integrator, tau)?;
-        grows(&l.phi)
+        grows(l.phi())
     })?;
     Ok(ChosenMargins {
         gain_margin: gain_margin(&l0.open)?,

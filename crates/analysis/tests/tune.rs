@@ -27,12 +27,12 @@ fn margins_of(cfg: &TestConfig, kind: SchemeKind, delta: f64) -> (bool, Option<f
     let design = dss::simulation::design(cfg).unwrap();
     let hs = &cfg.controller.hs;
     let l = SampledLoop::new(kind, &truth, Some(&design), hs, &cfg.integrator).unwrap();
-    let bounded = !margins::grows(&l.phi).unwrap();
+    let bounded = !margins::grows(l.phi()).unwrap();
     let gm = margins::gain_margin(&l.open).unwrap();
     let scan =
         margins::delay_intervals(truth.delay, truth.delay + 4.0 * delta, 64, 1e-7, &mut |t| {
             let l = SampledLoop::with_delay(kind, &truth, Some(&design), hs, &cfg.integrator, t)?;
-            margins::grows(&l.phi)
+            margins::grows(l.phi())
         })
         .unwrap();
     (bounded, gm, scan.margin_at(truth.delay))
@@ -56,7 +56,7 @@ fn worst_radius(cfg: &TestConfig, kind: SchemeKind, g: f64, delta: f64) -> f64 {
         let t = truth.delay + delta * j as f64 / 16.0;
         let l =
             SampledLoop::with_delay(kind, &truth, Some(&design), hs, &cfg.integrator, t).unwrap();
-        worst = worst.max(rho(&l.phi));
+        worst = worst.max(rho(l.phi()));
     }
     worst
 }

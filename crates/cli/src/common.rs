@@ -29,7 +29,12 @@ pub struct MotionArgs {
     #[arg(long = "ground-motion", value_name = "FILE")]
     pub ground_motion: Option<PathBuf>,
     /// Column of the acceleration in a text record (1-based). A time column is never taken for it.
-    #[arg(long, default_value_t = 1, value_name = "N", requires = "ground_motion")]
+    #[arg(
+        long,
+        default_value_t = 1,
+        value_name = "N",
+        requires = "ground_motion"
+    )]
     pub column: usize,
     /// Column of the time in a text record (1-based). Default: a column named t/time, or a first
     /// column that increases by a constant step.

@@ -206,10 +206,7 @@ mod tests {
         assert!((cl.eval(s)[(0, 0)] - (s + 2.0) / (2.0 * s + 3.0)).norm() < 1e-15);
         assert_eq!(cl.poles().unwrap()[0], Complex64::new(-1.5, 0.0));
         let minus = Ss::siso_gain(-1.0, Continuous).unwrap();
-        assert!(matches!(
-            one.feedback(&minus, 1.0),
-            Ok(_) // 1 - (+1)(-1)(1) = 2: well posed
-        ));
+        assert!(one.feedback(&minus, 1.0).is_ok()); // 1 - (+1)(-1)(1) = 2: well posed
         assert!(matches!(
             one.feedback(&one, 1.0),
             Err(LtiError::Singular { .. })
@@ -220,10 +217,7 @@ mod tests {
     fn dimension_and_timebase_errors() {
         let g = tf(&[1.0], &[1.0, 1.0]);
         let two = Ss::static_gain(DMatrix::from_element(1, 2, 1.0), Continuous).unwrap();
-        assert!(matches!(
-            two.series(&g),
-            Ok(_) // 2 inputs -> 1 output -> g
-        ));
+        assert!(two.series(&g).is_ok()); // 2 inputs -> 1 output -> g
         assert!(matches!(
             g.series(&two),
             Err(LtiError::DimensionMismatch { .. })
