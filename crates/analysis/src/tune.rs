@@ -10,7 +10,8 @@
 //! * **Candidates**: β on a geometric grid `beta_min … beta_max` (`points` values; default 10 1/s
 //!   to `π/(4T)`), `b = r_b β` for each ratio of `b_ratios` (default 1/8, 1/4, 1/2) and, when the
 //!   design needs a properness stage, `ω_f = r_f β` for each ratio of `corner_ratios` (default 5,
-//!   10, 20). A `b` or `properness_corner` given in the description is kept fixed.
+//!   10, 20), at most π/(2T) (half the Nyquist frequency: above it the digital low-pass hardly
+//!   filters the sensors' noise). A `b` or `properness_corner` given in the description is kept fixed.
 //! * **Predicted tracking bandwidth** `ω_B`: the lowest frequency at which the sensitivity of the
 //!   sampled loop, `S = 1/(1 + L(e^{jωT}))` with `L` the loop gain broken at the command into the
 //!   rig ([`crate::sampled::OpenLoop`]), reaches `1/√2` (Skogestad & Postlethwaite, §2.4.5): below
@@ -524,6 +525,14 @@ fn grid(cfg: &TestConfig, t: &Targets) -> Result<Vec<Grid>> {
                 } else {
                     None
                 };
+                // A chosen corner stays at or below half the Nyquist frequency, π/(2T): above it
+                // the digital low-pass hardly filters, and the sensors' noise reaches the
+                // command at the error loop's high-frequency gain (on the benchmark plant with
+                // its sensor noise a corner of 18,000 rad/s at 4096 Hz drove the actuator past
+                // its 8,900 N capacity).
+                if rf.is_some() && corner.is_some_and(|w| w > PI / (2.0 * cfg.sample_time)) {
+                    continue;
+                }
                 let params = DesignParams {
                     beta,
                     b: Some(b),

@@ -964,6 +964,9 @@ where
         stroke_width: 1,
     };
     let text_style = (FAMILY, 12).into_font().color(&RGBColor(40, 40, 40));
+    // Label boxes of the annotated points drawn so far (pixels), so that a label never covers
+    // another one.
+    let mut placed: Vec<LabelBox> = Vec::new();
     for m in &panel.markers {
         match m {
             Marker::VLine { x, label } if x.is_finite() && xa.contains(*x) => {
@@ -1029,15 +1032,14 @@ where
                 if !label.is_empty() {
                     // Labels of points in the right quarter go to their left.
                     let right = xa.t(*x) > xa.t(xa.lo) + 0.75 * (xa.t(xa.hi) - xa.t(xa.lo));
-                    let dx = if right {
-                        -8 - 7 * label.chars().count() as i32
-                    } else {
-                        8
-                    };
+                    let width = 7 * label.chars().count() as i32;
+                    let dx = if right { -8 - width } else { 8 };
+                    let at = chart.backend_coord(&(*x, *y));
+                    let dy = place_label(&mut placed, at, dx, width);
                     chart
                         .draw_series(std::iter::once(
                             EmptyElement::at((*x, *y))
-                                + Text::new(label.clone(), (dx, -16), text_style.clone()),
+                                + Text::new(label.clone(), (dx, dy), text_style.clone()),
                         ))
                         .map_err(e)?;
                 }
@@ -1127,8 +1129,47 @@ fn draw_polyline_px<DB: DrawingBackend, CT: CoordTranslate>(
     Ok(())
 }
 
+/// A label's box in pixels: left, top, right, bottom.
+type LabelBox = (i32, i32, i32, i32);
+
+/// Height of a point label's line, pixels (13 px text and a gap).
+const LABEL_LINE_PX: i32 = 17;
+
+/// The vertical offset of a point label drawn `dx` pixels right of the point at pixel `at`,
+/// `width` pixels wide: 16 px above the point, or moved down a line at a time (at most five)
+/// until it covers no label in `placed`; its box is added to `placed`.
+fn place_label(placed: &mut Vec<LabelBox>, at: (i32, i32), dx: i32, width: i32) -> i32 {
+    let overlaps = |a: &LabelBox, b: &LabelBox| a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3;
+    let boxed = |dy: i32| {
+        let (x0, y0) = (at.0 + dx, at.1 + dy);
+        (x0, y0, x0 + width, y0 + LABEL_LINE_PX)
+    };
+    let mut dy = -16;
+    for _ in 0..5 {
+        if !placed.iter().any(|b| overlaps(b, &boxed(dy))) {
+            break;
+        }
+        dy += LABEL_LINE_PX;
+    }
+    placed.push(boxed(dy));
+    dy
+}
+
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn point_labels_near_each_other_do_not_overlap() {
+        // Two points 3 px apart (the root locus' crossing and its dominant pole near the
+        // origin): the second label moves down a line; a label far away stays where it was.
+        let mut placed = Vec::new();
+        assert_eq!(super::place_label(&mut placed, (100, 100), 8, 200), -16);
+        let dy = super::place_label(&mut placed, (103, 102), 8, 150);
+        assert_eq!(dy, -16 + super::LABEL_LINE_PX);
+        let (a, b) = (placed[0], placed[1]);
+        assert!(b.1 >= a.3, "{a:?} {b:?}");
+        assert_eq!(super::place_label(&mut placed, (400, 300), 8, 100), -16);
+    }
     use super::*;
 
     #[test]

@@ -207,6 +207,10 @@ fn beta_or_auto<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error>
         Word(String),
     }
     match Beta::deserialize(d)? {
+        // NaN is how "auto" is held: a NaN (or infinite) number is refused, never taken for it.
+        Beta::Value(v) if !v.is_finite() => Err(serde::de::Error::custom(format!(
+            "expected a finite number (1/s) or \"auto\", got {v}"
+        ))),
         Beta::Value(v) => Ok(v),
         Beta::Word(w) if w == "auto" => Ok(f64::NAN),
         Beta::Word(w) => Err(serde::de::Error::custom(format!(
