@@ -13,7 +13,7 @@ trap 'rm -rf "$T"' EXIT
 "$DSS" sweep examples/enokida2016.toml --param design.physical.stiffness --range 0.1:10 --n 40 \
     --delays 0.001:0.016:16 --out "$T/sweep-delay" -q
 "$DSS" rig identify-test examples/enokida2016.toml --out "$T/id/record.csv"
-"$DSS" identify "$T/id/record.csv" --out "$T/id"
+"$DSS" identify "$T/id/record.csv" --out "$T/fit"
 mkdir -p docs/analysis
 python3 - "$T" <<'PY'
 import os, shutil, sys
@@ -21,7 +21,7 @@ src = sys.argv[1]
 pairs = [("rlocus/rlocus-ideal.png", "rlocus-ideal.png"), ("rlocus/rlocus-lsc.png", "rlocus-lsc.png"),
          ("sweep/sweep-lsc.png", "sweep-lsc.png"), ("sweep/sweep-nlsc.png", "sweep-nlsc.png"),
          ("sweep-delay/sweep-lsc.png", "sweep-delay-lsc.png"),
-         ("id/bode-transfer.png", "bode-transfer.png"), ("id/bode-specimen.png", "bode-specimen.png")]
+         ("fit/bode-transfer.png", "bode-transfer.png"), ("fit/bode-specimen.png", "bode-specimen.png")]
 try:
     from PIL import Image
 except ImportError:
