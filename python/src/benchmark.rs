@@ -18,6 +18,8 @@ fn trial_columns(trials: &[rths::Trial]) -> TrialColumns {
     let keys: Vec<String> = rths::uncertainty(0).std.keys().cloned().collect();
     let mut names: Vec<String> = vec!["case".into(), "trial".into(), "void".into()];
     names.extend(rths::GROUP_NAMES.iter().map(|s| s.to_string()));
+    // As `trials.csv` (`rths::write`): the run's loop parameters (NaN for HS), then the draws.
+    names.extend(["beta_per_s", "b_per_s", "corner_rad_s"].map(String::from));
     names.extend(keys.iter().cloned());
     let mut cols = vec![Vec::with_capacity(trials.len()); names.len()];
     let mut text = vec![
@@ -32,6 +34,10 @@ fn trial_columns(trials: &[rths::Trial]) -> TrialColumns {
             if t.void { 1.0 } else { 0.0 },
         ];
         row.extend(rths::figures(t));
+        row.extend(
+            t.params
+                .map_or([f64::NAN; 3], |p| [p.beta_per_s, p.b_per_s, p.corner_rad_s]),
+        );
         row.extend(keys.iter().map(|k| {
             t.drawn
                 .iter()
