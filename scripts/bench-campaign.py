@@ -1,6 +1,6 @@
 """Benchmark of dss.campaign (issue 11 §2; figures in docs/benchmarks.md).
 
-    target/py-venv/bin/python scripts/bench-campaign.py [--cells 10000] [--what all|local|scaling|dask]
+    target/py-venv/bin/python scripts/bench-campaign.py [--cells 10000] [--what all|local|scaling|dask|dask-paired] [--repeat 10]
 
 * `local`: N virtual tests of the paper's 40 s test (examples/enokida2016.toml, NLSC and LSC,
   a grid over the estimates of c_p, k_p and the rig's delay) on threads of this process, one per
@@ -10,6 +10,11 @@
 * `dask`: the same cells on a LocalCluster of 1 worker process (1 thread) against the local run
   on 1 thread: the Dask path's overhead per cell over the cell's own time (goal ≤ 5 %), and on
   2 worker processes.
+* `dask-paired`: the same comparison as `dask`, repeated `--repeat` times with the local and the
+  Dask run interleaved (local, Dask, local, Dask, ...) on one LocalCluster kept up, so that a drift
+  of the machine's speed falls on both; prints every pair and the medians of the local times, the
+  Dask times and the pairs' overheads. This VM's single-core speed moves by up to 25 % within
+  minutes, which one pair of runs cannot separate from a 5 % overhead.
 
 Prints one line per measurement and `uptime` (the machine's load) first and last.
 """
@@ -58,6 +63,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--cells", type=int, default=10000)
     ap.add_argument("--what", default="all")
+    ap.add_argument("--repeat", type=int, default=10, help="pairs of runs for --what dask-paired")
     a = ap.parse_args()
     print("uptime:", uptime())
     print("cores:", os.cpu_count())
@@ -87,7 +93,32 @@ def main():
             else:
                 print(f"dask, 2 worker processes: {n} tests in {t_dask:.2f} s; efficiency against 1 local thread "
                       f"{100 * t_local / (2 * t_dask):.1f} %")
+    if a.what == "dask-paired":
+        dask_paired(max(200, a.cells // 10), a.repeat)
     print("uptime:", uptime())
+
+
+def dask_paired(m, repeat):
+    from dask.distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as c, Client(c) as client:
+        run(20, client=client)  # warm the worker (import, description)
+        run(20, workers=1)
+        local, remote, over = [], [], []
+        for i in range(repeat):
+            t_local, n, _ = run(m, workers=1)
+            t_dask, _, _ = run(m, client=client)
+            local.append(t_local)
+            remote.append(t_dask)
+            over.append((t_dask - t_local) / t_local)
+            print(f"pair {i + 1}/{repeat}: {n} tests, 1 local thread {t_local:.2f} s, 1 Dask worker {t_dask:.2f} s, "
+                  f"overhead {100 * over[-1]:+.1f} %", flush=True)
+    med = np.median
+    print(f"dask-paired, {repeat} pairs of {n} tests: median local {med(local):.2f} s "
+          f"({1e3 * med(local) / n:.2f} ms a cell), median Dask {med(remote):.2f} s; "
+          f"overhead per pair: median {100 * med(over):+.1f} %, min {100 * min(over):+.1f} %, "
+          f"max {100 * max(over):+.1f} %; median Dask over median local {100 * (med(remote) / med(local) - 1):+.1f} %")
 
 
 if __name__ == "__main__":
