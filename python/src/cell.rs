@@ -24,6 +24,21 @@ struct Shared<'a> {
     pade_order: usize,
 }
 
+impl<'a> Shared<'a> {
+    /// What every cell of a call shares: the description's configuration, text and overrides,
+    /// and the call's options.
+    fn of(description: &'a Description, j1: bool, linear: bool, pade_order: usize) -> Self {
+        Shared {
+            base: &description.config,
+            text: &description.text,
+            overrides: &description.overrides,
+            j1,
+            linear,
+            pade_order,
+        }
+    }
+}
+
 /// One cell's row as JSON: the virtual test's figures, or `{"error": ...}` when the cell cannot
 /// be run (the design refuses its estimates).
 fn one(
@@ -82,14 +97,7 @@ pub fn run_cell(
     linear: bool,
     pade_order: usize,
 ) -> PyResult<String> {
-    let s = Shared {
-        base: &description.config,
-        text: &description.text,
-        overrides: &description.overrides,
-        j1,
-        linear,
-        pade_order,
-    };
+    let s = Shared::of(description, j1, linear, pade_order);
     let given = motion.map(|m| m.motion.clone());
     let row = py.detach(|| one(&s, &overrides, given.as_ref(), scale));
     errors::json(&row)
@@ -131,14 +139,7 @@ pub fn run_cells(
         .iter()
         .map(|m| m.as_ref().map(|m| m.motion.clone()))
         .collect();
-    let s = Shared {
-        base: &description.config,
-        text: &description.text,
-        overrides: &description.overrides,
-        j1,
-        linear,
-        pade_order,
-    };
+    let s = Shared::of(description, j1, linear, pade_order);
     let rows = py.detach(|| {
         let rows: Vec<serde_json::Value> = overrides
             .iter()

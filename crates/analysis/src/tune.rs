@@ -672,29 +672,11 @@ fn binding(c: &[Candidate], i: usize) -> String {
     }
 }
 
-/// The smallest factor `k > 1` on the command at which the loop grows (by [`grows`]; scanned
-/// logarithmically to 1000, 20 steps a decade, bisected to 1e-6 in ln k).
+/// The smallest factor `k > 1` on the command at which the loop grows (by [`grows`], this module's
+/// unit-circle tolerance; scanned logarithmically to 1000, 20 steps a decade, bisected to 1e-6 in
+/// ln k).
 fn gain_margin(open: &crate::sampled::OpenLoop) -> Result<Option<f64>> {
-    let n = 60;
-    let top = 1e3_f64.ln();
-    let mut prev = 0.0;
-    for i in 1..=n {
-        let lk = top * i as f64 / n as f64;
-        if grows(&open.closed(lk.exp()))? {
-            let (mut a, mut b) = (prev, lk);
-            while b - a > 1e-6 {
-                let m = 0.5 * (a + b);
-                if grows(&open.closed(m.exp()))? {
-                    b = m;
-                } else {
-                    a = m;
-                }
-            }
-            return Ok(Some((0.5 * (a + b)).exp()));
-        }
-        prev = lk;
-    }
-    Ok(None)
+    crate::sampled::margins::gain_margin_by(open, 1e-6, grows)
 }
 
 fn chosen_margins(

@@ -166,6 +166,18 @@ pub fn gain_margin(open: &OpenLoop) -> Result<Option<f64>> {
     if grows(&open.closed(1.0))? {
         return Ok(None);
     }
+    gain_margin_by(open, 1e-9, grows)
+}
+
+/// The smallest factor `k` in `(1, GAIN_MARGIN_MAX]` at which `grows` finds the closed loop
+/// `open.closed(k)` growing: scanned logarithmically, 20 steps a decade, then bisected to `tol`
+/// in `ln k`; `None` if it does not grow up to [`GAIN_MARGIN_MAX`]. The caller checks `k = 1`
+/// itself (and chooses the unit-circle tolerance through `grows`).
+pub fn gain_margin_by(
+    open: &OpenLoop,
+    tol: f64,
+    grows: impl Fn(&DMatrix<f64>) -> Result<bool>,
+) -> Result<Option<f64>> {
     let per_decade = 20;
     let n = (GAIN_MARGIN_MAX.log10() * per_decade as f64).round() as usize;
     let mut prev = 0.0_f64; // ln k
@@ -173,7 +185,7 @@ pub fn gain_margin(open: &OpenLoop) -> Result<Option<f64>> {
         let lk = GAIN_MARGIN_MAX.ln() * i as f64 / n as f64;
         if grows(&open.closed(lk.exp()))? {
             let (mut a, mut b) = (prev, lk);
-            while b - a > 1e-9 {
+            while b - a > tol {
                 let m = 0.5 * (a + b);
                 if grows(&open.closed(m.exp()))? {
                     b = m;
