@@ -92,11 +92,12 @@ pub fn linear(
     let poles = pade::closed_loop_poles(&lp, lp.tau, pade_order)?;
     let sl = SampledLoop::new(kind, &truth, design, &c.controller.hs, &c.integrator)?;
     let rho = sampled::spectral_radius(&sl.poles_z()?);
+    let (stable, bounded, _) = sampled::LoopModes::of(&sl.open)?.verdict()?;
     Ok(LinearCell {
-        linear_stable: rho <= 1.0 + sampled::UNIT_CIRCLE_TOL,
+        linear_stable: bounded,
         continuous_stable: continuous.stable,
         spectral_abscissa_per_s: poles.first().map(|p| p.re),
-        sampled_stable: rho < 1.0 - sampled::UNIT_CIRCLE_TOL,
+        sampled_stable: stable,
         sampled_spectral_radius: rho,
         continuous_tau_cr_s: continuous.tau_cr_s,
     })

@@ -40,7 +40,7 @@ use crate::loops::{DelayLoop, OutsideFilter, SchemeKind};
 use crate::models::{Linearisation, TrueSubstructures};
 use crate::pade;
 use crate::sampled::margins::{self, DelayScan, SampledCrossover};
-use crate::sampled::{self, SampledLoop, UNIT_CIRCLE_TOL, z_to_s};
+use crate::sampled::{self, SampledLoop, z_to_s};
 
 /// Options of the stability analysis.
 #[derive(Debug, Clone, PartialEq)]
@@ -120,15 +120,24 @@ pub struct SampledSummary {
     /// No eigenvalue outside the unit circle (eigenvalues on it are bounded, not decaying): the
     /// loop does not grow. The headline verdict.
     pub bounded: bool,
-    /// The largest `|z|`.
+    /// The largest `|z|` of all eigenvalues of `Φ_cl`.
     pub spectral_radius: f64,
+    /// The largest `|z|` of the modes the loop moves (the minimal part of the loop broken at the
+    /// command, see [`sampled::LoopModes`]); the verdict and margins are theirs, with the hidden
+    /// modes judged from their own block.
+    pub loop_spectral_radius: f64,
+    /// Eigenvalues of the hidden modes: those the command into the rig does not reach or the
+    /// controller's command does not see (the loop cannot move them; typically controller
+    /// integrators cancelled by the design).
+    #[serde(serialize_with = "crate::ser::complex_list")]
+    pub hidden_modes_z: Vec<Complex64>,
     /// z-domain poles, largest modulus first.
     #[serde(serialize_with = "crate::ser::complex_list")]
     pub poles_z: Vec<Complex64>,
     /// `s = ln(z)/T` of the same poles.
     #[serde(serialize_with = "crate::ser::complex_list")]
     pub poles_s: Vec<Complex64>,
-    /// Eigenvalues on the unit circle (within 1e-9).
+    /// Eigenvalues on the unit circle (within 1e-9; hidden modes within 1e-6).
     #[serde(serialize_with = "crate::ser::complex_list")]
     pub on_unit_circle: Vec<Complex64>,
     /// The smallest rig delay at which the sampled loop grows (s), when it is bounded at the
@@ -661,6 +670,24 @@ fn analyse_scheme(
                     .join(", ")
             ));
         }
+        let hidden_on: Vec<String> = s
+            .hidden_modes_z
+            .iter()
+            .zip(sampled::judged_moduli(&s.hidden_modes_z))
+            .filter(|(_, m)| (m - 1.0).abs() <= sampled::UNIT_CIRCLE_TOL)
+            .map(|(z, _)| fmt_c(*z))
+            .collect();
+        if !hidden_on.is_empty() {
+            notes.push(format!(
+                "{} of the sampled loop's modes on the unit circle ({}) are hidden: the command into \
+                 the rig does not reach them or the controller's command does not see them, so no \
+                 loop gain or delay moves them; the margins are those of the modes the loop moves \
+                 (spectral radius {:.9})",
+                hidden_on.len(),
+                hidden_on.join(", "),
+                s.loop_spectral_radius
+            ));
+        }
     }
     let continuous = LoopVerdict::continuous(&exact, limit);
     let (verdict_of, head) = match &sampled {
@@ -757,11 +784,9 @@ fn sampled_summary(
     let sl = SampledLoop::new(kind, truth, design, hs, &cfg.integrator)?;
     let pz = sl.poles_z()?;
     let rho = sampled::spectral_radius(&pz);
-    let on: Vec<Complex64> = pz
-        .iter()
-        .filter(|z| (z.norm() - 1.0).abs() <= UNIT_CIRCLE_TOL)
-        .copied()
-        .collect();
+    let modes = sampled::LoopModes::of(&sl.open)?;
+    let on = modes.on_unit_circle()?;
+    let (stable, bounded, loop_rho) = modes.verdict()?;
     let ts = cfg.sample_time;
     let tau_min = truth.interpolation.delay(ts);
     let scan = margins::delay_intervals(
@@ -771,15 +796,16 @@ fn sampled_summary(
         SAMPLED_DELAY_TOL,
         &mut |t| {
             let l = SampledLoop::with_delay(kind, truth, design, hs, &cfg.integrator, t)?;
-            margins::grows(l.phi())
+            sampled::LoopModes::of(&l.open)?.grows(1.0)
         },
     )?;
-    let bounded = rho <= 1.0 + UNIT_CIRCLE_TOL;
     let crossovers = margins::phase_crossovers(&sl.open)?;
     Ok(SampledSummary {
-        stable: rho < 1.0 - UNIT_CIRCLE_TOL,
+        stable,
         bounded,
         spectral_radius: rho,
+        loop_spectral_radius: loop_rho,
+        hidden_modes_z: modes.hidden.clone(),
         poles_s: pz.iter().map(|z| z_to_s(*z, ts)).collect(),
         poles_z: pz,
         on_unit_circle: on,

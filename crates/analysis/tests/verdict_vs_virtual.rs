@@ -277,3 +277,104 @@ fn the_paper_rig_at_13_2_ms_is_unstable_as_the_test_is() {
         assert!(unstable, "{scheme}: {why}");
     }
 }
+
+/// Case 1 of the RTHS benchmark (Silva et al. 2020: a three-storey frame on a fifth-order
+/// servo-hydraulic plant with control–structure interaction, 4096 Hz) with the block-form NLSC
+/// that `dss tune` chose for it (β = 555 1/s, b = 69.4 1/s, corner 5550 rad/s), ideal sensors.
+/// Its closed loop has a double pole at z = 1 (the block form's double integrator) and hidden
+/// modes the loop cannot move; judged eigenvalue by eigenvalue against 1e-9, round-off made the
+/// sampled analysis report τ_cr = 0.039 ms, a gain margin of 0.07 dB and a dozen scattered
+/// "stable" delay intervals. The virtual test completes up to 1.6 ms and diverges at 1.9 ms.
+const RTHS_CASE_1_NLSC: &str = r#"
+sample_time = 0.000244140625
+duration = 24.0
+title = "RTHS benchmark, case 1, nlsc"
+[controller]
+b = 69.3781855860408
+beta = 555.0254846883264
+nlsc_form = "block"
+properness_corner = 5550.254846883264
+scheme = "nlsc"
+[controller.hs]
+horizon = 0.0
+order = 0
+[design.physical]
+damping = 114.22086714782024
+mass = 29.13
+stiffness = 1190000.0
+[design.transfer]
+den = [29.13, 12590.599867147821, 8421776.502399411, 2328489633.084145, 543546586039.86615, 21675605752000.0]
+num = [21838486300000.0]
+[limits]
+stop_on_rig_limits = true
+[numerical]
+damping = [[13970.054878152056, -7873.031460913151, 440.4514988426247], [-7873.031460913151, 14943.622937895665, -6348.672096305331], [440.45149884262497, -6348.672096305332, 7223.101316804461]]
+interface_dof = 0
+interface_ground_mass = 29.13
+mass = [[970.87, 0.0, 0.0], [0.0, 1000.0, 0.0], [0.0, 0.0, 1000.0]]
+stiffness = [[24864883.879603837, -23133938.877108198, 5937035.463339146], [-23133938.877108198, 32560774.186380334, -14419970.777236981], [5937035.463339146, -14419970.777236985, 9267275.506224312]]
+[reference]
+enabled = false
+[rig]
+delay = 0.0
+interpolation = "hold"
+substeps = 1
+[rig.limits]
+force = 8900.0
+stroke = 0.038
+[rig.sensors.load_cell]
+bits = 0
+noise_std = 0.0
+range = 10000.0
+[rig.sensors.lvdt]
+bits = 0
+noise_std = 0.0
+range = 0.038
+[rig.specimen]
+damping = 114.22086714782024
+mass = 29.13
+stiffness = 1190000.0
+[rig.transfer]
+a1_beta0 = 21283000000000.0
+a2 = 4229700.0
+a3 = 3.3
+beta1 = 425.0
+beta2 = 99976.0
+gain = 1.0261
+model = "silva2020"
+"#;
+
+#[test]
+fn a_double_pole_at_z_1_and_hidden_modes_do_not_scatter_the_benchmark_verdict() {
+    let cfg = |delay: f64| {
+        TestConfig::from_toml(
+            RTHS_CASE_1_NLSC,
+            "rths-case-1-nlsc",
+            Path::new("."),
+            &[format!("rig.delay={delay:e}")],
+        )
+        .unwrap()
+    };
+    let base = analysis(&cfg(0.0));
+    let s = base.sampled.as_ref().unwrap();
+    assert!(s.bounded, "{s:?}");
+    // One interval from the smallest delay to τ_cr, as the virtual tests below find.
+    assert_eq!(s.stable_intervals_s.len(), 1, "{:?}", s.stable_intervals_s);
+    let tau_cr = base.tau_cr_s.unwrap();
+    assert!(tau_cr > 1.6e-3 && tau_cr < 1.9e-3, "{tau_cr}");
+    // A gain margin of the loop's moved modes, not of round-off (LSC's is 11.8 dB here).
+    assert!(s.gain_margin.unwrap() > 2.0, "{:?}", s.gain_margin);
+    assert!(!s.hidden_modes_z.is_empty());
+    for tau in [1e-4, 1e-3, tau_cr - 1e-4, tau_cr + 1e-4, tau_cr + 1e-3] {
+        let c = cfg(tau);
+        let a = analysis(&c);
+        let (unstable, why) = virtual_verdict(&c);
+        eprintln!(
+            "benchmark case 1 nlsc τ = {:.4} ms: analysis {}, virtual test {} ({why})",
+            1e3 * tau,
+            if a.stable { "stable" } else { "unstable" },
+            if unstable { "unstable" } else { "stable" }
+        );
+        assert_eq!(a.stable, !unstable, "τ = {tau}: {why}");
+    }
+}

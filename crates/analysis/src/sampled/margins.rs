@@ -27,13 +27,14 @@ use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 use serde::Serialize;
 
-use super::{OpenLoop, UNIT_CIRCLE_TOL, spectral_radius, z_to_s};
+use super::{LoopModes, OpenLoop, UNIT_CIRCLE_TOL, judged_radius, z_to_s};
 use crate::delay::wrap;
 use crate::error::Result;
 
-/// The loop grows: its spectral radius exceeds `1 + UNIT_CIRCLE_TOL`.
+/// The loop grows: its judged spectral radius ([`judged_radius`]: clusters of eigenvalues by their
+/// mean) exceeds `1 + UNIT_CIRCLE_TOL`.
 pub fn grows(phi: &DMatrix<f64>) -> Result<bool> {
-    Ok(spectral_radius(&crate::pade::eigenvalues(phi)?) > 1.0 + UNIT_CIRCLE_TOL)
+    Ok(judged_radius(&crate::pade::eigenvalues(phi)?) > 1.0 + UNIT_CIRCLE_TOL)
 }
 
 /// Delay intervals `[from, to]` in which a loop does not grow (`to = None`: up to the limit).
@@ -161,12 +162,14 @@ pub fn scan_changes(
 pub const GAIN_MARGIN_MAX: f64 = 1e3;
 
 /// The smallest factor `k > 1` on the command into the rig at which the loop grows (bisected to a
-/// relative 1e-9), `None` if it grows already at `k = 1` or not up to [`GAIN_MARGIN_MAX`].
+/// relative 1e-9), `None` if it grows already at `k = 1` or not up to [`GAIN_MARGIN_MAX`]. Searched
+/// on the modes the loop moves ([`LoopModes`]): the hidden ones do not depend on `k`.
 pub fn gain_margin(open: &OpenLoop) -> Result<Option<f64>> {
-    if grows(&open.closed(1.0))? {
+    let modes = LoopModes::of(open)?;
+    if modes.grows(1.0)? {
         return Ok(None);
     }
-    gain_margin_by(open, 1e-9, grows)
+    gain_margin_by(&modes.minimal, 1e-9, grows)
 }
 
 /// The smallest factor `k` in `(1, GAIN_MARGIN_MAX]` at which `grows` finds the closed loop

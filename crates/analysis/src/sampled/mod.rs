@@ -304,6 +304,138 @@ pub fn spectral_radius(poles: &[Complex64]) -> f64 {
 /// Tolerance on `|z| − 1` below which an eigenvalue counts as on the unit circle.
 pub const UNIT_CIRCLE_TOL: f64 = 1e-9;
 
+/// Eigenvalues closer to each other than this form a cluster, judged by its mean
+/// ([`judged_moduli`]).
+pub const CLUSTER_TOL: f64 = 1e-6;
+
+/// The modulus by which each eigenvalue is judged against the unit circle, in the order given:
+/// its own `|z|`, or, where it lies within [`CLUSTER_TOL`] of others (transitively), the modulus
+/// of the cluster's mean. A multiple eigenvalue in a Jordan block — a controller's double
+/// integrator at `z = 1`, a double closed-loop pole the design puts there — is computed as a
+/// cluster split by round-off of the order of `ε^{1/m}` (`1.5e-8` for a double one), some members
+/// outside the circle by far more than [`UNIT_CIRCLE_TOL`]; the mean of a cluster is as well
+/// conditioned as a simple eigenvalue (Kato; Golub & Van Loan §7.2), so it is what decides.
+pub fn judged_moduli(poles: &[Complex64]) -> Vec<f64> {
+    let n = poles.len();
+    // Single-linkage clusters by union–find.
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn root(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    for i in 0..n {
+        for j in i + 1..n {
+            if (poles[i] - poles[j]).norm() <= CLUSTER_TOL {
+                let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
+                if ri != rj {
+                    parent[ri] = rj;
+                }
+            }
+        }
+    }
+    let mut sum = vec![Complex64::new(0.0, 0.0); n];
+    let mut count = vec![0usize; n];
+    for (i, z) in poles.iter().enumerate() {
+        let r = root(&mut parent, i);
+        sum[r] += z;
+        count[r] += 1;
+    }
+    (0..n)
+        .map(|i| {
+            let r = root(&mut parent, i);
+            (sum[r] / count[r] as f64).norm()
+        })
+        .collect()
+}
+
+/// The largest of [`judged_moduli`] (0 without eigenvalues): the spectral radius the verdicts use.
+pub fn judged_radius(poles: &[Complex64]) -> f64 {
+    judged_moduli(poles).into_iter().fold(0.0, f64::max)
+}
+
+/// The loop's modes split into those the loop moves and those it does not: the minimal
+/// realisation of the loop broken at the command ([`dss_lti::Ss::minreal`]) and the eigenvalues
+/// of its hidden modes (the modes the command does not reach or the controller's command does
+/// not see). Closing the loop with any gain `k` keeps the hidden eigenvalues and moves only
+/// the minimal part's, so margins are searched on the minimal part, and the hidden modes are
+/// judged once, from their own block (where round-off does not couple them to the loop's).
+#[derive(Debug, Clone)]
+pub struct LoopModes {
+    /// The minimal part of the open loop.
+    pub minimal: OpenLoop,
+    /// Eigenvalues of the hidden modes (z-domain).
+    pub hidden: Vec<Complex64>,
+}
+
+impl LoopModes {
+    /// Split `open` (rank decisions at [`dss_lti::MINREAL_TOL`]).
+    pub fn of(open: &OpenLoop) -> Result<Self> {
+        let m = open.ss.minreal(dss_lti::MINREAL_TOL)?;
+        let hidden = m.hidden();
+        Ok(LoopModes {
+            minimal: OpenLoop { ss: m.sys },
+            hidden,
+        })
+    }
+
+    /// The judged spectral radius of the hidden modes ([`judged_radius`]; 0 without any).
+    pub fn hidden_radius(&self) -> f64 {
+        judged_radius(&self.hidden)
+    }
+
+    /// The eigenvalues of the minimal part closed with the loop gain times `k`.
+    pub fn closed_poles(&self, k: f64) -> Result<Vec<Complex64>> {
+        crate::pade::eigenvalues(&self.minimal.closed(k))
+    }
+
+    /// The loop closed with the loop gain times `k` grows: a judged modulus ([`judged_moduli`])
+    /// of a moved or a hidden mode beyond `1 + UNIT_CIRCLE_TOL`.
+    pub fn grows(&self, k: f64) -> Result<bool> {
+        Ok(
+            self.hidden_radius() > 1.0 + UNIT_CIRCLE_TOL
+                || margins::grows(&self.minimal.closed(k))?,
+        )
+    }
+
+    /// The verdict at `k = 1`: `(stable, bounded, the moved modes' judged spectral radius)`;
+    /// stable when every mode decays, bounded when none grows (judged moduli within
+    /// `UNIT_CIRCLE_TOL` of 1 count as on the circle).
+    pub fn verdict(&self) -> Result<(bool, bool, f64)> {
+        let rho = judged_radius(&self.closed_poles(1.0)?);
+        let r = rho.max(self.hidden_radius());
+        Ok((r < 1.0 - UNIT_CIRCLE_TOL, r <= 1.0 + UNIT_CIRCLE_TOL, rho))
+    }
+
+    /// The eigenvalues on the unit circle (judged moduli within `UNIT_CIRCLE_TOL` of 1), moved
+    /// ones first, then hidden ones.
+    pub fn on_unit_circle(&self) -> Result<Vec<Complex64>> {
+        let moved = self.closed_poles(1.0)?;
+        let on = |p: &[Complex64]| -> Vec<Complex64> {
+            p.iter()
+                .zip(judged_moduli(p))
+                .filter(|(_, m)| (m - 1.0).abs() <= UNIT_CIRCLE_TOL)
+                .map(|(z, _)| *z)
+                .collect()
+        };
+        let mut all = on(&moved);
+        all.extend(on(&self.hidden));
+        Ok(all)
+    }
+
+    /// The hidden eigenvalues on the unit circle (judged as in [`LoopModes::on_unit_circle`]).
+    pub fn hidden_on_unit_circle(&self) -> Vec<Complex64> {
+        self.hidden
+            .iter()
+            .zip(judged_moduli(&self.hidden))
+            .filter(|(_, m)| (m - 1.0).abs() <= UNIT_CIRCLE_TOL)
+            .map(|(z, _)| *z)
+            .collect()
+    }
+}
+
 /// Convenience: the sampled loop of a description's scheme.
 pub fn for_config(
     kind: SchemeKind,
@@ -312,4 +444,39 @@ pub fn for_config(
     design: Option<&Design>,
 ) -> Result<SampledLoop> {
     SampledLoop::new(kind, truth, design, &cfg.controller.hs, &cfg.integrator)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_jordan_block_at_z_1_split_by_round_off_is_judged_on_the_circle() {
+        // A double eigenvalue at z = 1 in a Jordan block, perturbed by 1e-16: computed as
+        // 1 ± 1e-8, one of them 1e-8 outside the circle (ten times UNIT_CIRCLE_TOL).
+        let a = DMatrix::from_row_slice(3, 3, &[1.0, 1.0, 0.0, 1e-16, 1.0, 0.0, 0.0, 0.0, 0.5]);
+        let p = crate::pade::eigenvalues(&a).unwrap();
+        assert!(spectral_radius(&p) > 1.0 + 5e-9, "{p:?}");
+        let m = judged_moduli(&p);
+        for (z, m) in p.iter().zip(&m) {
+            if z.re > 0.9 {
+                assert!((m - 1.0).abs() < 1e-12, "{z}: {m}");
+            } else {
+                assert_eq!(*m, z.norm());
+            }
+        }
+        assert!(judged_radius(&p) <= 1.0 + UNIT_CIRCLE_TOL);
+        assert!(!margins::grows(&a).unwrap());
+    }
+
+    #[test]
+    fn a_cluster_outside_the_circle_still_grows() {
+        // The same pair around 1 + 1e-7: its mean is outside.
+        let c = 1.0 + 1e-7;
+        let a = DMatrix::from_row_slice(2, 2, &[c, 1.0, 1e-16, c]);
+        assert!(margins::grows(&a).unwrap());
+        // Two simple eigenvalues far apart are judged by their own moduli.
+        let p = [Complex64::new(0.5, 0.0), Complex64::new(1.0 + 2e-9, 0.0)];
+        assert_eq!(judged_moduli(&p), vec![0.5, 1.0 + 2e-9]);
+    }
 }
