@@ -3,9 +3,15 @@
 //! next `W` neighbours, a spring to the ground at DOF 0, Rayleigh damping) with 100 bilinear
 //! elements between neighbouring DOFs (fewer below 100 DOFs), for each scheme.
 //!
+//! Measured in CPU time of the benchmark thread (`CLOCK_THREAD_CPUTIME_ID`), not wall time: on a
+//! machine shared with other work the time the thread spends preempted is not counted (cache and
+//! memory-bandwidth contention still are), so figures taken under load stay comparable. Sizes
+//! are chosen with `DSS_BENCH_DOFS` (comma-separated; default 10,100,1000,5000,10000,20000).
+//!
 //! `nice -n 10 cargo bench -p dss-structure --bench matrices`
 
-use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use criterion::measurement::{Measurement, ValueFormatter};
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use dss_structure::{
     ElementSpec, HysteresisSpec, IntegratorSpec, MatrixInput, MatrixSpec, RayleighSpec,
     build_realtime,
@@ -64,7 +70,88 @@ fn frame(n: usize) -> MatrixSpec {
     }
 }
 
-fn bench(c: &mut Criterion) {
+/// CPU time of the calling thread, in nanoseconds.
+fn thread_cpu_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant Linux provides.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// Criterion measurement: the benchmark thread's CPU time.
+struct ThreadCpuTime;
+
+impl Measurement for ThreadCpuTime {
+    type Intermediate = u64;
+    type Value = u64;
+    fn start(&self) -> u64 {
+        thread_cpu_ns()
+    }
+    fn end(&self, i: u64) -> u64 {
+        thread_cpu_ns() - i
+    }
+    fn add(&self, a: &u64, b: &u64) -> u64 {
+        a + b
+    }
+    fn zero(&self) -> u64 {
+        0
+    }
+    fn to_f64(&self, v: &u64) -> f64 {
+        *v as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        &CpuFormatter
+    }
+}
+
+/// Nanoseconds shown in ns, µs or ms.
+struct CpuFormatter;
+
+impl ValueFormatter for CpuFormatter {
+    fn scale_values(&self, typical_ns: f64, values: &mut [f64]) -> &'static str {
+        let (factor, unit) = if typical_ns < 1e3 {
+            (1.0, "ns (cpu)")
+        } else if typical_ns < 1e6 {
+            (1e-3, "µs (cpu)")
+        } else {
+            (1e-6, "ms (cpu)")
+        };
+        values.iter_mut().for_each(|v| *v *= factor);
+        unit
+    }
+    fn scale_throughputs(
+        &self,
+        _typical: f64,
+        _t: &Throughput,
+        values: &mut [f64],
+    ) -> &'static str {
+        values.iter_mut().for_each(|v| *v = 0.0);
+        "(no throughput)"
+    }
+    fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
+        "ns"
+    }
+}
+
+fn sizes() -> Vec<usize> {
+    match std::env::var("DSS_BENCH_DOFS") {
+        Ok(s) => s
+            .split(',')
+            .map(|v| {
+                v.trim()
+                    .parse()
+                    .expect("DSS_BENCH_DOFS: comma-separated sizes")
+            })
+            .collect(),
+        Err(_) => vec![10, 100, 1000, 5000, 10_000, 20_000],
+    }
+}
+
+fn bench(c: &mut Criterion<ThreadCpuTime>) {
     let mut g = c.benchmark_group("matrices_step");
     g.measurement_time(Duration::from_secs(2));
     g.warm_up_time(Duration::from_millis(500));
@@ -75,7 +162,7 @@ fn bench(c: &mut Criterion) {
         ("central-difference", IntegratorSpec::CentralDifference),
         ("explicit-newmark", IntegratorSpec::ExplicitNewmark),
     ];
-    for n in [10, 100, 1000, 5000, 10_000, 20_000] {
+    for n in sizes() {
         let spec = frame(n);
         for (name, integ) in schemes {
             let mut s = build_realtime(&spec, &integ, DT).unwrap();
@@ -94,5 +181,9 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+criterion_group! {
+    name = benches;
+    config = Criterion::default().with_measurement(ThreadCpuTime);
+    targets = bench
+}
 criterion_main!(benches);

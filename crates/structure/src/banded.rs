@@ -10,6 +10,29 @@
 //! # Reference
 //! Golub G. H. & Van Loan C. F. (2013), *Matrix Computations*, 4th ed., §4.3 (banded Cholesky).
 
+/// `Σ a_i b_i` with four partial sums (the band's inner products are short, `w` terms: one
+/// chain of dependent additions would bound their speed by the adder's latency). Equal to the
+/// sequential sum to round-off.
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut s = [0.0f64; 4];
+    let (ac, bc) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ar, br) = (ac.remainder(), bc.remainder());
+    for (x, y) in ac.zip(bc) {
+        s[0] += x[0] * y[0];
+        s[1] += x[1] * y[1];
+        s[2] += x[2] * y[2];
+        s[3] += x[3] * y[3];
+    }
+    let mut tail = 0.0;
+    for (x, y) in ar.iter().zip(br) {
+        tail += x * y;
+    }
+    (s[0] + s[1]) + (s[2] + s[3]) + tail
+}
+
 /// A symmetric `n × n` matrix with half-bandwidth `w`: `A[i][j] = 0` for `|i - j| > w`.
 /// Stored by columns of the lower band: `A[j + d][j]` at `data[j (w + 1) + d]`, `d = 0..=w`
 /// (entries past the last row are zero).
@@ -102,22 +125,67 @@ impl SymBanded {
         (0..self.n).all(|c| (1..=self.w).all(|d| self.data[c * (self.w + 1) + d] == 0.0))
     }
 
-    /// `out = self · x`.
+    /// `out = self · x`. One sweep over the stored band (a diagonal matrix is a scaling).
     #[inline]
     pub fn matvec(&self, x: &[f64], out: &mut [f64]) {
         let (n, w) = (self.n, self.w);
         assert!(x.len() == n && out.len() == n);
+        if w == 0 {
+            for ((o, &xj), &m) in out.iter_mut().zip(x).zip(&self.data) {
+                *o = m * xj;
+            }
+            return;
+        }
         out.fill(0.0);
         for c in 0..n {
-            let col = &self.data[c * (w + 1)..c * (w + 1) + w + 1];
-            let xc = x[c];
-            let mut acc = col[0] * xc;
-            let last = w.min(n - 1 - c);
-            for d in 1..=last {
-                out[c + d] += col[d] * xc;
-                acc += col[d] * x[c + d];
+            let len = (w + 1).min(n - c);
+            let col = &self.data[c * (w + 1)..c * (w + 1) + len];
+            let xs = &x[c..c + len];
+            let (oc, os) = out[c..c + len].split_first_mut().expect("len >= 1");
+            let xc = xs[0];
+            for (o, &a) in os.iter_mut().zip(&col[1..]) {
+                *o += a * xc;
             }
-            out[c] += acc;
+            *oc += col[0] * xc + dot(&col[1..], &xs[1..]);
+        }
+    }
+
+    /// `out = self · x + other · y` in one sweep over the band the two matrices share (the
+    /// internal forces `K x + C v` of the explicit schemes: each band entry pair and each
+    /// vector entry is loaded once instead of twice). Falls back to two products when the
+    /// bandwidths differ. Equal to `matvec` of each, summed, to round-off.
+    #[inline]
+    pub fn matvec_pair(&self, x: &[f64], other: &SymBanded, y: &[f64], out: &mut [f64]) {
+        let (n, w) = (self.n, self.w);
+        assert!(other.n == n && x.len() == n && y.len() == n && out.len() == n);
+        if other.w != w || w == 0 {
+            self.matvec(x, out);
+            for c in 0..n {
+                let len = (other.w + 1).min(n - c);
+                let col = &other.data[c * (other.w + 1)..c * (other.w + 1) + len];
+                let ys = &y[c..c + len];
+                let (oc, os) = out[c..c + len].split_first_mut().expect("len >= 1");
+                let yc = ys[0];
+                for (o, &a) in os.iter_mut().zip(&col[1..]) {
+                    *o += a * yc;
+                }
+                *oc += col[0] * yc + dot(&col[1..], &ys[1..]);
+            }
+            return;
+        }
+        out.fill(0.0);
+        for c in 0..n {
+            let len = (w + 1).min(n - c);
+            let ka = &self.data[c * (w + 1)..c * (w + 1) + len];
+            let ca = &other.data[c * (w + 1)..c * (w + 1) + len];
+            let xs = &x[c..c + len];
+            let ys = &y[c..c + len];
+            let (oc, os) = out[c..c + len].split_first_mut().expect("len >= 1");
+            let (xc, yc) = (xs[0], ys[0]);
+            for ((o, &k), &cc) in os.iter_mut().zip(&ka[1..]).zip(&ca[1..]) {
+                *o += k * xc + cc * yc;
+            }
+            *oc += ka[0] * xc + ca[0] * yc + dot(&ka[1..], &xs[1..]) + dot(&ca[1..], &ys[1..]);
         }
     }
 
@@ -177,7 +245,8 @@ impl SymBanded {
                 l[j * s + (i - j)] /= d;
             }
         }
-        Some(BandedCholesky { n, w, l })
+        let inv_diag = (0..n).map(|j| 1.0 / l[j * s]).collect();
+        Some(BandedCholesky { n, w, l, inv_diag })
     }
 }
 
@@ -187,6 +256,8 @@ pub struct BandedCholesky {
     n: usize,
     w: usize,
     l: Vec<f64>,
+    /// `1 / L_jj` (the sweeps multiply: no division on their critical path).
+    inv_diag: Vec<f64>,
 }
 
 impl BandedCholesky {
@@ -200,31 +271,36 @@ impl BandedCholesky {
         self.n == 0
     }
 
-    /// Solve `A x = b` in place (`b` becomes `x`). No allocation.
+    /// Solve `A x = b` in place (`b` becomes `x`): a forward sweep of column updates and a
+    /// backward sweep of inner products over the band. No allocation.
     #[inline]
     pub fn solve_in_place(&self, b: &mut [f64]) {
         let (n, w) = (self.n, self.w);
         let s = w + 1;
         assert_eq!(b.len(), n);
+        if w == 0 {
+            for (bj, &d) in b.iter_mut().zip(&self.inv_diag) {
+                *bj *= d * d;
+            }
+            return;
+        }
         // L y = b (column-oriented).
         for c in 0..n {
-            let col = &self.l[c * s..c * s + s];
-            let y = b[c] / col[0];
-            b[c] = y;
-            let last = w.min(n - 1 - c);
-            for d in 1..=last {
-                b[c + d] -= col[d] * y;
+            let len = s.min(n - c);
+            let col = &self.l[c * s..c * s + len];
+            let (bc, rest) = b[c..c + len].split_first_mut().expect("len >= 1");
+            let y = *bc * self.inv_diag[c];
+            *bc = y;
+            for (r, &l) in rest.iter_mut().zip(&col[1..]) {
+                *r -= l * y;
             }
         }
         // Lᵀ x = y.
         for c in (0..n).rev() {
-            let col = &self.l[c * s..c * s + s];
-            let last = w.min(n - 1 - c);
-            let mut acc = b[c];
-            for d in 1..=last {
-                acc -= col[d] * b[c + d];
-            }
-            b[c] = acc / col[0];
+            let len = s.min(n - c);
+            let col = &self.l[c * s..c * s + len];
+            let (bc, rest) = b[c..c + len].split_first_mut().expect("len >= 1");
+            *bc = (*bc - dot(&col[1..], rest)) * self.inv_diag[c];
         }
     }
 }
@@ -264,6 +340,26 @@ mod tests {
             f.solve_in_place(&mut y);
             for j in 0..n {
                 assert!((y[j] - x[j]).abs() < 1e-12, "solve n={n} w={w}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_fused_pair_product_is_the_sum_of_the_products() {
+        for (n, wa, wb) in [(1, 0, 0), (6, 0, 0), (8, 2, 2), (9, 3, 1), (12, 11, 11)] {
+            let a = SymBanded::from_dense(&spd(n, wa));
+            let b = SymBanded::from_dense(&spd(n, wb).map(|v| -0.3 * v));
+            let x: Vec<f64> = (0..n).map(|j| (j as f64 * 0.7).sin() + 0.3).collect();
+            let y: Vec<f64> = (0..n).map(|j| (j as f64 * 1.3).cos() - 0.2).collect();
+            let mut out = vec![f64::NAN; n];
+            a.matvec_pair(&x, &b, &y, &mut out);
+            let dense = spd(n, wa) * DMatrix::from_column_slice(n, 1, &x)
+                - 0.3 * spd(n, wb) * DMatrix::from_column_slice(n, 1, &y);
+            for j in 0..n {
+                assert!(
+                    (out[j] - dense[j]).abs() < 1e-12,
+                    "n={n} wa={wa} wb={wb} j={j}"
+                );
             }
         }
     }

@@ -1,5 +1,6 @@
 //! The real-time path allocates nothing: `complete` and `advance` of every scheme, with every
-//! law, under a counting global allocator (this test binary only).
+//! law, in the shear-building and the matrix (banded) form, under a counting global allocator
+//! (this test binary only).
 
 use dss_structure::{
     HysteresisSpec, IntegratorSpec, RayleighSpec, RealTimeStructure, ShearBuildingSpec, StoreySpec,
@@ -94,13 +95,22 @@ fn complete_and_advance_do_not_allocate() {
             hysteresis: laws[4].clone(),
         }],
     };
-    for integ in [
+    let matrices = spec.to_matrices();
+    for (form, integ) in [
         IntegratorSpec::Cr,
         IntegratorSpec::KrAlpha { rho_inf: 0.6 },
         IntegratorSpec::CentralDifference,
         IntegratorSpec::ExplicitNewmark,
-    ] {
-        let mut s: Box<dyn RealTimeStructure> = build_realtime(&spec, &integ, 1e-3).unwrap();
+    ]
+    .into_iter()
+    .flat_map(|i| [("shear building", i.clone()), ("matrices", i)])
+    {
+        // The same structure in its shear-building and its matrix (banded) form.
+        let mut s: Box<dyn RealTimeStructure> = if form == "matrices" {
+            build_realtime(&matrices, &integ, 1e-3).unwrap()
+        } else {
+            build_realtime(&spec, &integ, 1e-3).unwrap()
+        };
         let before = allocations();
         let mut peak: f64 = 0.0;
         for k in 0..5000 {
@@ -115,10 +125,10 @@ fn complete_and_advance_do_not_allocate() {
         assert_eq!(
             after - before,
             0,
-            "{integ:?} allocated {} times",
+            "{form} {integ:?} allocated {} times",
             after - before
         );
         // The laws were driven into their nonlinear range.
-        assert!(peak > 0.02, "{integ:?}: peak drift {peak}");
+        assert!(peak > 0.02, "{form} {integ:?}: peak drift {peak}");
     }
 }

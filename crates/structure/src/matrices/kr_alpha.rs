@@ -11,8 +11,10 @@ use crate::matrices::spec::MatrixSpec;
 /// `B = α_m M + α_f (γΔt C + βΔt² K_0)`, `a_{k+1} = (A - B)⁻¹ [A M⁻¹ R - B a_k]`,
 /// `R = (1-α_f) g_{k+1} + α_f g_k`, `g = p - r(x, v)`; `v_{k+1} = v_k + Δt A⁻¹ M a_k`,
 /// `x_{k+1} = x_k + Δt v_k + (½ + γ) Δt² A⁻¹ M a_k`. `A` and `A - B` are factorised once
-/// (banded Cholesky). Per step: one internal-force pass, one mass solve, two banded solves and
-/// three banded products, O(n w). Stability as for CR (refused where a stiffening law would make
+/// (banded Cholesky). With `w = M⁻¹ R` and `S = γΔt C + βΔt² K_0`, the right-hand side is
+/// formed as `A w - B a_k = R - α_m M a_k + S (w - α_f a_k)` (`M w = R`: one banded product
+/// instead of two). Per step: one internal-force pass, one mass solve, two banded solves, one
+/// banded product with `S` and two with `M` (scalings when `M` is lumped), O(n w). Stability as for CR (refused where a stiffening law would make
 /// it unstable).
 ///
 /// # Reference
@@ -23,8 +25,8 @@ use crate::matrices::spec::MatrixSpec;
 pub(crate) struct MatrixKrAlpha {
     pub(crate) core: MCore,
     params: KrParams,
-    a_mat: SymBanded,
-    b_mat: SymBanded,
+    /// `S = γΔt C + βΔt² K_0`.
+    s_mat: SymBanded,
     a_factor: BandedCholesky,
     d_factor: BandedCholesky,
     g_prev: Vec<f64>,
@@ -50,8 +52,7 @@ impl MatrixKrAlpha {
         Ok(MatrixKrAlpha {
             core,
             params: p,
-            a_mat,
-            b_mat,
+            s_mat: ck,
             a_factor,
             d_factor,
             g_prev: vec![0.0; n],
@@ -80,16 +81,20 @@ impl RealTimeStructure for MatrixKrAlpha {
             c.b.mass_solve(&mut c.a);
             c.first = false;
         } else {
-            let af = self.params.alpha_f;
+            let (af, am) = (self.params.alpha_f, self.params.alpha_m);
             for j in 0..c.w.len() {
-                c.w[j] = (1.0 - af) * self.g[j] + af * self.g_prev[j];
+                c.w2[j] = (1.0 - af) * self.g[j] + af * self.g_prev[j];
             }
+            c.w.copy_from_slice(&c.w2);
             c.b.mass_solve(&mut c.w);
-            // a_{k+1} = (A - B)⁻¹ (A w - B a_k).
-            self.a_mat.matvec(&c.w, &mut c.w2);
-            self.b_mat.matvec(&c.a, &mut self.y);
+            // a_{k+1} = (A - B)⁻¹ (R - α_m M a_k + S (w - α_f a_k)), w = M⁻¹ R (in c.w).
+            for j in 0..c.w.len() {
+                self.y[j] = c.w[j] - af * c.a[j];
+            }
+            self.s_mat.matvec(&self.y, &mut c.w);
+            c.b.mass.matvec(&c.a, &mut self.y);
             for j in 0..c.a.len() {
-                c.a[j] = c.w2[j] - self.y[j];
+                c.a[j] = c.w2[j] - am * self.y[j] + c.w[j];
             }
             self.d_factor.solve_in_place(&mut c.a);
         }

@@ -51,7 +51,6 @@ pub struct MatrixStructure {
     pub(crate) elements: Vec<Element>,
     /// Largest ratio of an element's largest to initial tangent (1 without stiffening laws).
     pub(crate) stiffening: f64,
-    scratch: Vec<f64>,
 }
 
 impl MatrixStructure {
@@ -65,7 +64,8 @@ impl MatrixStructure {
                 w = w.max(i.abs_diff(j));
             }
         }
-        let mass = a.m.to_banded(w);
+        // The mass keeps its own bandwidth (0 when lumped: its products are then scalings).
+        let mass = a.m.to_banded(0);
         let k = a.k.to_banded(w);
         let c = a.c.to_banded(w);
         let mut c_total = c.clone();
@@ -113,7 +113,6 @@ impl MatrixStructure {
             ground_load: a.ground,
             elements,
             stiffening,
-            scratch: vec![0.0; n],
         })
     }
 
@@ -163,11 +162,7 @@ impl MatrixStructure {
         hforce: &mut [f64],
         sforce: &mut [f64],
     ) {
-        self.k.matvec(x, r);
-        self.c.matvec(v, &mut self.scratch);
-        for (rj, cj) in r.iter_mut().zip(&self.scratch) {
-            *rj += cj;
-        }
+        self.k.matvec_pair(x, &self.c, v, r);
         for (q, e) in self.elements.iter_mut().enumerate() {
             let u = e.deformation(x);
             let rate = e.deformation(v);
