@@ -103,7 +103,7 @@ fn complete_and_advance_do_not_allocate() {
         IntegratorSpec::ExplicitNewmark,
     ]
     .into_iter()
-    .flat_map(|i| [("shear building", i.clone()), ("matrices", i)])
+    .flat_map(|i| [("shear building", i), ("matrices", i)])
     {
         // The same structure in its shear-building and its matrix (banded) form.
         let mut s: Box<dyn RealTimeStructure> = if form == "matrices" {
