@@ -20,7 +20,7 @@
 use std::path::{Path, PathBuf};
 
 use dss::TestConfig;
-use dss::design::{Design, DesignParams};
+use dss::design::{Design, DesignParams, LinearModels};
 use dss_plot::{Figure, Marker, Panel, Series, SeriesKind, save_all};
 use num_complex::Complex64;
 use serde::Serialize;
@@ -100,14 +100,27 @@ fn full(
     order: usize,
 ) -> Result<Vec<Vec<Complex64>>> {
     let models = cfg.linear_models()?;
-    let base = cfg.design_params();
     beta.iter()
         .map(|&bt| {
-            let d = Design::new(&models, &DesignParams { beta: bt, ..base })?;
+            let d = design_at(cfg, &models, bt)?;
             let lp = DelayLoop::new(kind, truth, Some(&d), &cfg.controller.hs)?;
             pade::closed_loop_poles(&lp, lp.tau, order)
         })
         .collect()
+}
+
+/// The design the test runs (as [`dss::simulation::design`]: the `[controller]` parameters and
+/// the `[design] reduction` of a numerical model above 8 DOFs) with the gain β replaced.
+fn design_at(cfg: &TestConfig, models: &LinearModels, beta: f64) -> Result<Design> {
+    let params = DesignParams {
+        beta,
+        ..cfg.design_params()
+    };
+    Ok(Design::with_reduction(
+        models,
+        &params,
+        &cfg.reduction_params(),
+    )?)
 }
 
 /// The ideal and full root loci of `cfg` over β.
@@ -362,5 +375,42 @@ impl RootLoci {
             );
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The loci redesign with the description's `[design] reduction`, not the default one: on
+    /// the 72-DOF frame with a 5 % tolerance (the default is 1 %) the LSC locus at the configured
+    /// β has the closed-loop poles of the design the test runs, not those of the default
+    /// reduction's design.
+    #[test]
+    fn the_loci_design_with_the_configured_reduction() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/fe-frame.toml");
+        let cfg =
+            TestConfig::load(&path, &["design.reduction.tolerance=0.05".to_string()]).unwrap();
+        let models = cfg.linear_models().unwrap();
+        let runs = dss::simulation::design(&cfg).unwrap();
+        let default = Design::new(&models, &cfg.design_params()).unwrap();
+        assert_ne!(
+            runs.interface_model, default.interface_model,
+            "the 5 % and the default 1 % reductions should differ"
+        );
+        let opts = RlocusOptions {
+            beta_max: 2.0 * cfg.controller.beta,
+            n: 2,
+            pade_order: 4,
+        };
+        let loci = root_loci(&cfg, &opts).unwrap();
+        let lsc = loci.loci.iter().find(|l| l.name == "lsc").unwrap();
+        let truth = TrueSubstructures::new(&cfg, &Linearisation::default()).unwrap();
+        let poles = |d: &Design| {
+            let lp = DelayLoop::new(SchemeKind::Lsc, &truth, Some(d), &cfg.controller.hs).unwrap();
+            pade::closed_loop_poles(&lp, lp.tau, opts.pade_order).unwrap()
+        };
+        assert_eq!(lsc.at_design, poles(&runs));
+        assert_ne!(lsc.at_design, poles(&default));
     }
 }
