@@ -128,15 +128,21 @@ impl SymBanded {
     /// `out = self · x`. One sweep over the stored band (a diagonal matrix is a scaling).
     #[inline]
     pub fn matvec(&self, x: &[f64], out: &mut [f64]) {
-        let (n, w) = (self.n, self.w);
-        assert!(x.len() == n && out.len() == n);
-        if w == 0 {
+        assert!(x.len() == self.n && out.len() == self.n);
+        if self.w == 0 {
             for ((o, &xj), &m) in out.iter_mut().zip(x).zip(&self.data) {
                 *o = m * xj;
             }
             return;
         }
         out.fill(0.0);
+        self.add_matvec(x, out);
+    }
+
+    /// `out += self · x` (sizes checked by the callers).
+    #[inline]
+    fn add_matvec(&self, x: &[f64], out: &mut [f64]) {
+        let (n, w) = (self.n, self.w);
         for c in 0..n {
             let len = (w + 1).min(n - c);
             let col = &self.data[c * (w + 1)..c * (w + 1) + len];
@@ -160,17 +166,7 @@ impl SymBanded {
         assert!(other.n == n && x.len() == n && y.len() == n && out.len() == n);
         if other.w != w || w == 0 {
             self.matvec(x, out);
-            for c in 0..n {
-                let len = (other.w + 1).min(n - c);
-                let col = &other.data[c * (other.w + 1)..c * (other.w + 1) + len];
-                let ys = &y[c..c + len];
-                let (oc, os) = out[c..c + len].split_first_mut().expect("len >= 1");
-                let yc = ys[0];
-                for (o, &a) in os.iter_mut().zip(&col[1..]) {
-                    *o += a * yc;
-                }
-                *oc += col[0] * yc + dot(&col[1..], &ys[1..]);
-            }
+            other.add_matvec(y, out);
             return;
         }
         out.fill(0.0);
