@@ -278,19 +278,7 @@ impl Core {
     }
 
     pub fn set_initial_state(&mut self, x0: &[f64], v0: &[f64]) -> Result<(), StructureError> {
-        let n = self.b.dofs();
-        for (what, s) in [("initial displacements", x0), ("initial velocities", v0)] {
-            if s.len() != n {
-                return Err(StructureError::LengthMismatch {
-                    what,
-                    expected: n,
-                    got: s.len(),
-                });
-            }
-            if let Some((index, &value)) = s.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-                return Err(StructureError::NonFiniteInput { what, index, value });
-            }
-        }
+        check_initial_state(self.b.dofs(), x0, v0)?;
         self.x0.copy_from_slice(x0);
         self.v0.copy_from_slice(v0);
         self.reset();
@@ -311,7 +299,12 @@ pub(crate) fn check_central_limit(
     dt: f64,
     method: &'static str,
 ) -> Result<(), StructureError> {
-    let w = omega_max(&b.mass, &b.k_max)?;
+    central_limit(omega_max(&b.mass, &b.k_max)?, dt, method)
+}
+
+/// The central-difference limit `ω_max Δt ≤ 2` for a given `ω_max` (rad/s), whatever the storage
+/// of the matrices it came from.
+pub(crate) fn central_limit(w: f64, dt: f64, method: &'static str) -> Result<(), StructureError> {
     if w * dt > 2.0 {
         return Err(StructureError::UnstableTimeStep {
             method,
@@ -375,7 +368,23 @@ pub(crate) fn check_kr_limit(
     if ratio <= 1.0 + 1e-12 {
         return Ok(());
     }
-    let w0 = omega_max(&b.mass, &b.k0)?;
+    kr_limit(ratio, || omega_max(&b.mass, &b.k0), dt, rho_inf, method)
+}
+
+/// The CR / KR-α limit for the largest ratio of a law's largest to initial tangent stiffness,
+/// `ω_0` (rad/s, of the initial stiffness) computed only when a law stiffens (`ratio > 1`),
+/// whatever the storage of the matrices.
+pub(crate) fn kr_limit(
+    ratio: f64,
+    omega0: impl FnOnce() -> Result<f64, StructureError>,
+    dt: f64,
+    rho_inf: f64,
+    method: &'static str,
+) -> Result<(), StructureError> {
+    if ratio <= 1.0 + 1e-12 {
+        return Ok(());
+    }
+    let w0 = omega0()?;
     let rho = kr_spectral_radius(rho_inf, w0 * dt, ratio);
     if rho > 1.0 + 1e-9 {
         // Largest stable dt by bisection on the same criterion.
@@ -396,6 +405,23 @@ pub(crate) fn check_kr_limit(
             condition: "spectral radius <= 1 with the laws' largest tangent stiffness \
                         (a law stiffens beyond its initial stiffness)",
         });
+    }
+    Ok(())
+}
+
+/// Check initial displacements and velocities: `n` entries each, all finite.
+pub(crate) fn check_initial_state(n: usize, x0: &[f64], v0: &[f64]) -> Result<(), StructureError> {
+    for (what, s) in [("initial displacements", x0), ("initial velocities", v0)] {
+        if s.len() != n {
+            return Err(StructureError::LengthMismatch {
+                what,
+                expected: n,
+                got: s.len(),
+            });
+        }
+        if let Some((index, &value)) = s.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(StructureError::NonFiniteInput { what, index, value });
+        }
     }
     Ok(())
 }

@@ -1,7 +1,7 @@
 //! State shared by the explicit schemes on a [`MatrixStructure`], and their stability checks.
 
 use crate::error::StructureError;
-use crate::integrators::{Kinematics, check_dt, kr_spectral_radius};
+use crate::integrators::{Kinematics, central_limit, check_dt, kr_limit};
 use crate::matrices::model::MatrixStructure;
 use crate::matrices::spec::MatrixSpec;
 
@@ -110,19 +110,7 @@ impl MCore {
     }
 
     pub fn set_initial_state(&mut self, x0: &[f64], v0: &[f64]) -> Result<(), StructureError> {
-        let n = self.b.dofs();
-        for (what, s) in [("initial displacements", x0), ("initial velocities", v0)] {
-            if s.len() != n {
-                return Err(StructureError::LengthMismatch {
-                    what,
-                    expected: n,
-                    got: s.len(),
-                });
-            }
-            if let Some((index, &value)) = s.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-                return Err(StructureError::NonFiniteInput { what, index, value });
-            }
-        }
+        crate::integrators::check_initial_state(self.b.dofs(), x0, v0)?;
         self.x0.copy_from_slice(x0);
         self.v0.copy_from_slice(v0);
         self.reset();
@@ -131,48 +119,20 @@ impl MCore {
 
     /// Refuse `ω_max Δt > 2` (central difference, explicit Newmark), `ω_max` from `(M, K_max)`.
     pub fn check_central_limit(&self, method: &'static str) -> Result<(), StructureError> {
-        let w = self.b.omega_max(&self.b.k_max)?;
-        if w * self.dt > 2.0 {
-            return Err(StructureError::UnstableTimeStep {
-                method,
-                dt: self.dt,
-                dt_max: 2.0 / w,
-                omega_max: w,
-                condition: "omega_max * dt <= 2",
-            });
-        }
-        Ok(())
+        central_limit(self.b.omega_max(&self.b.k_max)?, self.dt, method)
     }
 
     /// Refuse a step where CR / KR-α lose their unconditional stability (an element law that
     /// stiffens beyond its initial stiffness), as for shear buildings.
     pub fn check_kr_limit(&self, rho_inf: f64, method: &'static str) -> Result<(), StructureError> {
-        let ratio = self.b.stiffening;
-        if ratio <= 1.0 + 1e-12 {
-            return Ok(());
-        }
-        let w0 = self.b.omega_max(&self.b.k0)?;
-        let dt = self.dt;
-        if kr_spectral_radius(rho_inf, w0 * dt, ratio) > 1.0 + 1e-9 {
-            let (mut lo, mut hi) = (0.0, dt);
-            for _ in 0..60 {
-                let mid = 0.5 * (lo + hi);
-                if kr_spectral_radius(rho_inf, w0 * mid, ratio) > 1.0 + 1e-9 {
-                    hi = mid;
-                } else {
-                    lo = mid;
-                }
-            }
-            return Err(StructureError::UnstableTimeStep {
-                method,
-                dt,
-                dt_max: lo,
-                omega_max: w0,
-                condition: "spectral radius <= 1 with the laws' largest tangent stiffness \
-                            (a law stiffens beyond its initial stiffness)",
-            });
-        }
-        Ok(())
+        let b = &self.b;
+        kr_limit(
+            b.stiffening,
+            || b.omega_max(&b.k0),
+            self.dt,
+            rho_inf,
+            method,
+        )
     }
 }
 
