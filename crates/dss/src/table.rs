@@ -32,6 +32,83 @@ pub fn format_f64(buf: &mut zmij::Buffer, v: f64) -> &str {
     }
 }
 
+/// Append `s` to `buf`; for the few bytes of a formatted number (at most 32) with two
+/// fixed-size, possibly overlapping moves rather than a call to `memmove`, which took as long
+/// as the formatting of the numbers themselves.
+#[inline(always)]
+fn put_short(buf: &mut Vec<u8>, s: &[u8]) {
+    let n = s.len();
+    if n > 32 {
+        buf.extend_from_slice(s);
+        return;
+    }
+    buf.reserve(32);
+    let len = buf.len();
+    // SAFETY: `buf` has room for 32 ≥ n more bytes (reserved above), which `s` (another
+    // borrow) cannot overlap; all `n` are written before the length grows by `n`.
+    unsafe {
+        copy_short(s.as_ptr(), buf.as_mut_ptr().add(len), n);
+        buf.set_len(len + n);
+    }
+}
+
+/// Append again the bytes `span` of `buf` (at most 32 with fixed-size moves, as [`put_short`]).
+///
+/// # Panics
+/// If `span` is not within `buf`.
+#[inline(always)]
+fn put_again(buf: &mut Vec<u8>, span: std::ops::Range<usize>) {
+    let n = span.len();
+    assert!(span.start <= span.end && span.end <= buf.len());
+    if n > 32 {
+        buf.extend_from_within(span);
+        return;
+    }
+    buf.reserve(32);
+    let len = buf.len();
+    // SAFETY: the source lies within the initialised bytes (asserted above), the destination in
+    // the reserved room after them: they do not overlap; all `n` ≤ 32 are written before the
+    // length grows by `n`.
+    unsafe {
+        let p = buf.as_mut_ptr();
+        copy_short(p.add(span.start), p.add(len), n);
+        buf.set_len(len + n);
+    }
+}
+
+/// Copy `n` ≤ 32 bytes from `src` to `dst` with at most two fixed-size moves (overlapping each
+/// other when `n` is not a power of two).
+///
+/// # Safety
+/// `src` readable and `dst` writable for `n` bytes, not overlapping; `n` ≤ 32.
+#[inline(always)]
+unsafe fn copy_short(src: *const u8, dst: *mut u8, n: usize) {
+    // SAFETY (of each move): a move of w ≤ n bytes at offset 0 or n − w stays within the `n`
+    // bytes the caller vouches for.
+    unsafe {
+        if n >= 16 {
+            let a = src.cast::<[u8; 16]>().read_unaligned();
+            let b = src.add(n - 16).cast::<[u8; 16]>().read_unaligned();
+            dst.cast::<[u8; 16]>().write_unaligned(a);
+            dst.add(n - 16).cast::<[u8; 16]>().write_unaligned(b);
+        } else if n >= 8 {
+            let a = src.cast::<[u8; 8]>().read_unaligned();
+            let b = src.add(n - 8).cast::<[u8; 8]>().read_unaligned();
+            dst.cast::<[u8; 8]>().write_unaligned(a);
+            dst.add(n - 8).cast::<[u8; 8]>().write_unaligned(b);
+        } else if n >= 4 {
+            let a = src.cast::<[u8; 4]>().read_unaligned();
+            let b = src.add(n - 4).cast::<[u8; 4]>().read_unaligned();
+            dst.cast::<[u8; 4]>().write_unaligned(a);
+            dst.add(n - 4).cast::<[u8; 4]>().write_unaligned(b);
+        } else {
+            for i in 0..n {
+                dst.add(i).write(src.add(i).read());
+            }
+        }
+    }
+}
+
 /// Times `k·T` written as exact decimals: `T` is taken as the decimal it prints as (`0.001`,
 /// `0.0005`, `0.0009765625`), and `k·T` is that decimal times the integer `k`, printed without
 /// trailing zeros.
@@ -80,7 +157,7 @@ impl DecimalTime {
         };
         let d = self.digits as usize;
         if d == 0 {
-            out.extend_from_slice(s);
+            put_short(out, s);
             return;
         }
         // v = int · 10^d + frac, frac having `lead` leading zeros before its digits.
@@ -89,11 +166,11 @@ impl DecimalTime {
         } else {
             (b"0", d - s.len(), s)
         };
-        out.extend_from_slice(int);
+        put_short(out, int);
         if let Some(last) = frac.iter().rposition(|&c| c != b'0') {
             out.push(b'.');
             out.extend(std::iter::repeat_n(b'0', lead));
-            out.extend_from_slice(&frac[..=last]);
+            put_short(out, &frac[..=last]);
         }
     }
 
@@ -211,7 +288,7 @@ impl<W: Write> CsvWriter<W> {
     }
 
     /// Write one field of the current row.
-    #[inline]
+    #[inline(always)]
     pub fn value(&mut self, v: f64, kind: Kind) -> std::io::Result<()> {
         self.next_field();
         match kind {
@@ -222,13 +299,48 @@ impl<W: Write> CsvWriter<W> {
             }
             Kind::Integer if v.is_finite() && v.fract() == 0.0 && v.abs() < 9.0e15 => {
                 let mut b = itoa::Buffer::new();
-                self.buf.extend_from_slice(b.format(v as i64).as_bytes());
+                put_short(&mut self.buf, b.format(v as i64).as_bytes());
             }
-            _ => self
-                .buf
-                .extend_from_slice(format_f64(&mut self.float, v).as_bytes()),
+            _ => put_short(&mut self.buf, format_f64(&mut self.float, v).as_bytes()),
         }
         Ok(())
+    }
+
+    /// Where the next byte of the current row goes (a field's bytes span from before its value
+    /// to after it; complete rows leave the buffer only at the end of a row).
+    #[inline]
+    pub(crate) fn position(&self) -> usize {
+        self.buf.len()
+    }
+
+    /// Write one field that is already formatted as [`value`](Self::value) formats it (a column
+    /// whose every value is the same, formatted once).
+    #[inline]
+    pub(crate) fn formatted(&mut self, field: &[u8]) {
+        self.next_field();
+        put_short(&mut self.buf, field);
+    }
+
+    /// Write again, as the next field, the bytes `span` of the current row (a column whose values
+    /// are those of an earlier column of the row).
+    #[inline]
+    pub(crate) fn repeat(&mut self, span: std::ops::Range<usize>) {
+        self.next_field();
+        put_again(&mut self.buf, span);
+    }
+
+    /// Write the time `t` of sample `k`, where the caller knows that `t` is `k as f64 * T` to the
+    /// bit, `T` the writer's sample time: the field [`value`](Self::value) writes for `t` as a
+    /// [`Kind::Time`], without dividing `t` back into `k`.
+    #[inline]
+    pub(crate) fn time_index(&mut self, k: u64, t: f64) {
+        self.next_field();
+        match &self.time {
+            Some(f) => f.write_index(k, &mut self.buf),
+            None => self
+                .buf
+                .extend_from_slice(format_f64(&mut self.float, t).as_bytes()),
+        }
     }
 
     /// Write one text field of the current row (quoted where it needs it).
@@ -358,6 +470,12 @@ impl CsvWriter<std::io::Sink> {
         let mut me = Self::headerless(std::io::sink(), width, sample_time);
         me.flush_at = usize::MAX;
         me
+    }
+
+    /// Room for `bytes` more bytes of rows without growing the buffer (which copies what it
+    /// holds).
+    pub fn reserve(&mut self, bytes: usize) {
+        self.buf.reserve(bytes);
     }
 
     /// The complete rows formatted since the last [`clear_rows`](Self::clear_rows).
@@ -529,6 +647,24 @@ mod tests {
         DecimalTime::new(1e-3).unwrap().write(0.0015, &mut out);
         assert_eq!(out, b"0.0015");
         assert!(DecimalTime::new(0.0).is_none() && DecimalTime::new(f64::NAN).is_none());
+    }
+
+    #[test]
+    fn short_appends_are_the_bytes_of_every_length() {
+        let src: Vec<u8> = (0..40u8).map(|b| b'a' + b % 26).collect();
+        for n in 0..=40 {
+            for pre in [0usize, 1, 7, 30] {
+                let mut buf = vec![b'#'; pre];
+                put_short(&mut buf, &src[..n]);
+                put_short(&mut buf, &src[..n / 2]);
+                put_again(&mut buf, pre..pre + n);
+                let mut want = vec![b'#'; pre];
+                want.extend_from_slice(&src[..n]);
+                want.extend_from_slice(&src[..n / 2]);
+                want.extend_from_slice(&src[..n]);
+                assert_eq!(buf, want, "n {n}, after {pre} bytes");
+            }
+        }
     }
 
     #[test]

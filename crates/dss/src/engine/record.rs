@@ -1,6 +1,7 @@
 //! The record of a test: every channel of every sample, preallocated, with units in the names.
 
 use std::io::Write;
+use std::sync::mpsc::sync_channel;
 
 use super::schema::{Kind, Schema};
 use crate::table::CsvWriter;
@@ -151,8 +152,12 @@ impl Record {
     ///
     /// `extra` is called for every sample in order first; the rows are then formatted in parts
     /// of [`CSV_PART_ROWS`] rows on as many threads as the machine has cores (at most
-    /// [`CSV_THREADS`]), each part into its own reused buffer, and written in order: the bytes are
-    /// the same as from one thread.
+    /// [`CSV_THREADS`]), each part into one of its thread's two reused buffers, and written in
+    /// order by the calling thread, one call per part, while the next parts are formatted: the
+    /// bytes are the same as from one thread. Each column is looked at once first: one whose
+    /// values are all the same is formatted once, one that repeats an earlier column of the same
+    /// kind is copied from that column's field of the row, and the time column on the grid
+    /// `k as f64 * T` is written from the sample index `k`.
     pub fn write_csv<W: Write>(
         &self,
         schema: &Schema,
@@ -168,18 +173,7 @@ impl Record {
                 extra(k, v);
             }
         }
-        let table = CsvColumns {
-            columns: schema
-                .columns()
-                .iter()
-                .map(|c| match self.columns.get(c.source) {
-                    Some(col) => (Some(col.as_slice()), 0, c.kind),
-                    None => (None, c.source - width, c.kind),
-                })
-                .collect(),
-            appended: &appended,
-            more,
-        };
+        let table = CsvColumns::plan(self, schema, &appended, more);
         let mut out = crate::table::for_schema(w, schema)?;
         let threads = std::thread::available_parallelism()
             .map_or(1, |n| n.get())
@@ -189,40 +183,58 @@ impl Record {
             return out.into_inner();
         }
         let mut w = out.into_inner()?;
-        let mut parts: Vec<_> = (0..threads)
-            .map(|_| CsvWriter::in_memory(schema.columns().len(), Some(schema.sample_time())))
-            .collect();
-        for batch in (0..rows).step_by(threads * CSV_PART_ROWS) {
-            let range = |i: usize| {
-                let start = (batch + i * CSV_PART_ROWS).min(rows);
-                start..(start + CSV_PART_ROWS).min(rows)
-            };
-            std::thread::scope(|s| {
-                let (first, rest) = parts.split_first_mut().expect("at least one part");
-                let table = &table;
-                let others: Vec<_> = rest
-                    .iter_mut()
-                    .enumerate()
-                    .map(|(i, part)| {
-                        let r = range(i + 1);
-                        s.spawn(move || table.rows(r, part))
-                    })
-                    .collect();
-                table.rows(range(0), first)?;
-                others.into_iter().try_for_each(|h| {
-                    h.join()
-                        .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+        let parts = rows.div_ceil(CSV_PART_ROWS);
+        let range = |p: usize| p * CSV_PART_ROWS..((p + 1) * CSV_PART_ROWS).min(rows);
+        let (fields, ts) = (schema.columns().len(), schema.sample_time());
+        std::thread::scope(|s| -> std::io::Result<()> {
+            // Thread `i` formats parts i, i + threads, …, each into one of its two buffers, and
+            // hands it over; this thread writes the parts in order (one call each) and gives each
+            // buffer back: the writing of one part overlaps the formatting of the next ones.
+            let lanes: Vec<_> = (0..threads)
+                .map(|i| {
+                    let (done_tx, done_rx) = sync_channel::<std::io::Result<Part>>(2);
+                    let (back_tx, back_rx) = sync_channel::<Part>(2);
+                    for _ in 0..2 {
+                        let mut part = CsvWriter::in_memory(fields, Some(ts));
+                        // A part's text without growing its buffer (a field: 25 bytes at most).
+                        part.reserve(CSV_PART_ROWS * fields * 25);
+                        let _ = back_tx.send(part);
+                    }
+                    let table = &table;
+                    s.spawn(move || {
+                        for p in (i..parts).step_by(threads) {
+                            // Closed: the writer stopped at an error.
+                            let Ok(mut part) = back_rx.recv() else { return };
+                            let r = table.rows(range(p), &mut part).map(|()| part);
+                            let failed = r.is_err();
+                            if done_tx.send(r).is_err() || failed {
+                                return;
+                            }
+                        }
+                    });
+                    (done_rx, back_tx)
                 })
-            })?;
-            for part in &mut parts {
+                .collect();
+            for p in 0..parts {
+                let (done, back) = &lanes[p % threads];
+                // A thread ends early only after sending its error (or by a panic, which the
+                // scope passes on).
+                let mut part = done.recv().map_err(|_| {
+                    std::io::Error::other("a CSV formatting thread ended before its parts")
+                })??;
                 w.write_all(part.rows())?;
                 part.clear_rows();
+                let _ = back.send(part);
             }
-        }
+            Ok(())
+        })?;
         w.flush()?;
         Ok(w)
     }
 }
+
+/// One part of the rows of a [`Record::write_csv`], formatted in memory.
+type Part = CsvWriter<std::io::Sink>;
 
 /// Rows formatted per part of a [`Record::write_csv`] (about 1.5 MB of text for the 19 columns
 /// of a test of the paper's structure).
@@ -231,24 +243,107 @@ pub const CSV_PART_ROWS: usize = 4096;
 /// The most threads [`Record::write_csv`] formats on.
 pub const CSV_THREADS: usize = 8;
 
-/// The columns of a CSV table, looked up once: each one's values in the record (or its index
-/// among the appended values) and kind.
+/// How one column of a CSV table is formatted, chosen once per table from its values.
+#[derive(Debug, Clone, Copy)]
+enum Field<'a> {
+    /// The record's values, formatted one by one.
+    Values(&'a [f64], Kind),
+    /// Index among the appended values, formatted one by one.
+    Appended(usize, Kind),
+    /// Every value has the same bits: the field formatted once (its bytes in
+    /// [`CsvColumns::constants`], this range).
+    Constant(usize, usize),
+    /// The values have the bits of the earlier column at this index (`x_0_m` and `x_n_m` of a
+    /// one-storey interface): that field's bytes of the same row, copied.
+    SameAs(usize),
+    /// Times `k as f64 * T` to the bit, `k` the sample index: `k·T` written from `k`.
+    Grid(&'a [f64]),
+}
+
+/// The columns of a CSV table, looked up once: each one's source and how it is formatted.
 struct CsvColumns<'a> {
-    columns: Vec<(Option<&'a [f64]>, usize, Kind)>,
+    fields: Vec<Field<'a>>,
+    /// The bytes of the constant fields.
+    constants: Vec<u8>,
     /// The appended values, `more` per sample.
     appended: &'a [f64],
     more: usize,
 }
 
-impl CsvColumns<'_> {
-    /// Format sample k's row.
-    fn row<W: Write>(&self, k: usize, out: &mut CsvWriter<W>) -> std::io::Result<()> {
-        for &(col, j, kind) in &self.columns {
-            let v = match col {
-                Some(col) => col[k],
-                None => self.appended[k * self.more + j],
+/// The values of `col` all have the bits of `other`'s (early out at the first that differs).
+fn same_bits(col: &[f64], other: &[f64]) -> bool {
+    col.len() == other.len()
+        && col
+            .iter()
+            .zip(other)
+            .all(|(a, b)| a.to_bits() == b.to_bits())
+}
+
+impl<'a> CsvColumns<'a> {
+    /// The fields of `schema`'s columns of `record`, with the values appended after the record's
+    /// channels (`more` per sample). A column is formatted once where every value is the same,
+    /// copied where it repeats an earlier column of the same kind, and written from the sample
+    /// index where it is the time grid: the bytes are those of formatting every value.
+    fn plan(record: &'a Record, schema: &Schema, appended: &'a [f64], more: usize) -> Self {
+        let width = record.width();
+        let rows = record.len();
+        let ts = schema.sample_time();
+        let mut fields: Vec<Field<'a>> = Vec::with_capacity(schema.columns().len());
+        let mut constants = Vec::new();
+        for c in schema.columns() {
+            let Some(col) = record.columns.get(c.source).map(Vec::as_slice) else {
+                fields.push(Field::Appended(c.source - width, c.kind));
+                continue;
             };
-            out.value(v, kind)?;
+            let field = if rows > 1 && same_bits(&col[1..], &col[..rows - 1]) {
+                let mut one = CsvWriter::in_memory(1, Some(ts));
+                // Formatting into memory cannot fail.
+                let _ = one.value(col[0], c.kind).and_then(|()| one.end_row());
+                let text = one.rows();
+                let start = constants.len();
+                constants.extend_from_slice(&text[..text.len() - 1]);
+                Field::Constant(start, constants.len())
+            } else if let Some(i) = fields.iter().position(|f| {
+                matches!(f, Field::Values(other, kind) if *kind == c.kind && same_bits(col, other))
+            }) {
+                Field::SameAs(i)
+            } else if c.kind == Kind::Time
+                && col
+                    .iter()
+                    .enumerate()
+                    .all(|(k, t)| t.to_bits() == (k as f64 * ts).to_bits())
+            {
+                Field::Grid(col)
+            } else {
+                Field::Values(col, c.kind)
+            };
+            fields.push(field);
+        }
+        Self {
+            fields,
+            constants,
+            appended,
+            more,
+        }
+    }
+
+    /// Format sample k's row; `spans` (one per column) receives each field's bytes.
+    fn row<W: Write>(
+        &self,
+        k: usize,
+        out: &mut CsvWriter<W>,
+        spans: &mut [std::ops::Range<usize>],
+    ) -> std::io::Result<()> {
+        for (i, field) in self.fields.iter().enumerate() {
+            let before = out.position() + usize::from(i > 0);
+            match *field {
+                Field::Values(col, kind) => out.value(col[k], kind)?,
+                Field::Appended(j, kind) => out.value(self.appended[k * self.more + j], kind)?,
+                Field::Constant(a, b) => out.formatted(&self.constants[a..b]),
+                Field::Grid(col) => out.time_index(k as u64, col[k]),
+                Field::SameAs(j) => out.repeat(spans[j].clone()),
+            }
+            spans[i] = before..out.position();
         }
         out.end_row()
     }
@@ -259,8 +354,9 @@ impl CsvColumns<'_> {
         range: std::ops::Range<usize>,
         out: &mut CsvWriter<W>,
     ) -> std::io::Result<()> {
+        let mut spans = vec![0..0; self.fields.len()];
         for k in range {
-            self.row(k, out)?;
+            self.row(k, out, &mut spans)?;
         }
         Ok(())
     }
@@ -327,5 +423,88 @@ mod tests {
             "{s:.200}"
         );
         assert!(s.ends_with(&format!(",{}\n", reference(rows - 1))));
+    }
+
+    /// The fields formatted once (a constant column), copied from an earlier column (a
+    /// duplicate) or written from the sample index (the time grid) are the bytes of formatting
+    /// every value: checked against `CsvWriter::schema_row` for a table of several parts and for
+    /// one of a single part, with columns that look like those cases but are not (a time off the
+    /// grid at one sample, a column equal to another but for its last value, one constant but for
+    /// its first value, a duplicate of another kind).
+    #[test]
+    fn constant_repeated_and_grid_columns_are_the_formatted_text() {
+        for rows in [3 * CSV_PART_ROWS + 17, 100] {
+            let ts = 5e-4;
+            let names = [
+                "t", "t_off", "x", "x_dup", "x_almost", "c", "c_almost", "code", "zero",
+            ];
+            let mut r = Record::new(names.iter().map(|n| n.to_string()).collect(), rows);
+            for k in 0..rows {
+                let t = k as f64 * ts;
+                let x = (k as f64 * 0.011).cos() * 3.0e-3;
+                let last = k == rows - 1;
+                r.push([
+                    t,
+                    if k == 57 { t + 1e-12 } else { t },
+                    x,
+                    x,
+                    if last { x + 1.0 } else { x },
+                    -1.25e-7,
+                    if k == 0 { 1.0 } else { 2.0 / 3.0 },
+                    (k % 3) as f64,
+                    -0.0,
+                ]);
+            }
+            let mut schema = Schema::new(ts);
+            schema.push("t_s", Kind::Time, 0);
+            schema.push("t_off_s", Kind::Time, 1);
+            schema.push("x_m", Kind::Real, 2);
+            schema.push("x_dup_m", Kind::Real, 3);
+            schema.push("x_almost_m", Kind::Real, 4);
+            schema.push("c_m", Kind::Real, 5);
+            schema.push("c_almost_m", Kind::Real, 6);
+            schema.push("code", Kind::Integer, 7);
+            schema.push("code_real", Kind::Real, 7);
+            schema.push("zero_m", Kind::Real, 8);
+            schema.push("x_again_m", Kind::Real, 2);
+            schema.push("ref_m", Kind::Real, 9);
+            let text = r
+                .write_csv(&schema, Vec::new(), &mut |k, v| v[0] = k as f64 * 0.5)
+                .unwrap();
+            let mut one = crate::table::for_schema(Vec::new(), &schema).unwrap();
+            for k in 0..rows {
+                let mut row: Vec<f64> = (0..names.len()).map(|c| r.column(c)[k]).collect();
+                row.push(k as f64 * 0.5);
+                one.schema_row(&schema, &row).unwrap();
+            }
+            let want = one.into_inner().unwrap();
+            assert!(text == want, "the texts differ ({rows} rows)");
+            let s = String::from_utf8(text).unwrap();
+            let row = |k: usize| s.lines().nth(k + 1).unwrap().to_string();
+            assert!(row(3).starts_with("0.0015,0.0015,0.00"), "{}", row(3));
+            assert!(row(57).starts_with("0.0285,0.0285"), "{}", row(57));
+            assert!(!row(57).starts_with("0.0285,0.0285,"), "{}", row(57));
+            // The specialised fields were taken where they apply, and only there.
+            let appended: Vec<f64> = (0..rows).map(|k| k as f64 * 0.5).collect();
+            let plan = CsvColumns::plan(&r, &schema, &appended, 1);
+            let kinds: Vec<&str> = plan
+                .fields
+                .iter()
+                .map(|f| match f {
+                    Field::Values(..) => "values",
+                    Field::Appended(..) => "appended",
+                    Field::Constant(..) => "constant",
+                    Field::SameAs(_) => "same",
+                    Field::Grid(_) => "grid",
+                })
+                .collect();
+            assert_eq!(
+                kinds,
+                [
+                    "grid", "values", "values", "same", "values", "constant", "values", "values",
+                    "values", "constant", "same", "appended"
+                ]
+            );
+        }
     }
 }
