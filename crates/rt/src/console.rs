@@ -22,12 +22,13 @@
 use std::collections::VecDeque;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use crate::RtError;
+use crate::sched;
 
 pub mod rig;
 
@@ -215,7 +216,26 @@ struct Shared {
     /// The limits of [`INTERLOCKS`], when the test has a `[safety]` table.
     limits: Mutex<Option<[f64; 5]>>,
     closed: AtomicBool,
+    /// The real-time loop's CPU ([`NO_CPU`]: not known); every console thread keeps off it.
+    loop_cpu: AtomicUsize,
 }
+
+/// [`Shared::loop_cpu`] of a console that was not told the loop's CPU.
+const NO_CPU: usize = usize::MAX;
+
+/// Makes the calling console thread yield to the real-time loop ([`sched::yield_to_loop`]:
+/// `SCHED_IDLE`, off the loop's CPU), again whenever the loop's CPU changed since `applied`
+/// (start with [`NOT_YET`]).
+fn keep_yielding(s: &Shared, applied: &mut usize) {
+    let cpu = s.loop_cpu.load(Ordering::Relaxed);
+    if cpu != *applied {
+        sched::yield_to_loop((cpu != NO_CPU).then_some(cpu));
+        *applied = cpu;
+    }
+}
+
+/// The `applied` of a thread that has not yielded yet ([`keep_yielding`]).
+const NOT_YET: usize = usize::MAX - 1;
 
 /// A running console.
 pub struct Console {
@@ -265,6 +285,15 @@ impl Console {
     /// Frames dropped because the console fell behind.
     pub fn dropped(&self) -> u64 {
         self.shared.dropped.load(Ordering::Relaxed)
+    }
+
+    /// Keep the console's threads off the real-time loop's CPU `cpu` (`RtSettings::thread_setup`),
+    /// where the machine has another; they run at `SCHED_IDLE` either way
+    /// ([`sched::yield_to_loop`]), so that the console never takes the loop's time.
+    pub fn keep_off_cpu(&self, cpu: Option<usize>) {
+        self.shared
+            .loop_cpu
+            .store(cpu.unwrap_or(NO_CPU), Ordering::Relaxed);
     }
 
     /// The limits of [`INTERLOCKS`] (from [`limits_of`]): the page shows each one's margin.
@@ -338,11 +367,16 @@ fn listen(
         viewers: AtomicU64::new(0),
         limits: Mutex::new(None),
         closed: AtomicBool::new(false),
+        loop_cpu: AtomicUsize::new(NO_CPU),
     });
     let s = shared.clone();
     std::thread::Builder::new()
         .name("console-http".into())
         .spawn(move || {
+            // The connections' threads inherit its scheduling and re-apply it when the loop's
+            // CPU becomes known.
+            let mut applied = NOT_YET;
+            keep_yielding(&s, &mut applied);
             for conn in listener.incoming() {
                 let Ok(conn) = conn else { continue };
                 let s = s.clone();
@@ -411,7 +445,9 @@ fn frames(rx: Receiver<Vec<f64>>, s: &Shared, tap: &Tap) {
     let mut seen_test = false;
     // The state of the last row seen (a frame without new rows keeps showing it).
     let mut last: Option<Vec<f64>> = None;
+    let mut applied = NOT_YET;
     loop {
+        keep_yielding(s, &mut applied);
         match rx.recv_timeout(Duration::from_millis(50)) {
             Ok(row) => {
                 batch.push(row);
@@ -582,6 +618,8 @@ fn same_origin(req: &Request, addr: SocketAddr) -> bool {
 }
 
 fn serve(mut conn: TcpStream, s: &Shared) -> std::io::Result<()> {
+    let mut applied = NOT_YET;
+    keep_yielding(s, &mut applied);
     conn.set_read_timeout(Some(Duration::from_secs(5)))?;
     let req = read_request(&conn)?;
     if !same_origin(&req, s.addr) {
@@ -647,7 +685,9 @@ fn events(mut conn: TcpStream, s: &Shared) -> std::io::Result<()> {
     )?;
     s.viewers.fetch_add(1, Ordering::SeqCst);
     let mut next = 0u64;
+    let mut applied = NOT_YET;
     loop {
+        keep_yielding(s, &mut applied);
         let pending: Vec<(u64, String)> = s
             .frames
             .lock()

@@ -81,6 +81,46 @@ pub fn avoid_cpu(cpu: usize) -> bool {
     }
 }
 
+/// Make the calling thread yield to the real-time loop: `SCHED_IDLE` (it runs only when no
+/// normal or real-time thread wants its CPU, and a waking normal thread preempts it at once), or
+/// where that is refused nice 19; and, where `loop_cpu` is given and there is another CPU, kept
+/// off the loop's CPU ([`avoid_cpu`]). For the threads that serve the live console, which must
+/// never slow the loop. Returns what was granted.
+pub fn yield_to_loop(loop_cpu: Option<usize>) -> Background {
+    // SAFETY: a zeroed sched_param (priority 0, the only one SCHED_IDLE takes); pid 0 = the
+    // calling thread.
+    let idle = unsafe {
+        let param: libc::sched_param = std::mem::zeroed();
+        libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) == 0
+    };
+    // SAFETY: setpriority on the calling thread (who = 0: with PRIO_PROCESS the calling thread
+    // on Linux); no pointers.
+    let nice = !idle && unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, 19) } == 0;
+    let off_cpu = loop_cpu.is_some_and(avoid_cpu);
+    Background {
+        idle,
+        nice,
+        off_cpu,
+    }
+}
+
+/// What [`yield_to_loop`] granted.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct Background {
+    /// `SCHED_IDLE`.
+    pub idle: bool,
+    /// nice 19 (where `SCHED_IDLE` was refused).
+    pub nice: bool,
+    /// Kept off the loop's CPU.
+    pub off_cpu: bool,
+}
+
+/// The calling thread's scheduling policy (`libc::SCHED_OTHER`, `SCHED_IDLE`, `SCHED_FIFO`, …).
+pub fn policy() -> i32 {
+    // SAFETY: pid 0 = the calling thread; no pointers.
+    unsafe { libc::sched_getscheduler(0) }
+}
+
 /// The calling thread's CPU affinity, to put back later.
 pub struct SavedAffinity(libc::cpu_set_t);
 

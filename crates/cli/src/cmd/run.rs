@@ -127,6 +127,7 @@ fn run_into(
     let console = super::console::start(&args.console, stop.clone(), cfg.sample_time, &title)?;
     if let Some(c) = &console {
         c.set_limits(dss_rt::console::limits_of(&rt.safety));
+        c.keep_off_cpu(rt.thread_setup().cpu);
     }
     let opts = dss_rt::RunOptions {
         rig,

@@ -22,7 +22,7 @@ use std::time::Duration;
 
 use serde_json::{Value, json};
 
-use super::{RATE_HZ, Shared, listen, publish, wait_viewer};
+use super::{NOT_YET, RATE_HZ, Shared, keep_yielding, listen, publish, wait_viewer};
 use crate::RtError;
 use crate::faults::FaultCounts;
 use crate::link::LinkStats;
@@ -307,7 +307,9 @@ fn frames(
     };
     let mut ended = 0usize;
     let mut seq = 0u64;
+    let mut applied = NOT_YET;
     while !s.closed.load(Ordering::SeqCst) {
+        keep_yielding(s, &mut applied);
         std::thread::sleep(Duration::from_millis(50));
         while let Ok(r) = rx.pop() {
             g.add(&r);

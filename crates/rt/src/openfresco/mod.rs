@@ -585,6 +585,23 @@ impl OpenFrescoSite {
             Actuator::Ideal => {
                 let s = &self.spec.specimen;
                 site.force = s.stiffness.unwrap_or(0.0) * d + s.damping * v + s.mass * a;
+                // No rig steps: the specimen is at the trial, which the console shows as the
+                // command and the measurement, one sample per trial, timed by the trial's time
+                // (OpenSees sends it; where it does not move on, one sample time further).
+                let steps = ((t - site.t) / site.ts).round();
+                site.samples += if steps >= 1.0 {
+                    steps.min(1e6) as u64
+                } else {
+                    1
+                };
+                site.prev_u = site.last_u;
+                site.last_u = d;
+                let m = dss_rig::Measurement {
+                    x_p: d,
+                    f_p: site.force,
+                    status: site.start.status,
+                };
+                site.show(RigPhase::Test, &m);
             }
             Actuator::Rig => {
                 let steps = ((t - site.t) / site.ts).round();
