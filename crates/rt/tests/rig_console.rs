@@ -204,3 +204,76 @@ fn stop_on_the_rig_side_ramps_the_rig_to_rest_before_the_session_ends() {
     let f = until(c.addr(), |f| f["phase"] == "ramp to rest");
     assert!(f["status"]["set"].to_string().contains("INTERLOCK"), "{f}");
 }
+
+/// OpenFresco's ideal actuator steps no rig: each trial is still a sample on the rig console
+/// (the specimen is at the trial: command and measurement), so that its traces show the test.
+/// Before, the console of an ideal site showed only the session's first sample.
+#[test]
+fn an_ideal_openfresco_site_shows_each_trial_on_the_console() {
+    use dss_rt::openfresco::{Actuator, OpenFrescoSite, TransportKind};
+    let (cfg, rt) = config(&[]);
+    let opts = rt.server_options(cfg.sample_time);
+    let mut site = OpenFrescoSite::bind(
+        "127.0.0.1:0".parse().unwrap(),
+        TransportKind::Tcp,
+        &cfg.rig,
+        opts,
+        Actuator::Ideal,
+    )
+    .unwrap();
+    let mut c = console();
+    site.set_console(c.take_tap().unwrap());
+    let addr = site.local_addr().unwrap();
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    let h = std::thread::spawn(move || site.serve_session(&s).unwrap());
+    let mut os = TcpStream::connect(addr).unwrap();
+    // One actuator with displacement, velocity, acceleration and time; 8 values a message.
+    let sizes: [i32; 11] = [1, 1, 1, 0, 1, 0, 0, 0, 1, 0, 8];
+    os.write_all(
+        &sizes
+            .iter()
+            .flat_map(|x| x.to_le_bytes())
+            .collect::<Vec<u8>>(),
+    )
+    .unwrap();
+    let send = |os: &mut TcpStream, vals: [f64; 8]| {
+        os.write_all(
+            &vals
+                .iter()
+                .flat_map(|x| x.to_le_bytes())
+                .collect::<Vec<u8>>(),
+        )
+        .unwrap();
+    };
+    let trials = 200;
+    let mut last = (0.0, 0.0, 0.0);
+    for k in 1..=trials {
+        let t = k as f64 * 1e-3;
+        let (d, v, a) = (
+            0.01 * (5.0 * t).sin(),
+            0.05 * (5.0 * t).cos(),
+            -0.25 * (5.0 * t).sin(),
+        );
+        send(&mut os, [3.0, d, v, a, t, 0.0, 0.0, 0.0]);
+        send(&mut os, [5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        last = (d, v, a);
+    }
+    // The force at the last trial: the linear specimen's.
+    send(&mut os, [10.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let mut answer = [0u8; 64];
+    os.read_exact(&mut answer).unwrap();
+    let f = f64::from_le_bytes(answer[..8].try_into().unwrap());
+    let sp = &cfg.rig.specimen;
+    let want = sp.stiffness.unwrap() * last.0 + sp.damping * last.1 + sp.mass * last.2;
+    assert!(
+        (f - want).abs() <= 1e-9 * want.abs().max(1.0),
+        "{f} vs {want}"
+    );
+    send(&mut os, [99.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let report = h.join().unwrap().expect("a session");
+    assert_eq!(report.trials, trials);
+    // The session's first sample and one per trial.
+    let frame = until(c.addr(), |f| f["samples"] == trials + 1);
+    assert_eq!(frame["dropped_frames"], 0, "{frame}");
+}
