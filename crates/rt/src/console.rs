@@ -35,7 +35,8 @@ pub mod rig;
 /// The page, compiled into the binary.
 pub const PAGE: &str = include_str!("console/console.html");
 
-/// The strip-chart drawing both pages share (the project's own, inlined into each page).
+/// The script both pages share, inlined into each: the strip charts (the project's own drawing),
+/// the traces' buffers, the hysteresis loop, the lateness histogram and the STOP button.
 const STRIP_JS: &str = include_str!("console/strip.js");
 
 /// Channels the console shows (ring-row names), when the test has them.
