@@ -18,7 +18,8 @@ pub struct ConsoleArgs {
     /// in a browser (for `dss rig serve`: the commands received against the rig's response, the
     /// watchdog, the faults injected), and a STOP button (the controlled stop; on the rig's side
     /// the rig ramps to rest) that needs the token printed at start. Loopback only unless
-    /// --console-remote; requests from other origins are refused.
+    /// --console-remote; requests from other origins are refused. The console's threads run at
+    /// SCHED_IDLE and, for `dss run`, off the loop's CPU (realtime.cpu).
     #[arg(long, value_name = "ADDR")]
     pub console: Option<SocketAddr>,
     /// Let the console listen on a non-loopback address.
