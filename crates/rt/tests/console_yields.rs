@@ -1,5 +1,6 @@
 //! The live console's threads yield to the real-time loop (issue 13 §1, "the console never slows
-//! the loop"): every thread of the console runs at `SCHED_IDLE`, and the threads that work while
+//! the loop"): every thread of the console runs at `SCHED_IDLE` (nice 19 where that is refused),
+//! and the threads that work while
 //! the test runs (the frames' encoder, the event stream's connection) keep off the loop's CPU
 //! once the console is told it (`Console::keep_off_cpu`), where the machine has another CPU.
 //! Its own test binary: the threads are found by name in `/proc/self/task`, and no other
@@ -35,6 +36,18 @@ fn policy_of(tid: i32) -> i32 {
     unsafe { libc::sched_getscheduler(tid) }
 }
 
+/// The nice value of a thread (0: the calling one).
+fn nice_of(tid: i32) -> i32 {
+    // SAFETY: no pointers; a thread id of this process.
+    unsafe { libc::getpriority(libc::PRIO_PROCESS, tid as libc::id_t) }
+}
+
+/// `SCHED_IDLE`, or where a sandbox refuses it the fallback, nice 19 (which tells only when the
+/// test itself does not run at nice 19).
+fn yields(tid: i32) -> bool {
+    policy_of(tid) == libc::SCHED_IDLE || (nice_of(tid) == 19 && nice_of(0) != 19)
+}
+
 fn may_run_on(tid: i32, cpu: usize) -> bool {
     // SAFETY: a zeroed cpu_set_t is a valid out-buffer of the size given.
     unsafe {
@@ -66,9 +79,7 @@ fn the_console_threads_run_idle_and_off_the_loop_cpu() {
         let all_there = ["console-http", "console-frames", "console-conn"]
             .iter()
             .all(|n| names.contains(n));
-        let idle = threads
-            .iter()
-            .all(|&(tid, _)| policy_of(tid) == libc::SCHED_IDLE);
+        let idle = threads.iter().all(|&(tid, _)| yields(tid));
         let away = threads
             .iter()
             .filter(|(_, n)| n != "console-http")
