@@ -31,12 +31,12 @@
 pub mod case;
 pub mod inputs;
 pub mod reference;
+pub mod run;
 
 use std::path::{Path, PathBuf};
 
 use dss::config::{Scheme, TestConfig};
 use dss::criteria::Criteria;
-use dss::engine::record::ch;
 use serde::Serialize;
 
 use crate::error::{AnalysisError, Result};
@@ -361,36 +361,20 @@ pub struct Trial {
     pub params: Option<LoopParams>,
 }
 
-/// Runs one description and evaluates it against `reference` (floors × samples).
+/// Runs one description over `ground_acc` (its motion at the benchmark's rate, prepared once
+/// per input) and evaluates it against `reference` (floors × samples): [`run::run`].
 ///
 /// # Errors
 /// The description is refused, or the test cannot start.
 pub fn run_one(
     table: &toml::Table,
     reference: &[Vec<f64>],
+    ground_acc: &[f64],
     base: &Path,
-) -> Result<(dss::simulation::Simulation, Criteria, f64, f64, f64)> {
+) -> Result<(run::Evaluation, run::Kept)> {
     let text = toml::to_string(table).map_err(|e| AnalysisError::Numerical(e.to_string()))?;
     let cfg = TestConfig::from_toml(&text, "<rths benchmark>", base, &[])?;
-    let sim = dss::simulation::simulate(&cfg, &mut |_, _| {})?;
-    let rec = &sim.outcome.record;
-    let (xm, xt) = (rec.column(ch::X_P), rec.column(ch::X_N));
-    let floors: Vec<&[f64]> = (1..reference.len())
-        .filter_map(|j| rec.get(&format!("x_{j}_m")))
-        .collect();
-    let refs: Vec<&[f64]> = reference.iter().map(|r| &r[..]).collect();
-    let ts = cfg.sample_time;
-    let crit = Criteria::evaluate(xm, xt, &floors, &refs, ts);
-    let xtrue = rec.column(ch::X_P_TRUE);
-    let noise = dss::criteria::std((0..xm.len()).map(|k| xm[k] - xtrue[k]));
-    let floor = 100.0 * noise / dss::criteria::std(xt.iter().copied());
-    let du = rec.column(ch::U);
-    let rms_inc = |x: &[f64]| {
-        (x.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum::<f64>() / x.len().max(2) as f64).sqrt()
-    };
-    let rough = rms_inc(du) / rms_inc(xt);
-    let peak_f = dss::engine::metrics::max_abs(rec.column(ch::F_P_TRUE));
-    Ok((sim, crit, floor, rough, peak_f))
+    run::run(&cfg, ground_acc, reference)
 }
 
 /// Every run of a campaign, in parallel (rayon): cases × inputs × (1 + trials) × schemes.
@@ -412,7 +396,7 @@ pub fn campaign(opts: &Options) -> Result<Vec<Trial>> {
                 dss::simulation::prepare_motion(&spec, &opts.work_dir, ts, None)?.acc
             };
             let r = reference::response(&case.m, &case.c, &case.k, &ag, ts)?;
-            let r = std::sync::Arc::new(r);
+            let r = std::sync::Arc::new((r, ag));
             for trial in 0..=opts.trials {
                 for &scheme in &opts.schemes {
                     jobs.push((
@@ -484,20 +468,19 @@ pub fn campaign(opts: &Options) -> Result<Vec<Trial>> {
             let drawn = u.draw(&base, *trial)?;
             let mut t = u.perturbed(&base, *trial)?;
             partition(&mut t, case)?;
-            let (sim, criteria, floor, rough, peak) = run_one(&t, r, &opts.work_dir)?;
-            let kind = sim.outcome.outcome.kind.name().to_string();
+            let (e, _) = run_one(&t, &r.0, &r.1, &opts.work_dir)?;
             Ok(Trial {
                 case: case.number,
                 input: *input,
                 trial: *trial,
                 scheme: scheme.name(),
                 drawn,
-                void: kind != "completed" || peak > CAPACITY_N,
-                outcome: kind,
-                peak_force_n: peak,
-                criteria,
-                j2_noise_floor_pct: floor,
-                command_roughness: rough,
+                void: e.outcome != "completed" || e.peak_force_n > CAPACITY_N,
+                outcome: e.outcome,
+                peak_force_n: e.peak_force_n,
+                criteria: e.criteria,
+                j2_noise_floor_pct: e.j2_noise_floor_pct,
+                command_roughness: e.command_roughness,
                 params,
             })
         })
