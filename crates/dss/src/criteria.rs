@@ -92,17 +92,44 @@ pub fn peak_percent(a: &[f64], b: &[f64]) -> f64 {
     if p > 0.0 { 100.0 * d / p } else { f64::NAN }
 }
 
-/// Pearson correlation of two equally long slices (NaN if either is constant).
+/// Sum of a slice in four interleaved lanes (vectorises; the lanes added at the end).
+fn lane_sum(a: &[f64]) -> f64 {
+    let mut l = [0.0; 4];
+    let chunks = a.chunks_exact(4);
+    let rest: f64 = chunks.remainder().iter().sum();
+    for c in chunks {
+        for i in 0..4 {
+            l[i] += c[i];
+        }
+    }
+    (l[0] + l[1]) + (l[2] + l[3]) + rest
+}
+
+/// Pearson correlation of two equally long slices (NaN if either is constant). The sums run in
+/// four interleaved lanes, so that they vectorise (J1 computes 50 of them over a whole test).
 pub fn correlation(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     if n < 2 {
         return f64::NAN;
     }
-    let ma = a[..n].iter().sum::<f64>() / n as f64;
-    let mb = b[..n].iter().sum::<f64>() / n as f64;
-    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
-    for k in 0..n {
-        let (x, y) = (a[k] - ma, b[k] - mb);
+    let (a, b) = (&a[..n], &b[..n]);
+    let ma = lane_sum(a) / n as f64;
+    let mb = lane_sum(b) / n as f64;
+    let (mut sab, mut saa, mut sbb) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (xa, xb) in ca.zip(cb) {
+        for i in 0..4 {
+            let (x, y) = (xa[i] - ma, xb[i] - mb);
+            sab[i] += x * y;
+            saa[i] += x * x;
+            sbb[i] += y * y;
+        }
+    }
+    let lanes = |l: [f64; 4]| (l[0] + l[1]) + (l[2] + l[3]);
+    let (mut sab, mut saa, mut sbb) = (lanes(sab), lanes(saa), lanes(sbb));
+    for (xa, xb) in ra.iter().zip(rb) {
+        let (x, y) = (xa - ma, xb - mb);
         sab += x * y;
         saa += x * x;
         sbb += y * y;
