@@ -32,7 +32,8 @@ class BenchmarkResult(NamedTuple):
     #: (``median``, ``p95``, ``worst``, over the trials that are not void) with ``trials``,
     #: ``void`` and the figures' columns. A DataFrame (a list of dicts without pandas).
     summary: Any
-    #: ``trials.csv`` and ``summary.json`` when ``out`` was given, else empty.
+    #: The files written when ``out`` was given (``trials.csv``, ``summary.json``, the figures),
+    #: else empty.
     files: List[str]
 
 
@@ -65,6 +66,8 @@ def benchmark_rths(
     hs_order: int = 0,
     hs_horizon: float = 0.0,
     out: Optional[Union[str, "os.PathLike[str]"]] = None,
+    plots: bool = True,
+    force: bool = False,
 ) -> BenchmarkResult:
     """Run the RTHS benchmark problem (Silva, Gomez, Maghareh, Dyke & Spencer 2020) as
     ``dss benchmark rths`` does, through the same library function: a 3-storey frame whose
@@ -99,16 +102,23 @@ def benchmark_rths(
     hs_order, hs_horizon
         HS: the polynomial extrapolation's order (0: none) and horizon (s).
     out
-        A folder: also write ``trials.csv`` and ``summary.json`` there (the CLI's ``--out``),
-        with the chirp's samples and the nominal descriptions (``case-N-SCHEME.toml``).
+        A folder: also write there what the CLI's ``--out`` gets, by the same function:
+        ``trials.csv``, ``summary.json``, the figures (``rths-*.png``), the chirp's samples, the
+        nominal descriptions (``case-N-SCHEME.toml``) and the folder's manifest
+        (``.dss-run.json``). A folder holding files dss did not write is refused (:class:`dss.Error`
+        naming them) unless ``force``.
+    plots
+        With ``out``: write the figures (the CLI's ``--no-plots`` is ``plots=False``).
+    force
+        With ``out``: write into a folder that holds other files (the CLI's ``--force``).
 
     Returns
     -------
     BenchmarkResult
         ``(trials, summary, files)``.
 
-    The runs go in parallel on all cores with the GIL released; Ctrl-C is seen when they
-    return.
+    The runs go in parallel on all cores with the GIL released; Ctrl-C stops the campaign
+    before its next run and raises ``KeyboardInterrupt``.
 
     Raises
     ------
@@ -133,7 +143,7 @@ def benchmark_rths(
     )
     if out is not None:
         work = os.fspath(out)
-        (names, cols, text), groups, files = _dss.benchmark_rths(shared, work, *args, True)
+        (names, cols, text), groups, files = _dss.benchmark_rths(shared, work, *args, True, bool(plots), bool(force))
     else:
         with tempfile.TemporaryDirectory(prefix="dss-rths-") as work:
             (names, cols, text), groups, files = _dss.benchmark_rths(shared, work, *args, False)

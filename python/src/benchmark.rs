@@ -1,5 +1,5 @@
-//! The RTHS benchmark problem (Silva et al. 2020) from Python: `dss_analysis::rths::campaign`,
-//! the function `dss benchmark rths` calls, with the same options, its trials as columns (those
+//! The RTHS benchmark problem (Silva et al. 2020) from Python: `dss_analysis::rths::into_folder`
+//! and `campaign_until`, the functions `dss benchmark rths` calls, with the same options, its trials as columns (those
 //! of `trials.csv`) and its groups (those of `summary.json`).
 
 use std::path::PathBuf;
@@ -9,6 +9,7 @@ use dss_analysis::rths::{self, Input, LoopParams, Options};
 use pyo3::prelude::*;
 
 use crate::errors;
+use crate::run::interruptible;
 
 /// The trials as the columns of `trials.csv`: names, numeric columns (NaN where empty) and the
 /// text columns (`input`, `scheme`, `outcome`).
@@ -56,11 +57,13 @@ fn trial_columns(trials: &[rths::Trial]) -> TrialColumns {
 
 /// Run the RTHS benchmark (the native half of `dss.benchmark_rths`): the options of
 /// `dss benchmark rths`; the chirp's samples and the nominal descriptions are written into
-/// `work_dir`, and with `write` also `trials.csv` and `summary.json` (`rths::write`). Returns
-/// the trial columns, the groups as JSON text and the files written. The GIL is released while
-/// it runs (Ctrl-C is seen when it returns).
+/// `work_dir`; with `write`, `work_dir` is claimed as an output folder and gets what the CLI's
+/// `--out` gets, by the same function (`rths::into_folder`: `trials.csv`, `summary.json`, the
+/// figures unless `plots` is false, the manifest; `force` as `--force`). Returns the trial
+/// columns, the groups as JSON text and the files written. The GIL is released while it runs;
+/// Ctrl-C stops the campaign before its next run (KeyboardInterrupt).
 #[pyfunction]
-#[pyo3(signature = (shared, work_dir, cases, inputs, trials, schemes, noise, seed, beta, b, corner, hs_order, hs_horizon, write))]
+#[pyo3(signature = (shared, work_dir, cases, inputs, trials, schemes, noise, seed, beta, b, corner, hs_order, hs_horizon, write, plots = true, force = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn benchmark_rths(
     py: Python<'_>,
@@ -78,6 +81,8 @@ pub fn benchmark_rths(
     hs_order: usize,
     hs_horizon: f64,
     write: bool,
+    plots: bool,
+    force: bool,
 ) -> PyResult<(TrialColumns, String, Vec<String>)> {
     if let Some(c) = cases.iter().find(|c| !(1..=4).contains(*c)) {
         return Err(errors::value(format!(
@@ -133,21 +138,31 @@ pub fn benchmark_rths(
         },
         work_dir,
     };
-    let result = py.detach(|| -> dss_analysis::Result<_> {
-        std::fs::create_dir_all(&opts.work_dir)
-            .map_err(|e| dss_analysis::AnalysisError::io(&opts.work_dir, e))?;
-        let t = rths::campaign(&opts)?;
-        let files = if write {
-            rths::write(&opts.work_dir, &opts, &t)?
+    let result = interruptible(py, |stop| -> dss_analysis::Result<_> {
+        let done = if write {
+            rths::into_folder(&opts, force, plots, stop)?.map(|w| (w.trials, w.files, w.notes))
         } else {
-            Vec::new()
+            std::fs::create_dir_all(&opts.work_dir)
+                .map_err(|e| dss_analysis::AnalysisError::io(&opts.work_dir, e))?;
+            rths::campaign_until(&opts, stop)?.map(|c| (c.trials, Vec::new(), Vec::new()))
+        };
+        let Some((t, files, notes)) = done else {
+            return Ok(None);
         };
         let groups = serde_json::to_string(&rths::groups(&t))
             .map_err(|e| dss_analysis::AnalysisError::Numerical(e.to_string()))?;
-        Ok((trial_columns(&t), groups, files))
-    });
-    py.check_signals()?;
-    let (columns, groups, files) = result.map_err(|e| errors::analysis(py, &e))?;
+        Ok(Some((trial_columns(&t), groups, files, notes)))
+    })?;
+    let Some((columns, groups, files, notes)) = result.map_err(|e| errors::analysis(py, &e))?
+    else {
+        return Err(pyo3::exceptions::PyKeyboardInterrupt::new_err(
+            "the campaign was stopped",
+        ));
+    };
+    for n in notes {
+        let warnings = py.import("warnings")?;
+        warnings.call_method1("warn", (n,))?;
+    }
     let files = files.iter().map(|f| f.display().to_string()).collect();
     Ok((columns, groups, files))
 }

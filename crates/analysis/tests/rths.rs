@@ -95,3 +95,157 @@ fn cases_load_and_a_bad_case_is_named() {
     let e = Case::load(&dir, 9).unwrap_err().to_string();
     assert!(e.contains("case-9.toml"), "{e}");
 }
+
+/// Options of a short campaign: case 1, the chirp, fixed loop parameters, no noise.
+fn short_options(shared: PathBuf, work: &std::path::Path) -> rths::Options {
+    rths::Options {
+        shared,
+        cases: vec![1],
+        inputs: vec![rths::Input::Chirp],
+        trials: 0,
+        schemes: vec![dss::config::Scheme::Lsc],
+        noise: true,
+        seed: 5,
+        params: Some(rths::LoopParams {
+            beta_per_s: 555.0,
+            b_per_s: 69.0,
+            corner_rad_s: 5550.0,
+        }),
+        targets: dss_analysis::tune::Targets::defaults(1.0 / rths::SAMPLE_RATE),
+        hs: dss::controller::HsCompensation {
+            order: 0,
+            horizon: 0.0,
+            inverse_actuator: None,
+        },
+        work_dir: work.to_path_buf(),
+    }
+}
+
+#[test]
+fn the_lean_run_gives_the_criteria_of_dss_simulate_and_clean_figures() {
+    let Some(dir) = shared() else {
+        eprintln!("skipped: DSS_SHARED_DIR (with rths-benchmark/) is not set or absent");
+        return;
+    };
+    let work = tempfile::tempdir().unwrap();
+    let opts = short_options(dir.clone(), work.path());
+    let case = Case::load(&dir, 1).unwrap();
+    let motion = rths::ground_motion(rths::Input::Chirp, &dir, work.path()).unwrap();
+    let mut t = rths::description(
+        &case,
+        &motion,
+        dss::config::Scheme::Nlsc,
+        &opts,
+        opts.params.as_ref(),
+        0,
+    )
+    .unwrap();
+    // A perturbed plant (trial 3's draws) and 2 s of the chirp keep the test short.
+    t = rths::uncertainty(opts.seed).perturbed(&t, 3).unwrap();
+    rths::partition(&mut t, &case).unwrap();
+    t.insert("duration".into(), 2.0.into());
+    let text = toml::to_string(&t).unwrap();
+    let cfg = dss::TestConfig::from_toml(&text, "test", work.path(), &[]).unwrap();
+    // The full path, `dss simulate`'s: every channel recorded, the criteria from the record.
+    let sim = dss::simulate(&cfg, &mut |_, _| {}).unwrap();
+    let ts = cfg.sample_time;
+    let ag = &sim.motion.acc;
+    let r = reference::response(&case.m, &case.c, &case.k, ag, ts).unwrap();
+    let rec = &sim.outcome.record;
+    use dss::engine::ch;
+    let floors: Vec<&[f64]> = (1..r.len())
+        .filter_map(|j| rec.get(&format!("x_{j}_m")))
+        .collect();
+    let refs: Vec<&[f64]> = r.iter().map(|x| &x[..]).collect();
+    let want = dss::criteria::Criteria::evaluate(
+        rec.column(ch::X_P),
+        rec.column(ch::X_N),
+        &floors,
+        &refs,
+        ts,
+    );
+    // The lean path over the same motion.
+    let (e, kept) = rths::run::run(&cfg, ag, &r).unwrap();
+    assert_eq!(e.outcome, sim.outcome.outcome.kind.name());
+    assert_eq!(e.criteria, want);
+    assert_eq!(kept.len(), rec.len());
+    assert_eq!(kept.x_true(), rec.column(ch::X_P_TRUE));
+    assert_eq!(kept.floors().len(), 2);
+    assert_eq!(
+        e.peak_force_n,
+        dss::engine::metrics::max_abs(rec.column(ch::F_P_TRUE))
+    );
+    assert!(e.j2_noise_floor_pct > 0.0 && e.criteria.j2_percent >= e.j2_noise_floor_pct);
+    // The figures of this run, checked on their pixels and SVG.
+    let shown = rths::figures::Shown {
+        case: 1,
+        input: rths::Input::Chirp,
+        trial: 3,
+        scheme: "nlsc",
+        kept,
+        reference: std::sync::Arc::new(r),
+    };
+    for (name, fig) in [
+        ("tracking", rths::figures::tracking(&shown)),
+        ("floors", rths::figures::floors(&shown)),
+    ] {
+        let d = dss_plot::inspect::defects(&fig).unwrap();
+        assert!(d.is_empty(), "{name}: {d:#?}");
+    }
+    assert_eq!(rths::figures::floors(&shown).panels.len(), 3);
+}
+
+#[test]
+fn a_campaign_stops_when_asked_and_writes_its_folder_with_a_manifest() {
+    use std::sync::atomic::AtomicBool;
+    let Some(dir) = shared() else {
+        eprintln!("skipped: DSS_SHARED_DIR (with rths-benchmark/) is not set or absent");
+        return;
+    };
+    let work = tempfile::tempdir().unwrap();
+    let out = work.path().join("out");
+    let opts = short_options(dir, &out);
+    // Set before it starts: no run is made.
+    let stopped = rths::into_folder(&opts, false, true, &AtomicBool::new(true)).unwrap();
+    assert!(stopped.is_none());
+    assert!(!out.join("trials.csv").exists());
+    // A real (short) campaign: the CLI's files, the figures, the manifest naming them.
+    let mut opts = opts;
+    opts.trials = 1;
+    let w = rths::into_folder(&opts, false, true, &AtomicBool::new(false))
+        .unwrap()
+        .unwrap();
+    assert_eq!(w.trials.len(), 2);
+    let names: Vec<String> = w
+        .files
+        .iter()
+        .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    for f in [
+        "trials.csv",
+        "summary.json",
+        "rths-criteria.png",
+        "rths-tracking-case-1-chirp-trial-0-lsc.png",
+        "rths-floors-case-1-chirp-trial-0-lsc.png",
+    ] {
+        assert!(names.iter().any(|n| n == f), "{f}: {names:?}");
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let manifest = std::fs::read_to_string(out.join(".dss-run.json")).unwrap();
+    assert!(manifest.contains("rths-criteria.png"), "{manifest}");
+    let fig = rths::figures::criteria(&w.trials);
+    let d = dss_plot::inspect::defects(&fig).unwrap();
+    assert!(d.is_empty(), "criteria: {d:#?}");
+    assert_eq!(fig.panels.len(), 3);
+    assert_eq!(fig.panels[1].series[0].points.len(), 2);
+    // A folder with a file dss did not write is refused, naming it, unless forced.
+    std::fs::write(out.join("mine.txt"), "x").unwrap();
+    let e = rths::into_folder(&opts, false, false, &AtomicBool::new(true)).unwrap_err();
+    assert!(e.to_string().contains("mine.txt"), "{e}");
+    assert!(
+        rths::into_folder(&opts, true, false, &AtomicBool::new(true))
+            .unwrap()
+            .is_none()
+    );
+    assert!(out.join("mine.txt").exists());
+}

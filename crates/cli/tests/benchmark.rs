@@ -95,4 +95,29 @@ fn one_nominal_run_writes_trials_and_summary() {
     assert!(beta > 0.0 && beta != 300.0, "{beta}");
     let report = std::fs::read_to_string(out_dir.join("tune-case-1-lsc.txt")).unwrap();
     assert!(report.contains("← chosen"), "{report}");
+    // The figures, and the folder's manifest naming every file written.
+    for f in [
+        "rths-criteria.png",
+        "rths-tracking-case-1-chirp-trial-0-lsc.png",
+        "rths-floors-case-1-chirp-trial-0-lsc.png",
+    ] {
+        assert!(out_dir.join(f).exists(), "{f}");
+    }
+    let manifest = std::fs::read_to_string(out_dir.join(".dss-run.json")).unwrap();
+    for f in ["trials.csv", "summary.json", "rths-criteria.png"] {
+        assert!(manifest.contains(f), "{f}: {manifest}");
+    }
+    // --no-plots: the same run without the figures, into the same folder (dss's own files).
+    let again = dss()
+        .args(["benchmark", "rths", "--cases", "1", "--inputs", "chirp"])
+        .args(["--trials", "0", "--schemes", "lsc", "--no-plots", "-q"])
+        .args(["--beta", "555", "--shared"])
+        .arg(&shared)
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert_eq!(again.status.code(), Some(0), "{again:?}");
+    assert!(!out_dir.join("rths-criteria.png").exists());
+    assert!(out_dir.join("trials.csv").exists());
 }

@@ -29,11 +29,13 @@
 //! problem for real-time hybrid simulation", Mech. Syst. Signal Process. 135, 106381.
 
 pub mod case;
+pub mod figures;
 pub mod inputs;
 pub mod reference;
 pub mod run;
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use dss::config::{Scheme, TestConfig};
 use dss::criteria::Criteria;
@@ -312,8 +314,12 @@ pub fn description(
 }
 
 /// Writes the numerical substructure for the physical substructure's (drawn) stiffness into
-/// the description, and the specimen's damping c_e(k_e).
-fn partition(t: &mut toml::Table, case: &Case) -> Result<f64> {
+/// the description, and the specimen's damping c_e(k_e); returns the stiffness. (The campaign
+/// calls it on every trial's drawn description.)
+///
+/// # Errors
+/// The description has no numeric `rig.specimen.stiffness`.
+pub fn partition(t: &mut toml::Table, case: &Case) -> Result<f64> {
     let k_e = crate::uncertainty::number_at(t, "rig.specimen.stiffness")?;
     let c_e = case::c_e(k_e);
     if let Some(toml::Value::Table(rig)) = t.get_mut("rig")
@@ -382,7 +388,30 @@ pub fn run_one(
 /// # Errors
 /// A case or record that cannot be read, or a description that is refused.
 pub fn campaign(opts: &Options) -> Result<Vec<Trial>> {
+    campaign_until(opts, &AtomicBool::new(false))?
+        .map(|c| c.trials)
+        .ok_or_else(|| AnalysisError::Numerical("the campaign was stopped".to_string()))
+}
+
+/// What a campaign gives: its trials, and the channels of the trials its figures show.
+#[derive(Debug, Clone)]
+pub struct Campaign {
+    /// Every run, in the order cases × inputs × trials × schemes.
+    pub trials: Vec<Trial>,
+    /// The nominal trial of the first case and input, of every scheme but HS (HS too when it
+    /// is the only one): [`figures`].
+    pub shown: Vec<figures::Shown>,
+}
+
+/// [`campaign`], stopped (`Ok(None)`) as soon as `stop` is set: it is checked before every
+/// choice of the loop parameters and every run, and the runs not yet started are not run (the
+/// Python package stops a campaign so on Ctrl-C).
+///
+/// # Errors
+/// As [`campaign`].
+pub fn campaign_until(opts: &Options, stop: &AtomicBool) -> Result<Option<Campaign>> {
     use rayon::prelude::*;
+    let stopped = || stop.load(Ordering::Relaxed);
     let ts = 1.0 / SAMPLE_RATE;
     let mut jobs = Vec::new();
     for &c in &opts.cases {
@@ -421,18 +450,25 @@ pub fn campaign(opts: &Options) -> Result<Vec<Trial>> {
     }
     let chosen: Vec<((u8, Scheme), LoopParams)> = match opts.params {
         Some(p) => wanted.iter().map(|(c, _, s)| ((c.number, *s), p)).collect(),
-        None => wanted
+        None => match wanted
             .par_iter()
             .map(|(case, motion, scheme)| {
+                if stopped() {
+                    return Ok(None);
+                }
                 let (p, r) = tune_case(case, motion, *scheme, opts)?;
                 let path =
                     opts.work_dir
                         .join(format!("tune-case-{}-{}.txt", case.number, scheme.name()));
                 std::fs::write(&path, crate::tune::report_text(&r))
                     .map_err(|e| AnalysisError::io(&path, e))?;
-                Ok(((case.number, *scheme), p))
+                Ok(Some(((case.number, *scheme), p)))
             })
-            .collect::<Result<Vec<_>>>()?,
+            .collect::<Result<Option<Vec<_>>>>()?
+        {
+            Some(c) => c,
+            None => return Ok(None),
+        },
     };
     let params_of = |case: u8, scheme: Scheme| {
         chosen
@@ -454,8 +490,14 @@ pub fn campaign(opts: &Options) -> Result<Vec<Trial>> {
             std::fs::write(&path, text).map_err(|e| AnalysisError::io(&path, e))?;
         }
     }
-    jobs.par_iter()
+    let only_hs = opts.schemes.iter().all(|s| *s == Scheme::Hs);
+    let (first_case, first_input) = (opts.cases[0], opts.inputs[0]);
+    let done = jobs
+        .par_iter()
         .map(|(case, input, motion, r, trial, scheme)| {
+            if stopped() {
+                return Ok(None);
+            }
             let params = params_of(case.number, *scheme);
             let base = description(
                 case,
@@ -468,23 +510,45 @@ pub fn campaign(opts: &Options) -> Result<Vec<Trial>> {
             let drawn = u.draw(&base, *trial)?;
             let mut t = u.perturbed(&base, *trial)?;
             partition(&mut t, case)?;
-            let (e, _) = run_one(&t, &r.0, &r.1, &opts.work_dir)?;
-            Ok(Trial {
+            let (e, kept) = run_one(&t, &r.0, &r.1, &opts.work_dir)?;
+            let show = *trial == 0
+                && case.number == first_case
+                && *input == first_input
+                && (only_hs || *scheme != Scheme::Hs);
+            let shown = show.then(|| figures::Shown {
                 case: case.number,
                 input: *input,
                 trial: *trial,
                 scheme: scheme.name(),
-                drawn,
-                void: e.outcome != "completed" || e.peak_force_n > CAPACITY_N,
-                outcome: e.outcome,
-                peak_force_n: e.peak_force_n,
-                criteria: e.criteria,
-                j2_noise_floor_pct: e.j2_noise_floor_pct,
-                command_roughness: e.command_roughness,
-                params,
-            })
+                kept,
+                reference: std::sync::Arc::new(r.0.clone()),
+            });
+            Ok(Some((
+                Trial {
+                    case: case.number,
+                    input: *input,
+                    trial: *trial,
+                    scheme: scheme.name(),
+                    drawn,
+                    void: e.outcome != "completed" || e.peak_force_n > CAPACITY_N,
+                    outcome: e.outcome,
+                    peak_force_n: e.peak_force_n,
+                    criteria: e.criteria,
+                    j2_noise_floor_pct: e.j2_noise_floor_pct,
+                    command_roughness: e.command_roughness,
+                    params,
+                },
+                shown,
+            )))
         })
-        .collect()
+        .collect::<Result<Option<Vec<_>>>>()?;
+    Ok(done.map(|runs| {
+        let (trials, shown): (Vec<Trial>, Vec<Option<figures::Shown>>) = runs.into_iter().unzip();
+        Campaign {
+            trials,
+            shown: shown.into_iter().flatten().collect(),
+        }
+    }))
 }
 
 /// The (unused) loop parameters written into an HS description.
@@ -752,4 +816,55 @@ pub fn write(dir: &Path, opts: &Options, trials: &[Trial]) -> Result<Vec<PathBuf
         serde_json::to_string_pretty(&body).map_err(|e| AnalysisError::Numerical(e.to_string()))?;
     std::fs::write(&json, text + "\n").map_err(|e| AnalysisError::io(&json, e))?;
     Ok(vec![csv, json])
+}
+
+/// What [`into_folder`] wrote.
+#[derive(Debug, Clone)]
+pub struct Written {
+    /// Every run.
+    pub trials: Vec<Trial>,
+    /// The files written: `trials.csv`, `summary.json`, the figures.
+    pub files: Vec<PathBuf>,
+    /// Notes for the user (foreign files kept by `force`, a manifest that could not be written).
+    pub notes: Vec<String>,
+}
+
+/// The whole of `dss benchmark rths` and of `dss.benchmark_rths(out=...)`: claims
+/// `opts.work_dir` as an output folder ([`dss::out_dir`]: refused if it holds files dss did not
+/// write there, unless `force`), runs the campaign ([`campaign_until`]: `Ok(None)` once `stop`
+/// is set), writes `trials.csv` and `summary.json` ([`write`]) and, with `plots`, the figures
+/// ([`figures::write`]), and records the files in the folder's manifest (whatever the result).
+///
+/// # Errors
+/// The folder cannot be claimed; as [`campaign`] and [`write`].
+pub fn into_folder(
+    opts: &Options,
+    force: bool,
+    plots: bool,
+    stop: &AtomicBool,
+) -> Result<Option<Written>> {
+    let dir = &opts.work_dir;
+    let (out, mut notes) = dss::out_dir::OutDir::claim(dir, "benchmark rths", &[], force)?;
+    let result = (|| -> Result<Option<(Vec<Trial>, Vec<PathBuf>)>> {
+        let Some(c) = campaign_until(opts, stop)? else {
+            return Ok(None);
+        };
+        let mut files = write(dir, opts, &c.trials)?;
+        if plots {
+            files.extend(figures::write(dir, &c.trials, &c.shown)?);
+        }
+        Ok(Some((c.trials, files)))
+    })();
+    if let Err(e) = out.finish(false) {
+        notes.push(format!(
+            "the files of this run could not be recorded in {}/{}: {e}",
+            dir.display(),
+            dss::out_dir::MANIFEST
+        ));
+    }
+    Ok(result?.map(|(trials, files)| Written {
+        trials,
+        files,
+        notes,
+    }))
 }

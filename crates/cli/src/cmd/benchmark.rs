@@ -5,8 +5,6 @@ use std::path::PathBuf;
 use dss::config::Scheme;
 use dss_analysis::rths::{self, Input, LoopParams, Options};
 
-use crate::common::{claim_out, finish_out};
-
 /// Standard benchmark problems.
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -29,8 +27,11 @@ pub enum Which {
 ///
 /// Reads the benchmark's numbers from DIR/rths-benchmark/ (--shared, default $DSS_SHARED_DIR).
 /// Writes OUT/trials.csv (one row per run: J1-J9, J2's noise floor, the command's roughness,
-/// the peak actuator force, the drawn parameters) and OUT/summary.json (median, 95th percentile
-/// and worst per case, input and scheme).
+/// the peak actuator force, the drawn parameters), OUT/summary.json (median, 95th percentile
+/// and worst per case, input and scheme) and, unless --no-plots, the figures: rths-criteria.png
+/// (J1, J2, J4 across the trials, one strip per scheme) and, for the nominal trial of the first
+/// case and input of each scheme, rths-tracking-*.png (target vs measured displacement) and
+/// rths-floors-*.png (the floors against the reference structure).
 #[derive(clap::Args, Debug)]
 #[command(
     after_help = "EXAMPLES:\n  dss benchmark rths --out out/rths                           the full campaign (4 cases x 4 inputs x 21 trials x HS/LSC/NLSC)\n  dss benchmark rths --cases 1 --inputs elcentro --trials 0   one nominal run of each scheme\n  dss benchmark rths --cases 2 --schemes nlsc --trials 10000 --out out/mc   a Monte Carlo of 10,000 perturbed plants\n  dss benchmark rths --no-noise --beta 600 --b 150 --corner 8000   fixed loop parameters instead of dss's choice\n  dss benchmark rths --delay-margin 2e-3 --gain-margin 3   dss's choice with other targets"
@@ -95,6 +96,9 @@ pub struct RthsArgs {
     /// Write into DIR even if it holds files that dss did not write there.
     #[arg(long)]
     pub force: bool,
+    /// No figures (rths-criteria.png, rths-tracking-*.png, rths-floors-*.png).
+    #[arg(long)]
+    pub no_plots: bool,
     /// No summary on stdout.
     #[arg(long, short)]
     pub quiet: bool,
@@ -186,7 +190,6 @@ fn run_rths(a: RthsArgs) -> anyhow::Result<u8> {
     targets.gain_margin = a.gain_margin;
     targets.trials = a.tune_trials;
     targets.validate()?;
-    let out = claim_out(&a.out, "benchmark rths", &[], a.force)?;
     let opts = Options {
         shared,
         cases: a.cases.clone(),
@@ -205,9 +208,18 @@ fn run_rths(a: RthsArgs) -> anyhow::Result<u8> {
         work_dir: a.out.clone(),
     };
     let started = std::time::Instant::now();
-    let result = rths::campaign(&opts).and_then(|t| Ok((rths::write(&a.out, &opts, &t)?, t)));
-    finish_out(&out, false);
-    let (files, trials) = result?;
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let Some(rths::Written {
+        trials,
+        files,
+        notes,
+    }) = rths::into_folder(&opts, a.force, !a.no_plots, &never)?
+    else {
+        anyhow::bail!("the campaign was stopped");
+    };
+    for n in notes {
+        eprintln!("warning: {n}");
+    }
     if !a.quiet {
         for g in rths::groups(&trials) {
             outln!(
