@@ -3,6 +3,9 @@
 
 import math
 import os
+import signal
+import threading
+import time
 
 import numpy as np
 import pandas as pd
@@ -37,8 +40,14 @@ def test_the_trials_and_summary_equal_the_cli_files(run, bench, cli, tmp_path):
     assert list(r.trials.columns) == list(csv.columns)
     assert len(r.trials) == 2 * 2
     pd.testing.assert_frame_equal(r.trials, csv, check_dtype=False, check_exact=True)
-    # out= wrote the CLI's files, through the same writer.
-    assert sorted(os.path.basename(f) for f in r.files) == ["summary.json", "trials.csv"]
+    # out= wrote the CLI's files, through the same function: the tables, the figures and the
+    # folder's manifest, the same names in both folders.
+    shown = [f"rths-{w}-case-1-elcentro-trial-0-{s}.png" for s in ("lsc", "nlsc") for w in ("tracking", "floors")]
+    assert sorted(os.path.basename(f) for f in r.files) == sorted(["summary.json", "trials.csv", "rths-criteria.png"] + shown)
+    assert sorted(os.listdir(out)) == sorted(os.listdir(tmp_path))
+    assert ".dss-run.json" in os.listdir(out)
+    for f in ["trials.csv", "rths-criteria.png"] + shown:
+        assert f in read_json(out / ".dss-run.json")["files"], f
     assert (out / "trials.csv").read_bytes() == (tmp_path / "trials.csv").read_bytes()
     groups = read_json(tmp_path / "summary.json")["groups"]
     assert len(r.summary) == 3 * len(groups) == 3 * 2
@@ -87,3 +96,29 @@ def test_errors(bench, tmp_path, monkeypatch):
     monkeypatch.delenv("DSS_SHARED_DIR", raising=False)
     with pytest.raises(ValueError, match="DSS_SHARED_DIR"):
         dss.benchmark_rths(trials=0)
+
+
+def test_ctrl_c_stops_a_campaign_with_keyboard_interrupt(bench, tmp_path):
+    main = threading.get_ident()
+    timer = threading.Timer(0.5, lambda: signal.pthread_kill(main, signal.SIGINT))
+    started = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        # 4 × 201 El Centro runs: minutes; stopped before the next run after the signal.
+        dss.benchmark_rths(bench, inputs=["elcentro"], trials=200, schemes=["lsc"], beta=555, out=tmp_path / "o")
+    stopped = time.perf_counter() - started
+    timer.join()
+    assert stopped < 30, stopped
+    # The folder was claimed and keeps its manifest; the tables were not written.
+    names = os.listdir(tmp_path / "o")
+    assert ".dss-run.json" in names and "trials.csv" not in names, names
+
+
+def test_out_with_foreign_files_is_refused_unless_forced(bench, tmp_path):
+    (tmp_path / "mine.txt").write_text("x")
+    kw = dict(cases=[1], inputs=["chirp"], trials=0, schemes=["lsc"], beta=555, noise=False)
+    with pytest.raises(dss.Error, match="mine.txt"):
+        dss.benchmark_rths(bench, out=tmp_path, **kw)
+    r = dss.benchmark_rths(bench, out=tmp_path, force=True, plots=False, **kw)
+    assert sorted(os.path.basename(f) for f in r.files) == ["summary.json", "trials.csv"]
+    assert (tmp_path / "mine.txt").read_text() == "x"
