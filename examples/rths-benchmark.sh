@@ -9,7 +9,8 @@ set -e
 DSS=${DSS:-target/release/dss}
 
 # The full campaign: 4 cases x 4 inputs x (1 nominal + 20 perturbed) x HS/LSC/NLSC, with the
-# benchmark's sensor noise; trials.csv and summary.json (median, 95th percentile, worst).
+# benchmark's sensor noise; trials.csv and summary.json (median, 95th percentile, worst) and the
+# figures rths-criteria.png, rths-tracking-*.png, rths-floors-*.png (--no-plots: none).
 $DSS benchmark rths --out out/rths
 
 # Without sensor noise, with the error-loop parameters chosen for this plant (docs/validation.md).

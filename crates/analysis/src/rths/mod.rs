@@ -8,8 +8,9 @@
 //! the four partitioning cases ([`case`]) and the three records ([`inputs`]).
 //!
 //! Every run is an ordinary dss test description, assembled here as a table ([`description`])
-//! and run by `dss::simulation::simulate`: the same code as `dss simulate`. What the benchmark
-//! adds:
+//! and run by the engine's loop with the controller, numerical substructure and rig that
+//! `dss simulate` builds from it ([`run`]: only the evaluated channels kept, the motion
+//! prepared once per input). What the benchmark adds:
 //!
 //! * the inputs: the records at 0.4 of their amplitude, and a chirp 0 → 10 Hz
 //!   ([`inputs::chirp`]), at 4096 Hz;
