@@ -400,7 +400,7 @@ pub struct Campaign {
     /// Every run, in the order cases × inputs × trials × schemes.
     pub trials: Vec<Trial>,
     /// The nominal trial of the first case and input, of every scheme but HS (HS too when it
-    /// is the only one): [`figures`].
+    /// is the only one): [`mod@figures`].
     pub shown: Vec<figures::Shown>,
 }
 
@@ -833,11 +833,11 @@ pub struct Written {
 /// The whole of `dss benchmark rths` and of `dss.benchmark_rths(out=...)`: claims
 /// `opts.work_dir` as an output folder ([`dss::out_dir`]: refused if it holds files dss did not
 /// write there, unless `force`), runs the campaign ([`campaign_until`]: `Ok(None)` once `stop`
-/// is set), writes `trials.csv` and `summary.json` ([`write`]) and, with `plots`, the figures
+/// is set), writes `trials.csv` and `summary.json` ([`write()`]) and, with `plots`, the figures
 /// ([`figures::write`]), and records the files in the folder's manifest (whatever the result).
 ///
 /// # Errors
-/// The folder cannot be claimed; as [`campaign`] and [`write`].
+/// The folder cannot be claimed; as [`campaign`] and [`write()`].
 pub fn into_folder(
     opts: &Options,
     force: bool,
