@@ -119,6 +119,7 @@ def test_out_with_foreign_files_is_refused_unless_forced(bench, tmp_path):
     kw = dict(cases=[1], inputs=["chirp"], trials=0, schemes=["lsc"], beta=555, noise=False)
     with pytest.raises(dss.Error, match="mine.txt"):
         dss.benchmark_rths(bench, out=tmp_path, **kw)
-    r = dss.benchmark_rths(bench, out=tmp_path, force=True, plots=False, **kw)
+    with pytest.warns(UserWarning, match="mine.txt"):
+        r = dss.benchmark_rths(bench, out=tmp_path, force=True, plots=False, **kw)
     assert sorted(os.path.basename(f) for f in r.files) == ["summary.json", "trials.csv"]
     assert (tmp_path / "mine.txt").read_text() == "x"
