@@ -8,8 +8,9 @@
 //! the four partitioning cases ([`case`]) and the three records ([`inputs`]).
 //!
 //! Every run is an ordinary dss test description, assembled here as a table ([`description`])
-//! and run by `dss::simulation::simulate`: the same code as `dss simulate`. What the benchmark
-//! adds:
+//! and run by the engine's loop with the controller, numerical substructure and rig that
+//! `dss simulate` builds from it ([`run`]: only the evaluated channels kept, the motion
+//! prepared once per input). What the benchmark adds:
 //!
 //! * the inputs: the records at 0.4 of their amplitude, and a chirp 0 → 10 Hz
 //!   ([`inputs::chirp`]), at 4096 Hz;
@@ -29,14 +30,16 @@
 //! problem for real-time hybrid simulation", Mech. Syst. Signal Process. 135, 106381.
 
 pub mod case;
+pub mod figures;
 pub mod inputs;
 pub mod reference;
+pub mod run;
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use dss::config::{Scheme, TestConfig};
 use dss::criteria::Criteria;
-use dss::engine::record::ch;
 use serde::Serialize;
 
 use crate::error::{AnalysisError, Result};
@@ -312,8 +315,12 @@ pub fn description(
 }
 
 /// Writes the numerical substructure for the physical substructure's (drawn) stiffness into
-/// the description, and the specimen's damping c_e(k_e).
-fn partition(t: &mut toml::Table, case: &Case) -> Result<f64> {
+/// the description, and the specimen's damping c_e(k_e); returns the stiffness. (The campaign
+/// calls it on every trial's drawn description.)
+///
+/// # Errors
+/// The description has no numeric `rig.specimen.stiffness`.
+pub fn partition(t: &mut toml::Table, case: &Case) -> Result<f64> {
     let k_e = crate::uncertainty::number_at(t, "rig.specimen.stiffness")?;
     let c_e = case::c_e(k_e);
     if let Some(toml::Value::Table(rig)) = t.get_mut("rig")
@@ -361,36 +368,20 @@ pub struct Trial {
     pub params: Option<LoopParams>,
 }
 
-/// Runs one description and evaluates it against `reference` (floors × samples).
+/// Runs one description over `ground_acc` (its motion at the benchmark's rate, prepared once
+/// per input) and evaluates it against `reference` (floors × samples): [`run::run`].
 ///
 /// # Errors
 /// The description is refused, or the test cannot start.
 pub fn run_one(
     table: &toml::Table,
     reference: &[Vec<f64>],
+    ground_acc: &[f64],
     base: &Path,
-) -> Result<(dss::simulation::Simulation, Criteria, f64, f64, f64)> {
+) -> Result<(run::Evaluation, run::Kept)> {
     let text = toml::to_string(table).map_err(|e| AnalysisError::Numerical(e.to_string()))?;
     let cfg = TestConfig::from_toml(&text, "<rths benchmark>", base, &[])?;
-    let sim = dss::simulation::simulate(&cfg, &mut |_, _| {})?;
-    let rec = &sim.outcome.record;
-    let (xm, xt) = (rec.column(ch::X_P), rec.column(ch::X_N));
-    let floors: Vec<&[f64]> = (1..reference.len())
-        .filter_map(|j| rec.get(&format!("x_{j}_m")))
-        .collect();
-    let refs: Vec<&[f64]> = reference.iter().map(|r| &r[..]).collect();
-    let ts = cfg.sample_time;
-    let crit = Criteria::evaluate(xm, xt, &floors, &refs, ts);
-    let xtrue = rec.column(ch::X_P_TRUE);
-    let noise = dss::criteria::std((0..xm.len()).map(|k| xm[k] - xtrue[k]));
-    let floor = 100.0 * noise / dss::criteria::std(xt.iter().copied());
-    let du = rec.column(ch::U);
-    let rms_inc = |x: &[f64]| {
-        (x.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum::<f64>() / x.len().max(2) as f64).sqrt()
-    };
-    let rough = rms_inc(du) / rms_inc(xt);
-    let peak_f = dss::engine::metrics::max_abs(rec.column(ch::F_P_TRUE));
-    Ok((sim, crit, floor, rough, peak_f))
+    run::run(&cfg, ground_acc, reference)
 }
 
 /// Every run of a campaign, in parallel (rayon): cases × inputs × (1 + trials) × schemes.
@@ -398,7 +389,30 @@ pub fn run_one(
 /// # Errors
 /// A case or record that cannot be read, or a description that is refused.
 pub fn campaign(opts: &Options) -> Result<Vec<Trial>> {
+    campaign_until(opts, &AtomicBool::new(false))?
+        .map(|c| c.trials)
+        .ok_or_else(|| AnalysisError::Numerical("the campaign was stopped".to_string()))
+}
+
+/// What a campaign gives: its trials, and the channels of the trials its figures show.
+#[derive(Debug, Clone)]
+pub struct Campaign {
+    /// Every run, in the order cases × inputs × trials × schemes.
+    pub trials: Vec<Trial>,
+    /// The nominal trial of the first case and input, of every scheme but HS (HS too when it
+    /// is the only one): [`mod@figures`].
+    pub shown: Vec<figures::Shown>,
+}
+
+/// [`campaign`], stopped (`Ok(None)`) as soon as `stop` is set: it is checked before every
+/// choice of the loop parameters and every run, and the runs not yet started are not run (the
+/// Python package stops a campaign so on Ctrl-C).
+///
+/// # Errors
+/// As [`campaign`].
+pub fn campaign_until(opts: &Options, stop: &AtomicBool) -> Result<Option<Campaign>> {
     use rayon::prelude::*;
+    let stopped = || stop.load(Ordering::Relaxed);
     let ts = 1.0 / SAMPLE_RATE;
     let mut jobs = Vec::new();
     for &c in &opts.cases {
@@ -412,7 +426,7 @@ pub fn campaign(opts: &Options) -> Result<Vec<Trial>> {
                 dss::simulation::prepare_motion(&spec, &opts.work_dir, ts, None)?.acc
             };
             let r = reference::response(&case.m, &case.c, &case.k, &ag, ts)?;
-            let r = std::sync::Arc::new(r);
+            let r = std::sync::Arc::new((r, ag));
             for trial in 0..=opts.trials {
                 for &scheme in &opts.schemes {
                     jobs.push((
@@ -437,18 +451,25 @@ pub fn campaign(opts: &Options) -> Result<Vec<Trial>> {
     }
     let chosen: Vec<((u8, Scheme), LoopParams)> = match opts.params {
         Some(p) => wanted.iter().map(|(c, _, s)| ((c.number, *s), p)).collect(),
-        None => wanted
+        None => match wanted
             .par_iter()
             .map(|(case, motion, scheme)| {
+                if stopped() {
+                    return Ok(None);
+                }
                 let (p, r) = tune_case(case, motion, *scheme, opts)?;
                 let path =
                     opts.work_dir
                         .join(format!("tune-case-{}-{}.txt", case.number, scheme.name()));
                 std::fs::write(&path, crate::tune::report_text(&r))
                     .map_err(|e| AnalysisError::io(&path, e))?;
-                Ok(((case.number, *scheme), p))
+                Ok(Some(((case.number, *scheme), p)))
             })
-            .collect::<Result<Vec<_>>>()?,
+            .collect::<Result<Option<Vec<_>>>>()?
+        {
+            Some(c) => c,
+            None => return Ok(None),
+        },
     };
     let params_of = |case: u8, scheme: Scheme| {
         chosen
@@ -470,8 +491,14 @@ pub fn campaign(opts: &Options) -> Result<Vec<Trial>> {
             std::fs::write(&path, text).map_err(|e| AnalysisError::io(&path, e))?;
         }
     }
-    jobs.par_iter()
+    let only_hs = opts.schemes.iter().all(|s| *s == Scheme::Hs);
+    let (first_case, first_input) = (opts.cases[0], opts.inputs[0]);
+    let done = jobs
+        .par_iter()
         .map(|(case, input, motion, r, trial, scheme)| {
+            if stopped() {
+                return Ok(None);
+            }
             let params = params_of(case.number, *scheme);
             let base = description(
                 case,
@@ -484,24 +511,45 @@ pub fn campaign(opts: &Options) -> Result<Vec<Trial>> {
             let drawn = u.draw(&base, *trial)?;
             let mut t = u.perturbed(&base, *trial)?;
             partition(&mut t, case)?;
-            let (sim, criteria, floor, rough, peak) = run_one(&t, r, &opts.work_dir)?;
-            let kind = sim.outcome.outcome.kind.name().to_string();
-            Ok(Trial {
+            let (e, kept) = run_one(&t, &r.0, &r.1, &opts.work_dir)?;
+            let show = *trial == 0
+                && case.number == first_case
+                && *input == first_input
+                && (only_hs || *scheme != Scheme::Hs);
+            let shown = show.then(|| figures::Shown {
                 case: case.number,
                 input: *input,
                 trial: *trial,
                 scheme: scheme.name(),
-                drawn,
-                void: kind != "completed" || peak > CAPACITY_N,
-                outcome: kind,
-                peak_force_n: peak,
-                criteria,
-                j2_noise_floor_pct: floor,
-                command_roughness: rough,
-                params,
-            })
+                kept,
+                reference: std::sync::Arc::new(r.0.clone()),
+            });
+            Ok(Some((
+                Trial {
+                    case: case.number,
+                    input: *input,
+                    trial: *trial,
+                    scheme: scheme.name(),
+                    drawn,
+                    void: e.outcome != "completed" || e.peak_force_n > CAPACITY_N,
+                    outcome: e.outcome,
+                    peak_force_n: e.peak_force_n,
+                    criteria: e.criteria,
+                    j2_noise_floor_pct: e.j2_noise_floor_pct,
+                    command_roughness: e.command_roughness,
+                    params,
+                },
+                shown,
+            )))
         })
-        .collect()
+        .collect::<Result<Option<Vec<_>>>>()?;
+    Ok(done.map(|runs| {
+        let (trials, shown): (Vec<Trial>, Vec<Option<figures::Shown>>) = runs.into_iter().unzip();
+        Campaign {
+            trials,
+            shown: shown.into_iter().flatten().collect(),
+        }
+    }))
 }
 
 /// The (unused) loop parameters written into an HS description.
@@ -769,4 +817,55 @@ pub fn write(dir: &Path, opts: &Options, trials: &[Trial]) -> Result<Vec<PathBuf
         serde_json::to_string_pretty(&body).map_err(|e| AnalysisError::Numerical(e.to_string()))?;
     std::fs::write(&json, text + "\n").map_err(|e| AnalysisError::io(&json, e))?;
     Ok(vec![csv, json])
+}
+
+/// What [`into_folder`] wrote.
+#[derive(Debug, Clone)]
+pub struct Written {
+    /// Every run.
+    pub trials: Vec<Trial>,
+    /// The files written: `trials.csv`, `summary.json`, the figures.
+    pub files: Vec<PathBuf>,
+    /// Notes for the user (foreign files kept by `force`, a manifest that could not be written).
+    pub notes: Vec<String>,
+}
+
+/// The whole of `dss benchmark rths` and of `dss.benchmark_rths(out=...)`: claims
+/// `opts.work_dir` as an output folder ([`dss::out_dir`]: refused if it holds files dss did not
+/// write there, unless `force`), runs the campaign ([`campaign_until`]: `Ok(None)` once `stop`
+/// is set), writes `trials.csv` and `summary.json` ([`write()`]) and, with `plots`, the figures
+/// ([`figures::write`]), and records the files in the folder's manifest (whatever the result).
+///
+/// # Errors
+/// The folder cannot be claimed; as [`campaign`] and [`write()`].
+pub fn into_folder(
+    opts: &Options,
+    force: bool,
+    plots: bool,
+    stop: &AtomicBool,
+) -> Result<Option<Written>> {
+    let dir = &opts.work_dir;
+    let (out, mut notes) = dss::out_dir::OutDir::claim(dir, "benchmark rths", &[], force)?;
+    let result = (|| -> Result<Option<(Vec<Trial>, Vec<PathBuf>)>> {
+        let Some(c) = campaign_until(opts, stop)? else {
+            return Ok(None);
+        };
+        let mut files = write(dir, opts, &c.trials)?;
+        if plots {
+            files.extend(figures::write(dir, &c.trials, &c.shown)?);
+        }
+        Ok(Some((c.trials, files)))
+    })();
+    if let Err(e) = out.finish(false) {
+        notes.push(format!(
+            "the files of this run could not be recorded in {}/{}: {e}",
+            dir.display(),
+            dss::out_dir::MANIFEST
+        ));
+    }
+    Ok(result?.map(|(trials, files)| Written {
+        trials,
+        files,
+        notes,
+    }))
 }
