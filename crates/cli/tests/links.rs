@@ -114,3 +114,63 @@ fn a_bad_link_table_is_refused_with_its_key() {
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("float16") && e.contains("type"), "{e}");
 }
+
+/// A rig fault injected mid-test through `[faults]` (the rig's displacement sensor reads NaN
+/// from 1 s on): `dss run` stops on its sensor interlock, and both sides report that typed
+/// outcome and exit with its status (4) — the rig learns it from the controller's Bye, and its
+/// report does not read as a completed test.
+#[test]
+fn a_rig_fault_mid_test_is_reported_by_both_sides() {
+    let port = free_port();
+    let mut serve = dss();
+    serve
+        .args(["rig", "serve", "--once", "--priority", "0", "--json"])
+        .args(["--sensor-nan", "1.0", "--sensor-channel", "x_p_m"])
+        .arg("--listen")
+        .arg(format!("127.0.0.1:{port}"));
+    with_sets(&mut serve, &RELAXED);
+    let server = serve
+        .arg(example("realtime-loopback.toml"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let dir = tempfile::tempdir().unwrap();
+    let mut run = dss();
+    run.args(["run", "--no-plots", "--quiet"]);
+    with_sets(&mut run, &RELAXED);
+    let out = run
+        .arg("--rig")
+        .arg(format!("udp://127.0.0.1:{port}"))
+        .arg("--out")
+        .arg(dir.path())
+        .arg(example("realtime-loopback.toml"))
+        .output()
+        .unwrap();
+    let served = server.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(4), "{stdout}\n{stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    let o = &summary["outcome"];
+    assert_eq!(o["kind"], "sensor-fault", "{o}");
+    assert_eq!(o["cause"], "non-finite", "{o}");
+    let at = o["at_s"].as_f64().unwrap();
+    assert!((1.0..1.5).contains(&at), "{o}");
+    // The rig's side: the same typed outcome, told in the Bye, and its exit status.
+    let text = String::from_utf8_lossy(&served.stdout);
+    let line = text.lines().rfind(|l| l.starts_with('{')).unwrap();
+    let report: serde_json::Value = serde_json::from_str(line).unwrap();
+    assert_eq!(served.status.code(), Some(4), "{report}");
+    let r = &report["outcome"];
+    assert_eq!(r["kind"], "sensor-fault", "{report}");
+    assert_eq!(r["cause"], "non-finite", "{report}");
+    assert_eq!(r["sensor"], o["sensor"], "{report}");
+    assert_eq!(r["at_s"], o["at_s"], "{report}");
+    let end = report["end"].as_str().unwrap();
+    assert!(end.contains("bye from the controller"), "{end}");
+    assert!(!end.contains("Completed"), "{end}");
+}

@@ -236,7 +236,10 @@ fn killing_opensees_brings_the_rig_to_rest(udp: bool) {
     py.kill().unwrap();
     let _ = py.wait();
     let (code, r) = report(s);
-    assert_eq!(code, Some(0), "{r}");
+    // The test did not complete: aborted (the link to OpenSees), exit status 4.
+    assert_eq!(code, Some(4), "{r}");
+    assert_eq!(r["outcome"]["kind"], "aborted", "{r}");
+    assert_eq!(r["outcome"]["cause"], "link", "{r}");
     let end = r["end"].as_str().unwrap();
     assert!(
         end.contains("went away") && end.contains("ramped to rest"),
@@ -286,7 +289,8 @@ fn stopping_the_site_ends_opensees(udp: bool) {
         std::thread::sleep(Duration::from_millis(50));
     };
     let (code, r) = report(s);
-    assert_eq!(code, Some(0), "{r}");
+    assert_eq!(code, Some(4), "{r}");
+    assert_eq!(r["outcome"]["cause"], "interrupted", "{r}");
     assert!(r["end"].as_str().unwrap().contains("NaN"), "{r}");
     assert_eq!(
         status.code(),
@@ -310,7 +314,9 @@ fn malformed_messages_are_refused_without_crashing() {
     // The site closes the connection: EOF, no answer.
     assert_eq!(c.read(&mut buf).unwrap_or(0), 0);
     let (code, r) = report(s);
+    // Refused before the rig moved: no test ran, no outcome, exit 0.
     assert_eq!(code, Some(0));
+    assert_eq!(r["outcome"], serde_json::Value::Null, "{r}");
     assert_eq!(r["refused"], true);
     assert!(r["end"].as_str().unwrap().contains("one actuator"), "{r}");
 
@@ -325,7 +331,9 @@ fn malformed_messages_are_refused_without_crashing() {
     let bytes: Vec<u8> = msg.iter().flat_map(|x| x.to_le_bytes()).collect();
     c.write_all(&bytes).unwrap();
     let (code, r) = report(s);
-    assert_eq!(code, Some(0));
+    // The rig had started: the session's test is aborted (exit 4), not completed.
+    assert_eq!(code, Some(4), "{r}");
+    assert_eq!(r["outcome"]["kind"], "aborted", "{r}");
     assert!(
         r["end"]
             .as_str()
@@ -353,7 +361,9 @@ fn malformed_datagrams_are_refused_without_crashing() {
     let s = site(port, &udp);
     at(port).send(b"hello").unwrap();
     let (code, r) = report(s);
+    // Refused before the rig moved: no test ran, no outcome, exit 0.
     assert_eq!(code, Some(0));
+    assert_eq!(r["outcome"], serde_json::Value::Null, "{r}");
     assert_eq!(r["refused"], true);
     assert!(r["end"].as_str().unwrap().contains("1-byte hello"), "{r}");
 
@@ -371,7 +381,9 @@ fn malformed_datagrams_are_refused_without_crashing() {
     let bytes: Vec<u8> = sizes.iter().flat_map(|x| x.to_le_bytes()).collect();
     c.send(&bytes).unwrap();
     let (code, r) = report(s);
+    // Refused before the rig moved: no test ran, no outcome, exit 0.
     assert_eq!(code, Some(0));
+    assert_eq!(r["outcome"], serde_json::Value::Null, "{r}");
     assert_eq!(r["refused"], true);
     assert!(
         r["end"]
@@ -407,7 +419,9 @@ fn malformed_datagrams_are_refused_without_crashing() {
     let bytes: Vec<u8> = msg.iter().flat_map(|x| x.to_le_bytes()).collect();
     c.send(&bytes).unwrap();
     let (code, r) = report(s);
-    assert_eq!(code, Some(0));
+    // The rig had started: the session's test is aborted (exit 4), not completed.
+    assert_eq!(code, Some(4), "{r}");
+    assert_eq!(r["outcome"]["kind"], "aborted", "{r}");
     assert!(
         r["end"]
             .as_str()
@@ -428,8 +442,14 @@ fn free_udp_port() -> u16 {
 
 /// A second `dss rig serve --protocol dss` process standing in for the lab's rig.
 fn real_rig(port: u16) -> Child {
+    real_rig_with(port, &[])
+}
+
+/// [`real_rig`] with more arguments (`--set faults.…`).
+fn real_rig_with(port: u16, extra: &[&str]) -> Child {
     let c = dss()
         .args(["rig", "serve", "--protocol", "dss", "--json", "--once"])
+        .args(extra)
         .arg("--listen")
         .arg(format!("127.0.0.1:{port}"))
         .arg(root().join("examples/openfresco.toml"))
@@ -474,6 +494,8 @@ fn the_site_drives_a_real_rig_through_dss_link() {
     assert!(st.success() && code == Some(0), "{r}");
     let (rcode, rr) = report(rig);
     assert_eq!(rcode, Some(0), "{rr}");
+    assert_eq!(r["outcome"]["kind"], "completed", "{r}");
+    assert_eq!(rr["outcome"]["kind"], "completed", "{rr}");
     let (m, h) = (read(&mono), read(&hyb));
     assert_eq!(h.status, "completed");
     // 3 s at T = 1 ms, plus the ramp to rest; the real rig applied the commands.
@@ -523,7 +545,8 @@ fn killing_the_real_rig_ends_the_site_and_opensees() {
     let _ = rig.wait();
     let status = wait_or_kill(&mut py, 20, "OpenSees did not end after the rig was killed");
     let (code, r) = report(s);
-    assert_eq!(code, Some(0), "{r}");
+    assert_eq!(code, Some(4), "{r}");
+    assert_eq!(r["outcome"]["cause"], "link", "{r}");
     let end = r["end"].as_str().unwrap();
     assert!(end.contains("rig fault") && end.contains("NaN"), "{end}");
     // The link was lost after the kill, not before.
@@ -534,6 +557,57 @@ fn killing_the_real_rig_ends_the_site_and_opensees() {
         Some(3),
         "the script reports the stopped site"
     );
+}
+
+/// A rig fault injected mid-test through the real rig's `[faults]` (every measurement dropped
+/// from 1 s on): the site loses its link to the rig, ends the hybrid test as aborted (`link`),
+/// tells OpenSees (NaN forces) and the rig (the typed outcome in its Bye): both sides report
+/// that fault and exit with status 4 — the rig's report does not read as a completed test.
+#[test]
+fn a_rig_fault_mid_test_is_reported_by_the_site_and_the_rig() {
+    let Some(_one) = opensees() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let rig_port = free_udp_port();
+    let rig = real_rig_with(
+        rig_port,
+        &["--set", "faults.drop=1.0", "--set", "faults.after=1.0"],
+    );
+    let port = free_port();
+    let url = format!("udp://127.0.0.1:{rig_port}");
+    let s = site(
+        port,
+        &["--once", "--rig", &url, "--set", "safety.link_loss=200"],
+    );
+    let p = port.to_string();
+    let out = dir.path().join("h.json");
+    let mut py = script(&long_run(&p, "0.002", &[]), &out).spawn().unwrap();
+    let status = wait_or_kill(&mut py, 30, "OpenSees did not end after the rig fault");
+    let (code, r) = report(s);
+    let (rcode, rr) = report(rig);
+    assert_eq!(code, Some(4), "{r}");
+    let o = &r["outcome"];
+    assert_eq!(o["kind"], "aborted", "{r}");
+    assert_eq!(o["cause"], "link", "{r}");
+    assert!(o["reason"].as_str().unwrap().contains("rig fault"), "{r}");
+    // Not before the fault (t = 1 s of the rig's clock).
+    let at = o["at_s"].as_f64().unwrap();
+    assert!(at > 0.5, "{r}");
+    assert_eq!(
+        status.code(),
+        Some(3),
+        "the script reports the stopped site"
+    );
+    // The rig: told by the site's Bye, the same outcome; exit 4.
+    assert_eq!(rcode, Some(4), "{rr}");
+    assert_eq!(rr["outcome"]["kind"], "aborted", "{rr}");
+    assert_eq!(rr["outcome"]["cause"], "link", "{rr}");
+    assert_eq!(rr["outcome"]["at_s"], o["at_s"], "{rr}");
+    let end = rr["end"].as_str().unwrap();
+    assert!(end.contains("bye from the controller (Aborted"), "{end}");
+    assert!(!end.contains("Completed"), "{end}");
+    assert!(rr["faults"]["dropped"].as_u64().unwrap() > 0, "{rr}");
 }
 
 /// Killing the site mid-test: the real rig's session times out on the silence and ends with its
@@ -563,7 +637,9 @@ fn killing_the_site_ends_the_real_rigs_session() {
     // OpenSees's TCP_Socket does not notice the closed connection (see the module docs).
     let _ = py.kill();
     let _ = py.wait();
-    assert_eq!(rcode, Some(0), "{rr}");
+    // The rig's test was aborted on the lost link (exit 4), not completed.
+    assert_eq!(rcode, Some(4), "{rr}");
+    assert_eq!(rr["outcome"]["cause"], "link", "{rr}");
     assert!(rr["started"].as_bool().unwrap(), "{rr}");
     assert!(
         rr["end"]

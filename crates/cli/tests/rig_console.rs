@@ -155,7 +155,9 @@ fn the_rig_console_shows_the_session_and_its_stop_brings_the_rig_to_rest() {
         );
         std::thread::sleep(Duration::from_millis(100));
     };
-    assert_eq!(served.code(), Some(0));
+    // The test was stopped by the rig's operator: `--once` exits with its outcome, aborted
+    // (interrupted), status 4.
+    assert_eq!(served.code(), Some(4));
     let mut out = String::new();
     rig.stdout.take().unwrap().read_to_string(&mut out).unwrap();
     assert!(out.contains("ramped to rest"), "{out}");

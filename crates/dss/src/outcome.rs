@@ -182,6 +182,57 @@ impl OutcomeKind {
         })
     }
 
+    /// The kind named by [`name`](Self::name), [`cause`](Self::cause) and
+    /// [`sensor`](Self::sensor)'s names (as in `summary.json`), if they name one: how an
+    /// outcome told in words (the link's Bye, a file) is read back.
+    pub fn from_names(kind: &str, cause: Option<&str>, sensor: Option<&str>) -> Option<Self> {
+        let sensor = match sensor {
+            None => None,
+            Some("displacement") => Some(Sensor::Displacement),
+            Some("force") => Some(Sensor::Force),
+            Some(_) => return None,
+        };
+        let k = match (kind, cause) {
+            ("completed", None) => OutcomeKind::Completed,
+            ("tracking-lost", None) => OutcomeKind::TrackingLost,
+            ("diverged", Some(c)) => OutcomeKind::Diverged(match c {
+                "non-finite" => DivergenceCause::NonFinite,
+                "error-limit" => DivergenceCause::ErrorLimit,
+                "displacement-limit" => DivergenceCause::DisplacementLimit,
+                "error-growth" => DivergenceCause::ErrorGrowth,
+                _ => return None,
+            }),
+            ("rig-limit", Some(c)) => OutcomeKind::RigLimit(match c {
+                "stroke" => RigLimit::Stroke,
+                "force" => RigLimit::Force,
+                _ => return None,
+            }),
+            ("sensor-fault", Some(c)) => OutcomeKind::SensorFault {
+                fault: match c {
+                    "clipped" => SensorFault::Clipped,
+                    "non-finite" => SensorFault::NonFinite,
+                    "stuck" => SensorFault::Stuck,
+                    "spike" => SensorFault::Spike,
+                    _ => return None,
+                },
+                sensor,
+            },
+            ("aborted", Some(c)) => OutcomeKind::Aborted(match c {
+                "interrupted" => AbortCause::Interrupted,
+                "safety-interlock" => AbortCause::SafetyInterlock,
+                "rig-interlock" => AbortCause::RigInterlock,
+                "link" => AbortCause::Link,
+                "real-time-lost" => AbortCause::RealTimeLost,
+                "rig-fault" => AbortCause::RigFault,
+                "start-failed" => AbortCause::StartFailed,
+                "log-failed" => AbortCause::LogFailed,
+                _ => return None,
+            }),
+            _ => return None,
+        };
+        (k.sensor() == sensor).then_some(k)
+    }
+
     /// The sensor of a sensor fault, when known.
     pub fn sensor(&self) -> Option<Sensor> {
         match self {
@@ -411,6 +462,39 @@ mod tests {
             OutcomeKind::RigLimit(RigLimit::Stroke).exit_status(),
             exit::DIVERGED
         );
+    }
+
+    #[test]
+    fn kinds_are_read_back_from_their_names() {
+        use OutcomeKind as K;
+        let mut kinds = all_kinds();
+        for c in [
+            AbortCause::SafetyInterlock,
+            AbortCause::RigInterlock,
+            AbortCause::RealTimeLost,
+            AbortCause::RigFault,
+            AbortCause::StartFailed,
+            AbortCause::LogFailed,
+        ] {
+            kinds.push(K::Aborted(c));
+        }
+        for fault in [SensorFault::Stuck, SensorFault::Spike] {
+            kinds.push(K::SensorFault {
+                fault,
+                sensor: Some(Sensor::Displacement),
+            });
+        }
+        for k in kinds {
+            let s = k.sensor().map(|s| match s {
+                Sensor::Displacement => "displacement",
+                Sensor::Force => "force",
+            });
+            assert_eq!(K::from_names(k.name(), k.cause(), s), Some(k), "{k:?}");
+        }
+        assert_eq!(K::from_names("aborted", None, None), None);
+        assert_eq!(K::from_names("completed", Some("link"), None), None);
+        assert_eq!(K::from_names("aborted", Some("link"), Some("force")), None);
+        assert_eq!(K::from_names("exploded", None, None), None);
     }
 
     #[test]

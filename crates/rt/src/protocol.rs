@@ -28,6 +28,8 @@
 
 use std::fmt;
 
+use dss::outcome::{Outcome, OutcomeKind, Sensor};
+
 /// First four bytes of every datagram.
 pub const MAGIC: [u8; 4] = *b"DSSL";
 /// Protocol version this crate speaks.
@@ -818,6 +820,75 @@ impl Bye {
     }
 }
 
+impl ByeReason {
+    /// The reason code for a test that ended as `kind`: completed, unstable (diverged,
+    /// tracking lost) or aborted (everything else; the Bye's text says which).
+    pub fn of(kind: &OutcomeKind) -> Self {
+        match kind {
+            OutcomeKind::Completed => ByeReason::Completed,
+            OutcomeKind::Diverged(_) | OutcomeKind::TrackingLost => ByeReason::Unstable,
+            _ => ByeReason::Aborted,
+        }
+    }
+}
+
+impl Bye {
+    /// The Bye that tells the peer how the test ended: the reason code of the outcome's kind
+    /// ([`ByeReason::of`]) and the typed outcome in the text, read back by [`outcome`](Self::outcome):
+    ///
+    /// ```text
+    /// [KIND/CAUSE/SENSOR at AT_S s] REASON      e.g. [aborted/link/- at 2.315 s] link lost: …
+    /// ```
+    ///
+    /// (`-` for a cause or sensor the kind does not have; names as in `summary.json`'s `outcome`).
+    pub fn of_outcome(o: &Outcome) -> Self {
+        let sensor = o.kind.sensor().map(|s| match s {
+            Sensor::Displacement => "displacement",
+            Sensor::Force => "force",
+        });
+        Bye {
+            reason: ByeReason::of(&o.kind),
+            message: format!(
+                "[{}/{}/{} at {} s] {}",
+                o.kind.name(),
+                o.kind.cause().unwrap_or("-"),
+                sensor.unwrap_or("-"),
+                o.at_s,
+                o.reason
+            ),
+        }
+    }
+
+    /// The typed outcome a Bye of [`of_outcome`](Self::of_outcome) carries; `None` for a Bye
+    /// that tells none (a dry run's, a shutdown, a peer that does not say).
+    pub fn outcome(&self) -> Option<Outcome> {
+        let rest = self.message.strip_prefix('[')?;
+        let (tag, reason) = match rest.split_once("] ") {
+            Some(x) => x,
+            None => (rest.strip_suffix(']')?, ""),
+        };
+        let mut words = tag.split(' ');
+        let names = words.next()?;
+        let (Some("at"), Some(at), Some("s"), None) =
+            (words.next(), words.next(), words.next(), words.next())
+        else {
+            return None;
+        };
+        let at_s: f64 = at.parse().ok()?;
+        let mut n = names.split('/');
+        let (kind, cause, sensor) = (
+            n.next()?,
+            n.next().filter(|x| *x != "-"),
+            n.next().filter(|x| *x != "-"),
+        );
+        if n.next().is_some() {
+            return None;
+        }
+        let kind = OutcomeKind::from_names(kind, cause, sensor)?;
+        Some(Outcome::stopped(kind, at_s, reason))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -926,6 +997,54 @@ mod tests {
         let n = bye.encode(&mut buf, &header(Kind::Bye)).unwrap();
         let (_, p) = decode(&buf[..n]).unwrap();
         assert_eq!(Bye::decode(p).unwrap(), bye);
+        assert_eq!(bye.outcome(), None, "a Bye without a typed outcome");
+
+        // The typed outcome goes over the wire and comes back as it was.
+        use dss::outcome::{AbortCause, SensorFault};
+        for o in [
+            Outcome::completed(12.5),
+            Outcome::stopped(
+                OutcomeKind::Aborted(AbortCause::Link),
+                2.315,
+                "link lost: 10 measurements missed [sic] in a row",
+            ),
+            Outcome::stopped(
+                OutcomeKind::SensorFault {
+                    fault: SensorFault::Stuck,
+                    sensor: Some(Sensor::Force),
+                },
+                0.25,
+                "",
+            ),
+            Outcome::stopped(OutcomeKind::TrackingLost, 7.0, "tracking lost"),
+        ] {
+            let bye = Bye::of_outcome(&o);
+            let n = bye.encode(&mut buf, &header(Kind::Bye)).unwrap();
+            let (_, p) = decode(&buf[..n]).unwrap();
+            let back = Bye::decode(p).unwrap();
+            assert_eq!(back.reason, ByeReason::of(&o.kind));
+            assert_eq!(back.outcome(), Some(o.clone()), "{}", back.message);
+        }
+        assert_eq!(
+            Bye::of_outcome(&Outcome::stopped(
+                OutcomeKind::Diverged(dss::outcome::DivergenceCause::NonFinite),
+                1.0,
+                "x"
+            ))
+            .reason,
+            ByeReason::Unstable
+        );
+        for garbled in [
+            "[aborted/link/- at x s] y",
+            "[aborted/bogus/- at 1 s] y",
+            "aborted",
+        ] {
+            let b = Bye {
+                reason: ByeReason::Aborted,
+                message: garbled.into(),
+            };
+            assert_eq!(b.outcome(), None, "{garbled}");
+        }
 
         let ack = HeartbeatAck {
             echo_timestamp_ns: 99,

@@ -147,6 +147,12 @@ pub struct SessionReport {
     pub tick_lateness_s: crate::histogram::Quantiles,
     /// How it ended.
     pub end: String,
+    /// How the test ended, typed (`null` when no test ran — a dry run — or the controller's
+    /// Bye told none): the outcome the controller told in its Bye (`docs/protocol.md`, "End"),
+    /// or, when the session ended on the rig's side mid-test, `aborted` (`link`: the
+    /// controller fell silent; `interrupted`: the server was stopped). `dss rig serve --once`
+    /// exits with its status.
+    pub outcome: Option<dss::outcome::Outcome>,
     /// Link counters while waiting for the session (garbage, other protocols, bad Hellos).
     pub before_session: LinkStats,
     /// Link counters of the session.
@@ -330,6 +336,19 @@ impl RigServer {
             return Ok(None);
         };
         let end = self.run_session(&mut s, stop);
+        if s.started && s.report.outcome.is_none() && !end.starts_with("bye from") {
+            // The session ended on this side mid-test: the link, or the server's stop.
+            let cause = if stop.load(Ordering::Relaxed) {
+                dss::outcome::AbortCause::Interrupted
+            } else {
+                dss::outcome::AbortCause::Link
+            };
+            s.report.outcome = Some(dss::outcome::Outcome::stopped(
+                dss::outcome::OutcomeKind::Aborted(cause),
+                s.k as f64 * s.period_ns * 1e-9,
+                end.clone(),
+            ));
+        }
         s.report.end = end;
         s.report.ticks = s.k;
         s.report.link = self.link.stats;
@@ -680,9 +699,12 @@ impl RigServer {
                 s.slots[(h.sample % SLOTS as u64) as usize] = (h.sample, u[0]);
             }
             Kind::Bye => {
-                let why = Bye::decode(self.link.payload())
-                    .map(|b| format!("{:?}: {}", b.reason, b.message))
-                    .unwrap_or_else(|_| "(unreadable reason)".into());
+                let bye = Bye::decode(self.link.payload()).ok();
+                let why = bye.as_ref().map_or_else(
+                    || "(unreadable reason)".into(),
+                    |b| format!("{:?}: {}", b.reason, b.message),
+                );
+                s.report.outcome = bye.as_ref().and_then(Bye::outcome);
                 self.link.send_empty(Kind::ByeAck, s.k, None);
                 return Some(format!("bye from the controller ({why})"));
             }

@@ -206,6 +206,8 @@ pub struct UdpRig {
     last_rtt_ns: Option<i64>,
     /// The rig said Bye (its reason) during the test.
     peer_bye: Option<ByeReason>,
+    /// How the test ended, told to the rig by [`Rig::stop`] ([`UdpRig::end_with`]).
+    outcome: Option<dss::outcome::Outcome>,
 }
 
 impl UdpRig {
@@ -356,6 +358,7 @@ impl UdpRig {
             rtt: Histogram::new(),
             last_rtt_ns: None,
             peer_bye: None,
+            outcome: None,
             opts,
         }))
     }
@@ -596,6 +599,12 @@ impl UdpRig {
             - (self.opts.receive_guard * 1e9).round() as i64
     }
 
+    /// Say how the test ended before [`Rig::stop`]: the rig is told this typed outcome in the
+    /// session's Bye ([`crate::protocol::Bye::of_outcome`]).
+    pub fn end_with(&mut self, outcome: dss::outcome::Outcome) {
+        self.outcome = Some(outcome);
+    }
+
     /// End the session: Bye (resent until answered, at most `timeout` s). True if the rig answered.
     pub fn close(&mut self, reason: ByeReason, message: &str, timeout: f64) -> bool {
         if self.link.session().is_none() {
@@ -721,8 +730,13 @@ impl Rig for UdpRig {
         Ok(r.measurement)
     }
 
+    /// Ends the session: the Bye tells the outcome given by [`UdpRig::end_with`], else none
+    /// (the `shutdown` reason: not a completed test).
     fn stop(&mut self) -> Result<(), RigError> {
-        self.close(ByeReason::Completed, "test ended", 0.5);
+        match self.outcome.take() {
+            Some(o) => crate::links::LabLink::end(self, &o, 0.5),
+            None => self.close(ByeReason::Shutdown, crate::links::as_rig::NO_OUTCOME, 0.5),
+        };
         Ok(())
     }
 

@@ -26,7 +26,11 @@ pub struct Args {
     /// Address and UDP port to listen on.
     #[arg(long, default_value = "127.0.0.1:9000", value_name = "ADDR")]
     pub listen: String,
-    /// Serve one session, then exit.
+    /// Serve one session, then exit with the status of how its test ended (the session
+    /// report's `outcome`: the one the controller told in its Bye, or the link's loss; with
+    /// --protocol openfresco the hybrid test's): 0 completed (or no test ran: a dry run, a
+    /// refused session), 3 diverged, 4 aborted (Ctrl-C, the link, a rig fault) or sensor
+    /// fault, 5 rig limit. Without --once: 0.
     #[arg(long)]
     pub once: bool,
     /// The protocol: "dss" (docs/protocol.md) or "raw" (the fixed-layout datagrams of the
@@ -253,14 +257,19 @@ fn serve(
         }
     );
     let json = args.json;
+    let mut code = crate::EXIT_OK;
     let served = server.serve(stop, args.once.then_some(1), &mut |r| {
         ended(serde_json::to_value(r).unwrap_or_default());
+        code = r
+            .outcome
+            .as_ref()
+            .map_or(crate::EXIT_OK, |o| o.exit_status());
         print_session(json, r)
     })?;
     if stop.load(Ordering::Relaxed) {
         eprintln!("dss rig serve: stopped after {served} session(s)");
     }
-    Ok(crate::EXIT_OK)
+    Ok(if args.once { code } else { crate::EXIT_OK })
 }
 
 /// One session's report on stdout: a line, or JSON.
@@ -354,8 +363,10 @@ fn serve_openfresco(
     );
     outln!("  {}", site.description());
     let json = args.json;
+    let mut code = crate::EXIT_OK;
     let served = site.serve(stop, args.once.then_some(1), &mut |r| {
         ended(serde_json::to_value(r).unwrap_or_default());
+        code = r.outcome.as_ref().map_or(crate::EXIT_OK, |o| o.exit_status());
         let line = if json {
             serde_json::to_string(r).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
         } else {
@@ -379,5 +390,5 @@ fn serve_openfresco(
     if stop.load(Ordering::Relaxed) {
         eprintln!("dss rig serve: stopped after {served} session(s)");
     }
-    Ok(crate::EXIT_OK)
+    Ok(if args.once { code } else { crate::EXIT_OK })
 }

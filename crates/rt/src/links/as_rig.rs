@@ -14,6 +14,10 @@ use dss_rig::{Measurement, Rig, RigError, RigTruth};
 use super::LabLink;
 use crate::clock::now_ns;
 use crate::protocol::ByeReason;
+use dss::outcome::Outcome;
+
+/// The Bye's text when a rig over a link is stopped without an outcome.
+pub(crate) const NO_OUTCOME: &str = "the controller stopped without saying how the test ended";
 
 /// A lab link driven one sample at a time.
 pub struct LinkRig {
@@ -21,6 +25,8 @@ pub struct LinkRig {
     link_loss: u32,
     next: u64,
     missed: u64,
+    /// How the test ended, told to the peer by [`Rig::stop`] ([`end_with`](Self::end_with)).
+    outcome: Option<Outcome>,
 }
 
 impl LinkRig {
@@ -31,12 +37,20 @@ impl LinkRig {
             link_loss: link_loss.max(1),
             next: 0,
             missed: 0,
+            outcome: None,
         }
     }
 
     /// The link (its counters, round trips, summary).
     pub fn link(&self) -> &dyn LabLink {
         self.link.as_ref()
+    }
+
+    /// Say how the test ended before [`Rig::stop`]: the peer is told this typed outcome in
+    /// the session's Bye. Without it `stop` tells none (a Bye of the `shutdown` reason, which
+    /// the peer does not read as a completed test).
+    pub fn end_with(&mut self, outcome: Outcome) {
+        self.outcome = Some(outcome);
     }
 
     /// Measurements that did not arrive in time (stood in for).
@@ -80,7 +94,10 @@ impl Rig for LinkRig {
     }
 
     fn stop(&mut self) -> Result<(), RigError> {
-        self.link.close(ByeReason::Completed, "test ended", 0.5);
+        match self.outcome.take() {
+            Some(o) => self.link.end(&o, 0.5),
+            None => self.link.close(ByeReason::Shutdown, NO_OUTCOME, 0.5),
+        };
         Ok(())
     }
 

@@ -19,6 +19,7 @@ pub mod raw;
 
 use std::net::SocketAddr;
 
+use ::dss::outcome::Outcome;
 use dss_rig::{Measurement, RigError, RigTruth};
 
 use crate::RtError;
@@ -75,6 +76,13 @@ pub trait LabLink: Send {
     fn last_rtt_ns(&self) -> Option<i64>;
     /// End the session (`timeout` s at most to have it acknowledged); true if the peer did.
     fn close(&mut self, reason: ByeReason, message: &str, timeout: f64) -> bool;
+    /// End the session telling the peer how the test ended ([`crate::protocol::Bye::of_outcome`]:
+    /// the typed outcome in the Bye; a link without a Bye, as the raw profile, just stops
+    /// sending); true if the peer acknowledged.
+    fn end(&mut self, outcome: &Outcome, timeout: f64) -> bool {
+        let bye = crate::protocol::Bye::of_outcome(outcome);
+        self.close(bye.reason, &bye.message, timeout)
+    }
 }
 
 /// Open the link the description asks for to the rig at `peer`, at sample time `ts`.

@@ -50,7 +50,8 @@ use std::time::Duration;
 pub use transport::TransportKind;
 use transport::{Arrival, Listener, Transport};
 
-use dss_rig::{Rig, RigSpec, VirtualRig};
+use dss::outcome::{AbortCause, DivergenceCause, Outcome, OutcomeKind};
+use dss_rig::{Rig, RigError, RigSpec, VirtualRig};
 use serde::Serialize;
 
 use crate::RtError;
@@ -123,6 +124,13 @@ pub struct SiteReport {
     pub peak_force_N: f64,
     /// How it ended.
     pub end: String,
+    /// How the hybrid test ended, typed (`null` when no test ran: the session was refused
+    /// before the rig moved, or stopped before it answered): `completed` when OpenSees ended the
+    /// element (DIE); `aborted` (`link`: OpenSees went away or sent what the site refuses;
+    /// `rig-fault`/`link`: the rig failed; `interrupted`: the site was stopped); `diverged`
+    /// (`non-finite`): a non-finite trial. `dss rig serve --once` exits with its status, and a
+    /// real rig behind `--rig` is told it in the session's Bye.
+    pub outcome: Option<Outcome>,
     /// It ended on a refused message or a broken connection.
     pub refused: bool,
     /// The link to the real rig (`--rig`), if the site drove one.
@@ -361,22 +369,42 @@ impl OpenFrescoSite {
                         site.tap = self.tap.take();
                         let m0 = site.start;
                         site.show(RigPhase::Session, &m0);
-                        let end =
+                        let (kind, end) =
                             self.exchange(s.as_mut(), &mut frame, &mut site, &mut report, stop);
                         let end = self.to_rest(&mut site, &end);
+                        let outcome = match kind {
+                            OutcomeKind::Completed => Outcome::completed(site.t),
+                            k => Outcome::stopped(k, site.t, end.clone()),
+                        };
+                        if let SiteRig::Linked(r) = &mut site.rig {
+                            r.end_with(outcome.clone());
+                        }
                         let _ = site.rig.rig().stop();
+                        report.outcome = Some(outcome);
                         report.rig_link = site.rig.report();
                         self.tap = site.tap.take();
                         end
                     }
                     Ok(None) => {
                         let told = tell_stopped(s.as_mut(), &mut frame.msg, &mut frame.out);
-                        format!("stopped (Ctrl-C) before the rig answered; {told}")
+                        let end = format!("stopped (Ctrl-C) before the rig answered; {told}");
+                        report.outcome = Some(Outcome::stopped(
+                            OutcomeKind::Aborted(AbortCause::Interrupted),
+                            0.0,
+                            end.clone(),
+                        ));
+                        end
                     }
                     Err(e) => {
                         report.refused = true;
                         let told = tell_stopped(s.as_mut(), &mut frame.msg, &mut frame.out);
-                        format!("the rig could not be started: {e}; {told}")
+                        let end = format!("the rig could not be started: {e}; {told}");
+                        report.outcome = Some(Outcome::stopped(
+                            OutcomeKind::Aborted(AbortCause::StartFailed),
+                            0.0,
+                            end.clone(),
+                        ));
+                        end
                     }
                 }
             }
@@ -466,7 +494,8 @@ impl OpenFrescoSite {
         })
     }
 
-    /// OpenSees's messages answered until the end of the session; how it ended.
+    /// OpenSees's messages answered until the end of the session; how it ended (the kind of
+    /// outcome, and in words).
     fn exchange(
         &self,
         s: &mut dyn Transport,
@@ -474,11 +503,12 @@ impl OpenFrescoSite {
         site: &mut Site,
         report: &mut SiteReport,
         stop: &AtomicBool,
-    ) -> String {
+    ) -> (OutcomeKind, String) {
         let timeout = Duration::from_secs_f64(self.opts.session_timeout.max(0.01));
+        let link = OutcomeKind::Aborted(AbortCause::Link);
         let refuse = |why: String, report: &mut SiteReport| {
             report.refused = true;
-            why
+            (link, why)
         };
         let Frame {
             sizes,
@@ -496,7 +526,10 @@ impl OpenFrescoSite {
                 Ok(()) => {}
                 Err(e) if stop.load(Ordering::Relaxed) => {
                     let told = tell_stopped(s, msg, out);
-                    return format!("{e}; {told}");
+                    return (
+                        OutcomeKind::Aborted(AbortCause::Interrupted),
+                        format!("{e}; {told}"),
+                    );
                 }
                 Err(e) => return refuse(format!("OpenSees went away: {e}"), report),
             }
@@ -514,17 +547,23 @@ impl OpenFrescoSite {
                     let a = if sizes[2] == 1 { vals[ia] } else { 0.0 };
                     let t = if sizes[4] == 1 { vals[it] } else { site.t };
                     if !(d.is_finite() && v.is_finite() && a.is_finite() && t.is_finite()) {
-                        return refuse(
+                        let (_, why) = refuse(
                             format!("refused: a non-finite trial {d}, {v}, {a} at {t} s"),
                             report,
                         );
+                        return (OutcomeKind::Diverged(DivergenceCause::NonFinite), why);
                     }
                     report.trials += 1;
                     report.peak_displacement_m = report.peak_displacement_m.max(d.abs());
                     if let Err(e) = self.trial(site, d, v, a, t, report) {
                         // OpenSees would wait for ever for its next answer: told, as on Ctrl-C.
                         let told = tell_stopped(s, msg, out);
-                        return refuse(format!("rig fault: {e}; {told}"), report);
+                        let kind = match e {
+                            RigError::Link(_) | RigError::Timeout { .. } => link,
+                            _ => OutcomeKind::Aborted(AbortCause::RigFault),
+                        };
+                        let (_, why) = refuse(format!("rig fault: {e}; {told}"), report);
+                        return (kind, why);
                     }
                     None
                 }
@@ -549,7 +588,12 @@ impl OpenFrescoSite {
                     report.other += 1;
                     Some(0.0)
                 }
-                action::DIE => return "OpenSees ended the test (DIE)".to_string(),
+                action::DIE => {
+                    return (
+                        OutcomeKind::Completed,
+                        "OpenSees ended the test (DIE)".to_string(),
+                    );
+                }
                 other => return refuse(format!("refused: unknown action code {other}"), report),
             };
             if let Some(first) = answer {

@@ -3,7 +3,6 @@
 use dss::outcome::{self as oc, AbortCause, Outcome, OutcomeKind};
 use dss_rig::RigStatus;
 
-use crate::protocol::ByeReason;
 use crate::safety::{self, Interlock};
 
 /// How the loop ended.
@@ -83,22 +82,6 @@ impl End {
         match self {
             End::Interlock(i) => i.number(),
             _ => 0,
-        }
-    }
-
-    /// What the rig is told when the session ends.
-    pub(crate) fn bye(&self) -> (ByeReason, String) {
-        match self {
-            End::Completed => (ByeReason::Completed, "test completed".to_string()),
-            End::Interlock(i) => (ByeReason::Aborted, i.to_string()),
-            End::Stopped(o) => (
-                match o.kind {
-                    OutcomeKind::Diverged(_) | OutcomeKind::TrackingLost => ByeReason::Unstable,
-                    _ => ByeReason::Aborted,
-                },
-                o.reason.clone(),
-            ),
-            End::StartFailed(r) => (ByeReason::Aborted, r.clone()),
         }
     }
 }

@@ -25,12 +25,11 @@ use dss::outcome::TrackingFigure;
 use dss_rig::{Measurement, RigStatus};
 use dss_structure::RealTimeStructure;
 
-use super::outcome::End;
+use super::outcome::{End, end_outcome};
 use crate::clock::{RealTimeClock, Wake, now_ns};
 use crate::config::RtSettings;
 use crate::histogram::Histogram;
 use crate::links::LabLink;
-use crate::protocol::ByeReason;
 use crate::ramp::Ramp;
 use crate::safety::{Interlock, Safety};
 use crate::sched::{self, ThreadReport};
@@ -188,19 +187,15 @@ pub(crate) fn realtime_loop(inp: LoopInput<'_>) -> LoopOutput {
         wall_time_s: 0.0,
         tracking: TrackingFigure::default(),
     };
-    let not_started = |out: &mut LoopOutput, link: &mut dyn LabLink, end: End, why: &str| {
+    // The rig is told the typed outcome (aborted: start-failed, or interrupted).
+    let not_started = |out: &mut LoopOutput, link: &mut dyn LabLink, end: End| {
+        link.end(&end_outcome(&end, None, 0.0), 0.5);
         out.end = end;
-        link.close(ByeReason::Aborted, why, 0.5);
     };
     let stepper = match Stepper::new(numerical, controller, limits, ts, ground) {
         Ok(s) => s,
         Err(e) => {
-            not_started(
-                &mut out,
-                link,
-                End::StartFailed(e.to_string()),
-                "the test could not start",
-            );
+            not_started(&mut out, link, End::StartFailed(e.to_string()));
             return out;
         }
     };
@@ -208,23 +203,13 @@ pub(crate) fn realtime_loop(inp: LoopInput<'_>) -> LoopOutput {
     if stop.load(Ordering::Relaxed) {
         // Ctrl-C after the dry run but before the start: the rig is never started.
         out.stopped_at_s = Some(0.0);
-        not_started(
-            &mut out,
-            link,
-            End::Interlock(Interlock::Interrupted),
-            "interrupted before the start",
-        );
+        not_started(&mut out, link, End::Interlock(Interlock::Interrupted));
         return out;
     }
     let m0 = match link.start() {
         Ok(m) => m,
         Err(e) => {
-            not_started(
-                &mut out,
-                link,
-                End::StartFailed(e.to_string()),
-                "the test could not start",
-            );
+            not_started(&mut out, link, End::StartFailed(e.to_string()));
             return out;
         }
     };
@@ -520,8 +505,10 @@ impl Loop<'_> {
         self.out.samples = k + 1;
         self.out.wall_time_s = started.elapsed().as_secs_f64();
         self.out.tracking = self.stepper.tracking();
-        let (reason, msg) = self.out.end.bye();
-        self.stop_report.rig_acknowledged = self.link.close(reason, &msg, 0.5);
+        // The rig is told the test's typed outcome (the one `summary.json` reports).
+        let last_s = self.out.test_samples.saturating_sub(1) as f64 * self.link.sample_time();
+        let outcome = end_outcome(&self.out.end, self.out.stopped_at_s, last_s);
+        self.stop_report.rig_acknowledged = self.link.end(&outcome, 0.5);
         self.out.stop = Some(self.stop_report);
         self.out
     }
