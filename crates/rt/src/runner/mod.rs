@@ -24,7 +24,7 @@
 //!    acceleration ([`crate::ramp::Ramp`]) and is held there for `safety.settle`; then the session is closed.
 //!    The samples of the stop are logged (phase 1).
 //! 5. **Results**: the log is drained, flushed and fsynced (after a failed write: cut back to its
-//!    last complete row, see [`logger`]); `summary.json` (or, when the directory cannot take
+//!    last complete row, see [`crate::logger`]); `summary.json` (or, when the directory cannot take
 //!    it, a fallback file in the temporary directory: [`RunReport::summary_fallback`]) gets the
 //!    outcome (kind, time, reason), the timing (lateness quantiles, missed deadlines), the link's
 //!    statistics and the same evaluation as `dss simulate` (`dss::simulation::summarise` on the
@@ -37,35 +37,34 @@
 //! real time, a log that cannot be written, Ctrl-C — also during the dry run, before the rig is
 //! started). A dry run has no outcome: `summary.json` says `mode = "dry-run"` and the checks.
 //!
-//! In parts: the dry run (`dry_run.rs`), the log and the summary ([`log`]), the results
-//! (`results.rs`), the loop as a state
-//! machine (`state.rs`: test → controlled stop → done), how it ended (`outcome.rs`); the rig is
-//! reached through [`crate::links::LabLink`], whichever protocol it speaks.
+//! In parts: the model (`Model` here), the dry run (`dry_run.rs`), the log and the summary
+//! ([`log`]), the loop's and the logger's threads (`threads.rs`), the loop as a state machine
+//! (`state.rs`: test → controlled stop → done), how it ended (`outcome.rs`), the results
+//! (`results.rs`); the rig is reached through [`crate::links::LabLink`], whichever protocol it
+//! speaks (one file per protocol in [`crate::links`]).
 
 mod dry_run;
 pub mod log;
 mod outcome;
 mod results;
 mod state;
+mod threads;
 
 use std::net::{SocketAddr, ToSocketAddrs};
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::time::Duration;
+use std::sync::atomic::AtomicBool;
 
 use dss::engine::Computed;
 use dss::{DssError, Scheme, TestConfig};
 
 use self::dry_run::{DryRunEnd, Passed};
+use self::log::RowObserver;
 pub(crate) use self::log::log_columns;
-use self::log::{RowObserver, panic_message};
-use self::state::{LoopInput, realtime_loop};
 use crate::RtError;
 use crate::config::RtSettings;
-use crate::logger::{self, Keep, LogFile};
+use crate::logger::{Keep, LogFile};
 use crate::protocol::ByeReason;
-use crate::sched;
 use crate::summary::RtSummary;
 
 /// Extra channels of the real-time log, after the test's channels (name, printed as integer).
@@ -182,20 +181,14 @@ pub fn run_observed(
 ) -> Result<RunReport, RtError> {
     let ts = cfg.sample_time;
     settings.validate(&cfg.origin, ts)?;
-    let motion =
-        dss::simulation::prepare_motion(&cfg.ground_motion, &cfg.base_dir, ts, cfg.duration)?;
-    let design = match cfg.controller.scheme {
-        Scheme::Hs => None,
-        _ => Some(dss::simulation::design(cfg)?),
-    };
-    let mut controller = dss::simulation::build_controller(cfg, design.as_ref())?;
-    let mut numerical = dss_structure::build_realtime(&cfg.numerical, &cfg.integrator, ts)
-        .map_err(DssError::from)?;
+    let Model {
+        motion,
+        design,
+        mut controller,
+        mut numerical,
+        layout,
+    } = Model::build(cfg)?;
     let n = motion.acc.len();
-    let layout = dss::engine::Layout {
-        dofs: numerical.dofs(),
-        storeys: numerical.storey_drifts().len(),
-    };
     // Every channel, for the bound of the log's size; the log's own columns follow once the rig
     // has said whether it reports the truth.
     let every = Computed {
@@ -226,7 +219,6 @@ pub fn run_observed(
         rig.has_truth(),
     );
     let (columns, _) = log_columns(layout, computed, ts);
-    let width = columns.width();
     let file = match log_file {
         Some(f) => f,
         None => {
@@ -235,67 +227,27 @@ pub fn run_observed(
                 .0
         }
     };
-    let rows = (settings.realtime.log_buffer / ts).ceil() as usize + 16;
-    let (producer, consumer) = log::ring(rows, width);
-    let keep = Keep {
-        layout,
-        capacity: n,
-        phase_column: record_width,
-    };
-    let position = AtomicUsize::new(0);
-    // Raised by the logger when a write fails; the loop then stops the test.
-    let log_failed = AtomicBool::new(false);
-    // This thread (progress, then the results) keeps off the loop's CPU while the loop runs.
-    let saved = sched::SavedAffinity::save();
-    if let Some(c) = settings.thread_setup().cpu {
-        sched::avoid_cpu(c);
-    }
-    let (out, logged) = std::thread::scope(|s| {
-        let columns = &columns;
-        let log_failed = &log_failed;
-        let loop_cpu = settings.thread_setup().cpu;
-        let logger = s.spawn(move || {
-            if let Some(c) = loop_cpu {
-                sched::avoid_cpu(c);
-            }
-            logger::run_observed(consumer, columns, file, keep, log_failed, observer)
-        });
-        let input = LoopInput {
+    let (out, logged) = threads::run(
+        threads::Threads {
+            cfg,
+            settings,
             numerical: numerical.as_mut(),
             controller: controller.as_mut(),
             link: &mut *rig,
             ground: &motion.acc,
-            limits: &cfg.limits,
-            settings,
-            producer,
-            width,
             stop: &opts.stop,
-            log_failed,
-            progress: &position,
             alloc_probe: opts.alloc_probe,
-        };
-        let handle = std::thread::Builder::new()
-            .name("dss-rt-loop".into())
-            .spawn_scoped(s, move || realtime_loop(input));
-        let out = match handle {
-            Ok(h) => {
-                while !h.is_finished() {
-                    progress(position.load(Ordering::Relaxed), n);
-                    std::thread::sleep(Duration::from_millis(100));
-                }
-                h.join().map_err(|p| panic_message(&p))
-            }
-            Err(e) => Err(format!("the loop thread could not be started: {e}")),
-        };
-        progress(position.load(Ordering::Relaxed).min(n), n);
-        let logged = logger
-            .join()
-            .map_err(|p| format!("the logging thread failed: {}", panic_message(&p)));
-        (out, logged)
-    });
-    if let Some(a) = saved {
-        a.restore();
-    }
+            columns: &columns,
+            file,
+            keep: Keep {
+                layout,
+                capacity: n,
+                phase_column: record_width,
+            },
+        },
+        progress,
+        observer,
+    );
     let out = match out {
         Ok(o) => o,
         Err(msg) => {
@@ -323,6 +275,42 @@ pub fn run_observed(
         warnings,
         csv,
     }))
+}
+
+/// The test's model, built before anything is timed, exactly as `dss simulate` builds it: the
+/// ground motion at the controller rate, the design, the controller, the numerical substructure.
+struct Model {
+    motion: dss_motion::GroundMotion,
+    design: Option<dss::design::Design>,
+    controller: Box<dyn dss::controller::Controller>,
+    numerical: Box<dyn dss_structure::RealTimeStructure>,
+    layout: dss::engine::Layout,
+}
+
+impl Model {
+    fn build(cfg: &TestConfig) -> Result<Self, RtError> {
+        let ts = cfg.sample_time;
+        let motion =
+            dss::simulation::prepare_motion(&cfg.ground_motion, &cfg.base_dir, ts, cfg.duration)?;
+        let design = match cfg.controller.scheme {
+            Scheme::Hs => None,
+            _ => Some(dss::simulation::design(cfg)?),
+        };
+        let controller = dss::simulation::build_controller(cfg, design.as_ref())?;
+        let numerical = dss_structure::build_realtime(&cfg.numerical, &cfg.integrator, ts)
+            .map_err(DssError::from)?;
+        let layout = dss::engine::Layout {
+            dofs: numerical.dofs(),
+            storeys: numerical.storey_drifts().len(),
+        };
+        Ok(Self {
+            motion,
+            design,
+            controller,
+            numerical,
+            layout,
+        })
+    }
 }
 
 #[cfg(test)]
