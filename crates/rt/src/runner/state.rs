@@ -150,6 +150,31 @@ struct Loop<'a> {
     out: LoopOutput,
 }
 
+impl LoopOutput {
+    /// Nothing run yet: the loop's thread as scheduled, its deadline budget (s).
+    fn new(thread: ThreadReport, budget_s: f64) -> Self {
+        LoopOutput {
+            thread,
+            end: End::Completed,
+            stopped_at_s: None,
+            test_samples: 0,
+            samples: 0,
+            lateness: Histogram::new(),
+            sleep: Histogram::new(),
+            compute: Histogram::new(),
+            budget_s,
+            missed_deadlines: 0,
+            overruns: 0,
+            rig_deadline_misses: 0,
+            overflows: 0,
+            stop: None,
+            allocations: None,
+            wall_time_s: 0.0,
+            tracking: TrackingFigure::default(),
+        }
+    }
+}
+
 /// The real-time loop (its own thread).
 pub(crate) fn realtime_loop(inp: LoopInput<'_>) -> LoopOutput {
     let LoopInput {
@@ -168,25 +193,7 @@ pub(crate) fn realtime_loop(inp: LoopInput<'_>) -> LoopOutput {
     } = inp;
     let thread = sched::apply(&settings.thread_setup());
     let ts = link.sample_time();
-    let mut out = LoopOutput {
-        thread,
-        end: End::Completed,
-        stopped_at_s: None,
-        test_samples: 0,
-        samples: 0,
-        lateness: Histogram::new(),
-        sleep: Histogram::new(),
-        compute: Histogram::new(),
-        budget_s: link.tick_phase() * ts,
-        missed_deadlines: 0,
-        overruns: 0,
-        rig_deadline_misses: 0,
-        overflows: 0,
-        stop: None,
-        allocations: None,
-        wall_time_s: 0.0,
-        tracking: TrackingFigure::default(),
-    };
+    let mut out = LoopOutput::new(thread, link.tick_phase() * ts);
     // The rig is told the typed outcome (aborted: start-failed, or interrupted).
     let not_started = |out: &mut LoopOutput, link: &mut dyn LabLink, end: End| {
         link.end(&end_outcome(&end, None, 0.0), 0.5);
