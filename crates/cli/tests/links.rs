@@ -46,26 +46,26 @@ fn with_sets(c: &mut Command, sets: &[&str]) {
     }
 }
 
-#[test]
-fn rig_serve_raw_and_run_over_loopback() {
+/// `dss rig serve --once --json` (with `serve_args`) of `example` and `dss run` against it, both
+/// with [`RELAXED`]; (run's output, the server's output, the run's output folder).
+fn serve_and_run(
+    example_name: &str,
+    serve_args: &[&str],
+) -> (
+    std::process::Output,
+    std::process::Output,
+    tempfile::TempDir,
+) {
     let port = free_port();
     let mut serve = dss();
     serve
-        .args([
-            "rig",
-            "serve",
-            "--once",
-            "--priority",
-            "0",
-            "--protocol",
-            "raw",
-            "--json",
-        ])
+        .args(["rig", "serve", "--once", "--priority", "0", "--json"])
+        .args(serve_args)
         .arg("--listen")
         .arg(format!("127.0.0.1:{port}"));
     with_sets(&mut serve, &RELAXED);
     let server = serve
-        .arg(example("realtime-raw.toml"))
+        .arg(example(example_name))
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -80,10 +80,16 @@ fn rig_serve_raw_and_run_over_loopback() {
         .arg(format!("udp://127.0.0.1:{port}"))
         .arg("--out")
         .arg(dir.path())
-        .arg(example("realtime-raw.toml"))
+        .arg(example(example_name))
         .output()
         .unwrap();
     let served = server.wait_with_output().unwrap();
+    (out, served, dir)
+}
+
+#[test]
+fn rig_serve_raw_and_run_over_loopback() {
+    let (out, served, dir) = serve_and_run("realtime-raw.toml", &["--protocol", "raw"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
@@ -121,34 +127,10 @@ fn a_bad_link_table_is_refused_with_its_key() {
 /// report does not read as a completed test.
 #[test]
 fn a_rig_fault_mid_test_is_reported_by_both_sides() {
-    let port = free_port();
-    let mut serve = dss();
-    serve
-        .args(["rig", "serve", "--once", "--priority", "0", "--json"])
-        .args(["--sensor-nan", "1.0", "--sensor-channel", "x_p_m"])
-        .arg("--listen")
-        .arg(format!("127.0.0.1:{port}"));
-    with_sets(&mut serve, &RELAXED);
-    let server = serve
-        .arg(example("realtime-loopback.toml"))
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(300));
-    let dir = tempfile::tempdir().unwrap();
-    let mut run = dss();
-    run.args(["run", "--no-plots", "--quiet"]);
-    with_sets(&mut run, &RELAXED);
-    let out = run
-        .arg("--rig")
-        .arg(format!("udp://127.0.0.1:{port}"))
-        .arg("--out")
-        .arg(dir.path())
-        .arg(example("realtime-loopback.toml"))
-        .output()
-        .unwrap();
-    let served = server.wait_with_output().unwrap();
+    let (out, served, dir) = serve_and_run(
+        "realtime-loopback.toml",
+        &["--sensor-nan", "1.0", "--sensor-channel", "x_p_m"],
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(4), "{stdout}\n{stderr}");
