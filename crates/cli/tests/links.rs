@@ -1,26 +1,11 @@
 //! The lab links from the command line: `dss rig serve --protocol raw` as the stand-in target of
 //! the raw UDP profile, and `dss run` against it with `examples/realtime-raw.toml`.
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn dss() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dss"))
-}
+mod support;
 
-fn example(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../examples")
-        .join(name)
-}
-
-fn free_port() -> u16 {
-    std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
+use support::{dss, example, free_udp_port as free_port};
 
 /// The relaxations of a loaded test machine, as `tests/cli.rs`'s `run_command` has them.
 const RELAXED: [&str; 14] = [

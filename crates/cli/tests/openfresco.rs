@@ -5,25 +5,13 @@
 //! The malformed-message tests need no Python.
 
 use std::io::{Read, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn dss() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dss"))
-}
+mod support;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
+use support::{dss, free_tcp_port as free_port, free_udp_port, root};
 
 /// One OpenSees test at a time: they run processes in real time, and a loaded machine running
 /// them all at once makes their timing (and the real rig's pacing) the machine's.
@@ -430,14 +418,6 @@ fn malformed_datagrams_are_refused_without_crashing() {
         "{r}"
     );
     assert_eq!(r["forces"], 1);
-}
-
-fn free_udp_port() -> u16 {
-    std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
 }
 
 /// A second `dss rig serve --protocol dss` process standing in for the lab's rig.
