@@ -11,14 +11,14 @@
 //!  10.77.1.1 ── veth ── 10.77.1.2 | 10.77.2.2 ── veth ── 10.77.2.1
 //! ```
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::Duration;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod support;
+
+use support::root;
 
 fn ip(args: &[&str]) -> bool {
     Command::new("ip")

@@ -4,29 +4,14 @@
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpStream};
-use std::path::PathBuf;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
-fn dss() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dss"))
-}
+mod support;
 
-fn example(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../examples")
-        .join(name)
-}
-
-fn free_udp_port() -> u16 {
-    std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
+use support::{dss, example, free_udp_port};
 
 /// One HTTP request to the console; (status code, body).
 fn http(a: SocketAddr, method: &str, path: &str, token: Option<&str>) -> (u16, String) {
