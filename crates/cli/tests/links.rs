@@ -1,26 +1,11 @@
 //! The lab links from the command line: `dss rig serve --protocol raw` as the stand-in target of
 //! the raw UDP profile, and `dss run` against it with `examples/realtime-raw.toml`.
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn dss() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dss"))
-}
+mod support;
 
-fn example(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../examples")
-        .join(name)
-}
-
-fn free_port() -> u16 {
-    std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
+use support::{dss, example, free_udp_port as free_port};
 
 /// The relaxations of a loaded test machine, as `tests/cli.rs`'s `run_command` has them.
 const RELAXED: [&str; 14] = [
@@ -46,26 +31,26 @@ fn with_sets(c: &mut Command, sets: &[&str]) {
     }
 }
 
-#[test]
-fn rig_serve_raw_and_run_over_loopback() {
+/// `dss rig serve --once --json` (with `serve_args`) of `example` and `dss run` against it, both
+/// with [`RELAXED`]; (run's output, the server's output, the run's output folder).
+fn serve_and_run(
+    example_name: &str,
+    serve_args: &[&str],
+) -> (
+    std::process::Output,
+    std::process::Output,
+    tempfile::TempDir,
+) {
     let port = free_port();
     let mut serve = dss();
     serve
-        .args([
-            "rig",
-            "serve",
-            "--once",
-            "--priority",
-            "0",
-            "--protocol",
-            "raw",
-            "--json",
-        ])
+        .args(["rig", "serve", "--once", "--priority", "0", "--json"])
+        .args(serve_args)
         .arg("--listen")
         .arg(format!("127.0.0.1:{port}"));
     with_sets(&mut serve, &RELAXED);
     let server = serve
-        .arg(example("realtime-raw.toml"))
+        .arg(example(example_name))
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -80,10 +65,16 @@ fn rig_serve_raw_and_run_over_loopback() {
         .arg(format!("udp://127.0.0.1:{port}"))
         .arg("--out")
         .arg(dir.path())
-        .arg(example("realtime-raw.toml"))
+        .arg(example(example_name))
         .output()
         .unwrap();
     let served = server.wait_with_output().unwrap();
+    (out, served, dir)
+}
+
+#[test]
+fn rig_serve_raw_and_run_over_loopback() {
+    let (out, served, dir) = serve_and_run("realtime-raw.toml", &["--protocol", "raw"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
@@ -113,4 +104,40 @@ fn a_bad_link_table_is_refused_with_its_key() {
     assert_eq!(out.status.code(), Some(1));
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("float16") && e.contains("type"), "{e}");
+}
+
+/// A rig fault injected mid-test through `[faults]` (the rig's displacement sensor reads NaN
+/// from 1 s on): `dss run` stops on its sensor interlock, and both sides report that typed
+/// outcome and exit with its status (4) — the rig learns it from the controller's Bye, and its
+/// report does not read as a completed test.
+#[test]
+fn a_rig_fault_mid_test_is_reported_by_both_sides() {
+    let (out, served, dir) = serve_and_run(
+        "realtime-loopback.toml",
+        &["--sensor-nan", "1.0", "--sensor-channel", "x_p_m"],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(4), "{stdout}\n{stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    let o = &summary["outcome"];
+    assert_eq!(o["kind"], "sensor-fault", "{o}");
+    assert_eq!(o["cause"], "non-finite", "{o}");
+    let at = o["at_s"].as_f64().unwrap();
+    assert!((1.0..1.5).contains(&at), "{o}");
+    // The rig's side: the same typed outcome, told in the Bye, and its exit status.
+    let text = String::from_utf8_lossy(&served.stdout);
+    let line = text.lines().rfind(|l| l.starts_with('{')).unwrap();
+    let report: serde_json::Value = serde_json::from_str(line).unwrap();
+    assert_eq!(served.status.code(), Some(4), "{report}");
+    let r = &report["outcome"];
+    assert_eq!(r["kind"], "sensor-fault", "{report}");
+    assert_eq!(r["cause"], "non-finite", "{report}");
+    assert_eq!(r["sensor"], o["sensor"], "{report}");
+    assert_eq!(r["at_s"], o["at_s"], "{report}");
+    let end = report["end"].as_str().unwrap();
+    assert!(end.contains("bye from the controller"), "{end}");
+    assert!(!end.contains("Completed"), "{end}");
 }
