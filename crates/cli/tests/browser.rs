@@ -716,6 +716,8 @@ fn the_rig_console_shows_the_rig_side_and_its_stop_brings_the_rig_to_rest() {
         std::thread::sleep(Duration::from_millis(200));
     };
     assert!(matches!(code, Some(3..=5)), "{code:?}");
+    // `dss rig serve --once` exits with its session's outcome: stopped from its console, the
+    // session is aborted (exit 4), as `dss run` on the other side is told in the Bye.
     let status = rig.wait().unwrap();
-    assert_eq!(status.code(), Some(0));
+    assert_eq!(status.code(), Some(4));
 }

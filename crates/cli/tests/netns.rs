@@ -31,6 +31,11 @@ fn ip(args: &[&str]) -> bool {
 
 static NEXT: AtomicU32 = AtomicU32::new(0);
 
+/// The tests run one at a time: each is two 1 kHz loops and a relay on 2 cores, and two of them
+/// side by side starve each other's loops (a 64-sample run of missed measurements, then the
+/// stroke interlock, in one CI run).
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// Three namespaces and two veth pairs; removed on drop.
 struct Path3 {
     c: String,
@@ -140,7 +145,8 @@ fn sets(c: &mut Command, extra: &[&str]) {
 
 /// Serve in R, relay in X, run in C; (run's summary.json, the relay's counts). A dry run that
 /// failed only on its round-trip check (a heartbeat the Python relay held beyond 50 ms on this
-/// loaded machine) is tried again, up to three times.
+/// loaded machine), or a test aborted while its loop missed 20 or more deadlines, is tried
+/// again, up to three times.
 fn across(
     example: &str,
     extra: &[&str],
@@ -149,6 +155,7 @@ fn across(
     if !python() {
         return None;
     }
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let p = Path3::new()?;
     for attempt in 1..=3 {
         let (code, summary, counts, text) = attempt_across(&p, example, extra, relay);
@@ -159,6 +166,19 @@ fn across(
         });
         if code == Some(1) && slow_ping && attempt < 3 {
             eprintln!("attempt {attempt}: the dry run's round trip lost a heartbeat; again");
+            continue;
+        }
+        // The path is under test, not this VM's scheduler: a run aborted while the loop itself
+        // was starved (tens of missed deadlines: the 2-core machine stalled, as it does for up
+        // to 150 ms) is tried again.
+        let starved = summary["timing"]["missed_deadlines"]
+            .as_u64()
+            .is_some_and(|m| m >= 20);
+        if code == Some(4) && starved && attempt < 3 {
+            eprintln!(
+                "attempt {attempt}: aborted while the loop missed {} deadlines; again",
+                summary["timing"]["missed_deadlines"]
+            );
             continue;
         }
         assert_eq!(code, Some(0), "{text}");
