@@ -139,15 +139,7 @@ pub(crate) fn simulate_partial_from(
         SimulationMethod::ImplicitNewmark(opts) => {
             let b = MatrixStructure::from_spec(spec)?;
             let n = b.dofs();
-            for (what, s) in [("initial displacements", x0), ("initial velocities", v0)] {
-                if s.len() != n {
-                    return Err(StructureError::LengthMismatch {
-                        what,
-                        expected: n,
-                        got: s.len(),
-                    });
-                }
-            }
+            crate::integrators::check_initial_state(n, x0, v0)?;
             let mut nm = MatrixNewmark::new(b, dt, opts, x0, v0)?;
             let e = nm.b.elements();
             let mut drift = vec![0.0; e];
