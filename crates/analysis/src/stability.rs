@@ -820,7 +820,7 @@ fn sampled_summary(
         } else {
             None
         },
-        gain_margin: margins::gain_margin(&sl.open)?,
+        gain_margin: modes.gain_margin()?,
         phase_margin_deg: margins::phase_margin(&crossovers),
         crossovers,
         states: sl.layout,

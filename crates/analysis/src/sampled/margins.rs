@@ -165,11 +165,7 @@ pub const GAIN_MARGIN_MAX: f64 = 1e3;
 /// relative 1e-9), `None` if it grows already at `k = 1` or not up to [`GAIN_MARGIN_MAX`]. Searched
 /// on the modes the loop moves ([`LoopModes`]): the hidden ones do not depend on `k`.
 pub fn gain_margin(open: &OpenLoop) -> Result<Option<f64>> {
-    let modes = LoopModes::of(open)?;
-    if modes.grows(1.0)? {
-        return Ok(None);
-    }
-    gain_margin_by(&modes.minimal, 1e-9, grows)
+    LoopModes::of(open)?.gain_margin()
 }
 
 /// The smallest factor `k` in `(1, GAIN_MARGIN_MAX]` at which `grows` finds the closed loop

@@ -400,6 +400,15 @@ impl LoopModes {
         )
     }
 
+    /// The gain margin of these modes ([`margins::gain_margin`], without splitting the loop
+    /// again): `None` if the loop grows at `k = 1` or not up to [`margins::GAIN_MARGIN_MAX`].
+    pub fn gain_margin(&self) -> Result<Option<f64>> {
+        if self.grows(1.0)? {
+            return Ok(None);
+        }
+        margins::gain_margin_by(&self.minimal, 1e-9, margins::grows)
+    }
+
     /// The verdict at `k = 1`: `(stable, bounded, the moved modes' judged spectral radius)`;
     /// stable when every mode decays, bounded when none grows (judged moduli within
     /// `UNIT_CIRCLE_TOL` of 1 count as on the circle).
