@@ -93,6 +93,7 @@ pub mod link;
 pub mod links;
 pub mod logger;
 pub mod openfresco;
+pub mod peer_clock;
 mod preflight;
 pub mod protocol;
 pub mod ramp;

@@ -15,6 +15,9 @@
 //! checksum = "none"             # "none" or "crc32": CRC-32 (IEEE) of the bytes before it, uint32 last
 //! local_port = 0                # dss's UDP port (0: any free one); the peer's is --rig's
 //! missing = "extrapolate"       # a datagram not in time: "extrapolate" or "hold"
+//! clock = "dss"                 # who keeps the clock: "dss" (the target answers each command)
+//!                               #   or "target" (it free-runs at T: dss follows its tick)
+//! max_drift_ppm = 1000          # "target": the test stops if its clock drifts further
 //! ```
 //!
 //! A datagram is `[counter: uint32] channel₁ … channelₙ [crc: uint32]`, every field in the
@@ -127,6 +130,29 @@ pub struct RawSpec {
     /// What stands in for a measurement not in time.
     #[serde(default)]
     pub missing: Missing,
+    /// Who keeps the clock: dss (the target answers each command) or the target (it free-runs
+    /// at T; dss follows its tick, [`crate::peer_clock`]).
+    #[serde(default)]
+    pub clock: PeerClockMode,
+    /// The largest drift of the target's clock from dss's the test accepts (ppm).
+    #[serde(default = "d_max_drift_ppm")]
+    pub max_drift_ppm: f64,
+}
+
+/// Who keeps the clock of a raw link (docs/lab-links.md, timing).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PeerClockMode {
+    /// dss: the target runs its model once per command and answers at once.
+    #[default]
+    Dss,
+    /// The target free-runs at T on its own clock and answers the latest command at its tick;
+    /// dss puts its sample instants half a period before the tick and follows its drift.
+    Target,
+}
+
+fn d_max_drift_ppm() -> f64 {
+    1000.0
 }
 
 fn d_send() -> Vec<String> {
@@ -152,6 +178,8 @@ impl Default for RawSpec {
             checksum: Checksum::None,
             local_port: 0,
             missing: Missing::Extrapolate,
+            clock: PeerClockMode::Dss,
+            max_drift_ppm: d_max_drift_ppm(),
         }
     }
 }
@@ -207,6 +235,15 @@ impl RawSpec {
                     format!("{name}: SI units per count must be finite and positive, got {v}"),
                 ));
             }
+        }
+        if !(self.max_drift_ppm.is_finite() && self.max_drift_ppm > 0.0) {
+            return Err(k.invalid(
+                "max_drift_ppm",
+                format!(
+                    "a positive number of ppm (1000 by default), got {}",
+                    self.max_drift_ppm
+                ),
+            ));
         }
         if !self.scale.is_empty() && self.value_type != ValueType::Int32 {
             return Err(k.invalid("scale", "applies to type = \"int32\" only"));

@@ -352,6 +352,14 @@ pub enum Interlock {
     /// The log could not be written (disk full, I/O error): the test stops rather than run on
     /// unrecorded.
     LogFailed,
+    /// A free-running peer's clock drifts from dss's beyond `link.max_drift_ppm`
+    /// ([`crate::peer_clock`]): its sample time is not the description's.
+    ClockDrift {
+        /// The drift measured (ppm; positive: the peer's period is longer).
+        ppm: f64,
+        /// The bound (ppm).
+        limit: f64,
+    },
 }
 
 impl Interlock {
@@ -375,6 +383,7 @@ impl Interlock {
             Interlock::RigClosed => "rig_closed",
             Interlock::SendFailed => "send_failed",
             Interlock::LogFailed => "log_failed",
+            Interlock::ClockDrift { .. } => "clock_drift",
         }
     }
 
@@ -398,6 +407,7 @@ impl Interlock {
             Interlock::SendFailed => 15,
             Interlock::Overrun { .. } => 16,
             Interlock::LogFailed => 17,
+            Interlock::ClockDrift { .. } => 18,
         }
     }
 }
@@ -483,6 +493,10 @@ impl fmt::Display for Interlock {
             Interlock::LogFailed => write!(
                 f,
                 "the log could not be written (see log.error in summary.json): the test was stopped rather than run on unrecorded"
+            ),
+            Interlock::ClockDrift { ppm, limit } => write!(
+                f,
+                "clock drift: the target's clock runs {ppm:+.0} ppm off dss's, beyond link.max_drift_ppm = {limit:.0} ppm (its sample time is not the description's)"
             ),
         }
     }

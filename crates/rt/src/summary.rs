@@ -7,6 +7,7 @@ use serde::Serialize;
 
 use crate::histogram::Quantiles;
 use crate::link::LinkStats;
+use crate::peer_clock::PeerClock;
 use crate::sched::ThreadReport;
 
 /// What a run of `dss run` was.
@@ -117,6 +118,9 @@ pub struct LinkSummary {
     pub stats: LinkStats,
     /// Heartbeat round trips (dry run and test) (s).
     pub rtt_s: Quantiles,
+    /// The peer's own clock against dss's, for a peer that keeps one (the raw profile).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peer_clock: Option<PeerClock>,
 }
 
 /// The controlled stop.

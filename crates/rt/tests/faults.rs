@@ -9,18 +9,11 @@
 
 mod common;
 
-use std::sync::Mutex;
 use std::sync::atomic::Ordering;
 
 use common::*;
 use dss::outcome::{DivergenceCause, OutcomeKind, SensorFault};
 use dss_rt::RunMode;
-
-static SERIAL: Mutex<()> = Mutex::new(());
-
-fn serial() -> std::sync::MutexGuard<'static, ()> {
-    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
-}
 
 /// Run with faults; check the log is complete and return (report, server report, log).
 fn faulty(overrides: &[&str]) -> (dss_rt::RunReport, dss_rt::SessionReport, Csv, f64) {
@@ -46,23 +39,6 @@ fn faulty(overrides: &[&str]) -> (dss_rt::RunReport, dss_rt::SessionReport, Csv,
     }
     assert_controlled_stop(&csv, &rt, cfg.sample_time);
     (report, server, csv, cfg.sample_time)
-}
-
-fn assert_aborted(r: &dss_rt::RunReport, code: &str, window: (f64, f64)) {
-    let s = &r.summary;
-    let o = s.outcome.as_ref().unwrap();
-    // Aborted or stopped on a sensor fault: exit status 4.
-    assert_eq!(o.exit_status(), dss::outcome::exit::ABORTED, "{o:?}");
-    assert_eq!(s.interlock.as_deref(), Some(code), "{o:?}");
-    let at = o.stopped_at_s().unwrap();
-    assert!(
-        at >= window.0 && at <= window.1,
-        "stopped at {at} s, expected within {window:?}"
-    );
-    let stop = s.stop.as_ref().unwrap();
-    assert!(stop.reached, "the command reached the safe position");
-    let e = s.evaluation.as_ref().unwrap();
-    assert_eq!(&e.outcome, o);
 }
 
 #[test]

@@ -6,7 +6,6 @@
 mod common;
 
 use std::net::{SocketAddr, UdpSocket};
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -15,12 +14,6 @@ use dss_rig::{Rig, RigStatus};
 use dss_rt::clock::now_ns;
 use dss_rt::protocol::{self, ChannelRequest, Header, Hello, Kind, MAX_DATAGRAM, RejectCode};
 use dss_rt::{RealTimeClock, RtError, UdpRig};
-
-static SERIAL: Mutex<()> = Mutex::new(());
-
-fn serial() -> std::sync::MutexGuard<'static, ()> {
-    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
-}
 
 fn hello(sample_time: f64, extra: Option<&str>) -> Hello {
     let mut measurements: Vec<ChannelRequest> = ["x_p_m", "f_p_N", "rig_status"]

@@ -7,21 +7,15 @@
 mod common;
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use common::{Csv, config, options, serve, timeseries};
+use common::{Csv, config, options, serial, serve, timeseries};
 use dss::OutcomeKind;
 use dss::outcome::AbortCause;
 
 /// The real-time tests take turns (a loaded two-core machine).
-static SERIAL: Mutex<()> = Mutex::new(());
-
-fn serial() -> std::sync::MutexGuard<'static, ()> {
-    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
-}
-
 /// A tmpfs of `size` on a fresh temporary folder, unmounted on drop.
 struct Tmpfs {
     dir: tempfile::TempDir,

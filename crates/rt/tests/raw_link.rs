@@ -10,19 +10,11 @@ mod common;
 
 use std::net::UdpSocket;
 use std::sync::Arc;
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use common::*;
 use dss_rig::{Rig, VirtualRig};
-use dss_rt::raw_server::RawServer;
 use dss_rt::{RunReport, SessionReport};
-
-static SERIAL: Mutex<()> = Mutex::new(());
-
-fn serial() -> std::sync::MutexGuard<'static, ()> {
-    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
-}
 
 const RAW: &str = "link.protocol=\"raw\"";
 
@@ -31,15 +23,7 @@ fn raw_run(overrides: &[&str]) -> (RunReport, SessionReport, Csv, f64) {
     let mut o = vec![RAW];
     o.extend_from_slice(overrides);
     let (cfg, rt) = config(&o);
-    let opts = rt.server_options(cfg.sample_time);
-    let mut server = RawServer::bind(
-        "127.0.0.1:0".parse().unwrap(),
-        &cfg.rig,
-        &rt.link,
-        opts,
-        cfg.sample_time,
-    )
-    .unwrap();
+    let mut server = raw_server(&cfg, &rt);
     let addr = server.local_addr().unwrap();
     let stop = Arc::new(AtomicBool::new(false));
     let s = stop.clone();
@@ -57,19 +41,6 @@ fn raw_run(overrides: &[&str]) -> (RunReport, SessionReport, Csv, f64) {
     assert_eq!(csv.rows.len() as u64, timing.samples, "one row per sample");
     assert_controlled_stop(&csv, &rt, cfg.sample_time);
     (report, served, csv, cfg.sample_time)
-}
-
-fn assert_aborted(r: &RunReport, code: &str, window: (f64, f64)) {
-    let s = &r.summary;
-    let o = s.outcome.as_ref().unwrap();
-    assert_eq!(o.exit_status(), dss::outcome::exit::ABORTED, "{o:?}");
-    assert_eq!(s.interlock.as_deref(), Some(code), "{o:?}");
-    let at = o.stopped_at_s().unwrap();
-    assert!(
-        at >= window.0 && at <= window.1,
-        "stopped at {at} s, expected within {window:?}"
-    );
-    assert!(s.stop.as_ref().unwrap().reached);
 }
 
 fn completed(r: &RunReport) {

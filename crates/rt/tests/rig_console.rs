@@ -3,9 +3,9 @@
 //! side brings the rig to rest before the session ends.
 
 mod common;
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::sync::Arc;
@@ -15,42 +15,10 @@ use std::time::{Duration, Instant};
 use common::*;
 use dss_rt::RigServer;
 use dss_rt::console::rig::{RING_SAMPLES, RigConsole, RigPhase, RigSample};
-use dss_rt::raw_server::RawServer;
 use serde_json::Value;
 
-struct Counting;
-
-thread_local! {
-    static COUNT: Cell<u64> = const { Cell::new(0) };
-}
-
-fn bump() {
-    let _ = COUNT.try_with(|c| c.set(c.get() + 1));
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        bump();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        bump();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        bump();
-        unsafe { System.alloc_zeroed(layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
 fn allocations() -> u64 {
-    COUNT.with(|c| c.get())
+    counting_alloc::allocations_on_this_thread()
 }
 
 fn console() -> RigConsole {
@@ -146,15 +114,7 @@ fn every_step_of_a_dss_protocol_session_reaches_the_console() {
 #[test]
 fn the_raw_profile_shows_its_steps_too() {
     let (cfg, rt) = config(&["link.protocol=\"raw\"", "duration=1"]);
-    let opts = rt.server_options(cfg.sample_time);
-    let mut server = RawServer::bind(
-        "127.0.0.1:0".parse().unwrap(),
-        &cfg.rig,
-        &rt.link,
-        opts,
-        cfg.sample_time,
-    )
-    .unwrap();
+    let mut server = raw_server(&cfg, &rt);
     let mut c = console();
     server.set_console(c.take_tap().unwrap());
     let addr = server.local_addr().unwrap();

@@ -26,6 +26,7 @@ use crate::RtError;
 use crate::config::RtSettings;
 use crate::histogram::Histogram;
 use crate::link::LinkStats;
+use crate::peer_clock::PeerClock;
 use crate::protocol::ByeReason;
 use crate::summary::{Check, RigSummary};
 use crate::udp_rig::Reception;
@@ -74,6 +75,20 @@ pub trait LabLink: Send {
     fn rtt(&self) -> &Histogram;
     /// The latest round trip (ns).
     fn last_rtt_ns(&self) -> Option<i64>;
+    /// How far dss has moved its sample instants to follow the peer's clock (ns; 0 for a peer
+    /// that follows dss's).
+    fn clock_offset_ns(&self) -> i64 {
+        0
+    }
+    /// The peer's clock as measured against dss's, for a peer that keeps its own.
+    fn peer_clock(&self) -> Option<PeerClock> {
+        None
+    }
+    /// How much longer than a round trip the dry run's exchange may take (s): a free-running
+    /// peer answers at its next tick.
+    fn rtt_allowance(&self) -> f64 {
+        0.0
+    }
     /// End the session (`timeout` s at most to have it acknowledged); true if the peer did.
     fn close(&mut self, reason: ByeReason, message: &str, timeout: f64) -> bool;
     /// End the session telling the peer how the test ended ([`crate::protocol::Bye::of_outcome`]:

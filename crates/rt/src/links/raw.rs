@@ -25,8 +25,9 @@ use crate::clock::now_ns;
 use crate::config::RtSettings;
 use crate::histogram::Histogram;
 use crate::link::{LinkStats, wait_readable};
+use crate::peer_clock::{ClockFollower, PeerClock};
 use crate::protocol::ByeReason;
-use crate::raw::{MAX_RAW, RawError, RawLayout, RawSpec};
+use crate::raw::{MAX_RAW, PeerClockMode, RawError, RawLayout, RawSpec};
 use crate::summary::{Check, RigSummary};
 use crate::udp_rig::{ChannelMap, Missing, Reception};
 
@@ -65,6 +66,10 @@ pub struct RawLink {
     started: bool,
     /// When the last command went out (for the round trip of its answer).
     sent_ns: i64,
+    /// When the latest accepted datagram arrived.
+    arrived_ns: i64,
+    /// The peer's clock against dss's grid (followed with `link.clock = "target"`).
+    clock: ClockFollower,
     stats: LinkStats,
     rtt: Histogram,
     last_rtt_ns: Option<i64>,
@@ -77,6 +82,7 @@ impl RawLink {
     /// The socket cannot be bound or connected.
     pub fn connect(peer: SocketAddr, settings: &RtSettings, ts: f64) -> Result<Self, RtError> {
         let spec = settings.link.clone();
+        let clock = ClockFollower::new(ts, spec.clock == PeerClockMode::Target, spec.max_drift_ppm);
         let ip: std::net::IpAddr = if peer.is_ipv4() {
             [0, 0, 0, 0].into()
         } else {
@@ -117,6 +123,8 @@ impl RawLink {
             origin_ns: 0,
             started: false,
             sent_ns: 0,
+            arrived_ns: 0,
+            clock,
             stats: LinkStats::default(),
             rtt: Histogram::new(),
             last_rtt_ns: None,
@@ -174,6 +182,7 @@ impl RawLink {
                 if !self.spec.sequence || c == want {
                     self.stats.accepted += 1;
                     let at = now_ns();
+                    self.arrived_ns = at;
                     self.last_rtt_ns = Some(at - self.sent_ns);
                     return true;
                 }
@@ -191,6 +200,21 @@ impl RawLink {
             if r.is_ok() {
                 self.stats.late += 1;
             }
+        }
+    }
+
+    /// dss's instant of sample k: on its grid, moved with a followed peer's clock.
+    fn sample_instant_ns(&self, k: u64) -> i64 {
+        self.origin_ns + (k as f64 * self.ts * 1e9).round() as i64 + self.clock.shift_ns()
+    }
+
+    /// How long after the start exchange's answer t = 0 is: half a period with a free-running
+    /// target (`link.clock = "target"`), none with one triggered by the command.
+    fn start_delay_ns(&self) -> i64 {
+        if self.spec.clock == PeerClockMode::Target {
+            (0.5 * self.ts * 1e9).round() as i64
+        } else {
+            0
         }
     }
 
@@ -214,10 +238,16 @@ impl LabLink for RawLink {
         self.ts
     }
 
-    /// dss keeps the clock: the peer answers a command as soon as it has applied it; the
-    /// loop's budget is the whole sample less the receive guard.
+    /// With a target triggered by the command (`link.clock = "dss"`) the peer answers a command
+    /// as soon as it has applied it: the loop's budget is the whole sample less the receive
+    /// guard.
+    /// A free-running target (`link.clock = "target"`) ticks half a period after dss's instant.
     fn tick_phase(&self) -> f64 {
-        1.0 - self.receive_guard / self.ts
+        if self.spec.clock == PeerClockMode::Target {
+            0.5
+        } else {
+            1.0 - self.receive_guard / self.ts
+        }
     }
 
     fn rig_summary(&self) -> RigSummary {
@@ -341,7 +371,10 @@ impl LabLink for RawLink {
             self.send(START, self.safe_position);
             let until = (now_ns() + 50_000_000).min(deadline);
             if self.wait_for(0, until) {
-                self.origin_ns = now_ns();
+                // A free-running target ticked just before its answer: dss's sample instants
+                // go half a period after it, so that its tick falls between dss's command
+                // and its receive deadline (docs/lab-links.md, timing).
+                self.origin_ns = now_ns() + self.start_delay_ns();
                 self.started = true;
                 self.consumed = Some(0);
                 self.consecutive_missed = 0;
@@ -382,7 +415,11 @@ impl LabLink for RawLink {
     }
 
     fn wait_measurement(&mut self, k: u64, until_ns: i64) -> Reception {
+        self.clock.advance();
         if self.wait_for(k as u32, until_ns) {
+            // The answer to command k − 1, against its (shifted) instant on dss's grid.
+            let instant = self.sample_instant_ns(k.saturating_sub(1));
+            self.clock.arrival(k, self.arrived_ns - instant);
             self.consumed = Some(k as u32);
             self.consecutive_missed = 0;
             if let Some(r) = self.last_rtt_ns {
@@ -421,8 +458,24 @@ impl LabLink for RawLink {
     }
 
     fn receive_deadline_ns(&self, k: u64) -> i64 {
-        self.origin_ns + (k as f64 * self.ts * 1e9).round() as i64
-            - (self.receive_guard * 1e9).round() as i64
+        self.sample_instant_ns(k) - (self.receive_guard * 1e9).round() as i64
+    }
+
+    fn clock_offset_ns(&self) -> i64 {
+        self.clock.shift_ns()
+    }
+
+    fn peer_clock(&self) -> Option<PeerClock> {
+        Some(self.clock.report())
+    }
+
+    /// A free-running target's exchange waits for its next tick: up to T more.
+    fn rtt_allowance(&self) -> f64 {
+        if self.spec.clock == PeerClockMode::Target {
+            self.ts
+        } else {
+            0.0
+        }
     }
 
     /// Every command is the peer's keep-alive: nothing else to send.

@@ -47,6 +47,8 @@ fn link_summary(link: &dyn LabLink) -> LinkSummary {
     LinkSummary {
         stats: *link.stats(),
         rtt_s: link.rtt().quantiles(),
+        // Measured over the test only.
+        peer_clock: None,
     }
 }
 
@@ -261,18 +263,27 @@ fn peer_checks(link: &dyn LabLink, settings: &RtSettings, ts: f64, answered: u32
     let count = rt.ping_count.max(1);
     let q = link.rtt().quantiles();
     let budget = link.tick_phase() * ts - rt.receive_guard;
-    let ok = answered == count && q.p99 <= rt.max_rtt;
+    let allowance = link.rtt_allowance();
+    let ok = answered == count && q.p99 <= rt.max_rtt + allowance;
     out.push(Check {
         name: "round trip".into(),
         ok,
         detail: format!(
-            "{answered}/{count} heartbeats answered; round trip p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs (limit realtime.max_rtt = {:.0} µs; the rig's tick leaves {:.0} µs{})",
+            "{answered}/{count} heartbeats answered; round trip p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs (limit realtime.max_rtt = {:.0} µs{}; the rig's tick leaves {:.0} µs{})",
             1e6 * q.p50,
             1e6 * q.p99,
             1e6 * q.max,
             1e6 * rt.max_rtt,
+            if allowance > 0.0 {
+                format!(
+                    " + {:.0} µs: a free-running target answers at its next tick",
+                    1e6 * allowance
+                )
+            } else {
+                String::new()
+            },
             1e6 * budget,
-            if q.p99 >= budget {
+            if allowance == 0.0 && q.p99 >= budget {
                 ": commands will reach the rig after its tick"
             } else {
                 ""

@@ -64,7 +64,6 @@ pub(crate) use self::log::log_columns;
 use crate::RtError;
 use crate::config::RtSettings;
 use crate::logger::{Keep, LogFile};
-use crate::protocol::ByeReason;
 use crate::summary::RtSummary;
 
 /// Extra channels of the real-time log, after the test's channels (name, printed as integer).
@@ -250,12 +249,12 @@ pub fn run_observed(
     );
     let out = match out {
         Ok(o) => o,
-        Err(msg) => {
-            // The loop panicked: the rig's watchdog ramps it down; say goodbye.
-            rig.close(ByeReason::Aborted, "controller failure", 0.5);
-            return Err(RtError::Protocol(format!(
-                "the real-time loop failed: {msg}"
-            )));
+        Err(failed) => {
+            // The loop panicked: the rig's watchdog ramps it down; the rig is told the typed
+            // outcome (aborted, real time lost: the loop is gone) with the panic's message.
+            let outcome = outcome::loop_failed(failed.sample as f64 * ts, &failed.message);
+            rig.end(&outcome, 0.5);
+            return Err(RtError::Protocol(outcome.reason));
         }
     };
     let logged = logged.map_err(RtError::Protocol)?;

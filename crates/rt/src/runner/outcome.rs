@@ -34,9 +34,10 @@ pub(crate) fn interlock_kind(i: &Interlock) -> OutcomeKind {
         | Interlock::CommandVelocity { .. }
         | Interlock::TrackingError { .. } => OutcomeKind::Aborted(AbortCause::SafetyInterlock),
         Interlock::Overrun { .. } => OutcomeKind::Aborted(AbortCause::RealTimeLost),
-        Interlock::LinkLoss { .. } | Interlock::RigClosed | Interlock::SendFailed => {
-            OutcomeKind::Aborted(AbortCause::Link)
-        }
+        Interlock::LinkLoss { .. }
+        | Interlock::RigClosed
+        | Interlock::SendFailed
+        | Interlock::ClockDrift { .. } => OutcomeKind::Aborted(AbortCause::Link),
         Interlock::SensorNonFinite { sensor: s } => fault(oc::SensorFault::NonFinite, s),
         Interlock::SensorStuck { sensor: s, .. } => fault(oc::SensorFault::Stuck, s),
         Interlock::SensorSpike { sensor: s, .. } => fault(oc::SensorFault::Spike, s),
@@ -50,6 +51,16 @@ pub(crate) fn interlock_kind(i: &Interlock) -> OutcomeKind {
             })
         }
     }
+}
+
+/// The outcome of a test whose loop thread died (a panic) at about `at_s` with `message`:
+/// aborted, real time lost (no sample after it was computed or sent).
+pub(crate) fn loop_failed(at_s: f64, message: &str) -> Outcome {
+    Outcome::stopped(
+        OutcomeKind::Aborted(AbortCause::RealTimeLost),
+        at_s,
+        format!("the real-time loop failed: {message}"),
+    )
 }
 
 /// The test's outcome from how its loop ended (`stopped_at_s`: when; `last_s`: its last sample).

@@ -43,30 +43,65 @@ pub(crate) fn finish(f: Finished<'_>) -> RunReport {
         design,
         out,
         logged,
-        link: rig,
+        link,
         rig_summary,
         dry_run,
         mut warnings,
         csv,
     } = f;
-    let ts = cfg.sample_time;
-    let interlock = out.end.interlock_code();
-    let last_s = out.test_samples.saturating_sub(1) as f64 * ts;
-    let test_outcome = end_outcome(&out.end, out.stopped_at_s, last_s);
+    let log = log_summary(&csv, &logged, &out);
+    let evaluated = evaluate(cfg, &motion, &out, logged.record, &mut warnings);
+    let summary = RtSummary {
+        mode: RunMode::Test,
+        outcome: Some(evaluated.outcome.outcome.clone()),
+        interlock: out.end.interlock_code(),
+        rig: rig_summary,
+        dry_run,
+        timing: Some(timing(&out, settings)),
+        link: LinkSummary {
+            stats: *link.stats(),
+            rtt_s: link.rtt().quantiles(),
+            peer_clock: link.peer_clock(),
+        },
+        stop: out.stop.clone(),
+        log: Some(log),
+        evaluation: Some(evaluated.evaluation.clone()),
+        warnings,
+    };
+    save(cfg, opts, motion, design, evaluated, summary, csv)
+}
+
+/// The test phase as `dss simulate` evaluates it, with its monolithic reference.
+struct Evaluated {
+    outcome: RunOutcome,
+    evaluation: dss::Summary,
+    reference: Option<dss_structure::Response>,
+    reference_failure: Option<dss::simulation::ReferenceFailure>,
+}
+
+/// The typed outcome and the evaluation of the test phase (`record`: the log's). The monolithic
+/// reference never fails the test: a solver failure is reported in the evaluation's `reference`
+/// (status, time, reason) and among the `warnings`.
+fn evaluate(
+    cfg: &TestConfig,
+    motion: &GroundMotion,
+    out: &LoopOutput,
+    record: dss::engine::Record,
+    warnings: &mut Vec<String>,
+) -> Evaluated {
+    let last_s = out.test_samples.saturating_sub(1) as f64 * cfg.sample_time;
     let outcome = RunOutcome {
-        steps: logged.record.len(),
-        record: logged.record,
-        outcome: test_outcome.clone(),
+        steps: record.len(),
+        record,
+        outcome: end_outcome(&out.end, out.stopped_at_s, last_s),
         tracking: out.tracking,
         wall_time_s: out.wall_time_s,
     };
-    // The monolithic reference never fails the test: a solver failure is reported in the
-    // evaluation's `reference` (status, time, reason) and among the warnings.
     let reference_run = cfg
         .reference
         .enabled
         .then(|| dss::simulation::reference(cfg, &motion.acc));
-    let evaluation = dss::simulation::summarise(cfg, &motion, &outcome, reference_run.as_ref());
+    let evaluation = dss::simulation::summarise(cfg, motion, &outcome, reference_run.as_ref());
     if let Some(f) = reference_run.as_ref().and_then(|r| r.failure.as_ref()) {
         warnings.push(f.reason.clone());
     }
@@ -74,56 +109,68 @@ pub(crate) fn finish(f: Finished<'_>) -> RunReport {
         Some(r) => (Some(r.response), r.failure),
         None => (None, None),
     };
-    let summary = RtSummary {
-        mode: RunMode::Test,
-        outcome: Some(test_outcome),
-        interlock,
-        rig: rig_summary,
-        dry_run,
-        timing: Some(Timing {
-            samples: out.samples,
-            test_samples: out.test_samples,
-            lateness_s: out.lateness.quantiles(),
-            lateness_histogram: out.lateness.bins(),
-            sleep_latency_s: out.sleep.quantiles(),
-            compute_s: out.compute.quantiles(),
-            deadline_budget_s: out.budget_s,
-            missed_deadlines: out.missed_deadlines,
-            overruns: out.overruns,
-            rig_deadline_misses: out.rig_deadline_misses,
-            spin_s: settings.realtime.spin,
-            thread: out.thread.clone(),
-            wall_time_s: out.wall_time_s,
-            allocations_in_loop: out.allocations,
-        }),
-        link: LinkSummary {
-            stats: *rig.stats(),
-            rtt_s: rig.rtt().quantiles(),
-        },
-        stop: out.stop.clone(),
-        log: Some(LogSummary {
-            path: csv.display().to_string(),
-            rows: logged.rows,
-            overflows: out.overflows,
-            bytes: logged.bytes,
-            error: logged.error.clone(),
-        }),
-        evaluation: Some(evaluation.clone()),
-        warnings,
-    };
-    let mut summary = summary;
+    Evaluated {
+        outcome,
+        evaluation,
+        reference,
+        reference_failure,
+    }
+}
+
+/// The loop's timing for `summary.json`.
+fn timing(out: &LoopOutput, settings: &RtSettings) -> Timing {
+    Timing {
+        samples: out.samples,
+        test_samples: out.test_samples,
+        lateness_s: out.lateness.quantiles(),
+        lateness_histogram: out.lateness.bins(),
+        sleep_latency_s: out.sleep.quantiles(),
+        compute_s: out.compute.quantiles(),
+        deadline_budget_s: out.budget_s,
+        missed_deadlines: out.missed_deadlines,
+        overruns: out.overruns,
+        rig_deadline_misses: out.rig_deadline_misses,
+        spin_s: settings.realtime.spin,
+        thread: out.thread.clone(),
+        wall_time_s: out.wall_time_s,
+        allocations_in_loop: out.allocations,
+    }
+}
+
+/// The log for `summary.json`.
+fn log_summary(csv: &std::path::Path, logged: &LogOutcome, out: &LoopOutput) -> LogSummary {
+    LogSummary {
+        path: csv.display().to_string(),
+        rows: logged.rows,
+        overflows: out.overflows,
+        bytes: logged.bytes,
+        error: logged.error.clone(),
+    }
+}
+
+/// `summary.json` (or its fallback) and, if asked, the figures of `dss simulate`; a figure that
+/// fails is a warning, written into the summary if it was saved where it belongs.
+fn save(
+    cfg: &TestConfig,
+    opts: &RunOptions,
+    motion: GroundMotion,
+    design: Option<Design>,
+    evaluated: Evaluated,
+    mut summary: RtSummary,
+    csv: PathBuf,
+) -> RunReport {
     let mut files = vec![csv];
     let summary_fallback = save_summary(&opts.out_dir, &summary, &mut files);
-    if opts.figures && outcome.steps > 1 {
+    if opts.figures && evaluated.outcome.steps > 1 {
         let sim = dss::Simulation {
             config: cfg.clone(),
             motion,
             design,
-            outcome,
-            reference,
-            reference_failure,
+            outcome: evaluated.outcome,
+            reference: evaluated.reference,
+            reference_failure: evaluated.reference_failure,
             emulated: dss::simulation::emulated(cfg).unwrap_or_else(|_| cfg.numerical.clone()),
-            summary: evaluation,
+            summary: evaluated.evaluation,
         };
         match dss::output::write_figures(&sim, &opts.out_dir, "") {
             Ok(f) => files.extend(f),

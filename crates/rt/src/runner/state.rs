@@ -257,7 +257,7 @@ pub(crate) fn realtime_loop(inp: LoopInput<'_>) -> LoopOutput {
     let budget_ns = (lp.out.budget_s * 1e9) as i64;
     let mut k: u64 = 0;
     loop {
-        let deadline = origin + (k as f64 * period).round() as i64;
+        let deadline = origin + (k as f64 * period).round() as i64 + lp.link.clock_offset_ns();
         let wake = clock.wait_until_ns(deadline);
         lp.timing(&wake, period);
         let log = lp.sample(k, &wake);
@@ -351,6 +351,11 @@ impl Loop<'_> {
             Some(End::Interlock(i))
         } else if self.link.peer_closed() {
             Some(End::Interlock(Interlock::RigClosed))
+        } else if let Some(c) = self.link.peer_clock().filter(|c| c.exceeded().is_some()) {
+            Some(End::Interlock(Interlock::ClockDrift {
+                ppm: c.drift_ppm,
+                limit: c.max_drift_ppm,
+            }))
         } else {
             self.safety
                 .check_measurement(&rx.measurement, rx.fresh, rx.consecutive_missed)

@@ -31,13 +31,22 @@ pub(super) struct Threads<'a> {
     pub keep: Keep,
 }
 
+/// The loop thread died (a panic) or could not be started.
+#[derive(Debug)]
+pub(super) struct LoopFailed {
+    /// The panic's message.
+    pub message: String,
+    /// The last sample the loop reported reaching.
+    pub sample: usize,
+}
+
 /// Run the loop and the logger to the end of the test; `progress(k, n)` about ten times a
-/// second meanwhile. The loop's figures, or the message of its panic; the log's.
+/// second meanwhile. The loop's figures, or how it failed; the log's.
 pub(super) fn run(
     t: Threads<'_>,
     progress: &(dyn Fn(usize, usize) + Sync),
     observer: &mut dyn RowObserver,
-) -> (Result<LoopOutput, String>, Result<LogOutcome, String>) {
+) -> (Result<LoopOutput, LoopFailed>, Result<LogOutcome, String>) {
     let Threads {
         cfg,
         settings,
@@ -96,9 +105,15 @@ pub(super) fn run(
                     progress(position.load(Ordering::Relaxed), n);
                     std::thread::sleep(Duration::from_millis(100));
                 }
-                h.join().map_err(|p| panic_message(&p))
+                h.join().map_err(|p| LoopFailed {
+                    message: panic_message(&p),
+                    sample: position.load(Ordering::Relaxed),
+                })
             }
-            Err(e) => Err(format!("the loop thread could not be started: {e}")),
+            Err(e) => Err(LoopFailed {
+                message: format!("the loop thread could not be started: {e}"),
+                sample: 0,
+            }),
         };
         progress(position.load(Ordering::Relaxed).min(n), n);
         let logged = logger

@@ -4,13 +4,21 @@
 
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 
 use dss::TestConfig;
+use dss_rt::raw_server::RawServer;
 use dss_rt::sched::{self, ThreadSetup};
 use dss_rt::{RigServer, RtSettings, RunOptions, RunReport, SessionReport};
+
+static SERIAL: Mutex<()> = Mutex::new(());
+
+/// One test of the binary at a time: their real-time loops do not compete.
+pub fn serial() -> MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
 
 /// The paper's description with `overrides` (plus the test defaults: memory not locked, a short
 /// settle, 200 heartbeats in the dry run, and a lost link only after 40 samples — a loaded
@@ -85,6 +93,18 @@ impl Server {
     pub fn finish(self) -> SessionReport {
         self.handle.join().unwrap().expect("a session was served")
     }
+}
+
+/// `dss rig serve --protocol raw`'s stand-in for the description, on 127.0.0.1.
+pub fn raw_server(cfg: &TestConfig, rt: &RtSettings) -> RawServer {
+    RawServer::bind(
+        "127.0.0.1:0".parse().unwrap(),
+        &cfg.rig,
+        &rt.link,
+        rt.server_options(cfg.sample_time),
+        cfg.sample_time,
+    )
+    .unwrap()
 }
 
 pub fn options(addr: SocketAddr, out: &Path) -> RunOptions {
@@ -180,4 +200,23 @@ pub fn assert_controlled_stop(csv: &Csv, rt: &RtSettings, ts: f64) {
         (last - rt.safety.safe_position).abs() < 1e-9,
         "ends at the safe position ({last})"
     );
+}
+
+/// The test aborted (exit status 4) on interlock `code` within `window` (s), the rig brought to
+/// the safe position, and the evaluation's outcome the same.
+pub fn assert_aborted(r: &RunReport, code: &str, window: (f64, f64)) {
+    let s = &r.summary;
+    let o = s.outcome.as_ref().unwrap();
+    // Aborted or stopped on a sensor fault: exit status 4.
+    assert_eq!(o.exit_status(), dss::outcome::exit::ABORTED, "{o:?}");
+    assert_eq!(s.interlock.as_deref(), Some(code), "{o:?}");
+    let at = o.stopped_at_s().unwrap();
+    assert!(
+        at >= window.0 && at <= window.1,
+        "stopped at {at} s, expected within {window:?}"
+    );
+    let stop = s.stop.as_ref().unwrap();
+    assert!(stop.reached, "the command reached the safe position");
+    let e = s.evaluation.as_ref().unwrap();
+    assert_eq!(&e.outcome, o);
 }
