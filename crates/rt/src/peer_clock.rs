@@ -8,22 +8,24 @@
 //! sample (100 ppm at 1 kHz: 0.1 µs a sample, the whole period in 10 s), and once the target's
 //! tick leaves the window between dss's command and its receive deadline every sample is late.
 //!
-//! [`ClockFollower`] measures that phase over windows of [`ClockFollower::WINDOW_S`]: the
-//! earliest arrival offset of each window (the earliest, so that the target's jitter and the
-//! loaded PC's late wake-ups do not pull it), against the first window's. When following, it
-//! moves dss's sample instants by the residual spread over the next window (at most
-//! [`ClockFollower::MAX_SLEW`], 2000 ppm): the target's tick stays where the start put it,
-//! half a period after dss's command, lagging by at most the drift of one window (50 µs at 500
-//! ppm, 1 kHz). The drift ε is the slope of the phase (the shift applied plus the residual) over
-//! the time measured; past `link.max_drift_ppm`, once [`ClockFollower::MIN_MEASURED_S`] have
-//! been measured, the test stops (the target's sample time is not the description's).
+//! [`ClockFollower`] measures that phase over windows of [`ClockFollower::WINDOW_S`] (at most
+//! [`ClockFollower::MAX_WINDOW`] samples): the median arrival offset of each window against the
+//! first window's. The median, because both tails are outliers: a wake-up of the target (or of
+//! dss) that is late makes one answer late, and the target catching up after a stall answers
+//! the *next* command at once, just after dss's instant. When following, it moves dss's sample
+//! instants by the residual spread over the next window (at most [`ClockFollower::MAX_SLEW`],
+//! 2000 ppm): the target's tick stays where the start put it, half a period after dss's
+//! command, lagging by at most the drift of one window (50 µs at 500 ppm, 1 kHz). The drift ε is
+//! the slope of the phase (the shift applied plus the residual) over the time measured; past
+//! `link.max_drift_ppm`, once [`ClockFollower::MIN_MEASURED_S`] have been measured, the test
+//! stops (the target's sample time is not the description's).
 //!
-//! Every sample costs a few integer operations; nothing allocates.
+//! Every sample costs a few integer operations, a window's end a selection over its (at most
+//! 128) offsets in place; nothing allocates.
 //!
 //! # Reference
 //! D. L. Mills, *Computer Network Time Synchronization*, 2nd ed., CRC Press, 2011, ch. 4 (the
-//! phase-locked loop of a clock discipline, here with a window minimum as the phase detector:
-//! the minimum-delay filter of NTP's clock filter).
+//! phase-locked loop of a clock discipline, here with a window median as the phase detector).
 
 use serde::Serialize;
 
@@ -36,7 +38,7 @@ pub struct PeerClock {
     pub drift_ppm: f64,
     /// How far dss moved its sample instants to follow (µs; positive: later).
     pub shift_us: f64,
-    /// The earliest arrival of a fresh measurement after dss's sample instant, in the first
+    /// The median arrival of a fresh measurement after dss's sample instant, in the first
     /// window (µs): where the start put the peer's tick.
     pub phase_us: f64,
     /// The time over which the drift was measured (s).
@@ -61,24 +63,26 @@ pub struct ClockFollower {
     max_drift_ppm: f64,
     period_ns: f64,
     window: u32,
-    /// Fresh arrivals in the current window, and their earliest offset (ns, shift removed).
+    /// Fresh arrivals in the current window: their offsets (ns, shift removed).
     n: u32,
-    min: i64,
-    /// The first window's earliest offset.
+    offsets: [i64; Self::MAX_WINDOW],
+    /// The first window's median offset.
     reference: Option<i64>,
     /// The sample at the end of the first window, and the latest window's.
     first_k: u64,
     last_k: u64,
-    /// The latest window's residual (ns).
-    residual: i64,
+    /// The phase at the end of the latest window: shift then plus residual (ns).
+    phase: f64,
     /// The shift applied so far (ns) and per sample from now on.
     shift: f64,
     slew: f64,
 }
 
 impl ClockFollower {
-    /// The window over which the earliest arrival is taken (s).
+    /// The window over which the median arrival is taken (s).
     pub const WINDOW_S: f64 = 0.1;
+    /// The most samples in a window.
+    pub const MAX_WINDOW: usize = 128;
     /// The largest slew dss applies to its grid (fraction: 2000 ppm).
     pub const MAX_SLEW: f64 = 2e-3;
     /// Residuals smaller than this are not followed (ns): noise of the arrival times.
@@ -92,13 +96,13 @@ impl ClockFollower {
             follow,
             max_drift_ppm,
             period_ns: ts * 1e9,
-            window: ((Self::WINDOW_S / ts).round() as u32).max(10),
+            window: ((Self::WINDOW_S / ts).round() as u32).clamp(10, Self::MAX_WINDOW as u32),
             n: 0,
-            min: i64::MAX,
+            offsets: [0; Self::MAX_WINDOW],
             reference: None,
             first_k: 0,
             last_k: 0,
-            residual: 0,
+            phase: 0.0,
             shift: 0.0,
             slew: 0.0,
         }
@@ -117,22 +121,26 @@ impl ClockFollower {
     /// A fresh measurement arrived `offset_ns` after dss's (shifted) instant of the command it
     /// answers, at sample `k`.
     pub fn arrival(&mut self, k: u64, offset_ns: i64) {
-        self.min = self.min.min(offset_ns);
+        self.offsets[self.n as usize] = offset_ns;
         self.n += 1;
         if self.n < self.window {
             return;
         }
+        let w = &mut self.offsets[..self.n as usize];
+        let mid = w.len() / 2;
+        let median = *w.select_nth_unstable(mid).1;
         match self.reference {
             None => {
-                self.reference = Some(self.min);
+                self.reference = Some(median);
                 self.first_k = k;
             }
             Some(r) => {
-                self.residual = self.min - r;
+                let residual = median - r;
+                self.phase = self.shift + residual as f64;
                 if self.follow {
                     let max = Self::MAX_SLEW * self.period_ns;
-                    self.slew = if self.residual.abs() > Self::DEADBAND_NS {
-                        (self.residual as f64 / f64::from(self.window)).clamp(-max, max)
+                    self.slew = if residual.abs() > Self::DEADBAND_NS {
+                        (residual as f64 / f64::from(self.window)).clamp(-max, max)
                     } else {
                         0.0
                     };
@@ -141,17 +149,15 @@ impl ClockFollower {
         }
         self.last_k = k;
         self.n = 0;
-        self.min = i64::MAX;
     }
 
     /// The clock as measured so far.
     pub fn report(&self) -> PeerClock {
         let measured_ns = (self.last_k - self.first_k) as f64 * self.period_ns;
-        let phase = self.shift + self.residual as f64;
         PeerClock {
             followed: self.follow,
             drift_ppm: if measured_ns > 0.0 {
-                1e6 * phase / measured_ns
+                1e6 * self.phase / measured_ns
             } else {
                 0.0
             },
@@ -167,8 +173,10 @@ impl ClockFollower {
 mod tests {
     use super::ClockFollower;
 
-    /// A peer 300 ppm slow, ticking with ±40 µs of jitter: followed, its tick stays within a
-    /// window's drift of where it started, and the drift is measured to a few ppm.
+    /// A peer 300 ppm slow, ticking with ±40 µs of jitter and one answer in ten an outlier (a
+    /// late wake-up, 0.4 ms; or a catch-up tick just after dss's instant): followed, its tick
+    /// stays within a window's drift of where it started, and the drift is measured to a few
+    /// ppm.
     #[test]
     fn it_follows_a_slow_jittery_peer() {
         let ts = 1e-3;
@@ -180,8 +188,12 @@ mod tests {
             seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
             let jitter = ((seed >> 33) as f64 / (1u64 << 31) as f64 - 0.5) * 80_000.0;
             let tick = start_phase + k as f64 * ts * 1e9 * 300e-6 + jitter;
-            let offset = tick as i64 - f.shift_ns();
-            if k > 200 {
+            let offset = match k % 10 {
+                3 => tick as i64 + 400_000,
+                7 => 20_000 + f.shift_ns(),
+                _ => tick as i64,
+            } - f.shift_ns();
+            if k > 200 && k % 10 != 3 && k % 10 != 7 {
                 worst = worst.max((offset - start_phase as i64).abs());
             }
             f.arrival(k, offset);
@@ -206,7 +218,7 @@ mod tests {
         assert!(f.report().drift_ppm.abs() < 1.0, "{:?}", f.report());
         let mut f = ClockFollower::new(1e-3, false, 1000.0);
         for k in 1..3000u64 {
-            f.arrival(k, 500_000 - (k as f64 * 3.0) as i64);
+            f.arrival(k, 500_000 - k as i64 * 3000);
         }
         let r = f.report();
         assert!((r.drift_ppm + 3000.0).abs() < 50.0, "{r:?}");

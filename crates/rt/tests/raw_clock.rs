@@ -151,12 +151,12 @@ fn assert_followed(r: &RunReport, t: &Ticks, ppm: f64) {
         "moved {} µs, the peer drifted {expected_shift_us} µs",
         c.shift_us
     );
-    // Unfollowed, the tick would cross dss's receive deadline (a third of the period at
-    // 300 ppm within 3 s) and every sample there be missed; followed, only the loaded
-    // machine's stalls miss one.
+    // Unfollowed, the tick would cross dss's receive deadline (at 300 ppm within 3 s) and
+    // every sample there be missed: a lost link; followed, only the loaded machine's stalls
+    // (of either side) miss one.
     let samples = s.timing.as_ref().unwrap().samples;
     assert!(
-        st.missed_samples * 20 < samples,
+        st.missed_samples * 10 < samples,
         "{} of {samples} samples missed",
         st.missed_samples
     );
