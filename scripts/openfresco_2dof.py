@@ -3,7 +3,7 @@
 bearing as a genericClient element served by `dss rig serve --protocol openfresco`.
 
     python3 scripts/openfresco_2dof.py monolithic OUT.json
-    python3 scripts/openfresco_2dof.py hybrid OUT.json --port 8090 [--explicit] [--duration 10] [--udp]
+    python3 scripts/openfresco_2dof.py hybrid OUT.json --port 8090 [--host 127.0.0.1] [--explicit] [--duration 10] [--udp]
 
 Values of examples/openfresco.toml (Enokida, Stoten & Kajiwara 2016, section 2.2): m_0n = 9885 kg,
 m_1n = 10000 kg, bearing m_p = 114.3 kg, c_p = 354.6 N s/m, k_p = 158.4 kN/m; first storey
@@ -13,12 +13,14 @@ motion: a 0.45 Hz sine under a sin^2 envelope (8 s, 0.5 m/s^2 peak), dt of the a
 In the hybrid model node 2 carries m_0n only; the bearing's inertia m_p*a and its damping come
 back in the measured force, and the bearing's share of the earthquake load, -m_p*ag, is applied
 at node 2 by a load pattern (as a substructured test applies it: the paper's eq. 13).
-Writes the displacements of nodes 2 and 3 and the bearing's force per step as JSON.
+Writes the displacements of nodes 2 and 3 and the bearing's force per step as JSON, and the wall
+time of the analysis loop (`wall_s`: with the site, its round trips).
 """
 import argparse
 import json
 import math
 import sys
+import time
 
 import openseespy.opensees as ops
 
@@ -33,7 +35,7 @@ def ground(t, amp=0.5, f=0.45, td=8.0):
     return amp * math.sin(2 * math.pi * f * t) * math.sin(math.pi * t / td) ** 2
 
 
-def build(hybrid, port, dt, n, udp=False):
+def build(hybrid, port, dt, n, udp=False, host="127.0.0.1"):
     ops.wipe()
     ops.model("basic", "-ndm", 1, "-ndf", 1)
     ops.node(1, 0.0)
@@ -52,7 +54,7 @@ def build(hybrid, port, dt, n, udp=False):
     ops.element("zeroLength", 2, 2, 3, "-mat", 3, "-dir", 1)
     if hybrid:
         # -udp: OpenSees's UDP_Socket instead of TCP_Socket (dss rig serve --transport udp)
-        ops.element("genericClient", 1, "-node", 2, "-dof", 1, "-server", port, "127.0.0.1",
+        ops.element("genericClient", 1, "-node", 2, "-dof", 1, "-server", port, host,
                     *(["-udp"] if udp else []))
     else:
         ops.uniaxialMaterial("Elastic", 4, KP)
@@ -75,6 +77,7 @@ def main():
     p.add_argument("mode", choices=["monolithic", "hybrid"])
     p.add_argument("out")
     p.add_argument("--port", type=int, default=8090)
+    p.add_argument("--host", default="127.0.0.1", help="the site's address")
     p.add_argument("--dt", type=float, default=0.005)
     p.add_argument("--duration", type=float, default=10.0)
     p.add_argument("--explicit", action="store_true",
@@ -84,7 +87,7 @@ def main():
     a = p.parse_args()
     n = int(round(a.duration / a.dt))
     hybrid = a.mode == "hybrid"
-    build(hybrid, a.port, a.dt, n, a.udp)
+    build(hybrid, a.port, a.dt, n, a.udp, a.host)
     ops.constraints("Plain")
     ops.numberer("Plain")
     ops.system("FullGeneral")
@@ -98,6 +101,7 @@ def main():
     ops.analysis("Transient")
     t, x2, x3, f = [], [], [], []
     status = "completed"
+    t0 = time.perf_counter()
     for k in range(n):
         if ops.analyze(1, a.dt) != 0:
             status = f"analysis failed at step {k + 1}"
@@ -112,9 +116,10 @@ def main():
         x3.append(d3)
         fb = ops.eleResponse(1, "force")[0]
         f.append(fb if math.isfinite(fb) else None)  # JSON has no NaN
+    wall = time.perf_counter() - t0
     ops.wipe()  # destroys the genericClient: OpenSees sends DIE
     json.dump({"mode": a.mode, "status": status, "dt_s": a.dt, "t_s": t, "x_0_m": x2,
-               "x_1_m": x3, "f_bearing_N": f}, open(a.out, "w"))
+               "x_1_m": x3, "f_bearing_N": f, "wall_s": wall}, open(a.out, "w"))
     return 0 if status == "completed" else 3
 
 

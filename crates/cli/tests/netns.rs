@@ -339,3 +339,179 @@ fn the_raw_profile_across_an_impaired_veth_path() {
         s["link"]
     );
 }
+
+/// Two namespaces joined by one veth pair (OpenSees's TCP or UDP needs no relay); removed on
+/// drop.
+struct Pair {
+    a: String,
+    b: String,
+}
+
+impl Pair {
+    fn new() -> Option<Pair> {
+        let id = format!(
+            "{}{}",
+            std::process::id() % 100_000,
+            NEXT.fetch_add(1, Ordering::Relaxed)
+        );
+        let p = Pair {
+            a: format!("dssa{id}"),
+            b: format!("dssb{id}"),
+        };
+        for n in [&p.a, &p.b] {
+            if !ip(&["netns", "add", n]) {
+                eprintln!("skipped: cannot create network namespaces (ip netns add: root needed)");
+                return None;
+            }
+        }
+        let (va, vb) = (format!("da{id}"), format!("db{id}"));
+        let ok = ip(&["link", "add", &va, "type", "veth", "peer", "name", &vb])
+            && ip(&["link", "set", &va, "netns", &p.a])
+            && ip(&["link", "set", &vb, "netns", &p.b])
+            && ip(&["-n", &p.a, "addr", "add", "10.77.3.1/24", "dev", &va])
+            && ip(&["-n", &p.b, "addr", "add", "10.77.3.2/24", "dev", &vb])
+            && [(&p.a, &va), (&p.b, &vb)]
+                .iter()
+                .all(|(n, v)| ip(&["-n", n, "link", "set", v, "up"]))
+            && [&p.a, &p.b]
+                .iter()
+                .all(|n| ip(&["-n", n, "link", "set", "lo", "up"]));
+        if !ok {
+            eprintln!("skipped: cannot set up the veth pair");
+            return None;
+        }
+        Some(p)
+    }
+
+    fn exec(&self, ns: &str, program: &str) -> Command {
+        let mut c = Command::new("ip");
+        c.args(["netns", "exec", ns, program]);
+        c
+    }
+}
+
+impl Drop for Pair {
+    fn drop(&mut self) {
+        for n in [&self.a, &self.b] {
+            ip(&["netns", "del", n]);
+        }
+    }
+}
+
+fn openseespy() -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", "import openseespy.opensees"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !ok {
+        eprintln!("skipped: openseespy is not importable (pip install openseespy)");
+    }
+    ok
+}
+
+/// One hybrid analysis of `steps` explicit steps at dt = 1 ms: the site (`--ideal`) in
+/// namespace B at `host`, OpenSees (`scripts/openfresco_2dof.py`) in `client_ns`; the site's
+/// report and the script's wall time per step (s).
+fn openfresco_once(
+    p: &Pair,
+    client_ns: &str,
+    host: &str,
+    udp: bool,
+    steps: u32,
+) -> (serde_json::Value, serde_json::Value, f64) {
+    let dss = env!("CARGO_BIN_EXE_dss");
+    let dir = tempfile::tempdir().unwrap();
+    let mut site = p.exec(&p.b, dss);
+    site.args([
+        "rig",
+        "serve",
+        "--protocol",
+        "openfresco",
+        "--once",
+        "--ideal",
+    ])
+    .args(["--json", "--listen", &format!("{host}:9100")]);
+    if udp {
+        site.args(["--transport", "udp"]);
+    }
+    let site = site
+        .arg(root().join("examples/openfresco.toml"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    let out = dir.path().join("h.json");
+    let duration = format!("{}", f64::from(steps) * 1e-3);
+    let mut script = p.exec(client_ns, "python3");
+    script
+        .arg(root().join("scripts/openfresco_2dof.py"))
+        .args(["hybrid"])
+        .arg(&out)
+        .args([
+            "--port",
+            "9100",
+            "--host",
+            host,
+            "--explicit",
+            "--dt",
+            "0.001",
+        ])
+        .args(["--duration", &duration]);
+    if udp {
+        script.arg("--udp");
+    }
+    let st = script.stderr(Stdio::null()).status().unwrap();
+    let o = site.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    let line = text.lines().rfind(|l| l.starts_with('{')).unwrap_or("{}");
+    let report: serde_json::Value = serde_json::from_str(line).unwrap();
+    assert!(st.success(), "{report}");
+    assert_eq!(o.status.code(), Some(0), "{report}");
+    let h: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let wall = h["wall_s"].as_f64().unwrap();
+    (report, h, wall / f64::from(steps))
+}
+
+/// OpenSees's genericClient in namespace A and `dss rig serve --protocol openfresco` in B,
+/// joined by a veth pair, over TCP and over UDP, each beside the same run over loopback (both
+/// in B), interleaved: the analysis completes over the kernel path and its wall time per step —
+/// a setTrialResponse, a getForce answered, a commit: the round trip of a step, OpenSees's own
+/// work included — is reported side by side.
+#[test]
+fn openfresco_across_a_veth_pair() {
+    if !openseespy() {
+        return;
+    }
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(p) = Pair::new() else {
+        return;
+    };
+    let steps = 2000;
+    for udp in [false, true] {
+        let mut per_step = Vec::new();
+        for (path, ns, host) in [
+            ("loopback", p.b.as_str(), "127.0.0.1"),
+            ("veth", p.a.as_str(), "10.77.3.2"),
+        ] {
+            let (r, h, step) = openfresco_once(&p, ns, host, udp, steps);
+            assert_eq!(h["status"], "completed", "{r}");
+            assert_eq!(r["commits"], steps, "{r}");
+            assert!(r["end"].as_str().unwrap().contains("DIE"), "{r}");
+            assert_eq!(r["transport"], if udp { "udp" } else { "tcp" });
+            per_step.push((path, step));
+        }
+        eprintln!(
+            "OpenFresco over {}: {steps} explicit steps, wall time per step {}",
+            if udp { "UDP" } else { "TCP" },
+            per_step
+                .iter()
+                .map(|(p, s)| format!("{p} {:.0} µs", 1e6 * s))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+}

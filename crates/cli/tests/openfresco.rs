@@ -288,6 +288,50 @@ fn stopping_the_site_ends_opensees(udp: bool) {
     assert!(read(&out).status.contains("site stopped"));
 }
 
+/// OpenSees's genericClient with 2 or 3 degrees of freedom at the site (`-dof 1 2`, `-dof 1 2 3`;
+/// scripts/openfresco_multidof.py): the site, which drives one actuator, refuses the element
+/// with an error that says so and what to do, answers its requests with NaN forces so that its
+/// analysis fails at once, and OpenSees ends (no hang on a closed connection); the rig never
+/// moves, the site exits 0.
+#[test]
+fn a_multi_dof_element_is_refused_and_opensees_ends() {
+    let Some(_one) = opensees() else {
+        return;
+    };
+    for dofs in ["2", "3"] {
+        let dir = tempfile::tempdir().unwrap();
+        let port = free_port();
+        let s = site(port, &["--once"]);
+        let out = dir.path().join("md.json");
+        let mut py = Command::new("python3")
+            .arg(root().join("scripts/openfresco_multidof.py"))
+            .arg(&out)
+            .args(["--port", &port.to_string(), "--dofs", dofs])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let status = wait_or_kill(&mut py, 20, "OpenSees did not end after the refusal");
+        let (code, r) = report(s);
+        assert_eq!(code, Some(0), "{r}");
+        assert_eq!(r["refused"], true, "{r}");
+        assert_eq!(r["outcome"], serde_json::Value::Null, "{r}");
+        assert_eq!(r["rig_samples"], 0, "{r}");
+        let end = r["end"].as_str().unwrap();
+        assert!(
+            end.contains(&format!("{dofs} degrees of freedom at the site"))
+                && end.contains("one -dof per actuator"),
+            "{r}"
+        );
+        assert!(end.contains("NaN"), "{r}");
+        assert!(status.success(), "the script ends normally: {status:?}");
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        assert_eq!(v["status"], "failed", "{v}");
+        assert_eq!(v["steps"], 0, "{v}");
+    }
+}
+
 /// Sizes that are not one actuator's, and an unknown action code: refused, the session ended,
 /// the site alive and exiting normally.
 #[test]

@@ -32,7 +32,10 @@
 //!   measurement stands (use an explicit integrator in OpenSees, as hybrid tests do).
 //!
 //! Refused without crashing, the session ended and the rig brought to rest (ramped to
-//! `safety.safe_position`): sizes that are not one actuator's, a `dataSize` out of range, an
+//! `safety.safe_position`): an element with more than one degree of freedom at the site
+//! (`genericClient … -dof 1 2`: its requests are answered with NaN forces until OpenSees ends
+//! it, so that its analysis fails at once instead of waiting on a closed connection), other
+//! sizes that are not one actuator's, a `dataSize` out of range, an
 //! unknown action code, a non-finite trial, a connection that closes or falls silent for
 //! `realtime.session_timeout` in the middle of a message, a datagram of the wrong length (UDP).
 //!
@@ -190,6 +193,13 @@ pub struct OpenFrescoSite {
     actuator: Actuator,
     /// The console's end, when `dss rig serve --console` shows the rig's side.
     tap: Option<RigTap>,
+}
+
+/// Why the handshake refused the element, and the `dataSize` of the messages that will follow
+/// when the element is one OpenSees has built (it is then answered until it ends).
+struct Refusal {
+    why: String,
+    data_size: Option<usize>,
 }
 
 /// One session's message buffers and the element's sizes.
@@ -358,9 +368,21 @@ impl OpenFrescoSite {
         let mut s = stream;
         let timeout = Duration::from_secs_f64(self.opts.session_timeout.max(0.01));
         report.end = match self.handshake(s.as_mut(), timeout, stop) {
-            Err(why) => {
+            Err(Refusal { why, data_size }) => {
                 report.refused = true;
-                format!("{why}; the rig did not move")
+                match data_size {
+                    // OpenSees's element is built and will ask for forces: it is told NaN, so
+                    // that its analysis fails and it ends instead of waiting for ever.
+                    Some(n) => {
+                        let (mut msg, mut out) = (vec![0u8; 8 * n], vec![0u8; 8 * n]);
+                        let told = tell_stopped(s.as_mut(), &mut msg, &mut out);
+                        format!("{why}; the rig did not move; {told}")
+                    }
+                    None => {
+                        s.close();
+                        format!("{why}; the rig did not move")
+                    }
+                }
             }
             Ok(mut frame) => {
                 report.sizes.clone_from(&frame.sizes);
@@ -456,16 +478,30 @@ impl OpenFrescoSite {
         s: &mut dyn Transport,
         timeout: Duration,
         stop: &AtomicBool,
-    ) -> Result<Frame, String> {
+    ) -> Result<Frame, Refusal> {
         let mut head = [0u8; 44];
-        s.recv(&mut head, timeout, stop)
-            .map_err(|e| format!("no sizes from OpenSees: {e}"))?;
+        s.recv(&mut head, timeout, stop).map_err(|e| Refusal {
+            why: format!("no sizes from OpenSees: {e}"),
+            data_size: None,
+        })?;
         let sizes: Vec<i32> = head
             .chunks_exact(4)
             .map(|c| i32::from_le_bytes([c[0], c[1], c[2], c[3]]))
             .collect();
         let n = sizes[0];
         let data_size = sizes[10];
+        let in_range = (1..=MAX_DATA_SIZE)
+            .contains(&data_size)
+            .then_some(data_size as usize);
+        if n > 1 && sizes[8] == n && sizes[1..3].iter().all(|&x| x == 0 || x == n) {
+            // genericClient … -dof 1 2 (…): a trial vector of n > 1 values.
+            return Err(Refusal {
+                why: format!(
+                    "refused: the element has {n} degrees of freedom at the site (genericClient -dof with {n} DOFs; sizes {sizes:?}), the site drives one actuator: use one genericClient element with one -dof per actuator"
+                ),
+                data_size: in_range,
+            });
+        }
         if n != 1
             || sizes[8] != 1
             || sizes[1..4]
@@ -473,17 +509,19 @@ impl OpenFrescoSite {
                 .chain(&sizes[5..8])
                 .any(|&x| x != 0 && x != 1)
         {
-            s.close();
-            return Err(format!(
-                "refused: the site has one actuator, the element asked for sizes {sizes:?}"
-            ));
+            return Err(Refusal {
+                why: format!(
+                    "refused: the site has one actuator, the element asked for sizes {sizes:?}"
+                ),
+                data_size: None,
+            });
         }
         let need = 1 + sizes[..5].iter().sum::<i32>();
         if !(need..=MAX_DATA_SIZE).contains(&data_size) {
-            s.close();
-            return Err(format!(
-                "refused: dataSize {data_size} (expected {need} to {MAX_DATA_SIZE})"
-            ));
+            return Err(Refusal {
+                why: format!("refused: dataSize {data_size} (expected {need} to {MAX_DATA_SIZE})"),
+                data_size: None,
+            });
         }
         let len = data_size as usize;
         Ok(Frame {
