@@ -27,10 +27,11 @@ use dss_rt::RunReport;
 struct Ticks {
     ticks: u64,
     steps: u64,
+    overruns: u64,
 }
 
 /// A target free-running at `ts`·(1 + `ppm`·10⁻⁶), each tick displaced by up to ± `jitter` s
-/// (a fixed pseudo-random sequence): Byte Unpack of the latest command datagram, the rig stepped
+/// (a fixed pseudo-random sequence), ticks it woke too late for skipped: Byte Unpack of the latest command datagram, the rig stepped
 /// with it (held when none came), Byte Pack of {latest counter + 1, x_p, f_p}. Counters from
 /// 2³¹ (the dry run's) and 2³² − 1 (the start) are answered with the rest position.
 fn free_running_peer(
@@ -59,6 +60,13 @@ fn free_running_peer(
         let tick = origin + Duration::from_secs_f64(j as f64 * period + 2.0 * r * jitter);
         if let Some(d) = tick.checked_duration_since(Instant::now()) {
             std::thread::sleep(d);
+        }
+        // Woken a period late or more (this loaded VM stalls threads): the ticks missed are
+        // skipped, as a real-time target's overrun drops them — not run back to back.
+        let behind = (origin.elapsed().as_secs_f64() / period) as u64;
+        if behind > j {
+            out.overruns += behind - j;
+            j = behind;
         }
         out.ticks += 1;
         let mut fresh = false;
@@ -124,7 +132,7 @@ fn assert_followed(r: &RunReport, t: &Ticks, ppm: f64) {
         .peer_clock
         .expect("the raw link reports the peer's clock");
     eprintln!(
-        "free-running peer at {ppm:+} ppm: measured {:+.1} ppm over {:.1} s, dss's instants moved {:+.0} µs, tick {:.0} µs after dss's instant; {} of {} samples missed, {} late, {} duplicates; {} ticks, {} steps",
+        "free-running peer at {ppm:+} ppm: measured {:+.1} ppm over {:.1} s, dss's instants moved {:+.0} µs, tick {:.0} µs after dss's instant; {} of {} samples missed, {} late, {} duplicates; {} ticks ({} skipped: the peer stalled), {} steps",
         c.drift_ppm,
         c.measured_s,
         c.shift_us,
@@ -134,6 +142,7 @@ fn assert_followed(r: &RunReport, t: &Ticks, ppm: f64) {
         st.late,
         st.duplicates,
         t.ticks,
+        t.overruns,
         t.steps
     );
     assert!(o.is_completed(), "{o:?}");
