@@ -14,36 +14,12 @@ use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
 
-fn dss() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dss"))
-}
+mod support;
 
-fn example(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../examples")
-        .join(name)
-}
+use support::{dss, example, free_tcp_port as free_port, free_udp_port};
 
 fn find(names: &[&str]) -> Option<PathBuf> {
     names.iter().map(PathBuf::from).find(|p| p.exists())
-}
-
-/// A free TCP port on loopback.
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
-/// A free UDP port on loopback.
-fn free_udp_port() -> u16 {
-    std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
 }
 
 fn http(port: u16, method: &str, path: &str, body: Option<&Value>) -> Value {

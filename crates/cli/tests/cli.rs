@@ -1,17 +1,11 @@
 //! The `dss` binary as a user runs it: outputs, exit codes, error messages.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-fn dss() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dss"))
-}
+mod support;
 
-fn example(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../examples")
-        .join(name)
-}
+use support::{dss, example, free_udp_port as free_port};
 
 fn coeffs(v: &serde_json::Value) -> Vec<f64> {
     v.as_array()
@@ -602,15 +596,6 @@ fn identify_test_then_identify_recovers_the_rig() {
     assert!((a - 75.0).abs() < 0.02 * 75.0, "a = {a}");
     assert!((tau - 0.006).abs() < 0.5e-3, "tau = {tau}");
     assert!((k - 158.4e3).abs() < 0.02 * 158.4e3, "k_p = {k}");
-}
-
-/// A free UDP port on loopback (bound and released; the race with another process is accepted).
-fn free_port() -> u16 {
-    std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
 }
 
 fn serve(port: u16, extra: &[&str]) -> std::process::Child {

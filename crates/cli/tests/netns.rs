@@ -18,7 +18,7 @@ use std::time::Duration;
 
 mod support;
 
-use support::root;
+use support::{openseespy, root};
 
 fn ip(args: &[&str]) -> bool {
     Command::new("ip")
@@ -396,19 +396,6 @@ impl Drop for Pair {
             ip(&["netns", "del", n]);
         }
     }
-}
-
-fn openseespy() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import openseespy.opensees"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
-    if !ok {
-        eprintln!("skipped: openseespy is not importable (pip install openseespy)");
-    }
-    ok
 }
 
 /// One hybrid analysis of `steps` explicit steps at dt = 1 ms: the site (`--ideal`) in

@@ -11,21 +11,14 @@ use std::time::{Duration, Instant};
 
 mod support;
 
-use support::{dss, free_tcp_port as free_port, free_udp_port, root};
+use support::{dss, free_tcp_port as free_port, free_udp_port, openseespy, root};
 
 /// One OpenSees test at a time: they run processes in real time, and a loaded machine running
 /// them all at once makes their timing (and the real rig's pacing) the machine's.
 static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn opensees() -> Option<std::sync::MutexGuard<'static, ()>> {
-    let ok = Command::new("python3")
-        .args(["-c", "import openseespy.opensees"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
-    if !ok {
-        eprintln!("skipped: openseespy is not importable (pip install openseespy)");
+    if !openseespy() {
         return None;
     }
     Some(ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner()))

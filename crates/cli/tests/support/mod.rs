@@ -3,7 +3,7 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Stdio};
 
 /// The `dss` binary under test.
 pub fn dss() -> Command {
@@ -36,4 +36,19 @@ pub fn free_tcp_port() -> u16 {
         .local_addr()
         .unwrap()
         .port()
+}
+
+/// Whether openseespy imports (`pip install openseespy`; it needs `libblas3 liblapack3`); says
+/// that the test skips when not.
+pub fn openseespy() -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", "import openseespy.opensees"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !ok {
+        eprintln!("skipped: openseespy is not importable (pip install openseespy)");
+    }
+    ok
 }
