@@ -16,6 +16,16 @@
 //!   gets 403.
 //! * **Offline** — the page and its script are the project's own, compiled into the binary.
 //!
+//! * **A rate the reader keeps up with** — each event stream paces itself ([`pace`]): from one
+//!   frame every 40 ms down to one a second when its writes block (the browser or the network
+//!   reads more slowly), sending then only the newest frame (decimation; the skipped ones are
+//!   counted in `skipped_frames`); a reader that stops reading is disconnected after a 2 s write
+//!   timeout. A slow viewer costs its own connection thread only.
+//! * **Its cost measured in one run** — `dss run --console-blocks S` (diagnostic, hidden from
+//!   `--help`) switches the streaming on and off in alternating blocks of `S` s of test time and
+//!   keeps the loop's lateness, missed deadlines and own CPU time per block ([`blocks`],
+//!   `console_blocks.json`).
+//!
 //! Routes: `GET /` (the page), `GET /events` (SSE: one JSON frame about every 50 ms),
 //! `GET /status` (the latest frame), `POST /stop`.
 
@@ -30,6 +40,11 @@ use std::time::Duration;
 use crate::RtError;
 use crate::sched;
 
+use self::blocks::{Blocks, BlocksReport};
+use self::pace::Pace;
+
+pub mod blocks;
+pub mod pace;
 pub mod rig;
 
 /// The page, compiled into the binary.
@@ -39,8 +54,9 @@ pub const PAGE: &str = include_str!("console/console.html");
 /// the traces' buffers, the hysteresis loop, the lateness histogram and the STOP button.
 const STRIP_JS: &str = include_str!("console/strip.js");
 
-/// Channels the console shows (ring-row names), when the test has them.
-pub const SIGNALS: [&str; 12] = [
+/// Channels the console shows (ring-row names), when the test has them (`compute_s`: for
+/// [`blocks`] only).
+pub const SIGNALS: [&str; 13] = [
     "t_s",
     "x_n_m",
     "x_p_m",
@@ -53,6 +69,7 @@ pub const SIGNALS: [&str; 12] = [
     "interlock",
     "link_missed",
     "missed_consecutive",
+    "compute_s",
 ];
 
 /// Lateness histogram bins: 0–1000 µs in 20 bins of 50 µs, and one above.
@@ -102,6 +119,12 @@ pub struct Tap {
     hist: [AtomicU64; BINS],
     /// The largest value (f64 bits; non-negative) of each of [`INTERLOCKS`] over every row.
     peaks: [AtomicU64; 5],
+    /// Whether the console streams now (false only in the off blocks of [`blocks`]); shared
+    /// with the frames' thread.
+    streaming: Arc<AtomicBool>,
+    /// Set once [`Console::alternate`] was asked (then `blocks` is `Some`).
+    alternating: AtomicBool,
+    blocks: Mutex<Option<Blocks>>,
 }
 
 impl Tap {
@@ -110,7 +133,12 @@ impl Tap {
         &self.names
     }
 
-    fn new(tx: SyncSender<Vec<f64>>, stride: u64, dropped: Arc<AtomicU64>) -> Tap {
+    fn new(
+        tx: SyncSender<Vec<f64>>,
+        stride: u64,
+        dropped: Arc<AtomicU64>,
+        streaming: Arc<AtomicBool>,
+    ) -> Tap {
         Tap {
             tx,
             names: SIGNALS.iter().map(|s| s.to_string()).collect(),
@@ -119,7 +147,15 @@ impl Tap {
             dropped,
             hist: std::array::from_fn(|_| AtomicU64::new(0)),
             peaks: std::array::from_fn(|_| AtomicU64::new(0)),
+            streaming,
+            alternating: AtomicBool::new(false),
+            blocks: Mutex::new(None),
         }
+    }
+
+    /// Rows offered so far.
+    pub fn offered(&self) -> u64 {
+        self.seen.load(Ordering::Relaxed)
     }
 
     /// Offer one row; `pick[i]` is the row index of `SIGNALS[i]` (`None`: absent). Every row's
@@ -145,6 +181,15 @@ impl Tap {
         for (p, v) in self.peaks.iter().zip(interlock_values(&r)) {
             if v.is_finite() && v > 0.0 {
                 p.fetch_max(v.to_bits(), Ordering::Relaxed);
+            }
+        }
+        if self.alternating.load(Ordering::Relaxed) {
+            // Only the logging thread takes this lock while the test runs.
+            let mut b = self.blocks.lock().unwrap_or_else(|e| e.into_inner());
+            let on = b.as_mut().is_none_or(|b| b.row(r[0], phase, late, r[12]));
+            self.streaming.store(on, Ordering::Relaxed);
+            if !on {
+                return;
             }
         }
         let k = self.seen.fetch_add(1, Ordering::Relaxed);
@@ -217,6 +262,10 @@ struct Shared {
     /// The limits of [`INTERLOCKS`], when the test has a `[safety]` table.
     limits: Mutex<Option<[f64; 5]>>,
     closed: AtomicBool,
+    /// Whether the console streams (false in the off blocks of [`blocks`]).
+    streaming: Arc<AtomicBool>,
+    /// Frames the event streams skipped to keep up with their readers ([`pace`]).
+    skipped: AtomicU64,
     /// The real-time loop's CPU ([`NO_CPU`]: not known); every console thread keeps off it.
     loop_cpu: AtomicUsize,
 }
@@ -257,8 +306,8 @@ impl Console {
         let (tx, rx) = sync_channel(CHANNEL_ROWS);
         let dropped = Arc::new(AtomicU64::new(0));
         let stride = ((1.0 / RATE_HZ) / sample_time).round().max(1.0) as u64;
-        let tap = Arc::new(Tap::new(tx, stride, dropped.clone()));
-        let shared = listen(addr, allow_remote, stop, title, PAGE, dropped)?;
+        let shared = listen(addr, allow_remote, stop, title, PAGE, dropped.clone())?;
+        let tap = Arc::new(Tap::new(tx, stride, dropped, shared.streaming.clone()));
         let (s, t) = (shared.clone(), tap.clone());
         std::thread::Builder::new()
             .name("console-frames".into())
@@ -295,6 +344,37 @@ impl Console {
         self.shared
             .loop_cpu
             .store(cpu.unwrap_or(NO_CPU), Ordering::Relaxed);
+    }
+
+    /// Frames the event streams skipped to keep up with slow readers ([`pace`]).
+    pub fn skipped(&self) -> u64 {
+        self.shared.skipped.load(Ordering::Relaxed)
+    }
+
+    /// Switch the streaming on and off in alternating blocks of `block_s` seconds of test time
+    /// (block 0 on), keeping the loop's figures per block ([`blocks`]; `dss run
+    /// --console-blocks`). False (and nothing changes) for a block shorter than ten samples.
+    pub fn alternate(&self, block_s: f64, sample_time: f64) -> bool {
+        let Some(b) = Blocks::new(block_s, sample_time) else {
+            return false;
+        };
+        *self.tap.blocks.lock().unwrap_or_else(|e| e.into_inner()) = Some(b);
+        self.tap.alternating.store(true, Ordering::SeqCst);
+        true
+    }
+
+    /// The figures of [`alternate`](Self::alternate)'s blocks, a deadline missed where
+    /// `compute_s` exceeds `budget_s` (`summary.json`'s `deadline_budget_s`); `None` without
+    /// blocks. Streaming is on again afterwards.
+    pub fn blocks_report(&self, budget_s: f64) -> Option<BlocksReport> {
+        self.tap.alternating.store(false, Ordering::SeqCst);
+        self.shared.streaming.store(true, Ordering::SeqCst);
+        self.tap
+            .blocks
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .as_mut()
+            .map(|b| b.report(budget_s))
     }
 
     /// The limits of [`INTERLOCKS`] (from [`limits_of`]): the page shows each one's margin.
@@ -368,6 +448,8 @@ fn listen(
         viewers: AtomicU64::new(0),
         limits: Mutex::new(None),
         closed: AtomicBool::new(false),
+        streaming: Arc::new(AtomicBool::new(true)),
+        skipped: AtomicU64::new(0),
         loop_cpu: AtomicUsize::new(NO_CPU),
     });
     let s = shared.clone();
@@ -464,6 +546,11 @@ fn frames(rx: Receiver<Vec<f64>>, s: &Shared, tap: &Tap) {
                 std::thread::sleep(Duration::from_millis(50));
             }
         }
+        if !s.streaming.load(Ordering::Relaxed) {
+            // An off block of `blocks`: nothing encoded, nothing published.
+            batch.clear();
+            continue;
+        }
         let col = |i: usize| -> Vec<serde_json::Value> {
             batch
                 .iter()
@@ -534,6 +621,7 @@ fn frames(rx: Receiver<Vec<f64>>, s: &Shared, tap: &Tap) {
             "max_lateness_s": max_late,
             "missed_deadlines": hist[20],
             "dropped_frames": s.dropped.load(Ordering::Relaxed),
+            "skipped_frames": s.skipped.load(Ordering::Relaxed),
             "stop_requested": s.stop_requested.load(Ordering::SeqCst),
             "outcome": s.outcome.lock().unwrap_or_else(|e| e.into_inner()).as_ref()
                 .and_then(|o| serde_json::from_str::<serde_json::Value>(o).ok()),
@@ -677,9 +765,11 @@ fn html_escape(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
-/// The SSE stream: every new frame, oldest first; a client that falls behind by more than the
-/// frames kept skips the ones it missed.
+/// The SSE stream: every new frame, oldest first, at the pace the reader keeps up with
+/// ([`pace`]: decimated to the newest frame while the reader is slow; a client that falls
+/// behind by more than the frames kept skips the ones it missed).
 fn events(mut conn: TcpStream, s: &Shared) -> std::io::Result<()> {
+    conn.set_write_timeout(Some(pace::WRITE_TIMEOUT))?;
     write!(
         conn,
         "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-store\r\nConnection: keep-alive\r\n\r\n"
@@ -687,25 +777,30 @@ fn events(mut conn: TcpStream, s: &Shared) -> std::io::Result<()> {
     s.viewers.fetch_add(1, Ordering::SeqCst);
     let mut next = 0u64;
     let mut applied = NOT_YET;
+    let mut pace = Pace::default();
     loop {
         keep_yielding(s, &mut applied);
-        let pending: Vec<(u64, String)> = s
-            .frames
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .iter()
-            .filter(|(q, _)| *q >= next)
-            .cloned()
-            .collect();
-        for (q, f) in pending {
+        let pending: Vec<(u64, String)> = {
+            let frames = s.frames.lock().unwrap_or_else(|e| e.into_inner());
+            let new: Vec<&(u64, String)> = frames.iter().filter(|(q, _)| *q >= next).collect();
+            let send = pace::to_send(&pace, &new);
+            s.skipped
+                .fetch_add((new.len() - send.len()) as u64, Ordering::Relaxed);
+            new[send].iter().map(|&f| f.clone()).collect()
+        };
+        let t0 = std::time::Instant::now();
+        for (q, f) in &pending {
             write!(conn, "data: {f}\n\n")?;
             next = q + 1;
         }
         conn.flush()?;
+        if !pending.is_empty() {
+            pace.sent(t0.elapsed());
+        }
         if s.closed.load(Ordering::SeqCst) {
             return Ok(());
         }
-        std::thread::sleep(Duration::from_millis(40));
+        std::thread::sleep(pace.interval());
     }
 }
 
@@ -785,7 +880,7 @@ mod tests {
         let stop = Arc::new(AtomicBool::new(false));
         let (tx, _rx) = sync_channel(4);
         let dropped = Arc::new(AtomicU64::new(0));
-        let tap = Tap::new(tx, 1, dropped.clone());
+        let tap = Tap::new(tx, 1, dropped.clone(), Arc::new(AtomicBool::new(true)));
         let pick = pick(&["t_s", "phase", "lateness_s", "x_p_m", "u_m"]);
         // Nobody reads: 4 rows fit, the other 996 are dropped at once.
         for k in 0..1000 {
@@ -803,5 +898,181 @@ mod tests {
         assert_eq!(f64::from_bits(tap.peaks[3].load(Ordering::Relaxed)), 2e-3);
         assert!(!stop.load(Ordering::SeqCst));
         assert!(Console::start("0.0.0.0:0".parse().unwrap(), false, stop, 1e-3, "t").is_err());
+    }
+
+    /// The columns of a small log: a one-storey test's channels, then the extra ones the
+    /// console reads.
+    fn log_columns() -> (crate::logger::Columns, crate::logger::Keep) {
+        use dss::engine::schema::Kind;
+        let layout = dss::engine::Layout {
+            dofs: 1,
+            storeys: 1,
+        };
+        let width = dss::engine::Record::for_test(layout, 0).width();
+        let computed = dss::engine::Computed {
+            sigma: false,
+            truth: false,
+        };
+        let mut schema = dss::engine::Schema::for_test(layout, computed, 1e-3);
+        let extra = ["phase", "lateness_s", "compute_s", "interlock"];
+        for (i, n) in extra.iter().enumerate() {
+            let kind = if i == 0 || i == 3 {
+                Kind::Integer
+            } else {
+                Kind::Real
+            };
+            schema.push(*n, kind, width + i);
+        }
+        let columns = crate::logger::Columns {
+            schema,
+            row_width: width + extra.len(),
+        };
+        let keep = crate::logger::Keep {
+            layout,
+            capacity: 0,
+            phase_column: width,
+        };
+        (columns, keep)
+    }
+
+    /// A console whose consumer never reads (its channel full after four rows) while the loop
+    /// pushes 3000 rows into the logger's ring as fast as it can: the logger drains the ring all
+    /// the same (the tap's hand-over is a `try_send`, never a wait), every row reaches the log,
+    /// the rows the console could not take are counted as dropped. A tap that waited for room
+    /// would stop the logger at the fifth row, and the ring would never empty.
+    #[test]
+    fn a_console_that_stalls_never_holds_up_the_log_or_the_loop() {
+        let (columns, keep) = log_columns();
+        let width = columns.width();
+        let n = 3000usize;
+        let (mut producer, consumer) = rtrb::RingBuffer::<f64>::new(n * width);
+        let (tx, rx) = sync_channel(4);
+        let dropped = Arc::new(AtomicU64::new(0));
+        let tap = Arc::new(Tap::new(
+            tx,
+            1,
+            dropped.clone(),
+            Arc::new(AtomicBool::new(true)),
+        ));
+        let dir = tempfile::tempdir().unwrap();
+        let (file, _) = crate::logger::LogFile::create(&dir.path().join("log.csv"), 0).unwrap();
+        let failed = AtomicBool::new(false);
+        let mut observer = TapObserver::new(tap.clone());
+        std::thread::scope(|s| {
+            let (columns, failed) = (&columns, &failed);
+            let logger = s.spawn(move || {
+                crate::logger::run_observed(consumer, columns, file, keep, failed, &mut observer)
+            });
+            // The loop's push: a non-blocking write into the ring, a full ring an overflow.
+            let mut overflows = 0;
+            let t_col = columns.schema.position("t_s").unwrap();
+            let base = dss::engine::Record::for_test(keep.layout, 0).width();
+            for k in 0..n {
+                let mut row = vec![0.01; width];
+                row[t_col] = k as f64 * 1e-3;
+                row[base] = 0.0;
+                row[base + 1] = 50e-6;
+                row[base + 2] = 80e-6;
+                match producer.write_chunk_uninit(width) {
+                    Ok(chunk) => {
+                        chunk.fill_from_iter(row);
+                    }
+                    Err(_) => overflows += 1,
+                }
+            }
+            assert_eq!(overflows, 0);
+            // The logger empties the ring although the console's consumer is stuck (a generous
+            // bound for a loaded machine; a waiting tap never gets there).
+            let t0 = std::time::Instant::now();
+            while producer.slots() < n * width && t0.elapsed() < Duration::from_secs(120) {
+                std::thread::sleep(Duration::from_millis(10));
+            }
+            assert_eq!(
+                producer.slots(),
+                n * width,
+                "the logger stopped behind the console"
+            );
+            drop(producer);
+            let out = logger.join().unwrap();
+            assert_eq!(out.rows, n as u64);
+            assert!(out.error.is_none());
+        });
+        drop(rx);
+        assert_eq!(tap.offered(), n as u64);
+        assert_eq!(dropped.load(Ordering::Relaxed), n as u64 - 4);
+        let text = std::fs::read_to_string(dir.path().join("log.csv")).unwrap();
+        assert_eq!(text.lines().count(), n + 1);
+    }
+
+    /// A viewer that opens the event stream and never reads holds up nobody: the tap's offers
+    /// return, the frames go on being published, another client gets the latest one.
+    #[test]
+    fn a_stalled_viewer_holds_up_nobody() {
+        let stop = Arc::new(AtomicBool::new(false));
+        let c = Console::start("127.0.0.1:0".parse().unwrap(), false, stop, 1e-3, "t").unwrap();
+        let a = c.addr();
+        let mut stalled = TcpStream::connect(a).unwrap();
+        write!(stalled, "GET /events HTTP/1.1\r\nHost: {a}\r\n\r\n").unwrap();
+        assert!(c.wait_for_viewer(Duration::from_secs(30)));
+        let tap = c.tap();
+        let pick = pick(&SIGNALS);
+        let seq = |c: &Console| -> u64 {
+            let r = get(
+                c.addr(),
+                &format!("GET /status HTTP/1.1\r\nHost: {}\r\n\r\n", c.addr()),
+            );
+            let body = r.split("\r\n\r\n").nth(1).unwrap_or("{}");
+            serde_json::from_str::<serde_json::Value>(body).unwrap()["seq"]
+                .as_u64()
+                .unwrap_or(0)
+        };
+        let mut k = 0u64;
+        for _ in 0..50 {
+            for _ in 0..20 {
+                let mut row = [0.0; SIGNALS.len()];
+                row[0] = k as f64 * 1e-3;
+                row[8] = 50e-6;
+                tap.offer(&row, &pick);
+                k += 1;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        assert_eq!(tap.offered(), k);
+        let first = seq(&c);
+        let t0 = std::time::Instant::now();
+        while seq(&c) <= first && t0.elapsed() < Duration::from_secs(60) {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        assert!(seq(&c) > first, "frames stopped behind a stalled viewer");
+        drop(stalled);
+    }
+
+    /// `--console-blocks`: the tap stops sending in the off blocks (and says so to the frames'
+    /// thread), sends again in the on ones, and the blocks' figures come back.
+    #[test]
+    fn in_an_off_block_the_tap_sends_nothing() {
+        let (tx, rx) = sync_channel(100_000);
+        let streaming = Arc::new(AtomicBool::new(true));
+        let tap = Tap::new(tx, 1, Arc::new(AtomicU64::new(0)), streaming.clone());
+        *tap.blocks.lock().unwrap() = Blocks::new(1.0, 1e-3);
+        tap.alternating.store(true, Ordering::SeqCst);
+        let pick = pick(&["t_s", "phase", "lateness_s", "compute_s"]);
+        let mut sent_in_off = 0;
+        for k in 0..4000u64 {
+            tap.offer(&[k as f64 * 1e-3, 0.0, 50e-6, 80e-6], &pick);
+            let off = (k / 1000) % 2 == 1;
+            assert_eq!(streaming.load(Ordering::Relaxed), !off, "row {k}");
+            if off {
+                sent_in_off += rx.try_iter().count();
+            } else {
+                let _ = rx.try_iter().count();
+            }
+        }
+        assert_eq!(sent_in_off, 0);
+        assert_eq!(tap.offered(), 2000);
+        // Every row is in the histogram, in either state.
+        assert_eq!(tap.hist[1].load(Ordering::Relaxed), 4000);
+        let r = tap.blocks.lock().unwrap().as_mut().unwrap().report(500e-6);
+        assert_eq!((r.pairs, r.on.rows, r.off.rows), (2, 2000, 2000));
     }
 }

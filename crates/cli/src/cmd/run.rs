@@ -77,6 +77,12 @@ pub struct Args {
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Diagnostic: switch the console's streaming on and off in alternating blocks of S seconds
+    /// of test time (block 0 on) and keep the loop's lateness, missed deadlines and own CPU time
+    /// per block, written to DIR/console_blocks.json with the paired differences (on − off) on
+    /// stderr (dss_rt::console::blocks; scripts/console_lateness.sh). Needs --console.
+    #[arg(long, value_name = "S", hide = true, requires = "console")]
+    pub console_blocks: Option<f64>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<u8> {
@@ -128,6 +134,14 @@ fn run_into(
     if let Some(c) = &console {
         c.set_limits(dss_rt::console::limits_of(&rt.safety));
         c.keep_off_cpu(rt.thread_setup().cpu);
+        if let Some(b) = args.console_blocks {
+            if !c.alternate(b, cfg.sample_time) {
+                anyhow::bail!(
+                    "--console-blocks {b}: expected a block of at least ten samples ({} s)",
+                    10.0 * cfg.sample_time
+                );
+            }
+        }
     }
     let opts = dss_rt::RunOptions {
         rig,
@@ -154,6 +168,24 @@ fn run_into(
         Ok(r) => serde_json::to_value(&r.summary.outcome).unwrap_or_default(),
         Err(e) => serde_json::json!({"kind": "error", "reason": e.to_string()}),
     };
+    let budget = report
+        .as_ref()
+        .ok()
+        .and_then(|r| r.summary.timing.as_ref())
+        .map(|t| t.deadline_budget_s);
+    if let Some(blocks) = console
+        .as_ref()
+        .zip(budget)
+        .and_then(|(c, b)| c.blocks_report(b))
+    {
+        for l in blocks.lines() {
+            eprintln!("{l}");
+        }
+        let path = args.out.join("console_blocks.json");
+        let text = serde_json::to_string_pretty(&blocks)?;
+        std::fs::write(&path, text + "\n")
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    }
     super::console::finish(console, &args.console, &shown);
     let report = report?;
     pb.finish_and_clear();
