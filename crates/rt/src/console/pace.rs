@@ -89,9 +89,9 @@ mod tests {
         assert_eq!(p.interval(), FASTEST);
         assert!(!p.decimating());
         assert_eq!(to_send(&p, &[1, 2, 3]), 0..3);
-        // Writes that block for 300 ms: 40 → 80 → 160 → 320 → 640 ms, then no slower than 1 s.
+        // Writes that block for 600 ms: 40 → 80 → 160 → 320 → 640 ms, then no slower than 1 s.
         for want in [80, 160, 320, 640, 1000, 1000] {
-            p.sent(Duration::from_millis(300));
+            p.sent(Duration::from_millis(600));
             assert_eq!(p.interval(), Duration::from_millis(want).min(SLOWEST));
         }
         assert!(p.decimating());
