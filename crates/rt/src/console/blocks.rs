@@ -381,7 +381,8 @@ fn find_thread(name: &str) -> Option<String> {
         .map(|e| e.file_name().to_string_lossy().into_owned())
 }
 
-/// The run time (ns) of the calling thread by the same clock ([`LoopCpu`]), for tests.
+/// The run time (ns) of the calling thread by the same clock as the loop thread's (`schedstat`),
+/// for tests.
 pub fn this_thread_cpu_ns() -> Option<u64> {
     // SAFETY: gettid has no preconditions.
     let tid = unsafe { libc::gettid() };
