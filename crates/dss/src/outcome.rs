@@ -111,6 +111,9 @@ pub enum AbortCause {
     /// The log could not be written (disk full, I/O error): a test that cannot be recorded is
     /// stopped.
     LogFailed,
+    /// dss's own real-time loop failed (a panic: a defect in dss, reported with its message);
+    /// the loop stopped at the last sample it reached.
+    LoopFailed,
 }
 
 /// What kind of end, with its typed cause.
@@ -178,6 +181,7 @@ impl OutcomeKind {
                 AbortCause::RigFault => "rig-fault",
                 AbortCause::StartFailed => "start-failed",
                 AbortCause::LogFailed => "log-failed",
+                AbortCause::LoopFailed => "loop-failed",
             },
         })
     }
@@ -226,6 +230,7 @@ impl OutcomeKind {
                 "rig-fault" => AbortCause::RigFault,
                 "start-failed" => AbortCause::StartFailed,
                 "log-failed" => AbortCause::LogFailed,
+                "loop-failed" => AbortCause::LoopFailed,
                 _ => return None,
             }),
             _ => return None,
@@ -475,6 +480,7 @@ mod tests {
             AbortCause::RigFault,
             AbortCause::StartFailed,
             AbortCause::LogFailed,
+            AbortCause::LoopFailed,
         ] {
             kinds.push(K::Aborted(c));
         }

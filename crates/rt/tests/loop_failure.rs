@@ -1,5 +1,5 @@
 //! A real-time loop that panics mid-test: the rig is told how the test ended in the Bye, typed
-//! (aborted, real time lost, at about the sample reached, with the panic's message), as every
+//! (aborted, loop failed, at about the sample reached, with the panic's message), as every
 //! other end is; `dss_rt::run` returns the failure.
 
 mod common;
@@ -35,7 +35,7 @@ fn a_panicking_loop_tells_the_rig_a_typed_outcome() {
     assert_eq!(o.exit_status(), dss::outcome::exit::ABORTED, "{o:?}");
     assert_eq!(
         o.kind,
-        dss::outcome::OutcomeKind::Aborted(dss::outcome::AbortCause::RealTimeLost),
+        dss::outcome::OutcomeKind::Aborted(dss::outcome::AbortCause::LoopFailed),
         "{o:?}"
     );
     assert!(o.reason.contains("a bug in the loop"), "{}", o.reason);

@@ -251,7 +251,7 @@ pub fn run_observed(
         Ok(o) => o,
         Err(failed) => {
             // The loop panicked: the rig's watchdog ramps it down; the rig is told the typed
-            // outcome (aborted, real time lost: the loop is gone) with the panic's message.
+            // outcome (aborted, loop failed: the loop is gone) with the panic's message.
             let outcome = outcome::loop_failed(failed.sample as f64 * ts, &failed.message);
             rig.end(&outcome, 0.5);
             return Err(RtError::Protocol(outcome.reason));

@@ -54,10 +54,10 @@ pub(crate) fn interlock_kind(i: &Interlock) -> OutcomeKind {
 }
 
 /// The outcome of a test whose loop thread died (a panic) at about `at_s` with `message`:
-/// aborted, real time lost (no sample after it was computed or sent).
+/// aborted, loop failed (no sample after it was computed or sent).
 pub(crate) fn loop_failed(at_s: f64, message: &str) -> Outcome {
     Outcome::stopped(
-        OutcomeKind::Aborted(AbortCause::RealTimeLost),
+        OutcomeKind::Aborted(AbortCause::LoopFailed),
         at_s,
         format!("the real-time loop failed: {message}"),
     )
