@@ -293,15 +293,4 @@ impl ShearBuilding {
             out[l + q] = hforce[l + q] + g.c * v[*dof];
         }
     }
-
-    /// Viscous coefficients of the elements (dashpot + `b_K k0`), in element order.
-    pub(crate) fn element_damping(&self) -> Vec<f64> {
-        let mut c = Vec::with_capacity(self.elements());
-        if let Some(b) = &self.base {
-            c.push(b.c);
-        }
-        c.extend(self.storeys.iter().map(|s| s.c));
-        c.extend(self.ground_links.iter().map(|(_, g)| g.c));
-        c
-    }
 }

@@ -4,10 +4,7 @@
 use crate::building::ShearBuildingSpec;
 use crate::error::StructureError;
 use crate::integrators::newmark::ImplicitNewmark;
-use crate::integrators::{
-    CentralDifference, Cr, ExplicitNewmark, IntegratorSpec, KrAlpha, NewmarkOptions,
-    RealTimeStructure, check_dt,
-};
+use crate::integrators::{IntegratorSpec, NewmarkOptions, check_dt};
 use crate::model::ShearBuilding;
 use crate::numerical::StructureSpec;
 
@@ -237,62 +234,15 @@ pub(crate) fn simulate_shear_partial_from(
     match method {
         SimulationMethod::Explicit(integ) => {
             integ.validate()?;
-            let mut s: Box<dyn RealTimeStructure> = match integ {
-                IntegratorSpec::Cr => {
-                    let mut s = Cr::new(spec, dt)?;
-                    s.set_initial_state(x0, v0)?;
-                    Box::new(s)
-                }
-                IntegratorSpec::KrAlpha { rho_inf } => {
-                    let mut s = KrAlpha::new(spec, dt, rho_inf)?;
-                    s.set_initial_state(x0, v0)?;
-                    Box::new(s)
-                }
-                IntegratorSpec::CentralDifference => {
-                    let mut s = CentralDifference::new(spec, dt)?;
-                    s.set_initial_state(x0, v0)?;
-                    Box::new(s)
-                }
-                IntegratorSpec::ExplicitNewmark => {
-                    let mut s = ExplicitNewmark::new(spec, dt)?;
-                    s.set_initial_state(x0, v0)?;
-                    Box::new(s)
-                }
-            };
-            let c = ShearBuilding::from_spec(spec)?.element_damping();
-            for (k, &ag) in ground_acc.iter().enumerate() {
-                s.complete(ag, f_at(k));
-                let x = s.displacements();
-                if x.iter().any(|v| !v.is_finite()) {
-                    return Ok(PartialResponse {
-                        response: out,
-                        failure: Some(StructureError::Diverged {
-                            step: k,
-                            time: k as f64 * dt,
-                        }),
-                    });
-                }
-                out.x.push(x.to_vec());
-                out.v.push(s.velocities().to_vec());
-                out.a.push(s.accelerations().to_vec());
-                let drift = s.storey_drifts().to_vec();
-                let sf = s.storey_forces().to_vec();
-                // Hysteretic part = total - viscous (the viscous part uses the element rates).
-                let vel = s.velocities();
-                let mut rates = vec![0.0; drift.len()];
-                element_rates(spec, vel, &mut rates);
-                out.hysteretic_force.push(
-                    sf.iter()
-                        .zip(&rates)
-                        .zip(&c)
-                        .map(|((f, r), cl)| f - cl * r)
-                        .collect(),
-                );
-                out.drift.push(drift);
-                out.storey_force.push(sf);
-                out.iterations.push(0);
-                s.advance();
-            }
+            return crate::integrators::simulate_explicit(
+                ShearBuilding::from_spec(spec)?,
+                &integ,
+                dt,
+                ground_acc,
+                interface_force,
+                x0,
+                v0,
+            );
         }
         SimulationMethod::ImplicitNewmark(opts) => {
             let b = ShearBuilding::from_spec(spec)?;
@@ -327,22 +277,6 @@ pub(crate) fn simulate_shear_partial_from(
         response: out,
         failure: None,
     })
-}
-
-/// Element deformation rates from the DOF velocities (order: base, storeys, ground links).
-fn element_rates(spec: &ShearBuildingSpec, v: &[f64], out: &mut [f64]) {
-    let mut l = 0;
-    if spec.base.is_some() {
-        out[0] = v[0];
-        l = 1;
-    }
-    for j in 0..spec.storeys.len() {
-        out[l + j] = v[j + 1] - v[j];
-    }
-    l += spec.storeys.len();
-    for (q, g) in spec.ground_links.iter().enumerate() {
-        out[l + q] = v[g.dof];
-    }
 }
 
 /// Energy balance of a response (all in J), cumulative per sample, by trapezoidal quadrature:

@@ -1,9 +1,9 @@
 //! The central-difference method.
 
-use super::{Core, Kinematics, RealTimeStructure, check_central_limit, common_accessors};
+use super::{Core, Operators, RealTimeStructure, common_accessors};
 use crate::building::ShearBuildingSpec;
 use crate::error::StructureError;
-use crate::tridiagonal::TridiagonalFactor;
+use crate::model::ShearBuilding;
 
 /// The central-difference method in its two-step form:
 ///
@@ -12,18 +12,23 @@ use crate::tridiagonal::TridiagonalFactor;
 ///
 /// started with `x_{-1} = x_0 - Δt v_0 + Δt²/2 a_0` (`M a_0 = p_0 - C v_0 - r(x_0)`). Explicit in
 /// displacement, second-order accurate, no numerical damping, stable for
-/// **`ω_max Δt ≤ 2`** (independent of the damping, which is treated implicitly through the
-/// tridiagonal `M + Δt/2 C`, factorised once); `ω_max` is the highest natural frequency of the
-/// linearised model with each law's largest tangent stiffness. A time step beyond the limit is
-/// refused at build. Gives the same displacements as [`super::ExplicitNewmark`] (to round-off).
+/// **`ω_max Δt ≤ 2`** (independent of the damping, which is treated implicitly through
+/// `M + Δt/2 C`, with the element dashpots, factorised once); `ω_max` is the highest natural
+/// frequency of the linearised model with each law's largest tangent stiffness. A time step
+/// beyond the limit is refused at build. Gives the same displacements as
+/// [`super::ExplicitNewmark`] (to round-off). Per step: one internal-force pass and one solve.
+///
+/// Generic over the storage of the matrices ([`Operators`]); `CentralDifference` alone is the
+/// shear building's.
 ///
 /// # Reference
 /// Bathe K.-J. (1996), *Finite Element Procedures*, Prentice Hall, §9.2.1; Chopra A. K. (2012),
 /// *Dynamics of Structures*, 4th ed., §5.3.
 #[derive(Debug, Clone)]
-pub struct CentralDifference {
-    pub(crate) core: Core,
-    factor: TridiagonalFactor,
+pub struct CentralDifference<S: Operators = ShearBuilding> {
+    pub(crate) core: Core<S>,
+    /// Factor of `M + Δt/2 C`.
+    factor: S::Factor,
     /// `x_k - x_{k-1}`.
     dx: Vec<f64>,
 }
@@ -31,15 +36,17 @@ pub struct CentralDifference {
 impl CentralDifference {
     /// Build for `spec` at time step `dt` (s); refuses `ω_max Δt > 2`.
     pub fn new(spec: &ShearBuildingSpec, dt: f64) -> Result<Self, StructureError> {
-        let core = Core::new(spec, dt)?;
-        check_central_limit(&core.b, dt, "central difference")?;
-        let mut e = core.b.c.combine(0.5 * dt, &core.b.c, 0.0);
-        for (d, m) in e.diag.iter_mut().zip(&core.b.mass) {
-            *d += m;
-        }
-        let factor = e
-            .factor()
-            .ok_or_else(|| StructureError::invalid("", "M + dt/2 C is not positive definite"))?;
+        CentralDifference::on(ShearBuilding::from_spec(spec)?, dt)
+    }
+}
+
+impl<S: Operators> CentralDifference<S> {
+    /// Build on the built structure `b` at time step `dt` (s); refuses `ω_max Δt > 2`.
+    pub fn on(b: S, dt: f64) -> Result<Self, StructureError> {
+        let core = Core::new(b, dt)?;
+        core.b.check_central_limit(dt, "central difference")?;
+        let e = core.b.combination(1.0, 0.5 * dt, 0.0);
+        let factor = core.factor(&e, "M + dt/2 C")?;
         let n = core.b.dofs();
         Ok(CentralDifference {
             core,
@@ -57,7 +64,7 @@ impl CentralDifference {
     }
 }
 
-impl RealTimeStructure for CentralDifference {
+impl<S: Operators> RealTimeStructure for CentralDifference<S> {
     common_accessors!();
 
     #[inline]
@@ -66,14 +73,7 @@ impl RealTimeStructure for CentralDifference {
         let dt = c.dt;
         let n = c.a.len();
         if c.first {
-            c.b.element_pass(
-                &c.x,
-                &c.v,
-                &mut c.fh,
-                &mut c.drift,
-                &mut c.hforce,
-                &mut c.sforce,
-            );
+            c.pass(false);
             c.accelerations(ground_acc, interface_force);
             for j in 0..n {
                 self.dx[j] = dt * c.v[j] - 0.5 * dt * dt * c.a[j];
@@ -84,26 +84,19 @@ impl RealTimeStructure for CentralDifference {
             for j in 0..n {
                 c.w2[j] = self.dx[j] / dt;
             }
-            c.b.element_pass(
-                &c.x,
-                &c.w2,
-                &mut c.fh,
-                &mut c.drift,
-                &mut c.hforce,
-                &mut c.sforce,
-            );
-            let i = c.b.interface();
+            c.pass(true);
+            let mut w = std::mem::take(&mut c.w);
+            c.residual_into(ground_acc, interface_force, &mut w);
+            S::solve(&self.factor, &mut w);
             let h = 0.5 * dt;
-            let (gl, r, vb) = (&c.b.ground_load, &c.fh, &c.w2);
-            let rhs = |j: usize| {
-                let p = gl[j] * ground_acc - r[j];
-                if j == i { p + interface_force } else { p }
-            };
-            let (a, v) = (&mut c.a, &mut c.v);
-            self.factor.solve_fused(&mut c.w, rhs, |j, aj| {
-                a[j] = aj;
-                v[j] = vb[j] + h * aj;
-            });
+            {
+                let (a, v, vb, ws) = (&mut c.a[..n], &mut c.v[..n], &c.w2[..n], &w[..n]);
+                for j in 0..n {
+                    a[j] = ws[j];
+                    v[j] = vb[j] + h * ws[j];
+                }
+            }
+            c.w = w;
             c.finish();
         }
     }
@@ -112,9 +105,11 @@ impl RealTimeStructure for CentralDifference {
     fn advance(&mut self) {
         let c = &mut self.core;
         let dt2 = c.dt * c.dt;
-        for j in 0..c.a.len() {
-            self.dx[j] += dt2 * c.a[j];
-            c.x[j] += self.dx[j];
+        let n = c.x.len();
+        let (x, a, dx) = (&mut c.x[..n], &c.a[..n], &mut self.dx[..n]);
+        for j in 0..n {
+            dx[j] += dt2 * a[j];
+            x[j] += dx[j];
         }
     }
 

@@ -1,9 +1,9 @@
 //! The Chen–Ricles (CR) explicit algorithm.
 
-use super::{Core, Kinematics, RealTimeStructure, check_kr_limit, common_accessors};
+use super::{Core, Operators, RealTimeStructure, common_accessors};
 use crate::building::ShearBuildingSpec;
 use crate::error::StructureError;
-use crate::tridiagonal::TridiagonalFactor;
+use crate::model::ShearBuilding;
 
 /// The CR algorithm: explicit in displacement *and* velocity, unconditionally stable for linear
 /// and stiffness-softening structures, second-order accurate, no numerical damping.
@@ -18,31 +18,37 @@ use crate::tridiagonal::TridiagonalFactor;
 /// acceleration (e.g. [`Cr::set_initial_state`] with a displacement) its first step leaves an
 /// O(Δt) velocity error that persists without growing (measured in `tests/integrators.rs`).
 ///
-/// `α` is the dense inverse of a tridiagonal matrix: it is never formed, `advance` applies it
-/// with a precomputed tridiagonal factorisation (O(n)).
+/// `α` is the dense inverse of a sparse matrix: it is never formed, `advance` applies it with a
+/// precomputed factorisation of `M + Δt/2 C + Δt²/4 K_0`. Per step: one internal-force pass, one
+/// mass solve (a scaling for a lumped mass), one product `M a` and one solve; O(n) for a shear
+/// building, O(n w) for banded matrices of half-bandwidth `w`.
+///
+/// Generic over the storage of the matrices ([`Operators`]); `Cr` alone is the shear building's.
 ///
 /// # Reference
 /// Chen C. & Ricles J. M. (2008), *Development of direct integration algorithms for structural
 /// dynamics using discrete control theory*, J. Eng. Mech. ASCE 134(8), 676–683.
 #[derive(Debug, Clone)]
-pub struct Cr {
-    pub(crate) core: Core,
+pub struct Cr<S: Operators = ShearBuilding> {
+    pub(crate) core: Core<S>,
     /// Factor of `M + Δt/2 C + Δt²/4 K_0` (so that `α = (that)^-1 M`).
-    factor: TridiagonalFactor,
+    factor: S::Factor,
 }
 
 impl Cr {
     /// Build for `spec` at time step `dt` (s).
     pub fn new(spec: &ShearBuildingSpec, dt: f64) -> Result<Self, StructureError> {
-        let core = Core::new(spec, dt)?;
-        check_kr_limit(&core.b, dt, 1.0, "CR")?;
-        let mut a = core.b.c.combine(0.5 * dt, &core.b.k0, 0.25 * dt * dt);
-        for (d, m) in a.diag.iter_mut().zip(&core.b.mass) {
-            *d += m;
-        }
-        let factor = a.factor().ok_or_else(|| {
-            StructureError::invalid("", "M + dt/2 C + dt^2/4 K0 is not positive definite")
-        })?;
+        Cr::on(ShearBuilding::from_spec(spec)?, dt)
+    }
+}
+
+impl<S: Operators> Cr<S> {
+    /// Build on the built structure `b` at time step `dt` (s).
+    pub fn on(b: S, dt: f64) -> Result<Self, StructureError> {
+        let core = Core::new(b, dt)?;
+        core.b.check_kr_limit(dt, 1.0, "CR")?;
+        let a = core.b.combination(1.0, 0.5 * dt, 0.25 * dt * dt);
+        let factor = core.factor(&a, "M + dt/2 C + dt^2/4 K0")?;
         Ok(Cr { core, factor })
     }
 
@@ -53,20 +59,13 @@ impl Cr {
     }
 }
 
-impl RealTimeStructure for Cr {
+impl<S: Operators> RealTimeStructure for Cr<S> {
     common_accessors!();
 
     #[inline]
     fn complete(&mut self, ground_acc: f64, interface_force: f64) {
         let c = &mut self.core;
-        c.b.element_pass(
-            &c.x,
-            &c.v,
-            &mut c.fh,
-            &mut c.drift,
-            &mut c.hforce,
-            &mut c.sforce,
-        );
+        c.pass(false);
         c.accelerations(ground_acc, interface_force);
         c.first = false;
     }
@@ -75,17 +74,15 @@ impl RealTimeStructure for Cr {
     fn advance(&mut self) {
         let c = &mut self.core;
         let dt = c.dt;
-        let (mass, a) = (&c.b.mass, &c.a);
-        let (x, v) = (&mut c.x, &mut c.v);
-        // w = α a = (M + Δt/2 C + Δt²/4 K0)^-1 M a, applied as it is solved.
-        self.factor.solve_fused(
-            &mut c.w,
-            |j| mass[j] * a[j],
-            |j, w| {
-                x[j] += dt * (v[j] + dt * w);
-                v[j] += dt * w;
-            },
-        );
+        // w = α a = (M + Δt/2 C + Δt²/4 K0)^-1 M a.
+        c.b.mass_product(&c.a, &mut c.w);
+        S::solve(&self.factor, &mut c.w);
+        let n = c.x.len();
+        let (x, v, w) = (&mut c.x[..n], &mut c.v[..n], &c.w[..n]);
+        for j in 0..n {
+            x[j] += dt * (v[j] + dt * w[j]);
+            v[j] += dt * w[j];
+        }
     }
 
     fn reset(&mut self) {

@@ -1,9 +1,9 @@
 //! The explicit Newmark method (β = 0, γ = ½).
 
-use super::{Core, Kinematics, RealTimeStructure, check_central_limit, common_accessors};
+use super::{Core, Operators, RealTimeStructure, common_accessors};
 use crate::building::ShearBuildingSpec;
 use crate::error::StructureError;
-use crate::tridiagonal::TridiagonalFactor;
+use crate::model::ShearBuilding;
 
 /// Newmark's method with `β = 0`, `γ = ½` in its one-step (predictor–corrector) form:
 ///
@@ -11,34 +11,41 @@ use crate::tridiagonal::TridiagonalFactor;
 /// `(M + Δt/2 C) a_{k+1} = p_{k+1} - r(x_{k+1}) - C ṽ_{k+1}`, `v_{k+1} = ṽ_{k+1} + Δt/2 a_{k+1}`.
 ///
 /// The form used in many pseudo-dynamic and real-time hybrid tests. Second-order accurate, no
-/// numerical damping, stable for **`ω_max Δt ≤ 2`** (damping treated implicitly through the
-/// tridiagonal `M + Δt/2 C`, factorised once), with `ω_max` the highest natural frequency of the
-/// linearised model with each law's largest tangent stiffness; a time step beyond the limit is
-/// refused at build. Between `advance` and `complete` the velocities hold the predictor `ṽ`.
-/// Algebraically equivalent to [`super::CentralDifference`].
+/// numerical damping, stable for **`ω_max Δt ≤ 2`** (damping treated implicitly through
+/// `M + Δt/2 C`, with the element dashpots, factorised once), with `ω_max` the highest natural
+/// frequency of the linearised model with each law's largest tangent stiffness; a time step
+/// beyond the limit is refused at build. Between `advance` and `complete` the velocities hold the
+/// predictor `ṽ`. Algebraically equivalent to [`super::CentralDifference`]. Per step: one
+/// internal-force pass and one solve.
+///
+/// Generic over the storage of the matrices ([`Operators`]); `ExplicitNewmark` alone is the
+/// shear building's.
 ///
 /// # Reference
 /// Newmark N. M. (1959), *A method of computation for structural dynamics*, J. Eng. Mech. Div.
 /// ASCE 85(EM3), 67–94; Nakashima M., Kato H. & Takaoka E. (1992), *Development of real-time
 /// pseudo dynamic testing*, Earthquake Engng Struct. Dyn. 21(1), 79–92.
 #[derive(Debug, Clone)]
-pub struct ExplicitNewmark {
-    pub(crate) core: Core,
-    factor: TridiagonalFactor,
+pub struct ExplicitNewmark<S: Operators = ShearBuilding> {
+    pub(crate) core: Core<S>,
+    /// Factor of `M + Δt/2 C`.
+    factor: S::Factor,
 }
 
 impl ExplicitNewmark {
     /// Build for `spec` at time step `dt` (s); refuses `ω_max Δt > 2`.
     pub fn new(spec: &ShearBuildingSpec, dt: f64) -> Result<Self, StructureError> {
-        let core = Core::new(spec, dt)?;
-        check_central_limit(&core.b, dt, "explicit Newmark")?;
-        let mut e = core.b.c.combine(0.5 * dt, &core.b.c, 0.0);
-        for (d, m) in e.diag.iter_mut().zip(&core.b.mass) {
-            *d += m;
-        }
-        let factor = e
-            .factor()
-            .ok_or_else(|| StructureError::invalid("", "M + dt/2 C is not positive definite"))?;
+        ExplicitNewmark::on(ShearBuilding::from_spec(spec)?, dt)
+    }
+}
+
+impl<S: Operators> ExplicitNewmark<S> {
+    /// Build on the built structure `b` at time step `dt` (s); refuses `ω_max Δt > 2`.
+    pub fn on(b: S, dt: f64) -> Result<Self, StructureError> {
+        let core = Core::new(b, dt)?;
+        core.b.check_central_limit(dt, "explicit Newmark")?;
+        let e = core.b.combination(1.0, 0.5 * dt, 0.0);
+        let factor = core.factor(&e, "M + dt/2 C")?;
         Ok(ExplicitNewmark { core, factor })
     }
 
@@ -49,37 +56,27 @@ impl ExplicitNewmark {
     }
 }
 
-impl RealTimeStructure for ExplicitNewmark {
+impl<S: Operators> RealTimeStructure for ExplicitNewmark<S> {
     common_accessors!();
 
     #[inline]
     fn complete(&mut self, ground_acc: f64, interface_force: f64) {
         let c = &mut self.core;
         // r = r_h(x) + C ṽ (element forces at the predicted velocities).
-        c.b.element_pass(
-            &c.x,
-            &c.v,
-            &mut c.fh,
-            &mut c.drift,
-            &mut c.hforce,
-            &mut c.sforce,
-        );
+        c.pass(false);
         if c.first {
             c.accelerations(ground_acc, interface_force);
             c.first = false;
         } else {
-            let i = c.b.interface();
             let h = 0.5 * c.dt;
-            let (gl, r) = (&c.b.ground_load, &c.fh);
-            let rhs = |j: usize| {
-                let p = gl[j] * ground_acc - r[j];
-                if j == i { p + interface_force } else { p }
-            };
-            let (a, v) = (&mut c.a, &mut c.v);
-            self.factor.solve_fused(&mut c.w, rhs, |j, aj| {
-                a[j] = aj;
-                v[j] += h * aj;
-            });
+            let mut w = std::mem::take(&mut c.w);
+            c.residual_into(ground_acc, interface_force, &mut w);
+            S::solve(&self.factor, &mut w);
+            c.a.copy_from_slice(&w);
+            for (vj, wj) in c.v.iter_mut().zip(&w) {
+                *vj += h * wj;
+            }
+            c.w = w;
             c.finish();
         }
     }
@@ -89,9 +86,11 @@ impl RealTimeStructure for ExplicitNewmark {
         let c = &mut self.core;
         let dt = c.dt;
         let h = 0.5 * dt;
-        for j in 0..c.a.len() {
-            c.x[j] += dt * (c.v[j] + h * c.a[j]);
-            c.v[j] += h * c.a[j];
+        let n = c.x.len();
+        let (x, v, a) = (&mut c.x[..n], &mut c.v[..n], &c.a[..n]);
+        for j in 0..n {
+            x[j] += dt * (v[j] + h * a[j]);
+            v[j] += h * a[j];
         }
     }
 

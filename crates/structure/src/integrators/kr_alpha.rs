@@ -1,9 +1,9 @@
 //! The Kolay–Ricles explicit α-method (KR-α).
 
-use super::{Core, Kinematics, RealTimeStructure, check_kr_limit, common_accessors};
+use super::{Core, Operators, RealTimeStructure, common_accessors};
 use crate::building::ShearBuildingSpec;
 use crate::error::{StructureError, in_range};
-use crate::tridiagonal::{Tridiagonal, TridiagonalFactor};
+use crate::model::ShearBuilding;
 
 /// Scalar parameters of KR-α for a given `ρ∞`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -43,26 +43,38 @@ impl KrParams {
 /// The restoring force enters as `(1-α_f) r(x_{k+1}) + α_f r(x_k)` (force interpolation, as for a
 /// measured force in a hybrid test), so the laws are always evaluated at the true displacements.
 /// As for CR, the accuracy is second order from rest, with an O(Δt) persistent error after a
-/// start from a state with nonzero acceleration. No α-matrix is formed: `a_{k+1} = (A - B)^-1 [A M^-1 R - B a_k]` with `B = α_m M + α_f(γΔt C +
-/// βΔt² K_0)`, two tridiagonal solves and two tridiagonal products per step (O(n)).
+/// start from a state with nonzero acceleration.
+///
+/// No α-matrix is formed: with `B = α_m M + α_f S`, `S = γΔt C + βΔt² K_0` and `w = M⁻¹ R`,
+/// `R = (1-α_f) g_{k+1} + α_f g_k`, `a_{k+1} = (A - B)⁻¹ [A w - B a_k]`, the right-hand side
+/// formed as `R - α_m M a_k + S (w - α_f a_k)` (`M w = R`: one product with `S` instead of one
+/// with `A` and one with `B`). `A` and `A - B` are factorised once. Per step: one internal-force
+/// pass, one mass solve, one product with `S` and two with `M` (scalings for a lumped mass), two
+/// solves. The two solves cannot be merged: `A` and `A - B` are different matrices unless
+/// `ρ∞ = 1`, and `α1 a` and `α3`'s factor `(A - B)⁻¹` are each the cheapest exact way to apply
+/// a dense inverse (a banded solve costs what a banded product does).
+///
+/// Generic over the storage of the matrices ([`Operators`]); `KrAlpha` alone is the shear
+/// building's.
 ///
 /// # Reference
 /// Kolay C. & Ricles J. M. (2014), *Development of a family of unconditionally stable explicit
 /// direct integration algorithms with controllable numerical energy dissipation*, Earthquake
 /// Engng Struct. Dyn. 43(9), 1361–1380.
 #[derive(Debug, Clone)]
-pub struct KrAlpha {
-    pub(crate) core: Core,
+pub struct KrAlpha<S: Operators = ShearBuilding> {
+    pub(crate) core: Core<S>,
     params: KrParams,
     rho_inf: f64,
-    a_mat: Tridiagonal,
-    b_mat: Tridiagonal,
-    a_factor: TridiagonalFactor,
-    d_factor: TridiagonalFactor,
+    /// `S = γΔt C + βΔt² K_0`.
+    s_mat: S::Matrix,
+    /// Factor of `A`.
+    a_factor: S::Factor,
+    /// Factor of `A - B`.
+    d_factor: S::Factor,
     /// `g_k = p_k - C v_k - r(x_k)` of the previous step.
     g_prev: Vec<f64>,
     g: Vec<f64>,
-    /// Scratch of the fused solve.
     y: Vec<f64>,
 }
 
@@ -70,29 +82,35 @@ impl KrAlpha {
     /// Build for `spec` at time step `dt` (s) with spectral radius `rho_inf ∈ [0, 1]`.
     pub fn new(spec: &ShearBuildingSpec, dt: f64, rho_inf: f64) -> Result<Self, StructureError> {
         in_range("rho_inf", rho_inf, 0.0, 1.0)?;
-        let core = Core::new(spec, dt)?;
-        check_kr_limit(&core.b, dt, rho_inf, "KR-alpha")?;
+        KrAlpha::on(ShearBuilding::from_spec(spec)?, dt, rho_inf)
+    }
+}
+
+impl<S: Operators> KrAlpha<S> {
+    /// Build on the built structure `b` at time step `dt` (s) with spectral radius
+    /// `rho_inf ∈ [0, 1]`.
+    pub fn on(b: S, dt: f64, rho_inf: f64) -> Result<Self, StructureError> {
+        in_range("rho_inf", rho_inf, 0.0, 1.0)?;
+        let core = Core::new(b, dt)?;
+        core.b.check_kr_limit(dt, rho_inf, "KR-alpha")?;
         let p = KrParams::new(rho_inf);
-        let ck = core.b.c.combine(p.gamma * dt, &core.b.k0, p.beta * dt * dt);
-        let mut a_mat = ck.clone();
-        for (d, m) in a_mat.diag.iter_mut().zip(&core.b.mass) {
-            *d += m;
-        }
-        let mut b_mat = Tridiagonal::zeros(ck.len()).combine(0.0, &ck, p.alpha_f);
-        for (d, m) in b_mat.diag.iter_mut().zip(&core.b.mass) {
-            *d += p.alpha_m * m;
-        }
-        let d_mat = a_mat.combine(1.0, &b_mat, -1.0);
-        let not_pd = || StructureError::invalid("", "KR-alpha matrices are not positive definite");
-        let a_factor = a_mat.factor().ok_or_else(not_pd)?;
-        let d_factor = d_mat.factor().ok_or_else(not_pd)?;
+        let (cs, ks) = (p.gamma * dt, p.beta * dt * dt);
+        let s_mat = core.b.combination(0.0, cs, ks);
+        let a_mat = core.b.combination(1.0, cs, ks);
+        let b_mat = core
+            .b
+            .combination(p.alpha_m, p.alpha_f * cs, p.alpha_f * ks);
+        let d_mat = S::combine(&a_mat, 1.0, &b_mat, -1.0);
+        let what = "KR-alpha matrices are";
+        let not_pd = || StructureError::invalid("", format!("{what} not positive definite"));
+        let a_factor = core.b.factor(&a_mat).ok_or_else(not_pd)?;
+        let d_factor = core.b.factor(&d_mat).ok_or_else(not_pd)?;
         let n = core.b.dofs();
         Ok(KrAlpha {
             core,
             params: p,
             rho_inf,
-            a_mat,
-            b_mat,
+            s_mat,
             a_factor,
             d_factor,
             g_prev: vec![0.0; n],
@@ -115,74 +133,45 @@ impl KrAlpha {
     }
 }
 
-impl RealTimeStructure for KrAlpha {
+impl<S: Operators> RealTimeStructure for KrAlpha<S> {
     common_accessors!();
 
     #[inline]
     fn complete(&mut self, ground_acc: f64, interface_force: f64) {
         let c = &mut self.core;
-        c.b.element_pass(
-            &c.x,
-            &c.v,
-            &mut c.fh,
-            &mut c.drift,
-            &mut c.hforce,
-            &mut c.sforce,
-        );
+        c.pass(false);
+        c.residual_into(ground_acc, interface_force, &mut self.g);
         let n = c.a.len();
-        let i = c.b.interface();
-        let im = &c.b.inv_mass[..n];
         if c.first {
-            // a_0 = M^-1 g_0, g = p - r(x) - C v
-            let (g, r, gl, a) = (
-                &mut self.g[..n],
-                &c.fh[..n],
-                &c.b.ground_load[..n],
-                &mut c.a,
-            );
-            for j in 0..n {
-                g[j] = gl[j] * ground_acc - r[j];
-            }
-            g[i] += interface_force;
-            for j in 0..n {
-                a[j] = g[j] * im[j];
-            }
+            c.a.copy_from_slice(&self.g);
+            c.b.mass_solve(&mut c.a);
             c.first = false;
         } else {
-            let af = self.params.alpha_f;
-            // g = p - r(x) - C v and w = M^-1 R, R = (1-αf) g_{k+1} + αf g_k, in one pass.
+            let (af, am) = (self.params.alpha_f, self.params.alpha_m);
             {
-                let (g, gp, r, gl, w) = (
-                    &mut self.g[..n],
-                    &self.g_prev[..n],
-                    &c.fh[..n],
-                    &c.b.ground_load[..n],
-                    &mut c.w[..n],
-                );
+                let (r, g, gp) = (&mut c.w2[..n], &self.g[..n], &self.g_prev[..n]);
                 for j in 0..n {
-                    let gj = gl[j] * ground_acc - r[j];
-                    g[j] = gj;
-                    w[j] = ((1.0 - af) * gj + af * gp[j]) * im[j];
-                }
-                g[i] += interface_force;
-                w[i] += (1.0 - af) * interface_force * im[i];
-            }
-            // a_{k+1} = (A - B)^-1 (A w - B a_k): right-hand side in one pass, then the solve
-            // writes the new accelerations directly.
-            {
-                let (am, bm) = (&self.a_mat, &self.b_mat);
-                let (w, a_old, rhs) = (&c.w[..n], &c.a[..n], &mut c.w2[..n]);
-                for j in 0..n {
-                    rhs[j] = am.diag[j] * w[j] - bm.diag[j] * a_old[j];
-                }
-                for j in 0..n - 1 {
-                    rhs[j] += am.off[j] * w[j + 1] - bm.off[j] * a_old[j + 1];
-                    rhs[j + 1] += am.off[j] * w[j] - bm.off[j] * a_old[j];
+                    r[j] = (1.0 - af) * g[j] + af * gp[j];
                 }
             }
-            let (rhs, a) = (&c.w2, &mut c.a);
-            self.d_factor
-                .solve_fused(&mut self.y, |j| rhs[j], |j, v| a[j] = v);
+            c.w.copy_from_slice(&c.w2);
+            c.b.mass_solve(&mut c.w);
+            // a_{k+1} = (A - B)⁻¹ (R - α_m M a_k + S (w - α_f a_k)), w = M⁻¹ R (in c.w).
+            {
+                let (y, w, a) = (&mut self.y[..n], &c.w[..n], &c.a[..n]);
+                for j in 0..n {
+                    y[j] = w[j] - af * a[j];
+                }
+            }
+            S::product(&self.s_mat, &self.y, &mut c.w);
+            c.b.mass_product(&c.a, &mut self.y);
+            {
+                let (a, r, my, sw) = (&mut c.a[..n], &c.w2[..n], &self.y[..n], &c.w[..n]);
+                for j in 0..n {
+                    a[j] = r[j] - am * my[j] + sw[j];
+                }
+            }
+            S::solve(&self.d_factor, &mut c.a);
         }
         std::mem::swap(&mut self.g, &mut self.g_prev);
     }
@@ -192,17 +181,14 @@ impl RealTimeStructure for KrAlpha {
         let c = &mut self.core;
         let dt = c.dt;
         let a2 = 0.5 + self.params.gamma;
-        let (mass, a) = (&c.b.mass, &c.a);
-        let (x, v) = (&mut c.x, &mut c.v);
-        // w = α1 a = A^-1 M a, applied as it is solved.
-        self.a_factor.solve_fused(
-            &mut c.w,
-            |j| mass[j] * a[j],
-            |j, w| {
-                x[j] += dt * (v[j] + a2 * dt * w);
-                v[j] += dt * w;
-            },
-        );
+        c.b.mass_product(&c.a, &mut c.w);
+        S::solve(&self.a_factor, &mut c.w);
+        let n = c.x.len();
+        let (x, v, w) = (&mut c.x[..n], &mut c.v[..n], &c.w[..n]);
+        for j in 0..n {
+            x[j] += dt * (v[j] + a2 * dt * w[j]);
+            v[j] += dt * w[j];
+        }
     }
 
     fn reset(&mut self) {

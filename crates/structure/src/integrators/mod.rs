@@ -9,21 +9,27 @@
 //! | [`ExplicitNewmark`] (β = 0, γ = ½) | `explicit_newmark.rs` | `ω_max Δt ≤ 2` |
 //! | implicit Newmark (average acceleration), offline | `newmark.rs` | unconditional |
 //!
-//! All explicit schemes cost O(n) per step and allocate nothing in `complete`/`advance`: every
-//! matrix they invert is tridiagonal (diagonal mass, tridiagonal damping and stiffness of a
-//! shear building) and is factorised once at construction.
+//! Each explicit scheme is written once, generic over the storage of the structure's matrices
+//! through the seam [`Operators`] (`operators.rs`): the shear building's tridiagonal matrices
+//! ([`crate::ShearBuilding`], O(n) per step) and the matrix form's banded ones
+//! ([`crate::MatrixStructure`], O(n w), with a dense path for small models). `Cr` alone (and
+//! likewise the others) is the shear building's; `Cr<MatrixStructure>` the matrix form's. Every
+//! matrix a scheme inverts is factorised once at construction; `complete`/`advance` allocate
+//! nothing.
 
 mod central_difference;
 mod cr;
 mod explicit_newmark;
 pub(crate) mod kr_alpha;
 pub(crate) mod newmark;
+mod operators;
 
 pub use central_difference::CentralDifference;
 pub use cr::Cr;
 pub use explicit_newmark::ExplicitNewmark;
 pub use kr_alpha::KrAlpha;
 pub use newmark::NewmarkOptions;
+pub use operators::Operators;
 
 use crate::building::ShearBuildingSpec;
 use crate::error::StructureError;
@@ -160,26 +166,96 @@ pub(crate) fn build_shear_realtime(
     integrator: &IntegratorSpec,
     dt: f64,
 ) -> Result<Box<dyn RealTimeStructure>, StructureError> {
+    Ok(build_on(ShearBuilding::from_spec(spec)?, integrator, dt)?)
+}
+
+/// A real-time scheme on a structure in storage `S`, with its state (for the offline
+/// simulation's extra channels) and its initial conditions.
+pub(crate) trait Scheme<S: Operators>: RealTimeStructure {
+    /// The shared state.
+    fn core(&self) -> &Core<S>;
+    /// Start from `x0`, `v0` instead of rest.
+    fn set_initial_state(&mut self, x0: &[f64], v0: &[f64]) -> Result<(), StructureError>;
+}
+
+macro_rules! scheme {
+    ($($t:ident),*) => { $(impl<S: Operators> Scheme<S> for $t<S> {
+        fn core(&self) -> &Core<S> {
+            &self.core
+        }
+        fn set_initial_state(&mut self, x0: &[f64], v0: &[f64]) -> Result<(), StructureError> {
+            $t::set_initial_state(self, x0, v0)
+        }
+    })* };
+}
+scheme!(Cr, KrAlpha, CentralDifference, ExplicitNewmark);
+
+/// The scheme `integrator` on the built structure `b` (validates the integrator and the step).
+pub(crate) fn build_on<S: Operators + 'static>(
+    b: S,
+    integrator: &IntegratorSpec,
+    dt: f64,
+) -> Result<Box<dyn Scheme<S>>, StructureError> {
+    integrator.validate()?;
     Ok(match *integrator {
-        IntegratorSpec::Cr => Box::new(Cr::new(spec, dt)?),
-        IntegratorSpec::KrAlpha { rho_inf } => Box::new(KrAlpha::new(spec, dt, rho_inf)?),
-        IntegratorSpec::CentralDifference => Box::new(CentralDifference::new(spec, dt)?),
-        IntegratorSpec::ExplicitNewmark => Box::new(ExplicitNewmark::new(spec, dt)?),
+        IntegratorSpec::Cr => Box::new(Cr::on(b, dt)?),
+        IntegratorSpec::KrAlpha { rho_inf } => Box::new(KrAlpha::on(b, dt, rho_inf)?),
+        IntegratorSpec::CentralDifference => Box::new(CentralDifference::on(b, dt)?),
+        IntegratorSpec::ExplicitNewmark => Box::new(ExplicitNewmark::on(b, dt)?),
     })
 }
 
-/// State shared by the explicit schemes.
+/// Offline run of an explicit scheme from `x0`, `v0`: every channel at every sample, up to a
+/// divergence (non-finite displacements), which is returned with the samples before it.
+pub(crate) fn simulate_explicit<S: Operators + 'static>(
+    b: S,
+    integrator: &IntegratorSpec,
+    dt: f64,
+    ground_acc: &[f64],
+    interface_force: Option<&[f64]>,
+    x0: &[f64],
+    v0: &[f64],
+) -> Result<crate::simulate::PartialResponse, StructureError> {
+    let mut s = build_on(b, integrator, dt)?;
+    s.set_initial_state(x0, v0)?;
+    let mut out = crate::simulate::Response::with_capacity(dt, ground_acc.len());
+    for (k, &ag) in ground_acc.iter().enumerate() {
+        s.complete(ag, interface_force.map_or(0.0, |f| f[k]));
+        let c = s.core();
+        if c.x.iter().any(|v| !v.is_finite()) {
+            return Ok(crate::simulate::PartialResponse {
+                response: out,
+                failure: Some(StructureError::Diverged {
+                    step: k,
+                    time: k as f64 * dt,
+                }),
+            });
+        }
+        out.x.push(c.x.clone());
+        out.v.push(c.v.clone());
+        out.a.push(c.a.clone());
+        out.drift.push(c.drift.clone());
+        out.storey_force.push(c.sforce.clone());
+        out.hysteretic_force.push(c.hforce.clone());
+        out.iterations.push(0);
+        s.advance();
+    }
+    Ok(crate::simulate::PartialResponse {
+        response: out,
+        failure: None,
+    })
+}
+
+/// State shared by the explicit schemes, on a structure in any storage ([`Operators`]).
 #[derive(Debug, Clone)]
-pub(crate) struct Core {
-    pub b: ShearBuilding,
+pub(crate) struct Core<S: Operators> {
+    pub b: S,
     pub dt: f64,
     pub x: Vec<f64>,
     pub v: Vec<f64>,
     pub a: Vec<f64>,
-    /// Hysteretic nodal forces.
-    pub fh: Vec<f64>,
-    /// Load vector.
-    pub p: Vec<f64>,
+    /// Internal forces `r(x, v)`.
+    pub r: Vec<f64>,
     /// Scratch vectors.
     pub w: Vec<f64>,
     pub w2: Vec<f64>,
@@ -201,10 +277,9 @@ pub(crate) fn check_dt(dt: f64) -> Result<(), StructureError> {
     }
 }
 
-impl Core {
-    pub fn new(spec: &ShearBuildingSpec, dt: f64) -> Result<Self, StructureError> {
+impl<S: Operators> Core<S> {
+    pub fn new(b: S, dt: f64) -> Result<Self, StructureError> {
         check_dt(dt)?;
-        let b = ShearBuilding::from_spec(spec)?;
         let n = b.dofs();
         let e = b.elements();
         Ok(Core {
@@ -213,8 +288,7 @@ impl Core {
             x: vec![0.0; n],
             v: vec![0.0; n],
             a: vec![0.0; n],
-            fh: vec![0.0; n],
-            p: vec![0.0; n],
+            r: vec![0.0; n],
             w: vec![0.0; n],
             w2: vec![0.0; n],
             drift: vec![0.0; e],
@@ -226,23 +300,40 @@ impl Core {
         })
     }
 
-    /// `a = M^-1 (p - r)` with `r` in `fh` (explicit mass solve).
+    /// `r = r(x, vel)` with the element channels, `vel` the velocities (`false`) or `w2`
+    /// (`true`).
     #[inline]
-    pub fn accelerations(&mut self, ground_acc: f64, interface_force: f64) {
-        let n = self.a.len();
-        let (a, r, gl, im) = (
-            &mut self.a[..n],
-            &self.fh[..n],
-            &self.b.ground_load[..n],
-            &self.b.inv_mass[..n],
+    pub fn pass(&mut self, use_w2: bool) {
+        let vel = if use_w2 { &self.w2 } else { &self.v };
+        self.b.element_pass(
+            &self.x,
+            vel,
+            &mut self.r,
+            &mut self.drift,
+            &mut self.hforce,
+            &mut self.sforce,
         );
-        for j in 0..n {
-            a[j] = (gl[j] * ground_acc - r[j]) * im[j];
-        }
-        let i = self.b.interface();
-        a[i] += interface_force * im[i];
     }
 
+    /// `out = p - r` (the load minus the internal forces).
+    #[inline]
+    pub fn residual_into(&self, ground_acc: f64, f_ext: f64, out: &mut [f64]) {
+        let n = out.len();
+        let (g, r) = (&self.b.ground_load()[..n], &self.r[..n]);
+        for j in 0..n {
+            out[j] = g[j] * ground_acc - r[j];
+        }
+        out[self.b.interface()] += f_ext;
+    }
+
+    /// `a = M⁻¹ (p - r)`.
+    #[inline]
+    pub fn accelerations(&mut self, ground_acc: f64, f_ext: f64) {
+        self.b
+            .accelerations(ground_acc, f_ext, &self.r, &mut self.a);
+    }
+
+    /// Element forces at the current velocities.
     #[inline]
     pub fn finish(&mut self) {
         self.b
@@ -259,13 +350,12 @@ impl Core {
     }
 
     pub fn reset(&mut self) {
-        self.b.reset();
+        self.b.reset_laws();
         self.x.copy_from_slice(&self.x0);
         self.v.copy_from_slice(&self.v0);
         for s in [
             &mut self.a,
-            &mut self.fh,
-            &mut self.p,
+            &mut self.r,
             &mut self.w,
             &mut self.w2,
             &mut self.hforce,
@@ -283,6 +373,13 @@ impl Core {
         self.v0.copy_from_slice(v0);
         self.reset();
         Ok(())
+    }
+
+    /// Factorise `m`, or the error `"<what> is not positive definite"`.
+    pub fn factor(&self, m: &S::Matrix, what: &str) -> Result<S::Factor, StructureError> {
+        self.b
+            .factor(m)
+            .ok_or_else(|| StructureError::invalid("", format!("{what} is not positive definite")))
     }
 }
 
@@ -430,12 +527,12 @@ pub(crate) fn check_initial_state(n: usize, x0: &[f64], v0: &[f64]) -> Result<()
 macro_rules! common_accessors {
     () => {
         fn dofs(&self) -> usize {
-            self.core.b.dofs()
+            $crate::integrators::Operators::dofs(&self.core.b)
         }
         fn dt(&self) -> f64 {
             self.core.dt
         }
-        fn interface(&self) -> Kinematics {
+        fn interface(&self) -> $crate::integrators::Kinematics {
             self.core.interface()
         }
         fn displacements(&self) -> &[f64] {

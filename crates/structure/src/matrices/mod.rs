@@ -4,10 +4,13 @@
 //! hysteresis law, with a dashpot) between two DOFs or a DOF and the ground, in parallel with
 //! the linear part.
 //!
-//! The same four real-time schemes as for shear buildings run on them behind
-//! [`RealTimeStructure`], on banded matrices ([`crate::banded`]): every matrix a scheme inverts
-//! is factorised once at construction, a step costs O(n w) for half-bandwidth `w` and allocates
-//! nothing; implicit Newmark gives the offline reference. [`crate::NumericalSpec`] holds either
+//! The same four real-time schemes as for shear buildings (one implementation each, in
+//! [`crate::integrators`]) run on them behind [`RealTimeStructure`], through this form's
+//! [`crate::integrators::Operators`] (`operators.rs`): banded matrices ([`crate::banded`]), and
+//! for models of at most [`SMALL_MAX_DOFS`] DOFs dense fixed-size arrays with precomputed
+//! inverses ([`SmallDense`]), chosen by the size. Every matrix a scheme inverts is factorised
+//! once at construction, a step costs O(n w) for half-bandwidth `w` and allocates nothing;
+//! implicit Newmark gives the offline reference. [`crate::NumericalSpec`] holds either
 //! form, and [`crate::ShearBuildingSpec::to_matrices`] writes a shear building in this form.
 //!
 //! | scheme | per step | refused |
@@ -20,28 +23,23 @@
 //! `ω_max` comes from the dense generalised eigenproblem up to 400 DOFs and from 300 power
 //! iterations on `M⁻¹ K_max` above (raised by 1 % as a margin: an estimate, not a bound).
 
-mod central_difference;
-mod core;
-mod cr;
-mod explicit_newmark;
 mod files;
 mod input;
-mod kr_alpha;
 mod model;
 mod newmark;
+mod operators;
 mod spec;
 
 pub use input::{MatrixInput, SymSparse};
 pub use model::MatrixStructure;
+pub use operators::{MatrixFactor, SMALL_MAX_DOFS, SmallDense};
 pub use spec::{Assembled, ElementSpec, MODAL_MAX_DOFS, MatrixSpec};
 
 use crate::error::StructureError;
-use crate::integrators::{IntegratorSpec, RealTimeStructure, check_dt};
+use crate::integrators::{
+    IntegratorSpec, RealTimeStructure, build_on, check_dt, simulate_explicit,
+};
 use crate::simulate::{PartialResponse, Response, SimulationMethod};
-use central_difference::MatrixCentralDifference;
-use cr::MatrixCr;
-use explicit_newmark::MatrixExplicitNewmark;
-use kr_alpha::MatrixKrAlpha;
 use newmark::MatrixNewmark;
 
 /// Build a real-time matrix-form substructure (the step is checked against the scheme's
@@ -52,27 +50,8 @@ pub(crate) fn build_realtime(
     dt: f64,
 ) -> Result<Box<dyn RealTimeStructure>, StructureError> {
     integrator.validate()?;
-    Ok(match *integrator {
-        IntegratorSpec::Cr => Box::new(MatrixCr::new(spec, dt)?),
-        IntegratorSpec::KrAlpha { rho_inf } => Box::new(MatrixKrAlpha::new(spec, dt, rho_inf)?),
-        IntegratorSpec::CentralDifference => Box::new(MatrixCentralDifference::new(spec, dt)?),
-        IntegratorSpec::ExplicitNewmark => Box::new(MatrixExplicitNewmark::new(spec, dt)?),
-    })
+    Ok(build_on(MatrixStructure::from_spec(spec)?, integrator, dt)?)
 }
-
-/// A scheme and its state, for the offline simulation's extra channels.
-trait WithCore: RealTimeStructure {
-    fn core(&self) -> &core::MCore;
-}
-macro_rules! with_core {
-    ($($t:ty),*) => { $(impl WithCore for $t { fn core(&self) -> &core::MCore { &self.core } })* };
-}
-with_core!(
-    MatrixCr,
-    MatrixKrAlpha,
-    MatrixCentralDifference,
-    MatrixExplicitNewmark
-);
 
 /// Offline simulation of a matrix-form substructure (see [`crate::simulate_partial_from`]).
 pub(crate) fn simulate_partial_from(
@@ -89,52 +68,18 @@ pub(crate) fn simulate_partial_from(
     crate::simulate::check_inputs(steps, ground_acc, interface_force)?;
     let f_at = |k: usize| interface_force.map_or(0.0, |f| f[k]);
     let mut out = Response::with_capacity(dt, steps);
-    let explicit = |s: &mut dyn WithCore, out: &mut Response| -> Option<StructureError> {
-        for (k, &ag) in ground_acc.iter().enumerate() {
-            s.complete(ag, f_at(k));
-            let c = s.core();
-            if c.x.iter().any(|v| !v.is_finite()) {
-                return Some(StructureError::Diverged {
-                    step: k,
-                    time: k as f64 * dt,
-                });
-            }
-            out.x.push(c.x.clone());
-            out.v.push(c.v.clone());
-            out.a.push(c.a.clone());
-            out.drift.push(c.drift.clone());
-            out.storey_force.push(c.sforce.clone());
-            out.hysteretic_force.push(c.hforce.clone());
-            out.iterations.push(0);
-            s.advance();
-        }
-        None
-    };
     let failure = match method {
         SimulationMethod::Explicit(integ) => {
             integ.validate()?;
-            match integ {
-                IntegratorSpec::Cr => {
-                    let mut s = MatrixCr::new(spec, dt)?;
-                    s.set_initial_state(x0, v0)?;
-                    explicit(&mut s, &mut out)
-                }
-                IntegratorSpec::KrAlpha { rho_inf } => {
-                    let mut s = MatrixKrAlpha::new(spec, dt, rho_inf)?;
-                    s.set_initial_state(x0, v0)?;
-                    explicit(&mut s, &mut out)
-                }
-                IntegratorSpec::CentralDifference => {
-                    let mut s = MatrixCentralDifference::new(spec, dt)?;
-                    s.set_initial_state(x0, v0)?;
-                    explicit(&mut s, &mut out)
-                }
-                IntegratorSpec::ExplicitNewmark => {
-                    let mut s = MatrixExplicitNewmark::new(spec, dt)?;
-                    s.set_initial_state(x0, v0)?;
-                    explicit(&mut s, &mut out)
-                }
-            }
+            return simulate_explicit(
+                MatrixStructure::from_spec(spec)?,
+                &integ,
+                dt,
+                ground_acc,
+                interface_force,
+                x0,
+                v0,
+            );
         }
         SimulationMethod::ImplicitNewmark(opts) => {
             let b = MatrixStructure::from_spec(spec)?;

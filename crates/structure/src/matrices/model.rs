@@ -4,6 +4,7 @@
 use crate::banded::{BandedCholesky, SymBanded};
 use crate::error::StructureError;
 use crate::hysteresis::{Hysteresis, HysteresisLaw};
+use crate::matrices::operators::Small;
 use crate::matrices::spec::MatrixSpec;
 use crate::model::max_tangent;
 
@@ -51,6 +52,9 @@ pub struct MatrixStructure {
     pub(crate) elements: Vec<Element>,
     /// Largest ratio of an element's largest to initial tangent (1 without stiffening laws).
     pub(crate) stiffening: f64,
+    /// Dense copies of `K`, `C` (and a full `M` with its inverse) for a small model (n ≤
+    /// [`crate::matrices::SMALL_MAX_DOFS`]): its products and solves take the dense path.
+    pub(crate) small: Option<Small>,
 }
 
 impl MatrixStructure {
@@ -96,9 +100,10 @@ impl MatrixStructure {
         let mass_factor = mass
             .cholesky()
             .ok_or_else(|| StructureError::invalid("mass", "must be positive definite"))?;
-        let inv_lumped = mass
+        let inv_lumped: Option<Vec<f64>> = mass
             .is_diagonal()
             .then(|| mass.diagonal().iter().map(|m| 1.0 / m).collect());
+        let small = Small::new(&k, &c, &mass, &mass_factor, inv_lumped.is_some());
         Ok(MatrixStructure {
             n,
             interface: spec.interface_dof,
@@ -113,6 +118,7 @@ impl MatrixStructure {
             ground_load: a.ground,
             elements,
             stiffening,
+            small,
         })
     }
 
@@ -145,7 +151,12 @@ impl MatrixStructure {
                     *bj *= ij;
                 }
             }
-            None => self.mass_factor.solve_in_place(b),
+            None => match &self.small {
+                Some(Small {
+                    m: Some((_, inv)), ..
+                }) => inv.apply_in_place(b),
+                _ => self.mass_factor.solve_in_place(b),
+            },
         }
     }
 
@@ -162,7 +173,10 @@ impl MatrixStructure {
         hforce: &mut [f64],
         sforce: &mut [f64],
     ) {
-        self.k.matvec_pair(x, &self.c, v, r);
+        match &self.small {
+            Some(s) => s.k.matvec_pair(x, &s.c, v, r),
+            None => self.k.matvec_pair(x, &self.c, v, r),
+        }
         for (q, e) in self.elements.iter_mut().enumerate() {
             let u = e.deformation(x);
             let rate = e.deformation(v);

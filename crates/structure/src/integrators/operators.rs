@@ -1,0 +1,190 @@
+//! The seam between the explicit schemes and the storage of a structure's matrices:
+//! [`Operators`].
+//!
+//! Each real-time scheme ([`super::Cr`], [`super::KrAlpha`], [`super::CentralDifference`],
+//! [`super::ExplicitNewmark`]) is written once, generic over what it needs of the structure: the
+//! internal-force pass over its elements, products and solves with the mass matrix, and products
+//! and precomputed factorisations of combinations `μ M + c C + k K_0` (the effective matrices the
+//! schemes invert). Two storages implement it:
+//!
+//! | storage | type | file |
+//! |---|---|---|
+//! | tridiagonal (shear building, diagonal mass) | [`crate::ShearBuilding`] | `integrators/operators.rs` (this file) |
+//! | banded, with a dense path for n ≤ [`crate::matrices::SMALL_MAX_DOFS`] (matrix form) | [`crate::MatrixStructure`] | `matrices/operators.rs` |
+//!
+//! A new storage (e.g. sparse) is one more implementation of the trait, in one file.
+
+use crate::error::StructureError;
+use crate::model::ShearBuilding;
+use crate::tridiagonal::{Tridiagonal, TridiagonalFactor};
+use std::fmt::Debug;
+
+/// What an explicit scheme needs of a structure: its elements and its matrices `M`, `C` (with
+/// the element dashpots) and `K_0` (initial stiffness, with the elements), in some storage.
+///
+/// Every method used while stepping (`element_pass` … `solve`) allocates nothing and has a
+/// fixed cost; the constructors of matrices and factors (`combination`, `combine`, `factor`)
+/// run once, when a scheme is built.
+pub trait Operators: Clone + Send + Debug {
+    /// A symmetric matrix in this storage.
+    type Matrix: Clone + Send + Debug;
+    /// A precomputed factorisation (or inverse) of a symmetric positive-definite [`Self::Matrix`].
+    type Factor: Clone + Send + Debug;
+
+    /// Number of DOFs.
+    fn dofs(&self) -> usize;
+    /// The interface DOF.
+    fn interface(&self) -> usize;
+    /// Number of entries of the per-element channels (drifts, forces).
+    fn elements(&self) -> usize;
+    /// Load per unit ground acceleration (N per m/s²).
+    fn ground_load(&self) -> &[f64];
+
+    /// Steps every law at the deformations of `x` (trial + commit) and fills the nodal internal
+    /// forces `r = r(x, v)` (linear part, elements and dashpots at the rates of `v`) and the
+    /// element deformations, hysteretic and total forces.
+    fn element_pass(
+        &mut self,
+        x: &[f64],
+        v: &[f64],
+        r: &mut [f64],
+        drift: &mut [f64],
+        hforce: &mut [f64],
+        sforce: &mut [f64],
+    );
+    /// Element forces (hysteretic + viscous) at the rates of `v`.
+    fn element_forces(&self, v: &[f64], hforce: &[f64], out: &mut [f64]);
+    /// Element deformations at `x`.
+    fn drifts(&self, x: &[f64], out: &mut [f64]);
+    /// Every law back to its virgin state.
+    fn reset_laws(&mut self);
+
+    /// `a = M⁻¹ (p - r)` with `p = ground_load d̈ + e_i f_ext` (the explicit mass solve).
+    fn accelerations(&self, ground_acc: f64, interface_force: f64, r: &[f64], a: &mut [f64]);
+    /// `b ← M⁻¹ b`.
+    fn mass_solve(&self, b: &mut [f64]);
+    /// `out = M x`.
+    fn mass_product(&self, x: &[f64], out: &mut [f64]);
+
+    /// `μ M + (c C + k K_0)`.
+    fn combination(&self, mu: f64, c: f64, k: f64) -> Self::Matrix;
+    /// `a·x + b·y`.
+    fn combine(x: &Self::Matrix, a: f64, y: &Self::Matrix, b: f64) -> Self::Matrix;
+    /// Factorise once; `None` when the matrix is not positive definite.
+    fn factor(&self, m: &Self::Matrix) -> Option<Self::Factor>;
+    /// `out = m x`.
+    fn product(m: &Self::Matrix, x: &[f64], out: &mut [f64]);
+    /// `b ← m⁻¹ b` with the factor of `m`.
+    fn solve(f: &Self::Factor, b: &mut [f64]);
+
+    /// Refuse `ω_max Δt > 2` (central difference, explicit Newmark), `ω_max` of the linearised
+    /// model with each law at its largest tangent.
+    fn check_central_limit(&self, dt: f64, method: &'static str) -> Result<(), StructureError>;
+    /// Refuse a step where CR / KR-α lose their unconditional stability (a law that stiffens
+    /// beyond its initial stiffness).
+    fn check_kr_limit(
+        &self,
+        dt: f64,
+        rho_inf: f64,
+        method: &'static str,
+    ) -> Result<(), StructureError>;
+}
+
+/// A shear building: diagonal mass, tridiagonal damping and stiffness (Thomas factorisations).
+impl Operators for ShearBuilding {
+    type Matrix = Tridiagonal;
+    type Factor = TridiagonalFactor;
+
+    fn dofs(&self) -> usize {
+        ShearBuilding::dofs(self)
+    }
+    fn interface(&self) -> usize {
+        ShearBuilding::interface(self)
+    }
+    fn elements(&self) -> usize {
+        ShearBuilding::elements(self)
+    }
+    fn ground_load(&self) -> &[f64] {
+        &self.ground_load
+    }
+
+    #[inline]
+    fn element_pass(
+        &mut self,
+        x: &[f64],
+        v: &[f64],
+        r: &mut [f64],
+        drift: &mut [f64],
+        hforce: &mut [f64],
+        sforce: &mut [f64],
+    ) {
+        ShearBuilding::element_pass(self, x, v, r, drift, hforce, sforce);
+    }
+    #[inline]
+    fn element_forces(&self, v: &[f64], hforce: &[f64], out: &mut [f64]) {
+        ShearBuilding::element_forces(self, v, hforce, out);
+    }
+    fn drifts(&self, x: &[f64], out: &mut [f64]) {
+        ShearBuilding::drifts(self, x, out);
+    }
+    fn reset_laws(&mut self) {
+        ShearBuilding::reset(self);
+    }
+
+    #[inline]
+    fn accelerations(&self, ground_acc: f64, interface_force: f64, r: &[f64], a: &mut [f64]) {
+        let n = a.len();
+        let (r, gl, im) = (&r[..n], &self.ground_load[..n], &self.inv_mass[..n]);
+        for j in 0..n {
+            a[j] = (gl[j] * ground_acc - r[j]) * im[j];
+        }
+        let i = ShearBuilding::interface(self);
+        a[i] += interface_force * im[i];
+    }
+    #[inline]
+    fn mass_solve(&self, b: &mut [f64]) {
+        for (bj, im) in b.iter_mut().zip(&self.inv_mass) {
+            *bj *= im;
+        }
+    }
+    #[inline]
+    fn mass_product(&self, x: &[f64], out: &mut [f64]) {
+        for ((o, xj), m) in out.iter_mut().zip(x).zip(&self.mass) {
+            *o = m * xj;
+        }
+    }
+
+    fn combination(&self, mu: f64, c: f64, k: f64) -> Tridiagonal {
+        let mut a = self.c.combine(c, &self.k0, k);
+        for (d, m) in a.diag.iter_mut().zip(&self.mass) {
+            *d += mu * m;
+        }
+        a
+    }
+    fn combine(x: &Tridiagonal, a: f64, y: &Tridiagonal, b: f64) -> Tridiagonal {
+        x.combine(a, y, b)
+    }
+    fn factor(&self, m: &Tridiagonal) -> Option<TridiagonalFactor> {
+        m.factor()
+    }
+    #[inline]
+    fn product(m: &Tridiagonal, x: &[f64], out: &mut [f64]) {
+        m.matvec(x, out);
+    }
+    #[inline]
+    fn solve(f: &TridiagonalFactor, b: &mut [f64]) {
+        f.solve_in_place(b);
+    }
+
+    fn check_central_limit(&self, dt: f64, method: &'static str) -> Result<(), StructureError> {
+        super::check_central_limit(self, dt, method)
+    }
+    fn check_kr_limit(
+        &self,
+        dt: f64,
+        rho_inf: f64,
+        method: &'static str,
+    ) -> Result<(), StructureError> {
+        super::check_kr_limit(self, dt, rho_inf, method)
+    }
+}
