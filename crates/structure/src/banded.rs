@@ -291,12 +291,23 @@ impl BandedCholesky {
                 *r -= l * y;
             }
         }
-        // Lᵀ x = y.
+        // Lᵀ x = y. The term with x_{c+1}, found one column before, is added last: the rest of
+        // the inner product does not wait for it, so the sweep's chain of dependent operations
+        // is one multiply-add and one multiplication per column instead of the whole product.
         for c in (0..n).rev() {
             let len = s.min(n - c);
             let col = &self.l[c * s..c * s + len];
             let (bc, rest) = b[c..c + len].split_first_mut().expect("len >= 1");
-            *bc = (*bc - dot(&col[1..], rest)) * self.inv_diag[c];
+            let near = match (col.get(1), rest.first()) {
+                (Some(l), Some(x)) => l * x,
+                _ => 0.0,
+            };
+            let far = if len > 2 {
+                dot(&col[2..], &rest[1..])
+            } else {
+                0.0
+            };
+            *bc = ((*bc - far) - near) * self.inv_diag[c];
         }
     }
 }

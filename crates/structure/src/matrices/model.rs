@@ -15,6 +15,9 @@ pub(crate) struct Element {
     pub j: Option<usize>,
     pub law: HysteresisLaw,
     pub c: f64,
+    /// Rayleigh's `b_K k0` of the element when the linear part's product leaves it out (see
+    /// [`RayleighProduct`]; 0 otherwise): acts on the DOFs, not part of the element's force.
+    pub c_rayleigh: f64,
 }
 
 impl Element {
@@ -25,6 +28,21 @@ impl Element {
             None => x[self.i],
         }
     }
+}
+
+/// Rayleigh damping `C = a_M M + b_K K_0` in the internal-force pass:
+/// `K x + C v = K (x + b_K v) + a_M M v + b_K Σ_e k0_e u̇_e`, one sweep over the band of `K`
+/// instead of one over `K` and one over `C` (the elements' share `b_K k0_e` is added with their
+/// forces). Equal to the two products to round-off.
+#[derive(Debug, Clone)]
+pub(crate) struct RayleighProduct {
+    pub a_m: f64,
+    pub b_k: f64,
+    /// `a_M M_jj` (a lumped mass), else empty.
+    pub a_m_mass: Vec<f64>,
+    /// Scratch `x + b_K v`, and `M v` for a full mass.
+    pub xv: Vec<f64>,
+    pub mv: Vec<f64>,
 }
 
 /// The built matrices: banded `M`, `C`, `K` (linear part), `K_0` and the largest-tangent
@@ -52,6 +70,8 @@ pub struct MatrixStructure {
     pub(crate) elements: Vec<Element>,
     /// Largest ratio of an element's largest to initial tangent (1 without stiffening laws).
     pub(crate) stiffening: f64,
+    /// Rayleigh damping fused into the product with `K` (banded path only).
+    pub(crate) rayleigh: Option<RayleighProduct>,
     /// Dense copies of `K`, `C` (and a full `M` with its inverse) for a small model (n ≤
     /// [`crate::matrices::SMALL_MAX_DOFS`]): its products and solves take the dense path.
     pub(crate) small: Option<Small>,
@@ -95,6 +115,7 @@ impl MatrixStructure {
                     .try_build_law()
                     .map_err(|err| err.prefixed(&format!("elements[{q}].hysteresis")))?,
                 c: e.damping,
+                c_rayleigh: 0.0,
             });
         }
         let mass_factor = mass
@@ -104,6 +125,28 @@ impl MatrixStructure {
             .is_diagonal()
             .then(|| mass.diagonal().iter().map(|m| 1.0 / m).collect());
         let small = Small::new(&k, &c, &mass, &mass_factor, inv_lumped.is_some());
+        let rayleigh = match (a.rayleigh, &small) {
+            (Some((a_m, b_k)), None) => {
+                for (e, s) in elements.iter_mut().zip(&spec.elements) {
+                    e.c_rayleigh = b_k * s.hysteresis.initial_stiffness();
+                }
+                Some(RayleighProduct {
+                    a_m,
+                    b_k,
+                    a_m_mass: match &inv_lumped {
+                        Some(_) => mass.diagonal().iter().map(|m| a_m * m).collect(),
+                        None => Vec::new(),
+                    },
+                    xv: vec![0.0; n],
+                    mv: if inv_lumped.is_some() {
+                        Vec::new()
+                    } else {
+                        vec![0.0; n]
+                    },
+                })
+            }
+            _ => None,
+        };
         Ok(MatrixStructure {
             n,
             interface: spec.interface_dof,
@@ -118,6 +161,7 @@ impl MatrixStructure {
             ground_load: a.ground,
             elements,
             stiffening,
+            rayleigh,
             small,
         })
     }
@@ -173,18 +217,40 @@ impl MatrixStructure {
         hforce: &mut [f64],
         sforce: &mut [f64],
     ) {
-        match &self.small {
-            Some(s) => s.k.matvec_pair(x, &s.c, v, r),
-            None => self.k.matvec_pair(x, &self.c, v, r),
+        match (&self.small, &mut self.rayleigh) {
+            (Some(s), _) => s.k.matvec_pair(x, &s.c, v, r),
+            (None, Some(ry)) => {
+                let n = r.len();
+                let b_k = ry.b_k;
+                {
+                    let (xv, x, v) = (&mut ry.xv[..n], &x[..n], &v[..n]);
+                    for j in 0..n {
+                        xv[j] = x[j] + b_k * v[j];
+                    }
+                }
+                self.k.matvec(&ry.xv, r);
+                if ry.a_m_mass.len() == n {
+                    for ((rj, am), vj) in r.iter_mut().zip(&ry.a_m_mass).zip(v) {
+                        *rj += am * vj;
+                    }
+                } else {
+                    self.mass.matvec(v, &mut ry.mv);
+                    for (rj, mv) in r.iter_mut().zip(&ry.mv) {
+                        *rj += ry.a_m * mv;
+                    }
+                }
+            }
+            (None, None) => self.k.matvec_pair(x, &self.c, v, r),
         }
         for (q, e) in self.elements.iter_mut().enumerate() {
             let u = e.deformation(x);
             let rate = e.deformation(v);
             let h = e.law.step(u);
             let f = h + e.c * rate;
-            r[e.i] += f;
+            let nodal = f + e.c_rayleigh * rate;
+            r[e.i] += nodal;
             if let Some(j) = e.j {
-                r[j] -= f;
+                r[j] -= nodal;
             }
             drift[q] = u;
             hforce[q] = h;

@@ -260,3 +260,141 @@ impl Operators for MatrixStructure {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::building::RayleighSpec;
+    use crate::hysteresis::HysteresisSpec;
+    use crate::matrices::{ElementSpec, MatrixInput, MatrixSpec};
+
+    /// A chain of `n` DOFs, each linked to its next three neighbours, with Rayleigh damping,
+    /// a full or lumped mass and two bilinear elements.
+    fn chain(n: usize, full_mass: bool) -> MatrixSpec {
+        let mut k = Vec::new();
+        let mut m = Vec::new();
+        for j in 0..n {
+            k.push((j, j, 8e5 + 1e4 * j as f64));
+            m.push((j, j, 1000.0 + 10.0 * j as f64));
+            for d in 1..=3 {
+                if j + d < n {
+                    k.push((j + d, j, -1e5 / d as f64));
+                    if full_mass && d == 1 {
+                        m.push((j + 1, j, 50.0));
+                    }
+                }
+            }
+        }
+        let element = |i: usize, j: usize| ElementSpec {
+            dofs: vec![i, j],
+            damping: 30.0,
+            hysteresis: HysteresisSpec::Bilinear {
+                k0: 4e4,
+                dy: 0.001,
+                k2_ratio: 0.1,
+            },
+        };
+        MatrixSpec {
+            mass: MatrixInput::Triplets {
+                size: n,
+                entries: m,
+            },
+            stiffness: MatrixInput::Triplets {
+                size: n,
+                entries: k,
+            },
+            damping: None,
+            rayleigh: Some(RayleighSpec::Coefficients {
+                alpha: 0.2,
+                beta: 2e-3,
+            }),
+            modal_damping: None,
+            influence: None,
+            interface_dof: 0,
+            interface_ground_mass: 0.0,
+            elements: vec![element(1, 0), element(n - 1, n - 3)],
+        }
+    }
+
+    fn state(n: usize, phase: f64) -> Vec<f64> {
+        (0..n)
+            .map(|j| 1e-3 * (0.7 * j as f64 + phase).sin())
+            .collect()
+    }
+
+    /// The internal forces of `b` and of the same structure on the general banded path
+    /// (`K x + C v` by `matvec_pair`), at a few states; largest difference over largest force.
+    fn against_general_path(mut b: MatrixStructure) -> f64 {
+        let mut g = b.clone();
+        g.small = None;
+        g.rayleigh = None;
+        for e in &mut g.elements {
+            e.c_rayleigh = 0.0;
+        }
+        let (n, ne) = (b.dofs(), b.elements());
+        let (mut r1, mut r2) = (vec![0.0; n], vec![0.0; n]);
+        let mut ch = vec![vec![0.0; ne]; 6];
+        let mut worst: f64 = 0.0;
+        for step in 0..5 {
+            let (x, v) = (state(n, step as f64), state(n, 2.0 * step as f64 + 1.0));
+            let (c1, c2) = ch.split_at_mut(3);
+            let [d1, h1, s1] = c1 else { unreachable!() };
+            let [d2, h2, s2] = c2 else { unreachable!() };
+            b.element_pass(&x, &v, &mut r1, d1, h1, s1);
+            g.element_pass(&x, &v, &mut r2, d2, h2, s2);
+            let scale = r2.iter().fold(0.0f64, |m, r| m.max(r.abs()));
+            for j in 0..n {
+                worst = worst.max((r1[j] - r2[j]).abs() / scale);
+            }
+            assert_eq!(s1, s2, "element forces");
+        }
+        worst
+    }
+
+    #[test]
+    fn the_rayleigh_product_is_the_two_band_product() {
+        for full in [false, true] {
+            let b = MatrixStructure::from_spec(&chain(20, full)).unwrap();
+            assert!(b.rayleigh.is_some() && b.small.is_none());
+            let d = against_general_path(b);
+            assert!(d < 1e-13, "full mass {full}: {d:e}");
+        }
+    }
+
+    #[test]
+    fn small_models_take_the_dense_path_with_the_same_results() {
+        for full in [false, true] {
+            let b = MatrixStructure::from_spec(&chain(6, full)).unwrap();
+            assert!(b.small.is_some() && b.rayleigh.is_none());
+            assert_eq!(b.small.as_ref().unwrap().m.is_some(), full);
+            let d = against_general_path(b.clone());
+            assert!(d < 1e-13, "full mass {full}: {d:e}");
+            // The dense inverse solves as the banded factor does.
+            let a = b.combination(1.0, 5e-4, 2.5e-7);
+            let f = a.cholesky().unwrap();
+            let MatrixFactor::Small(inv) = b.factor(&a).unwrap() else {
+                panic!("a 6-DOF model has a dense factor");
+            };
+            let rhs = state(6, 0.3);
+            let (mut x1, mut x2) = (rhs.clone(), rhs.clone());
+            f.solve_in_place(&mut x1);
+            MatrixStructure::solve(&MatrixFactor::Small(inv), &mut x2);
+            for (p, q) in x1.iter().zip(&x2) {
+                assert!((p - q).abs() <= 1e-13 * p.abs().max(1e-9), "{p} vs {q}");
+            }
+            // Mass solve and product are inverse to each other on the dense path too.
+            let mut y = vec![0.0; 6];
+            b.mass_product(&rhs, &mut y);
+            b.mass_solve(&mut y);
+            for (p, q) in rhs.iter().zip(&y) {
+                assert!((p - q).abs() <= 1e-15, "{p} vs {q}");
+            }
+        }
+        assert!(
+            MatrixStructure::from_spec(&chain(SMALL_MAX_DOFS + 1, false))
+                .unwrap()
+                .small
+                .is_none()
+        );
+    }
+}

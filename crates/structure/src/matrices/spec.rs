@@ -90,6 +90,8 @@ pub struct Assembled {
     pub c: SymSparse,
     /// Load per unit ground acceleration, `-(M ι + m_g e_i)`.
     pub ground: Vec<f64>,
+    /// `(a_M, b_K)` when the damping is Rayleigh's, `C = a_M M + b_K K_0`.
+    pub rayleigh: Option<(f64, f64)>,
 }
 
 /// Largest size for which modal damping and Rayleigh damping from mode numbers are accepted
@@ -189,7 +191,7 @@ impl MatrixSpec {
             }
         }
         check_semidefinite(&k0, &mb, "stiffness")?;
-        let c = self.damping_matrix(&m, &k0)?;
+        let (c, rayleigh) = self.damping_matrix(&m, &k0)?;
         let iota = match &self.influence {
             None => vec![1.0; n],
             Some(v) => {
@@ -217,6 +219,7 @@ impl MatrixSpec {
             k0,
             c,
             ground,
+            rayleigh,
         })
     }
 
@@ -225,7 +228,12 @@ impl MatrixSpec {
         self.assemble().map(drop)
     }
 
-    fn damping_matrix(&self, m: &SymSparse, k0: &SymSparse) -> Result<SymSparse, StructureError> {
+    /// The damping matrix, with `(a_M, b_K)` when it is Rayleigh's.
+    fn damping_matrix(
+        &self,
+        m: &SymSparse,
+        k0: &SymSparse,
+    ) -> Result<(SymSparse, Option<(f64, f64)>), StructureError> {
         let n = m.n;
         let given: Vec<&str> = [
             ("damping", self.damping.is_some()),
@@ -251,7 +259,7 @@ impl MatrixSpec {
                 ));
             }
             check_semidefinite(&c, &m.to_banded(0), "damping")?;
-            return Ok(c);
+            return Ok((c, None));
         }
         if let Some(r) = &self.rayleigh {
             let (a, b) = self.rayleigh_coefficients(r, m, k0)?;
@@ -262,7 +270,7 @@ impl MatrixSpec {
             for (&(i, j), &v) in &k0.lower {
                 c.add(i, j, b * v);
             }
-            return Ok(c);
+            return Ok((c, Some((a, b))));
         }
         if let Some(z) = &self.modal_damping {
             if z.len() != 1 && z.len() != n {
@@ -303,9 +311,9 @@ impl MatrixSpec {
                     }
                 }
             }
-            return Ok(c);
+            return Ok((c, None));
         }
-        Ok(SymSparse::zeros(n))
+        Ok((SymSparse::zeros(n), None))
     }
 
     fn rayleigh_coefficients(
