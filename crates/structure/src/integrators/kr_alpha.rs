@@ -140,21 +140,35 @@ impl<S: Operators> RealTimeStructure for KrAlpha<S> {
     fn complete(&mut self, ground_acc: f64, interface_force: f64) {
         let c = &mut self.core;
         c.pass(false);
-        c.residual_into(ground_acc, interface_force, &mut self.g);
         let n = c.a.len();
         if c.first {
+            c.residual_into(ground_acc, interface_force, &mut self.g);
             c.a.copy_from_slice(&self.g);
             c.b.mass_solve(&mut c.a);
             c.first = false;
         } else {
             let (af, am) = (self.params.alpha_f, self.params.alpha_m);
+            // g = p - r, R = (1-α_f) g + α_f g_k (in w2) and its copy in w, in one pass.
             {
-                let (r, g, gp) = (&mut c.w2[..n], &self.g[..n], &self.g_prev[..n]);
+                let (g, gp, gl, r) = (
+                    &mut self.g[..n],
+                    &self.g_prev[..n],
+                    &c.b.ground_load()[..n],
+                    &c.r[..n],
+                );
+                let (rr, w) = (&mut c.w2[..n], &mut c.w[..n]);
                 for j in 0..n {
-                    r[j] = (1.0 - af) * g[j] + af * gp[j];
+                    let gj = gl[j] * ground_acc - r[j];
+                    g[j] = gj;
+                    let rj = (1.0 - af) * gj + af * gp[j];
+                    rr[j] = rj;
+                    w[j] = rj;
                 }
+                let i = c.b.interface();
+                g[i] += interface_force;
+                rr[i] += (1.0 - af) * interface_force;
+                w[i] = rr[i];
             }
-            c.w.copy_from_slice(&c.w2);
             c.b.mass_solve(&mut c.w);
             // a_{k+1} = (A - B)⁻¹ (R - α_m M a_k + S (w - α_f a_k)), w = M⁻¹ R (in c.w).
             {
