@@ -141,6 +141,8 @@ pub fn virtual_test(
     j1: bool,
 ) -> Result<VirtualTest> {
     let mut controller = dss::simulation::build_controller(c, design)?;
+    // The streaming metrics do not read σ.
+    controller.record_sigma(false);
     let mut numerical = dss_structure::build_realtime(&c.numerical, &c.integrator, c.sample_time)
         .map_err(dss::DssError::from)?;
     let mut rig = VirtualRig::new(&c.rig).map_err(dss::DssError::from)?;

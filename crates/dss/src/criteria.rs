@@ -76,19 +76,72 @@ pub fn std(x: impl Iterator<Item = f64> + Clone) -> f64 {
     (ss / (n - 1) as f64).sqrt()
 }
 
-/// 100 · std(a − b) / std(b) over the common length.
+/// 100 · std(a − b) / std(b) over the common length. Two passes (the means, then the squared
+/// deviations), each summed in four interleaved lanes so that they vectorise.
 pub fn std_percent(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
-    let d = std((0..n).map(|k| a[k] - b[k]));
-    let s = std(b[..n].iter().copied());
-    if s > 0.0 { 100.0 * d / s } else { f64::NAN }
+    if n < 2 {
+        return f64::NAN;
+    }
+    let (a, b) = (&a[..n], &b[..n]);
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    let (mut sd, mut sb) = ([0.0; 4], [0.0; 4]);
+    for (xa, xb) in ca.clone().zip(cb.clone()) {
+        for i in 0..4 {
+            sd[i] += xa[i] - xb[i];
+            sb[i] += xb[i];
+        }
+    }
+    let lanes = |l: [f64; 4]| (l[0] + l[1]) + (l[2] + l[3]);
+    let (mut sd, mut sb) = (lanes(sd), lanes(sb));
+    for (xa, xb) in ra.iter().zip(rb) {
+        sd += xa - xb;
+        sb += xb;
+    }
+    let (md, mb) = (sd / n as f64, sb / n as f64);
+    let (mut qd, mut qb) = ([0.0; 4], [0.0; 4]);
+    for (xa, xb) in ca.zip(cb) {
+        for i in 0..4 {
+            let (d, y) = (xa[i] - xb[i] - md, xb[i] - mb);
+            qd[i] += d * d;
+            qb[i] += y * y;
+        }
+    }
+    let (mut qd, mut qb) = (lanes(qd), lanes(qb));
+    for (xa, xb) in ra.iter().zip(rb) {
+        let (d, y) = (xa - xb - md, xb - mb);
+        qd += d * d;
+        qb += y * y;
+    }
+    // std(a − b)/std(b): the normalisation n − 1 cancels.
+    if qb > 0.0 {
+        100.0 * (qd / qb).sqrt()
+    } else {
+        f64::NAN
+    }
 }
 
-/// 100 · max|a − b| / max|b| over the common length.
+/// 100 · max|a − b| / max|b| over the common length (NaN values are skipped, as `f64::max`
+/// does), in four lanes.
 pub fn peak_percent(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
-    let d = (0..n).fold(0.0_f64, |m, k| m.max((a[k] - b[k]).abs()));
-    let p = b[..n].iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let (a, b) = (&a[..n], &b[..n]);
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    let (mut ld, mut lp) = ([0.0_f64; 4], [0.0_f64; 4]);
+    for (xa, xb) in ca.zip(cb) {
+        for i in 0..4 {
+            ld[i] = ld[i].max((xa[i] - xb[i]).abs());
+            lp[i] = lp[i].max(xb[i].abs());
+        }
+    }
+    let lanes = |l: [f64; 4]| l[0].max(l[1]).max(l[2].max(l[3]));
+    let (mut d, mut p) = (lanes(ld), lanes(lp));
+    for (xa, xb) in ra.iter().zip(rb) {
+        d = d.max((xa - xb).abs());
+        p = p.max(xb.abs());
+    }
     if p > 0.0 { 100.0 * d / p } else { f64::NAN }
 }
 
@@ -143,16 +196,99 @@ pub fn correlation(a: &[f64], b: &[f64]) -> f64 {
 
 /// J1 (ms): the lag 0…[`J1_MAX_LAG`] samples of `measured` behind `target` with the largest
 /// correlation, times `ts`. The first maximum wins a tie; NaN when no lag has a correlation.
+///
+/// The same Pearson correlations as [`correlation`] of `measured[ℓ..n]` with `target[..n−ℓ]`, in
+/// one multiply-add per sample and lag: both signals are centred once on their whole-record
+/// means (a correlation does not change with a shift), the sums and sums of squares of each
+/// window follow from the totals by removing the ℓ samples a lag leaves out, and only the cross
+/// sums are accumulated per lag (four lags per pass over the data, four lanes each, so that it
+/// vectorises). The window's own mean is then removed algebraically
+/// (Σ(x−x̄)(y−ȳ) = Σxy − Σx Σy / m), which is exact up to round-off because the centred window
+/// sums are small. A window whose variance is below 1e-12 of its sum of squares counts as
+/// constant (no correlation), where the two-pass form would see round-off.
 pub fn j1_ms(target: &[f64], measured: &[f64], ts: f64) -> f64 {
     let n = target.len().min(measured.len());
+    if n < 2 {
+        return f64::NAN;
+    }
+    let max_lag = J1_MAX_LAG.min(n - 2);
+    let ma = lane_sum(&measured[..n]) / n as f64;
+    let mb = lane_sum(&target[..n]) / n as f64;
+    let a: Vec<f64> = measured[..n].iter().map(|x| x - ma).collect();
+    let b: Vec<f64> = target[..n].iter().map(|x| x - mb).collect();
+    let sq = |x: &[f64]| {
+        let mut l = [0.0; 4];
+        let c = x.chunks_exact(4);
+        let rest: f64 = c.remainder().iter().map(|v| v * v).sum();
+        for q in c {
+            for i in 0..4 {
+                l[i] += q[i] * q[i];
+            }
+        }
+        (l[0] + l[1]) + (l[2] + l[3]) + rest
+    };
+    let cross = lagged_dots(&a, &b, max_lag);
+    let (mut sa, mut saa) = (lane_sum(&a), sq(&a));
+    let (mut sb, mut sbb) = (lane_sum(&b), sq(&b));
     let mut best = (f64::NAN, f64::NEG_INFINITY);
-    for lag in 0..=J1_MAX_LAG.min(n.saturating_sub(2)) {
-        let r = correlation(&measured[lag..n], &target[..n - lag]);
-        if r > best.1 {
-            best = (lag as f64, r);
+    for (lag, &sab) in cross.iter().enumerate() {
+        let m = n - lag;
+        if lag > 0 {
+            // Window a[lag..n] loses a[lag − 1]; window b[..m] loses b[m].
+            let (x, y) = (a[lag - 1], b[m]);
+            sa -= x;
+            saa -= x * x;
+            sb -= y;
+            sbb -= y * y;
+        }
+        let mf = m as f64;
+        let va = saa - sa * sa / mf;
+        let vb = sbb - sb * sb / mf;
+        let cov = sab - sa * sb / mf;
+        if va > 1e-12 * saa && vb > 1e-12 * sbb {
+            let r = cov / (va * vb).sqrt();
+            if r > best.1 {
+                best = (lag as f64, r);
+            }
         }
     }
     1e3 * best.0 * ts
+}
+
+/// `Σ_k a[k + ℓ]·b[k]` over k < n − ℓ for ℓ = 0…`max_lag` (n = len(a) = len(b)): four lags per
+/// pass, each summed in four interleaved lanes.
+fn lagged_dots(a: &[f64], b: &[f64], max_lag: usize) -> Vec<f64> {
+    let n = a.len().min(b.len());
+    let mut out = vec![0.0; max_lag + 1];
+    let mut lag = 0;
+    while lag <= max_lag {
+        let lags = (max_lag + 1 - lag).min(4);
+        // The common length of the `lags` windows: the shortest, that of the largest lag.
+        let m = n - (lag + lags - 1);
+        let mut acc = [[0.0; 4]; 4];
+        let chunks = m / 4;
+        for c in 0..chunks {
+            let k = 4 * c;
+            let bb = &b[k..k + 4];
+            for (j, acc_j) in acc.iter_mut().enumerate().take(lags) {
+                let aa = &a[k + lag + j..k + lag + j + 4];
+                for i in 0..4 {
+                    acc_j[i] += aa[i] * bb[i];
+                }
+            }
+        }
+        for (j, acc_j) in acc.iter().enumerate().take(lags) {
+            let l = lag + j;
+            let mut s = (acc_j[0] + acc_j[1]) + (acc_j[2] + acc_j[3]);
+            // The tail: the rest of the common length, then what this lag has beyond it.
+            for k in 4 * chunks..n - l {
+                s += a[k + l] * b[k];
+            }
+            out[l] = s;
+        }
+        lag += lags;
+    }
+    out
 }
 
 impl Criteria {
@@ -390,6 +526,55 @@ mod tests {
         let two = VsReference::evaluate(&xm, 1, 2, numerical, reference);
         assert_eq!((two.J7_percent, two.J9_percent), (None, None));
         assert!(two.J6_percent.is_some() && !two.text().contains("J7"));
+    }
+
+    /// The one-pass J1 picks the lag the two-pass correlations of [`correlation`] pick, on
+    /// noisy delayed signals of several lengths (tails of every remainder mod 4, records
+    /// shorter than the lag range) with offsets far from zero.
+    #[test]
+    fn j1_is_the_argmax_of_the_two_pass_correlations() {
+        let two_pass = |xt: &[f64], xm: &[f64], ts: f64| {
+            let n = xt.len().min(xm.len());
+            let mut best = (f64::NAN, f64::NEG_INFINITY);
+            for lag in 0..=J1_MAX_LAG.min(n.saturating_sub(2)) {
+                let r = correlation(&xm[lag..n], &xt[..n - lag]);
+                if r > best.1 {
+                    best = (lag as f64, r);
+                }
+            }
+            1e3 * best.0 * ts
+        };
+        let mut u = 0x2545_F491_4F6C_DD1D_u64;
+        let mut rand = move || {
+            u ^= u << 13;
+            u ^= u >> 7;
+            u ^= u << 17;
+            (u >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let ts = 1.0 / 4096.0;
+        for (n, delay, offset) in [
+            (3usize, 0usize, 0.0),
+            (17, 2, 1.0),
+            (49, 5, -3.0),
+            (501, 7, 0.2),
+            (2002, 11, 5.0),
+            (4003, 23, -0.01),
+            (10_000, 40, 0.0),
+        ] {
+            let xt: Vec<f64> = (0..n)
+                .map(|k| {
+                    let t = k as f64 * ts;
+                    (40.0 * t).sin() + 0.5 * (97.0 * t * t).cos() + 0.3 * rand() + offset
+                })
+                .collect();
+            let xm: Vec<f64> = (0..n)
+                .map(|k| xt[k.saturating_sub(delay)] + 0.05 * rand() + 0.01)
+                .collect();
+            assert_eq!(j1_ms(&xt, &xm, ts), two_pass(&xt, &xm, ts), "n = {n}");
+        }
+        // Constant signals have no correlation.
+        assert!(j1_ms(&[0.1; 100], &[0.1; 100], ts).is_nan());
+        assert!(j1_ms(&[1.0], &[1.0], ts).is_nan());
     }
 
     /// A pure delay of 3 samples of a signal without periodicity over the window is found.

@@ -29,6 +29,8 @@ use rand_distr::StandardNormal;
 pub(crate) struct Sensor {
     spec: SensorSpec,
     step: Option<f64>,
+    /// 1/Δ (0 without quantisation).
+    inv_step: f64,
     code_min: f64,
     code_max: f64,
     rng: ChaCha8Rng,
@@ -47,6 +49,7 @@ impl Sensor {
         Sensor {
             spec,
             step,
+            inv_step: step.map_or(0.0, |d| 1.0 / d),
             code_min: -codes,
             code_max: codes - 1.0,
             rng,
@@ -76,11 +79,25 @@ impl Sensor {
         match self.step {
             None => (v, fault),
             Some(d) => {
-                let code = round(v / d).clamp(self.code_min, self.code_max);
+                let code = round(quotient(v, d, self.inv_step)).clamp(self.code_min, self.code_max);
                 (code * d, fault)
             }
         }
     }
+}
+
+/// `v / d` where rounding it can tell, else `v · (1/d)`: the product differs from the correctly
+/// rounded quotient by at most a few ulps, which moves `round` only when the quotient is within
+/// them of a half-integer; there (a window of 1e-9, far wider than the ulps) the division is
+/// done. So the codes are those of `round(v / d)`, bit for bit, without a division per reading
+/// (a division's latency was a sixth of a reading). `v` is clipped to the range, so |v/d| is at
+/// most 2^{bits−1} and the products' error below 1e-10.
+#[inline]
+fn quotient(v: f64, d: f64, inv_d: f64) -> f64 {
+    let q = v * inv_d;
+    // |q| ≤ 2^{bits−1} + 1 after the clip, so `as i64` truncates it exactly.
+    let frac = (q - q as i64 as f64).abs();
+    if (frac - 0.5).abs() < 1e-9 { v / d } else { q }
 }
 
 /// `x.round()` (half away from zero) without the call into libm that `f64::round` is on a
@@ -95,15 +112,38 @@ fn round(x: f64) -> f64 {
     }
     let t = x as i64 as f64;
     let frac = x - t;
-    if frac >= 0.5 {
-        t + 1.0
-    } else if frac <= -0.5 {
-        t - 1.0
-    } else if t == 0.0 {
-        // −0.3 rounds to −0, as f64::round.
-        0.0_f64.copysign(x)
-    } else {
-        t
+    // Without branches on the fraction: with noise on the reading it is random, and a branch
+    // on it is mispredicted every other time.
+    let r = t + f64::from(i32::from(frac >= 0.5) - i32::from(frac <= -0.5));
+    // −0.3 rounds to −0, as f64::round (r is 0 only when t is).
+    if r == 0.0 { 0.0_f64.copysign(x) } else { r }
+}
+
+#[cfg(test)]
+mod quotient_tests {
+    /// The codes through the reciprocal are those of the division, near half-integers too.
+    #[test]
+    fn codes_are_those_of_the_division() {
+        let mut u = 0x9E37_79B9_7F4A_7C15_u64;
+        for d in [0.038 * 2.0 / 262_144.0, 2e4 / 262_144.0, 1e-7, 0.3, 3.0] {
+            let inv = 1.0 / d;
+            for i in 0..100_000 {
+                u ^= u << 13;
+                u ^= u >> 7;
+                u ^= u << 17;
+                let m = (u >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                // Spread over ±2^17 codes, and exact half-codes (and their neighbours).
+                let v = if i % 2 == 0 {
+                    m * 2.0 * 131_072.0 * d
+                } else {
+                    let h = ((m * 262_144.0) as i64 as f64 + 0.5) * d;
+                    [h, h * (1.0 + f64::EPSILON), h * (1.0 - f64::EPSILON)][i % 3]
+                };
+                let want = super::round(v / d);
+                let got = super::round(super::quotient(v, d, inv));
+                assert_eq!(got.to_bits(), want.to_bits(), "v = {v:e}, d = {d:e}");
+            }
+        }
     }
 }
 

@@ -125,6 +125,8 @@ pub fn run(
         _ => Some(dss::simulation::design(cfg)?),
     };
     let mut controller = dss::simulation::build_controller(cfg, design.as_ref())?;
+    // The evaluation does not read σ.
+    controller.record_sigma(false);
     let mut numerical = dss_structure::build_realtime(&cfg.numerical, &cfg.integrator, ts)
         .map_err(|e| {
             AnalysisError::Dss(dss::DssError::Other(format!(

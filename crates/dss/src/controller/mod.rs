@@ -64,6 +64,14 @@ pub trait Controller: Send {
     fn step(&mut self, input: &ControllerInput) -> ControllerOutput;
     /// Return to the initial (rest) state.
     fn reset(&mut self);
+    /// Whether to form the nonlinear signal σ where it is only recorded, not used by the law
+    /// (the block-form NLSC's parallel-model displacement path Ḡ1, Ḡ0): off, `sigma` is NaN
+    /// and those filters are not stepped, the command is the same. On by default; a caller
+    /// that keeps only criteria that do not read σ (the RTHS benchmark's runs, a sweep cell)
+    /// turns it off before the test. Schemes without such a path ignore it.
+    fn record_sigma(&mut self, on: bool) {
+        let _ = on;
+    }
 }
 
 #[cfg(test)]

@@ -34,6 +34,8 @@ pub struct NlscBlock {
     g1: SosFilter,
     /// `Ḡ0`: u → x̄_n (for the recorded σ).
     g0: SosFilter,
+    /// Form σ ([`Controller::record_sigma`]).
+    sigma: bool,
 }
 
 impl NlscBlock {
@@ -59,6 +61,7 @@ impl NlscBlock {
             h0: ImproperTustin::new(&design.h0, ts)?,
             g1: SosFilter::tustin(&design.g1, ts, None)?,
             g0: SosFilter::tustin(&design.g0, ts, None)?,
+            sigma: true,
         })
     }
 }
@@ -81,11 +84,15 @@ impl Controller for NlscBlock {
         let a0 = self.h0.step(u);
         let sigma_dd = i.a_n - a1 + a0;
         let _ = self.k_sigma_dd.step(sigma_dd);
-        let x_bar = self.g1.step(i.ground_acc) - self.g0.step(u);
+        let sigma = if self.sigma {
+            i.x_n - (self.g1.step(i.ground_acc) - self.g0.step(u))
+        } else {
+            f64::NAN
+        };
         ControllerOutput {
             u,
             e,
-            sigma: i.x_n - x_bar,
+            sigma,
             sigma_dd,
         }
     }
@@ -97,5 +104,8 @@ impl Controller for NlscBlock {
         self.h0.reset();
         self.g1.reset();
         self.g0.reset();
+    }
+    fn record_sigma(&mut self, on: bool) {
+        self.sigma = on;
     }
 }
