@@ -155,19 +155,20 @@ fn ideal_site_reproduces_monolithic(udp: bool) {
 /// With the paper's actuator (6 ms delay, first-order servo, control-structure interaction) and
 /// no compensation (HS), the hybrid simulation's error against the monolithic response is
 /// reported.
-#[test]
-fn the_papers_actuator_without_compensation_has_an_error_that_is_reported() {
-    let Some(_one) = opensees() else {
-        return;
-    };
-    let dir = tempfile::tempdir().unwrap();
-    let (mono, hyb) = (dir.path().join("mono.json"), dir.path().join("hyb.json"));
+/// OpenSees's monolithic response and the hybrid one with the site's extra arguments `site_args`
+/// (4 s, explicit, dt = T = 1 ms): the bearing's and the storey's (J1, J2) and the site's report.
+fn hybrid_errors(dir: &Path, site_args: &[&str]) -> ((f64, f64), (f64, f64), serde_json::Value) {
+    let (mono, hyb) = (dir.join("mono.json"), dir.join("hyb.json"));
     let common = ["--duration", "4", "--dt", "0.001", "--explicit"];
-    let mut a = vec!["monolithic"];
-    a.extend(common);
-    assert!(script(&a, &mono).status().unwrap().success());
+    if !mono.exists() {
+        let mut a = vec!["monolithic"];
+        a.extend(common);
+        assert!(script(&a, &mono).status().unwrap().success());
+    }
     let port = free_port();
-    let s = site(port, &["--once"]);
+    let mut args = vec!["--once"];
+    args.extend(site_args);
+    let s = site(port, &args);
     let p = port.to_string();
     let mut a = vec!["hybrid", "--port", &p];
     a.extend(common);
@@ -176,8 +177,18 @@ fn the_papers_actuator_without_compensation_has_an_error_that_is_reported() {
     assert!(st.success() && code == Some(0), "{r}");
     let (m, h) = (read(&mono), read(&hyb));
     assert_eq!(h.status, "completed");
-    let (j1, j2) = j(&m.x0, &h.x0);
-    let (j1s, j2s) = j(&m.x1, &h.x1);
+    assert_eq!(r["rig_samples"], 4000);
+    assert!(r["end"].as_str().unwrap().contains("ramped to rest"), "{r}");
+    (j(&m.x0, &h.x0), j(&m.x1, &h.x1), r)
+}
+
+#[test]
+fn the_papers_actuator_without_compensation_has_an_error_that_is_reported() {
+    let Some(_one) = opensees() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let ((j1, j2), (j1s, j2s), r) = hybrid_errors(dir.path(), &[]);
     eprintln!(
         "HS with the paper's actuator over genericClient: bearing J1 = {j1:.4}, J2 = {j2:.4}; storey J1 = {j1s:.4}, J2 = {j2s:.4}; {} rig samples",
         r["rig_samples"]
@@ -185,8 +196,51 @@ fn the_papers_actuator_without_compensation_has_an_error_that_is_reported() {
     // The actuator's lag shows (the ideal site agrees to 1e-9), and the test stays bounded.
     assert!(j1 > 1e-3 && j1 < 1.0, "J1 = {j1}");
     assert!(j2 > 1e-3 && j2 < 1.0, "J2 = {j2}");
-    assert_eq!(r["rig_samples"], 4000);
-    assert!(r["end"].as_str().unwrap().contains("ramped to rest"), "{r}");
+}
+
+/// The description's `[controller.hs]` compensation (as `dss run`'s HS: extrapolation over the
+/// rig's 6 ms delay, or the inverse of its a = 75 1/s lag) is applied to the command into the
+/// rig: the hybrid response comes closer to OpenSees's monolithic one than without it. (Both at
+/// once over-compensate this rig: J2 ≈ 1.4; `dss simulate` with HS and the same keys reaches
+/// the rig's force limit at 0.05 s.)
+#[test]
+fn the_sites_hs_compensation_brings_the_hybrid_response_closer() {
+    let Some(_one) = opensees() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let ((_, plain), _, _) = hybrid_errors(dir.path(), &[]);
+    let extrapolated = [
+        "--set",
+        "controller.hs.order=3",
+        "--set",
+        "controller.hs.horizon=0.006",
+    ];
+    let ((_, j2x), _, r) = hybrid_errors(dir.path(), &extrapolated);
+    let inverse = ["--set", "controller.hs.inverse_actuator=75"];
+    let ((j1, j2), (j1s, j2s), _) = hybrid_errors(dir.path(), &inverse);
+    eprintln!(
+        "HS over genericClient, bearing J2: {plain:.4} without compensation, {j2x:.4} with extrapolation (order 3 over 6 ms); with the inverse actuator (a = 75 1/s): bearing J1 = {j1:.4}, J2 = {j2:.4}; storey J1 = {j1s:.4}, J2 = {j2s:.4}"
+    );
+    assert!(
+        j2x < 0.9 * plain,
+        "J2 {j2x} extrapolated vs {plain} without"
+    );
+    assert!(
+        j2 < 0.5 * plain,
+        "J2 {j2} with the inverse actuator vs {plain} without"
+    );
+    assert_eq!(r["outcome"]["kind"], "completed", "{r}");
+    // A bad setting is refused with its key, before any session.
+    let out = dss()
+        .args(["rig", "serve", "--protocol", "openfresco", "--once"])
+        .args(["--set", "controller.hs.order=9", "--listen", "127.0.0.1:0"])
+        .arg(root().join("examples/openfresco.toml"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("controller.hs"), "{err}");
 }
 
 #[test]

@@ -346,7 +346,8 @@ fn serve_openfresco(
     } else {
         TransportKind::Tcp
     };
-    let mut site = OpenFrescoSite::bind(addr, kind, &cfg.rig, opts, actuator)?;
+    let mut site = OpenFrescoSite::bind(addr, kind, &cfg.rig, opts, actuator)?
+        .with_compensation(cfg.controller.hs)?;
     if let Some(url) = &args.rig {
         if args.ideal {
             anyhow::bail!("--ideal and --rig exclude each other: the ideal actuator drives no rig");

@@ -26,8 +26,11 @@
 //!   specimen in its own model, and the two responses agree to the solution's tolerance;
 //! * **the rig** (default): each trial whose time has advanced drives the description's virtual
 //!   rig (its actuator, delay and control-structure interaction) from the last trial to this one
-//!   over the elapsed time at the rig's sample time (the command interpolated linearly, no
-//!   compensation: the HS scheme), and the force is the rig's measurement at the end. A trial at
+//!   over the elapsed time at the rig's sample time (the trial interpolated linearly: the HS
+//!   scheme, with the description's `[controller.hs]` compensation when one is set — polynomial
+//!   extrapolation over the actuator's delay and the inverse first-order actuator, the same
+//!   [`dss::controller::HybridSimulation`] as `dss run` —, see [`OpenFrescoSite::with_compensation`]),
+//!   and the force is the rig's measurement at the end. A trial at
 //!   the same time (an implicit integrator's iteration) cannot move a real rig back: the
 //!   measurement stands (use an explicit integrator in OpenSees, as hybrid tests do).
 //!
@@ -53,6 +56,7 @@ use std::time::Duration;
 pub use transport::TransportKind;
 use transport::{Arrival, Listener, Transport};
 
+use dss::controller::{Controller, ControllerInput, HsCompensation, HybridSimulation};
 use dss::outcome::{AbortCause, DivergenceCause, Outcome, OutcomeKind};
 use dss_rig::{Rig, RigError, RigSpec, VirtualRig};
 use serde::Serialize;
@@ -191,6 +195,8 @@ pub struct OpenFrescoSite {
     spec: RigSpec,
     opts: ServerOptions,
     actuator: Actuator,
+    /// The HS compensation of the command into the rig (`[controller.hs]`; none by default).
+    hs: HsCompensation,
     /// The console's end, when `dss rig serve --console` shows the rig's side.
     tap: Option<RigTap>,
 }
@@ -221,6 +227,10 @@ struct Site {
     last_u: f64,
     prev_u: f64,
     force: f64,
+    /// The last measured displacement (m).
+    x_p: f64,
+    /// The command's HS compensation, stepped once per rig sample (allocation-free).
+    hs: HybridSimulation,
     /// The console's end for the session (the site's, given back at its end).
     tap: Option<RigTap>,
     /// Rig samples stepped, for the console's time axis.
@@ -278,8 +288,23 @@ impl OpenFrescoSite {
             spec: spec.clone(),
             opts,
             actuator,
+            hs: HsCompensation::default(),
             tap: None,
         })
+    }
+
+    /// Compensate the command into the rig as `dss run`'s HS does (`[controller.hs]`: polynomial
+    /// extrapolation of order `order` over `horizon`, usually the actuator's delay, and the
+    /// inverse first-order actuator `u = x̂ + ẋ̂/a`), from the trial displacements and velocities
+    /// interpolated at the rig's T. The default (none) sends the interpolated trial itself.
+    ///
+    /// # Errors
+    /// The settings are out of range (the key is named).
+    pub fn with_compensation(mut self, hs: HsCompensation) -> Result<Self, RtError> {
+        HybridSimulation::new(hs, self.spec.sample_time)
+            .map_err(|e| RtError::config("[controller.hs]", "controller.hs", e.to_string()))?;
+        self.hs = hs;
+        Ok(self)
     }
 
     /// Show every rig step on a rig console ([`crate::console::rig`]): one allocation-free push
@@ -312,13 +337,18 @@ impl OpenFrescoSite {
             match self.actuator {
                 Actuator::Ideal => "ideal actuator".to_string(),
                 Actuator::Rig => match &self.remote {
-                    None => format!("the virtual rig at T = {} s (HS)", self.spec.sample_time),
+                    None => format!(
+                        "the virtual rig at T = {} s ({})",
+                        self.spec.sample_time,
+                        self.hs_name()
+                    ),
                     Some((peer, st)) => format!(
-                        "the rig at udp://{peer} through the {} link (HS)",
+                        "the rig at udp://{peer} through the {} link ({})",
                         match st.link.protocol {
                             crate::raw::Protocol::Dss => "dss",
                             crate::raw::Protocol::Raw => "raw",
-                        }
+                        },
+                        self.hs_name()
                     ),
                 },
             },
@@ -327,6 +357,27 @@ impl OpenFrescoSite {
             s.stiffness
                 .map_or("hysteretic".to_string(), |k| format!("{k} N/m")),
         )
+    }
+
+    /// The scheme and its compensation, in words.
+    fn hs_name(&self) -> String {
+        let h = &self.hs;
+        let mut parts = Vec::new();
+        if h.order > 0 {
+            parts.push(format!(
+                "extrapolation of order {} over {} ms",
+                h.order,
+                1e3 * h.horizon
+            ));
+        }
+        if let Some(a) = h.inverse_actuator {
+            parts.push(format!("inverse actuator a = {a} 1/s"));
+        }
+        if parts.is_empty() {
+            "HS, no compensation".to_string()
+        } else {
+            format!("HS, {}", parts.join(", "))
+        }
     }
 
     /// Serve sessions until `stop` is set; `sessions` = how many (None: forever).
@@ -455,6 +506,8 @@ impl OpenFrescoSite {
             }
         };
         let m0 = rig.rig().start()?;
+        let hs = HybridSimulation::new(self.hs, ts)
+            .map_err(|e| RtError::config("[controller.hs]", "controller.hs", e.to_string()))?;
         let site = Site {
             rig,
             ts,
@@ -465,6 +518,8 @@ impl OpenFrescoSite {
             last_u: 0.0,
             prev_u: 0.0,
             force: m0.f_p,
+            x_p: m0.x_p,
+            hs,
             tap: None,
             samples: 0,
             start: m0,
@@ -690,8 +745,19 @@ impl OpenFrescoSite {
                 if steps >= 1.0 {
                     let steps = steps.min(1e6) as u64;
                     for i in 1..=steps {
-                        let u = site.d + (d - site.d) * i as f64 / steps as f64;
+                        let r = i as f64 / steps as f64;
+                        let input = ControllerInput {
+                            t: site.t + r * (t - site.t),
+                            ground_acc: 0.0,
+                            x_n: site.d + (d - site.d) * r,
+                            v_n: site.v + (v - site.v) * r,
+                            a_n: site.a + (a - site.a) * r,
+                            x_p: site.x_p,
+                            f_p: site.force,
+                        };
+                        let u = site.hs.step(&input).u;
                         let m = site.rig.rig().step(u)?;
+                        site.x_p = m.x_p;
                         site.prev_u = site.last_u;
                         site.last_u = u;
                         site.force = m.f_p;
