@@ -164,6 +164,11 @@ pub struct SampledSummary {
     /// already, or not up to ×1000).
     #[serde(serialize_with = "crate::ser::opt_finite")]
     pub gain_margin: Option<f64>,
+    /// The lower gain margin: the largest factor below 1 on the command at which the sampled
+    /// loop grows (a conditionally stable loop; `null`: it grows already, or not down to
+    /// ×1/1000) ([`sampled::LoopModes::gain_margin_low`]).
+    #[serde(serialize_with = "crate::ser::opt_finite")]
+    pub gain_margin_low: Option<f64>,
     /// Phase margin at the discrete loop gain's crossovers, smallest in magnitude (degrees).
     #[serde(serialize_with = "crate::ser::opt_finite")]
     pub phase_margin_deg: Option<f64>,
@@ -196,6 +201,13 @@ pub struct LoopVerdict {
     /// The same in dB.
     #[serde(serialize_with = "crate::ser::opt_finite")]
     pub gain_margin_db: Option<f64>,
+    /// The lower gain margin (factor below 1 at which the loop grows; `null` where unstable,
+    /// without one down to ×1/1000, and for the continuous loop, where it is not searched).
+    #[serde(serialize_with = "crate::ser::opt_finite")]
+    pub gain_margin_low: Option<f64>,
+    /// The same in dB (negative).
+    #[serde(serialize_with = "crate::ser::opt_finite")]
+    pub gain_margin_low_db: Option<f64>,
     /// Phase margin (degrees, signed).
     #[serde(serialize_with = "crate::ser::opt_finite")]
     pub phase_margin_deg: Option<f64>,
@@ -218,6 +230,7 @@ impl LoopVerdict {
             exact.tau_cr_s,
             [
                 exact.gain_margin,
+                None,
                 exact.phase_margin_deg,
                 exact.delay_margin_s,
             ],
@@ -235,18 +248,28 @@ impl LoopVerdict {
             s.bounded,
             &scan,
             s.tau_cr_s,
-            [s.gain_margin, s.phase_margin_deg, s.delay_margin_s],
+            [
+                s.gain_margin,
+                s.gain_margin_low,
+                s.phase_margin_deg,
+                s.delay_margin_s,
+            ],
         )
     }
 
     /// The one construction of both: the loop's stable delay intervals read the same way for
     /// either loop (`tau_cr` counts only where the loop is stable at the smallest delay);
-    /// `margins` = gain margin, phase margin (degrees), delay margin (s).
+    /// `margins` = gain margin, lower gain margin, phase margin (degrees), delay margin (s).
     fn of_scan(
         stable: bool,
         scan: &DelayScan,
         tau_cr: Option<f64>,
-        [gain_margin, phase_margin_deg, delay_margin_s]: [Option<f64>; 3],
+        [
+            gain_margin,
+            gain_margin_low,
+            phase_margin_deg,
+            delay_margin_s,
+        ]: [Option<f64>; 4],
     ) -> Self {
         LoopVerdict {
             stable,
@@ -257,6 +280,8 @@ impl LoopVerdict {
             tau_limit_s: scan.limit,
             gain_margin,
             gain_margin_db: gain_margin.map(|g| 20.0 * g.log10()),
+            gain_margin_low,
+            gain_margin_low_db: gain_margin_low.map(|g| 20.0 * g.log10()),
             phase_margin_deg,
             delay_margin_s,
         }
@@ -332,6 +357,14 @@ pub struct SchemeStability {
     /// The same in dB.
     #[serde(serialize_with = "crate::ser::opt_finite")]
     pub gain_margin_db: Option<f64>,
+    /// The lower gain margin: the largest factor below 1 on the command at which the loop grows
+    /// (`null`: unstable, or none down to ×1/1000). A loop with one is conditionally stable: a
+    /// rig whose gain falls below it (a softer specimen, a weaker servo-valve) destabilises it.
+    #[serde(serialize_with = "crate::ser::opt_finite")]
+    pub gain_margin_low: Option<f64>,
+    /// The same in dB (negative).
+    #[serde(serialize_with = "crate::ser::opt_finite")]
+    pub gain_margin_low_db: Option<f64>,
     /// Phase margin (degrees, signed).
     #[serde(serialize_with = "crate::ser::opt_finite")]
     pub phase_margin_deg: Option<f64>,
@@ -726,6 +759,8 @@ fn analyse_scheme(
         poles,
         gain_margin: head.gain_margin,
         gain_margin_db: head.gain_margin_db,
+        gain_margin_low: head.gain_margin_low,
+        gain_margin_low_db: head.gain_margin_low_db,
         phase_margin_deg: head.phase_margin_deg,
         delay_margin_s: head.delay_margin_s,
         continuous,
@@ -821,6 +856,7 @@ fn sampled_summary(
             None
         },
         gain_margin: modes.gain_margin()?,
+        gain_margin_low: modes.gain_margin_low()?,
         phase_margin_deg: margins::phase_margin(&crossovers),
         crossovers,
         states: sl.layout,
@@ -927,7 +963,7 @@ pub fn report_text(r: &StabilityReport, all_poles: bool) -> String {
     let gm = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.2}"));
     let _ = writeln!(
         s,
-        "\n{:<15} {:<8} {:>10} {:>7} {:>7} {:>8}  | {:<10} {:>10} {:>7} {:>7} {:>8} {:>10}",
+        "\n{:<15} {:<8} {:>10} {:>7} {:>13} {:>8}  | {:<10} {:>10} {:>7} {:>7} {:>8} {:>10}",
         "scheme",
         "stable",
         "τ_cr (ms)",
@@ -951,12 +987,16 @@ pub fn report_text(r: &StabilityReport, all_poles: bool) -> String {
         let head = &sc.verdict();
         let _ = writeln!(
             s,
-            "{:<15} {:<8} {:>10} {:>7} {:>7} {:>8}  | {:<10} {:>10} {:>7} {:>7} {:>8} {:>10}",
+            "{:<15} {:<8} {:>10} {:>7} {:>13} {:>8}  | {:<10} {:>10} {:>7} {:>7} {:>8} {:>10}",
             name,
             if marginal { "marginal" } else { yes(sc.stable) },
             tau_cell(head),
             pm(sc.phase_margin_deg),
-            gm(sc.gain_margin_db),
+            match sc.gain_margin_low_db {
+                // A conditionally stable loop: both sides, the lower first.
+                Some(low) => format!("{low:.2}/{}", gm(sc.gain_margin_db)),
+                None => gm(sc.gain_margin_db),
+            },
             ms(sc.delay_margin_s),
             if sc.verdict_of == "sampled" {
                 yes(c.stable)
@@ -1036,6 +1076,15 @@ pub fn report_text(r: &StabilityReport, all_poles: bool) -> String {
                     )
                 }
             );
+            if let Some(low) = x.gain_margin_low {
+                let _ = writeln!(
+                    s,
+                    "  conditionally stable: the sampled loop grows if the gain on the command \
+                     falls below ×{low:.3} ({:.2} dB), e.g. a softer specimen or a weaker \
+                     servo-valve than modelled (GM (dB) in the table: lower/upper)",
+                    20.0 * low.log10()
+                );
+            }
         }
         let _ = writeln!(s, "  continuous loop: {}", sc.continuous.tau_cr_text());
         if !sc.exact.stable_intervals_s.is_empty() {

@@ -20,10 +20,13 @@
 //!   every gain factor `k` on the command in `[1/g, g]` (checked at `k = g^{±j/4}`, j = 1…4;
 //!   `g = gain_margin`, default 2, i.e. 6 dB); and for every delay in `[τ, τ + Δ]` (checked at
 //!   `τ + jΔ/4`; `Δ = delay_margin`, default 1 ms).
-//! * **Bounded**: spectral radius ≤ 1 + [`RADIUS_TOL`]. The tolerance is wider than the
-//!   stability analysis's 1e-9 because structural eigenvalues on the unit circle (the block-form
-//!   NLSC's Tustin differentiator pole at z = −1, the error loop's integrators) come out of the
-//!   eigenvalue solver a few 1e-7 off; 1e-6 per sample is an e-fold in 10⁶ samples.
+//! * **Bounded**: the verdict of the stability analysis ([`LoopModes::grows`]): the loop's modes
+//!   split into the ones the command moves and the hidden ones, each judged by its cluster's
+//!   mean modulus ([`crate::sampled::judged_moduli`]), growing beyond
+//!   `1 +` [`UNIT_CIRCLE_TOL`](crate::sampled::UNIT_CIRCLE_TOL). Structural eigenvalues on the
+//!   unit circle (the block-form NLSC's Tustin differentiator pole at z = −1, the error loop's
+//!   integrators) come out of the eigenvalue solver a few 1e-7 off as a split cluster; their
+//!   mean is on the circle to round-off, so `dss tune` and `dss analyze stability` say the same.
 //! * **Search**: every candidate on the nominal plant (in parallel); then, in order of decreasing
 //!   `ω_B` (ties: the smaller β), the perturbed plants, until a candidate passes them all. That is
 //!   the choice; the **binding constraint** is the first failure of the candidate with the next
@@ -61,8 +64,8 @@ use serde::Serialize;
 use crate::error::{AnalysisError, Result};
 use crate::loops::SchemeKind;
 use crate::models::{Linearisation, TrueSubstructures};
-use crate::sampled::SampledLoop;
 use crate::sampled::margins::{self, FreqResponse};
+use crate::sampled::{LoopModes, SampledLoop};
 use crate::uncertainty::Uncertainty;
 
 /// The targets and the candidate grid (`[tune]`).
@@ -86,15 +89,13 @@ pub struct Targets {
     pub corner_ratios: Vec<f64>,
 }
 
-/// Spectral radius above 1 that counts as growing (see the module docs).
-pub const RADIUS_TOL: f64 = 1e-6;
-
-/// The loop `phi` grows: its spectral radius exceeds `1 + RADIUS_TOL`.
+/// The sampled loop `l` (at its own delay) closed with the loop gain times `k` grows: the
+/// stability analysis's verdict ([`LoopModes::grows`]).
 ///
 /// # Errors
-/// The eigenvalue solver fails.
-pub fn grows(phi: &nalgebra::DMatrix<f64>) -> Result<bool> {
-    Ok(crate::sampled::spectral_radius(&crate::pade::eigenvalues(phi)?) > 1.0 + RADIUS_TOL)
+/// The minimal realisation or the eigenvalue solver fails.
+pub fn grows(l: &SampledLoop, k: f64) -> Result<bool> {
+    LoopModes::of(&l.open)?.grows(k)
 }
 
 /// Default Δ (s).
@@ -325,7 +326,8 @@ pub struct ChosenMargins {
     pub gain_margin: Option<f64>,
     /// How much more delay the loop takes (s), searched to `τ + 20Δ` (`None`: none found there).
     pub delay_margin_s: Option<f64>,
-    /// Spectral radius at the configured delay.
+    /// Judged spectral radius at the configured delay (the moved and the hidden modes, each
+    /// cluster by its mean modulus: [`LoopModes::verdict`]).
     pub spectral_radius: f64,
 }
 
@@ -412,17 +414,18 @@ fn check(
 ) -> Result<(Option<Failure>, SampledLoop)> {
     let hs = &cfg.controller.hs;
     let l0 = SampledLoop::new(kind, truth, Some(design), hs, &cfg.integrator)?;
-    let rho = crate::sampled::spectral_radius(&crate::pade::eigenvalues(l0.phi())?);
-    if rho > 1.0 + RADIUS_TOL {
+    let modes = LoopModes::of(&l0.open)?;
+    let (_, bounded, rho) = modes.verdict()?;
+    if !bounded {
         return Ok((
             Some(Failure::Unstable {
-                spectral_radius: rho,
+                spectral_radius: rho.max(modes.hidden_radius()),
             }),
             l0,
         ));
     }
     for k in gain_factors(t.gain_margin) {
-        if grows(&l0.open.closed(k))? {
+        if modes.grows(k)? {
             return Ok((Some(Failure::GainMargin { factor: k }), l0));
         }
     }
@@ -437,7 +440,7 @@ fn check(
                 &cfg.integrator,
                 truth.delay + extra,
             )?;
-            if grows(l.phi())? {
+            if grows(&l, 1.0)? {
                 return Ok((Some(Failure::DelayMargin { extra_s: extra }), l0));
             }
         }
@@ -672,13 +675,6 @@ fn binding(c: &[Candidate], i: usize) -> String {
     }
 }
 
-/// The smallest factor `k > 1` on the command at which the loop grows (by [`grows`], this module's
-/// unit-circle tolerance; scanned logarithmically to 1000, 20 steps a decade, bisected to 1e-6 in
-/// ln k).
-fn gain_margin(open: &crate::sampled::OpenLoop) -> Result<Option<f64>> {
-    crate::sampled::margins::gain_margin_by(open, 1e-6, grows)
-}
-
 fn chosen_margins(
     kind: SchemeKind,
     cfg: &TestConfig,
@@ -691,14 +687,16 @@ fn chosen_margins(
     };
     let hs = &cfg.controller.hs;
     let l0 = SampledLoop::new(kind, truth, Some(d), hs, &cfg.integrator)?;
-    let rho = crate::sampled::spectral_radius(&crate::pade::eigenvalues(l0.phi())?);
+    let modes = LoopModes::of(&l0.open)?;
+    let (_, _, moved) = modes.verdict()?;
+    let rho = moved.max(modes.hidden_radius());
     let span = 20.0 * t.delay_margin_s.max(cfg.sample_time);
     let scan = margins::delay_intervals(truth.delay, truth.delay + span, 40, 1e-7, &mut |tau| {
         let l = SampledLoop::with_delay(kind, truth, Some(d), hs, &cfg.integrator, tau)?;
-        grows(l.phi())
+        grows(&l, 1.0)
     })?;
     Ok(ChosenMargins {
-        gain_margin: gain_margin(&l0.open)?,
+        gain_margin: modes.gain_margin()?,
         delay_margin_s: scan.margin_at(truth.delay),
         spectral_radius: rho,
     })

@@ -219,11 +219,19 @@ fn json_has_the_documented_keys() {
             "tau_cr_s",
             "gain_margin",
             "gain_margin_db",
+            "gain_margin_low",
+            "gain_margin_low_db",
             "phase_margin_deg",
             "delay_margin_s",
             "tau_limit_s",
         ] {
             assert!(s["continuous"].get(k).is_some(), "continuous.{k}");
+        }
+        // The paper's LSC and NLSC are conditionally stable (their error loops need enough gain).
+        if s["scheme"] != "hs" {
+            let low = s["gain_margin_low"].as_f64().unwrap();
+            assert!(low > 0.0 && low < 1.0, "{low}");
+            assert!(s["gain_margin_low_db"].as_f64().unwrap() < 0.0);
         }
         let p = s["poles"].as_array().unwrap();
         assert!(p.iter().all(|z| z.as_array().unwrap().len() == 2));

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use dss::TestConfig;
 use dss_analysis::loops::SchemeKind;
 use dss_analysis::models::{Linearisation, TrueSubstructures};
-use dss_analysis::sampled::{SampledLoop, margins};
+use dss_analysis::sampled::{LoopModes, SampledLoop, UNIT_CIRCLE_TOL, judged_radius, margins};
 use dss_analysis::tune::{self, Failure, Targets};
 
 fn examples() -> PathBuf {
@@ -44,19 +44,21 @@ fn worst_radius(cfg: &TestConfig, kind: SchemeKind, g: f64, delta: f64) -> f64 {
     let truth = TrueSubstructures::new(cfg, &Linearisation::default()).unwrap();
     let design = dss::simulation::design(cfg).unwrap();
     let hs = &cfg.controller.hs;
-    let rho = |phi: &nalgebra::DMatrix<f64>| {
-        dss_analysis::sampled::spectral_radius(&dss_analysis::pade::eigenvalues(phi).unwrap())
+    // The stability analysis's judgement (moved and hidden modes, clusters by their mean).
+    let judged = |l: &SampledLoop, k: f64| {
+        let modes = LoopModes::of(&l.open).unwrap();
+        judged_radius(&modes.closed_poles(k).unwrap()).max(modes.hidden_radius())
     };
     let l = SampledLoop::new(kind, &truth, Some(&design), hs, &cfg.integrator).unwrap();
     let mut worst = 0.0_f64;
     for j in -16..=16 {
-        worst = worst.max(rho(&l.open.closed(g.powf(j as f64 / 16.0))));
+        worst = worst.max(judged(&l, g.powf(j as f64 / 16.0)));
     }
     for j in 1..=16 {
         let t = truth.delay + delta * j as f64 / 16.0;
         let l =
             SampledLoop::with_delay(kind, &truth, Some(&design), hs, &cfg.integrator, t).unwrap();
-        worst = worst.max(rho(l.phi()));
+        worst = worst.max(judged(&l, 1.0));
     }
     worst
 }
@@ -258,7 +260,7 @@ fn benchmark_plant_choice_meets_the_margins() {
             assert_eq!(cfg.controller.beta, p.beta_per_s);
             let worst = worst_radius(cfg, kind, 2.0, 1e-3);
             assert!(
-                worst <= 1.0 + tune::RADIUS_TOL,
+                worst <= 1.0 + UNIT_CIRCLE_TOL,
                 "{scheme:?} plant {i}: spectral radius {worst} within the margins\n{}",
                 tune::report_text(&r)
             );

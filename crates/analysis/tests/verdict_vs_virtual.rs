@@ -378,3 +378,61 @@ fn a_double_pole_at_z_1_and_hidden_modes_do_not_scatter_the_benchmark_verdict() 
         assert_eq!(a.stable, !unstable, "τ = {tau}: {why}");
     }
 }
+
+/// The lower gain margin is where a weaker rig makes the test grow. The linear-rig example's
+/// actuator is `F = N_w/D · w + N_x/D · x_p`: scaling `N_w` (the servo-valve's flow gain) scales
+/// exactly the command into the rig, the factor the gain margins are defined on. NLSC on it is
+/// conditionally stable (its lower gain margin is about ×0.136, −17.4 dB); 20 % below that factor
+/// the analysis and the virtual test both say unstable, 25 % above it both say stable.
+#[test]
+fn the_lower_gain_margin_is_where_a_weaker_rig_grows() {
+    const N_W: f64 = 1.49252775e9;
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/linear-rig.toml"),
+    )
+    .unwrap();
+    let cfg = |gain: f64| {
+        let o = [
+            "numerical.storeys.0.hysteresis={ model = \"linear\", k = 158400.0 }".to_string(),
+            "rig.sensors.lvdt={ range = 0.12, bits = 0, noise_std = 0.0, offset = 0.0 }"
+                .to_string(),
+            "rig.sensors.load_cell={ range = 25000.0, bits = 0, noise_std = 0.0, offset = 0.0 }"
+                .to_string(),
+            "reference.enabled=false".to_string(),
+            // The boundary's mode is the slow one near 1 Hz: at 0.8 × the margin it grows at
+            // 0.023 1/s, a factor of about 15 over two minutes of free vibration.
+            "duration=120.0".to_string(),
+            format!("rig.transfer.num_command=[{:e}]", N_W * gain),
+        ];
+        TestConfig::from_toml(&text, "linear-rig", Path::new("."), &o).unwrap()
+    };
+    let base = analysis(&cfg(1.0));
+    assert!(base.stable);
+    let low = base
+        .gain_margin_low
+        .expect("NLSC on this rig is conditionally stable");
+    assert!(low > 0.05 && low < 0.5, "{low}");
+    assert!((base.gain_margin_low_db.unwrap() - 20.0 * low.log10()).abs() < 1e-12);
+    for (factor, stable) in [(0.8, false), (1.25, true)] {
+        let c = cfg(low * factor);
+        let a = analysis(&c);
+        let (unstable, why) = virtual_verdict(&c);
+        let p = a.sampled.as_ref().unwrap().poles_s.iter().copied();
+        let top = p.max_by(|x, y| x.re.total_cmp(&y.re)).unwrap();
+        eprintln!(
+            "linear rig, N_w × {:.4} ({factor} × the lower gain margin): analysis {} (dominant pole \
+             {top:.4} 1/s), virtual test {} ({why})",
+            low * factor,
+            if a.stable { "stable" } else { "unstable" },
+            if unstable { "unstable" } else { "stable" }
+        );
+        assert_eq!(
+            a.stable, stable,
+            "analysis at {factor} × the lower gain margin"
+        );
+        assert_eq!(
+            !unstable, stable,
+            "virtual test at {factor} × the lower margin: {why}"
+        );
+    }
+}

@@ -168,23 +168,27 @@ pub fn gain_margin(open: &OpenLoop) -> Result<Option<f64>> {
     LoopModes::of(open)?.gain_margin()
 }
 
-/// The smallest factor `k` in `(1, GAIN_MARGIN_MAX]` at which `grows` finds the closed loop
-/// `open.closed(k)` growing: scanned logarithmically, 20 steps a decade, then bisected to `tol`
-/// in `ln k`; `None` if it does not grow up to [`GAIN_MARGIN_MAX`]. The caller checks `k = 1`
-/// itself (and chooses the unit-circle tolerance through `grows`).
+/// The factor `k` nearest 1 on one side at which `grows` finds the closed loop `open.closed(k)`
+/// growing: upward, the smallest `k` in `(1, GAIN_MARGIN_MAX]` (the gain margin); downward, the
+/// largest `k` in `[1/GAIN_MARGIN_MAX, 1)` (the lower gain margin of a conditionally stable
+/// loop, which a gain falling below it destabilises). Scanned logarithmically, 20 steps a
+/// decade, then bisected to `tol` in `ln k`; `None` if it does not grow there. The caller checks
+/// `k = 1` itself (and chooses the unit-circle tolerance through `grows`).
 pub fn gain_margin_by(
     open: &OpenLoop,
     tol: f64,
+    upward: bool,
     grows: impl Fn(&DMatrix<f64>) -> Result<bool>,
 ) -> Result<Option<f64>> {
     let per_decade = 20;
     let n = (GAIN_MARGIN_MAX.log10() * per_decade as f64).round() as usize;
+    let side = if upward { 1.0 } else { -1.0 };
     let mut prev = 0.0_f64; // ln k
     for i in 1..=n {
-        let lk = GAIN_MARGIN_MAX.ln() * i as f64 / n as f64;
+        let lk = side * GAIN_MARGIN_MAX.ln() * i as f64 / n as f64;
         if grows(&open.closed(lk.exp()))? {
             let (mut a, mut b) = (prev, lk);
-            while b - a > tol {
+            while (b - a).abs() > tol {
                 let m = 0.5 * (a + b);
                 if grows(&open.closed(m.exp()))? {
                     b = m;

@@ -406,7 +406,18 @@ impl LoopModes {
         if self.grows(1.0)? {
             return Ok(None);
         }
-        margins::gain_margin_by(&self.minimal, 1e-9, margins::grows)
+        margins::gain_margin_by(&self.minimal, 1e-9, true, margins::grows)
+    }
+
+    /// The lower gain margin: the largest factor `k < 1` at which the loop grows
+    /// ([`margins::gain_margin_by`] downward; a conditionally stable loop, such as an error loop
+    /// whose integrators need enough gain, has one): `None` if the loop grows at `k = 1` or
+    /// not down to `1/`[`margins::GAIN_MARGIN_MAX`].
+    pub fn gain_margin_low(&self) -> Result<Option<f64>> {
+        if self.grows(1.0)? {
+            return Ok(None);
+        }
+        margins::gain_margin_by(&self.minimal, 1e-9, false, margins::grows)
     }
 
     /// The verdict at `k = 1`: `(stable, bounded, the moved modes' judged spectral radius)`;
