@@ -166,9 +166,9 @@ pub struct SampledSummary {
     pub gain_margin: Option<f64>,
     /// The lower gain margin: the largest factor below 1 on the command at which the sampled
     /// loop grows (a conditionally stable loop; `null`: it grows already, or not down to
-    /// ×1/1000) ([`sampled::LoopModes::gain_margin_low`]).
+    /// ×1/1000) ([`sampled::LoopModes::gain_margin_lower`]).
     #[serde(serialize_with = "crate::ser::opt_finite")]
-    pub gain_margin_low: Option<f64>,
+    pub gain_margin_lower: Option<f64>,
     /// Phase margin at the discrete loop gain's crossovers, smallest in magnitude (degrees).
     #[serde(serialize_with = "crate::ser::opt_finite")]
     pub phase_margin_deg: Option<f64>,
@@ -201,13 +201,14 @@ pub struct LoopVerdict {
     /// The same in dB.
     #[serde(serialize_with = "crate::ser::opt_finite")]
     pub gain_margin_db: Option<f64>,
-    /// The lower gain margin (factor below 1 at which the loop grows; `null` where unstable,
-    /// without one down to ×1/1000, and for the continuous loop, where it is not searched).
+    /// The lower gain margin (factor below 1 at which the loop grows; `null` where unstable or
+    /// without one: down to ×1/1000 for the sampled loop, over the phase crossovers for the
+    /// continuous one).
     #[serde(serialize_with = "crate::ser::opt_finite")]
-    pub gain_margin_low: Option<f64>,
+    pub gain_margin_lower: Option<f64>,
     /// The same in dB (negative).
     #[serde(serialize_with = "crate::ser::opt_finite")]
-    pub gain_margin_low_db: Option<f64>,
+    pub gain_margin_lower_db: Option<f64>,
     /// Phase margin (degrees, signed).
     #[serde(serialize_with = "crate::ser::opt_finite")]
     pub phase_margin_deg: Option<f64>,
@@ -230,7 +231,7 @@ impl LoopVerdict {
             exact.tau_cr_s,
             [
                 exact.gain_margin,
-                None,
+                exact.gain_margin_lower,
                 exact.phase_margin_deg,
                 exact.delay_margin_s,
             ],
@@ -250,7 +251,7 @@ impl LoopVerdict {
             s.tau_cr_s,
             [
                 s.gain_margin,
-                s.gain_margin_low,
+                s.gain_margin_lower,
                 s.phase_margin_deg,
                 s.delay_margin_s,
             ],
@@ -266,7 +267,7 @@ impl LoopVerdict {
         tau_cr: Option<f64>,
         [
             gain_margin,
-            gain_margin_low,
+            gain_margin_lower,
             phase_margin_deg,
             delay_margin_s,
         ]: [Option<f64>; 4],
@@ -280,8 +281,8 @@ impl LoopVerdict {
             tau_limit_s: scan.limit,
             gain_margin,
             gain_margin_db: gain_margin.map(|g| 20.0 * g.log10()),
-            gain_margin_low,
-            gain_margin_low_db: gain_margin_low.map(|g| 20.0 * g.log10()),
+            gain_margin_lower,
+            gain_margin_lower_db: gain_margin_lower.map(|g| 20.0 * g.log10()),
             phase_margin_deg,
             delay_margin_s,
         }
@@ -361,10 +362,10 @@ pub struct SchemeStability {
     /// (`null`: unstable, or none down to ×1/1000). A loop with one is conditionally stable: a
     /// rig whose gain falls below it (a softer specimen, a weaker servo-valve) destabilises it.
     #[serde(serialize_with = "crate::ser::opt_finite")]
-    pub gain_margin_low: Option<f64>,
+    pub gain_margin_lower: Option<f64>,
     /// The same in dB (negative).
     #[serde(serialize_with = "crate::ser::opt_finite")]
-    pub gain_margin_low_db: Option<f64>,
+    pub gain_margin_lower_db: Option<f64>,
     /// Phase margin (degrees, signed).
     #[serde(serialize_with = "crate::ser::opt_finite")]
     pub phase_margin_deg: Option<f64>,
@@ -759,8 +760,8 @@ fn analyse_scheme(
         poles,
         gain_margin: head.gain_margin,
         gain_margin_db: head.gain_margin_db,
-        gain_margin_low: head.gain_margin_low,
-        gain_margin_low_db: head.gain_margin_low_db,
+        gain_margin_lower: head.gain_margin_lower,
+        gain_margin_lower_db: head.gain_margin_lower_db,
         phase_margin_deg: head.phase_margin_deg,
         delay_margin_s: head.delay_margin_s,
         continuous,
@@ -856,7 +857,7 @@ fn sampled_summary(
             None
         },
         gain_margin: modes.gain_margin()?,
-        gain_margin_low: modes.gain_margin_low()?,
+        gain_margin_lower: modes.gain_margin_lower()?,
         phase_margin_deg: margins::phase_margin(&crossovers),
         crossovers,
         states: sl.layout,
@@ -961,9 +962,14 @@ pub fn report_text(r: &StabilityReport, all_poles: bool) -> String {
     let yes = |b: bool| if b { "yes" } else { "NO" };
     let pm = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.1}"));
     let gm = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.2}"));
+    // A conditionally stable loop: both gain margins, the lower first.
+    let gm2 = |low: Option<f64>, up: Option<f64>| match low {
+        Some(l) => format!("{l:.2}/{}", gm(up)),
+        None => gm(up),
+    };
     let _ = writeln!(
         s,
-        "\n{:<15} {:<8} {:>10} {:>7} {:>13} {:>8}  | {:<10} {:>10} {:>7} {:>7} {:>8} {:>10}",
+        "\n{:<15} {:<8} {:>10} {:>7} {:>13} {:>8}  | {:<10} {:>10} {:>7} {:>13} {:>8} {:>10}",
         "scheme",
         "stable",
         "τ_cr (ms)",
@@ -987,16 +993,12 @@ pub fn report_text(r: &StabilityReport, all_poles: bool) -> String {
         let head = &sc.verdict();
         let _ = writeln!(
             s,
-            "{:<15} {:<8} {:>10} {:>7} {:>13} {:>8}  | {:<10} {:>10} {:>7} {:>7} {:>8} {:>10}",
+            "{:<15} {:<8} {:>10} {:>7} {:>13} {:>8}  | {:<10} {:>10} {:>7} {:>13} {:>8} {:>10}",
             name,
             if marginal { "marginal" } else { yes(sc.stable) },
             tau_cell(head),
             pm(sc.phase_margin_deg),
-            match sc.gain_margin_low_db {
-                // A conditionally stable loop: both sides, the lower first.
-                Some(low) => format!("{low:.2}/{}", gm(sc.gain_margin_db)),
-                None => gm(sc.gain_margin_db),
-            },
+            gm2(sc.gain_margin_lower_db, sc.gain_margin_db),
             ms(sc.delay_margin_s),
             if sc.verdict_of == "sampled" {
                 yes(c.stable)
@@ -1005,7 +1007,7 @@ pub fn report_text(r: &StabilityReport, all_poles: bool) -> String {
             },
             tau_cell(c),
             pm(c.phase_margin_deg),
-            gm(c.gain_margin_db),
+            gm2(c.gain_margin_lower_db, c.gain_margin_db),
             ms(c.delay_margin_s),
             match sc.pade.tau_cr_s {
                 Some(0.0) => "at τ = 0".to_string(),
@@ -1076,7 +1078,7 @@ pub fn report_text(r: &StabilityReport, all_poles: bool) -> String {
                     )
                 }
             );
-            if let Some(low) = x.gain_margin_low {
+            if let Some(low) = x.gain_margin_lower {
                 let _ = writeln!(
                     s,
                     "  conditionally stable: the sampled loop grows if the gain on the command \

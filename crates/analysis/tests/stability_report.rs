@@ -219,8 +219,8 @@ fn json_has_the_documented_keys() {
             "tau_cr_s",
             "gain_margin",
             "gain_margin_db",
-            "gain_margin_low",
-            "gain_margin_low_db",
+            "gain_margin_lower",
+            "gain_margin_lower_db",
             "phase_margin_deg",
             "delay_margin_s",
             "tau_limit_s",
@@ -229,9 +229,14 @@ fn json_has_the_documented_keys() {
         }
         // The paper's LSC and NLSC are conditionally stable (their error loops need enough gain).
         if s["scheme"] != "hs" {
-            let low = s["gain_margin_low"].as_f64().unwrap();
+            let low = s["gain_margin_lower"].as_f64().unwrap();
             assert!(low > 0.0 && low < 1.0, "{low}");
-            assert!(s["gain_margin_low_db"].as_f64().unwrap() < 0.0);
+            let db = s["gain_margin_lower_db"].as_f64().unwrap();
+            assert!(db < 0.0);
+            // The continuous loop's, from its phase crossovers (an independent computation),
+            // within a fraction of a dB (-32.15 / -32.14 dB LSC, -17.40 / -17.33 dB NLSC).
+            let c = s["continuous"]["gain_margin_lower_db"].as_f64().unwrap();
+            assert!((db - c).abs() < 0.2, "sampled {db} dB, continuous {c} dB");
         }
         let p = s["poles"].as_array().unwrap();
         assert!(p.iter().all(|z| z.as_array().unwrap().len() == 2));

@@ -409,10 +409,10 @@ fn the_lower_gain_margin_is_where_a_weaker_rig_grows() {
     let base = analysis(&cfg(1.0));
     assert!(base.stable);
     let low = base
-        .gain_margin_low
+        .gain_margin_lower
         .expect("NLSC on this rig is conditionally stable");
     assert!(low > 0.05 && low < 0.5, "{low}");
-    assert!((base.gain_margin_low_db.unwrap() - 20.0 * low.log10()).abs() < 1e-12);
+    assert!((base.gain_margin_lower_db.unwrap() - 20.0 * low.log10()).abs() < 1e-12);
     for (factor, stable) in [(0.8, false), (1.25, true)] {
         let c = cfg(low * factor);
         let a = analysis(&c);

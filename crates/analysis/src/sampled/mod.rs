@@ -413,7 +413,7 @@ impl LoopModes {
     /// ([`margins::gain_margin_by`] downward; a conditionally stable loop, such as an error loop
     /// whose integrators need enough gain, has one): `None` if the loop grows at `k = 1` or
     /// not down to `1/`[`margins::GAIN_MARGIN_MAX`].
-    pub fn gain_margin_low(&self) -> Result<Option<f64>> {
+    pub fn gain_margin_lower(&self) -> Result<Option<f64>> {
         if self.grows(1.0)? {
             return Ok(None);
         }

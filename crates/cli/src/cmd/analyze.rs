@@ -49,8 +49,8 @@ pub struct StabilityArgs {
     pub config: PathBuf,
     /// Print one JSON object (keys: config, sample_time_s, truth, design, configured_scheme,
     /// schemes[]: scheme, verdict_of ("sampled"), stable, tau_cr_s, unstable_at_every_delay,
-    /// stable_at_every_delay, tau_limit_s, gain_margin, gain_margin_db, gain_margin_low,
-    /// gain_margin_low_db (a conditionally stable loop), phase_margin_deg,
+    /// stable_at_every_delay, tau_limit_s, gain_margin, gain_margin_db, gain_margin_lower,
+    /// gain_margin_lower_db (a conditionally stable loop), phase_margin_deg,
     /// delay_margin_s, continuous {the same for the continuous loop}, tau_cr_approx_s (HS), poles
     /// [[re, im]], exact, pade, sampled, …).
     #[arg(long)]
