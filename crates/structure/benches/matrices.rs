@@ -8,13 +8,18 @@
 //! memory-bandwidth contention still are), so figures taken under load stay comparable. Sizes
 //! are chosen with `DSS_BENCH_DOFS` (comma-separated; default 10,100,1000,5000,10000,20000).
 //!
+//! The offline implicit Newmark (group `matrices_newmark`): `simulate_from` of the same frame
+//! over [`NEWMARK_STEPS`] steps from a yielded state (`newmark/N`) and over none (`setup/N`: the
+//! structure and the solver built, the state at t_0); the cost of a step is their difference
+//! divided by [`NEWMARK_STEPS`]. Selected alone with the filter `matrices_newmark`.
+//!
 //! `nice -n 10 cargo bench -p dss-structure --bench matrices`
 
 use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use dss_structure::{
-    ElementSpec, HysteresisSpec, IntegratorSpec, MatrixInput, MatrixSpec, RayleighSpec,
-    build_realtime,
+    ElementSpec, HysteresisSpec, IntegratorSpec, MatrixInput, MatrixSpec, NewmarkOptions,
+    RayleighSpec, build_realtime, simulate_from,
 };
 use std::hint::black_box;
 use std::time::Duration;
@@ -181,9 +186,53 @@ fn bench(c: &mut Criterion<ThreadCpuTime>) {
     g.finish();
 }
 
+/// Implicit Newmark steps per measured run of `matrices_newmark`.
+const NEWMARK_STEPS: usize = 10;
+
+/// The implicit Newmark solver from a state where every element has yielded (neighbouring DOFs
+/// 1.5 `dy` apart, alternating velocities): each step iterates on the laws' kinks.
+fn bench_newmark(c: &mut Criterion<ThreadCpuTime>) {
+    let mut g = c.benchmark_group("matrices_newmark");
+    g.measurement_time(Duration::from_secs(2));
+    g.warm_up_time(Duration::from_millis(500));
+    g.sample_size(10);
+    let ground: Vec<f64> = (0..=NEWMARK_STEPS)
+        .map(|k| 2.0 * (6.0 * k as f64 * DT).sin())
+        .collect();
+    for n in sizes() {
+        let spec = frame(n);
+        let x0: Vec<f64> = (0..n).map(|j| 0.003 * j as f64).collect();
+        let v0: Vec<f64> = (0..n)
+            .map(|j| if j % 2 == 0 { 0.2 } else { -0.2 })
+            .collect();
+        let run = |steps: usize| {
+            simulate_from(
+                &spec,
+                NewmarkOptions::default(),
+                DT,
+                black_box(&ground[..=steps]),
+                None,
+                &x0,
+                &v0,
+            )
+            .unwrap()
+        };
+        let r = run(NEWMARK_STEPS);
+        eprintln!(
+            "matrices_newmark/{n}: {} Newton iterations in {NEWMARK_STEPS} steps",
+            r.iterations.iter().sum::<usize>()
+        );
+        g.bench_with_input(BenchmarkId::new("setup", n), &n, |b, _| b.iter(|| run(0)));
+        g.bench_with_input(BenchmarkId::new("newmark", n), &n, |b, _| {
+            b.iter(|| run(NEWMARK_STEPS))
+        });
+    }
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().with_measurement(ThreadCpuTime);
-    targets = bench
+    targets = bench, bench_newmark
 }
 criterion_main!(benches);

@@ -103,16 +103,40 @@ impl SymBanded {
         assert_eq!(self.n, other.n, "combine: sizes differ");
         let mut out = SymBanded::zeros(self.n, self.w.max(other.w));
         for (m, s) in [(self, a), (other, b)] {
-            if s == 0.0 {
-                continue;
-            }
-            for c in 0..m.n {
-                for d in 0..=m.w.min(m.n - 1 - c) {
-                    out.data[c * (out.w + 1) + d] += s * m.data[c * (m.w + 1) + d];
-                }
-            }
+            out.add_scaled(s, m);
         }
         out
+    }
+
+    /// `self ← other` in place (same size and bandwidth).
+    pub fn copy_from(&mut self, other: &SymBanded) {
+        assert!(
+            self.n == other.n && self.w == other.w,
+            "copy_from: shapes differ"
+        );
+        self.data.copy_from_slice(&other.data);
+    }
+
+    /// `self += s·other` in place, allocating nothing (`other`'s band within `self`'s; nothing
+    /// is done for `s = 0`): how an effective matrix `K_t + a C + b M` is assembled into
+    /// storage of its own every Newton iteration.
+    pub fn add_scaled(&mut self, s: f64, other: &SymBanded) {
+        assert!(
+            self.n == other.n && other.w <= self.w,
+            "add_scaled: sizes differ or the band does not fit"
+        );
+        if s == 0.0 {
+            return;
+        }
+        let (sw, ow) = (self.w + 1, other.w + 1);
+        for c in 0..other.n {
+            let len = ow.min(other.n - c);
+            let dst = &mut self.data[c * sw..c * sw + len];
+            let src = &other.data[c * ow..c * ow + len];
+            for (d, v) in dst.iter_mut().zip(src) {
+                *d += s * v;
+            }
+        }
     }
 
     /// Diagonal entries.
@@ -213,9 +237,27 @@ impl SymBanded {
 
     /// Cholesky factorisation `L Lᵀ`; `None` when the matrix is not positive definite.
     pub fn cholesky(&self) -> Option<BandedCholesky> {
+        let mut f = BandedCholesky {
+            n: self.n,
+            w: self.w,
+            l: vec![0.0; self.data.len()],
+            inv_diag: vec![0.0; self.n],
+        };
+        self.cholesky_into(&mut f).then_some(f)
+    }
+
+    /// [`cholesky`](Self::cholesky) into the storage of `f` (a factor of the same size and
+    /// bandwidth), allocating nothing: what a solver that refactors its tangent every
+    /// iteration uses. False (and `f` unspecified) when the matrix is not positive definite.
+    pub fn cholesky_into(&self, f: &mut BandedCholesky) -> bool {
         let (n, w) = (self.n, self.w);
+        assert!(
+            f.n == n && f.w == w && f.l.len() == self.data.len(),
+            "cholesky_into: shapes differ"
+        );
         let s = w + 1;
-        let mut l = self.data.clone();
+        let l = &mut f.l;
+        l.copy_from_slice(&self.data);
         for j in 0..n {
             // Column j: subtract the contributions of columns k < j (k ≥ j - w).
             let k0 = j.saturating_sub(w);
@@ -232,7 +274,7 @@ impl SymBanded {
             }
             let d = l[j * s];
             if !(d.is_finite() && d > 0.0) {
-                return None;
+                return false;
             }
             let d = d.sqrt();
             l[j * s] = d;
@@ -240,9 +282,9 @@ impl SymBanded {
             for i in j + 1..=last {
                 l[j * s + (i - j)] /= d;
             }
+            f.inv_diag[j] = 1.0 / d;
         }
-        let inv_diag = (0..n).map(|j| 1.0 / l[j * s]).collect();
-        Some(BandedCholesky { n, w, l, inv_diag })
+        true
     }
 }
 
@@ -386,5 +428,24 @@ mod tests {
         assert_eq!(c.bandwidth(), 2);
         let d = spd(5, 0) * 2.0 - spd(5, 2);
         assert!((c.to_dense() - d).abs().max() < 1e-15);
+        // In place: the same sums, no new matrix.
+        let mut e = SymBanded::zeros(5, 2);
+        e.add_scaled(2.0, &a);
+        e.add_scaled(-1.0, &b);
+        assert_eq!(e, c);
+        e.copy_from(&b);
+        assert_eq!(e, b);
+    }
+
+    #[test]
+    fn cholesky_into_reuses_a_factor_and_equals_cholesky() {
+        let a = SymBanded::from_dense(&spd(9, 3));
+        let b = SymBanded::from_dense(&spd(9, 3).map(|v| 2.0 * v));
+        let mut f = a.cholesky().unwrap();
+        assert!(b.cholesky_into(&mut f));
+        assert_eq!(f, b.cholesky().unwrap());
+        let mut bad = spd(9, 3);
+        bad[(4, 4)] = -1.0;
+        assert!(!SymBanded::from_dense(&bad).cholesky_into(&mut f));
     }
 }

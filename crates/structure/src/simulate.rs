@@ -3,8 +3,8 @@
 
 use crate::building::ShearBuildingSpec;
 use crate::error::StructureError;
-use crate::integrators::newmark::ImplicitNewmark;
-use crate::integrators::{IntegratorSpec, NewmarkOptions, check_dt};
+use crate::integrators::newmark::simulate_newmark;
+use crate::integrators::{IntegratorSpec, NewmarkOptions, Operators, check_dt, simulate_explicit};
 use crate::model::ShearBuilding;
 use crate::numerical::StructureSpec;
 
@@ -225,58 +225,41 @@ pub(crate) fn simulate_shear_partial_from(
     x0: &[f64],
     v0: &[f64],
 ) -> Result<PartialResponse, StructureError> {
+    simulate_on(
+        || ShearBuilding::from_spec(spec),
+        method,
+        dt,
+        ground_acc,
+        interface_force,
+        x0,
+        v0,
+    )
+}
+
+/// The offline run of every form: checks the step, the inputs and the method, builds the
+/// structure (`build`, which validates its description) and runs the method on its storage
+/// (an explicit scheme as in the loop, or implicit Newmark), one loop for every storage.
+pub(crate) fn simulate_on<S: Operators + 'static>(
+    build: impl FnOnce() -> Result<S, StructureError>,
+    method: SimulationMethod,
+    dt: f64,
+    ground_acc: &[f64],
+    interface_force: Option<&[f64]>,
+    x0: &[f64],
+    v0: &[f64],
+) -> Result<PartialResponse, StructureError> {
     check_dt(dt)?;
-    spec.validate()?;
-    let steps = ground_acc.len();
-    check_inputs(steps, ground_acc, interface_force)?;
-    let f_at = |k: usize| interface_force.map_or(0.0, |f| f[k]);
-    let mut out = Response::with_capacity(dt, steps);
+    check_inputs(ground_acc.len(), ground_acc, interface_force)?;
     match method {
         SimulationMethod::Explicit(integ) => {
             integ.validate()?;
-            return crate::integrators::simulate_explicit(
-                ShearBuilding::from_spec(spec)?,
-                &integ,
-                dt,
-                ground_acc,
-                interface_force,
-                x0,
-                v0,
-            );
+            simulate_explicit(build()?, &integ, dt, ground_acc, interface_force, x0, v0)
         }
         SimulationMethod::ImplicitNewmark(opts) => {
-            let b = ShearBuilding::from_spec(spec)?;
-            let n = b.dofs();
-            crate::integrators::check_initial_state(n, x0, v0)?;
-            let mut nm = ImplicitNewmark::new(b, dt, opts, x0, v0)?;
-            let e = nm.b.elements();
-            let mut drift = vec![0.0; e];
-            let mut sf = vec![0.0; e];
-            for (k, &ag) in ground_acc.iter().enumerate() {
-                if k == 0 {
-                    nm.start(ag, f_at(0));
-                } else if let Err(e) = nm.step(k, ag, f_at(k)) {
-                    return Ok(PartialResponse {
-                        response: out,
-                        failure: Some(e),
-                    });
-                }
-                nm.b.drifts(&nm.x, &mut drift);
-                nm.b.element_forces(&nm.v, &nm.hforce, &mut sf);
-                out.x.push(nm.x.clone());
-                out.v.push(nm.v.clone());
-                out.a.push(nm.a.clone());
-                out.drift.push(drift.clone());
-                out.storey_force.push(sf.clone());
-                out.hysteretic_force.push(nm.hforce.clone());
-                out.iterations.push(nm.iterations);
-            }
+            opts.validate()?;
+            simulate_newmark(build()?, opts, dt, ground_acc, interface_force, x0, v0)
         }
     }
-    Ok(PartialResponse {
-        response: out,
-        failure: None,
-    })
 }
 
 /// Energy balance of a response (all in J), cumulative per sample, by trapezoidal quadrature:

@@ -90,26 +90,48 @@ impl Tridiagonal {
     /// positive masses and non-negative damping and stiffness).
     pub fn factor(&self) -> Option<TridiagonalFactor> {
         let n = self.diag.len();
-        let mut inv_pivot = vec![0.0; n];
-        let mut l = vec![0.0; n];
+        let mut f = TridiagonalFactor {
+            l: vec![0.0; n],
+            inv_pivot: vec![0.0; n],
+            off: vec![0.0; n.saturating_sub(1)],
+        };
+        self.factor_into(&mut f).then_some(f)
+    }
+
+    /// [`factor`](Self::factor) into the storage of `f` (a factor of a matrix of the same size),
+    /// allocating nothing: what a solver that refactors its tangent every iteration uses. False
+    /// (and `f` unspecified) when the matrix is not positive definite.
+    pub fn factor_into(&self, f: &mut TridiagonalFactor) -> bool {
+        let n = self.diag.len();
+        assert!(f.inv_pivot.len() == n && f.l.len() == n && f.off.len() == self.off.len());
+        f.off.copy_from_slice(&self.off);
         let mut prev = 0.0;
         for j in 0..n {
             let mut p = self.diag[j];
             if j > 0 {
-                l[j] = self.off[j - 1] * prev;
-                p -= l[j] * self.off[j - 1];
+                f.l[j] = self.off[j - 1] * prev;
+                p -= f.l[j] * self.off[j - 1];
             }
             if !(p.is_finite() && p > 0.0) {
-                return None;
+                return false;
             }
             prev = 1.0 / p;
-            inv_pivot[j] = prev;
+            f.inv_pivot[j] = prev;
         }
-        Some(TridiagonalFactor {
-            l,
-            inv_pivot,
-            off: self.off.clone(),
-        })
+        true
+    }
+
+    /// `self ← x + a·y + b·diag(d)` in place (all of the same size): an effective matrix
+    /// `K_t + a C + b M` of a diagonal mass `d`, assembled without allocating.
+    pub fn assign_sum(&mut self, x: &Tridiagonal, a: f64, y: &Tridiagonal, b: f64, d: &[f64]) {
+        let n = self.diag.len();
+        assert!(x.len() == n && y.len() == n && d.len() == n);
+        for j in 0..n {
+            self.diag[j] = (x.diag[j] + a * y.diag[j]) + b * d[j];
+        }
+        for ((o, xo), yo) in self.off.iter_mut().zip(&x.off).zip(&y.off) {
+            *o = xo + a * yo;
+        }
     }
 }
 
@@ -212,5 +234,37 @@ mod tests {
             off: vec![-2.0],
         };
         assert!(t.factor().is_none());
+    }
+
+    #[test]
+    fn factor_into_reuses_a_factor_and_equals_factor() {
+        let a = Tridiagonal {
+            diag: vec![4.0, 5.0, 6.0, 3.0],
+            off: vec![-1.0, -2.0, 0.5],
+        };
+        let b = Tridiagonal {
+            diag: vec![2.0, 7.0, 1.5, 9.0],
+            off: vec![0.3, -0.7, 0.1],
+        };
+        let mut f = a.factor().unwrap();
+        assert!(b.factor_into(&mut f));
+        assert_eq!(f, b.factor().unwrap());
+        let mut sum = Tridiagonal::zeros(4);
+        sum.assign_sum(&a, 0.5, &b, 2.0, &[1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(
+            sum.diag,
+            vec![
+                4.0 + 1.0 + 2.0,
+                5.0 + 3.5 + 4.0,
+                6.0 + 0.75 + 6.0,
+                3.0 + 4.5 + 8.0
+            ]
+        );
+        assert_eq!(sum.off, vec![-1.0 + 0.15, -2.0 - 0.35, 0.5 + 0.05]);
+        let bad = Tridiagonal {
+            diag: vec![1.0, 1.0, 1.0, 1.0],
+            off: vec![-2.0, 0.0, 0.0],
+        };
+        assert!(!bad.factor_into(&mut f));
     }
 }

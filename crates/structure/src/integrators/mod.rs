@@ -1,5 +1,5 @@
 //! Time integrators: the real-time stepping seam [`RealTimeStructure`] with four explicit
-//! schemes (one file each), and the offline implicit Newmark solver.
+//! schemes (one file each), and the offline implicit Newmark solver (one file too).
 //!
 //! | scheme | file | stability (linear, initial stiffness) |
 //! |---|---|---|
@@ -15,7 +15,10 @@
 //! ([`crate::MatrixStructure`], O(n w), with a dense path for small models). `Cr` alone (and
 //! likewise the others) is the shear building's; `Cr<MatrixStructure>` the matrix form's. Every
 //! matrix a scheme inverts is factorised once at construction; `complete`/`advance` allocate
-//! nothing.
+//! nothing. Implicit Newmark is generic over the same seam: its Newton tangent is assembled and
+//! refactorised in each storage's own matrices; the offline runs of every form are one loop per
+//! method (`simulate_explicit`, `newmark::simulate_newmark`, dispatched by
+//! `simulate::simulate_on`).
 
 mod central_difference;
 mod cr;

@@ -1,12 +1,15 @@
-//! Implicit Newmark (average acceleration) with Newton–Raphson iterations, for offline references.
+//! Implicit Newmark (average acceleration) with Newton–Raphson iterations, for offline
+//! references: one implementation, [`ImplicitNewmark`], on any storage of the matrices through
+//! the [`Operators`] seam (the shear building's tridiagonal matrices, the matrix form's banded
+//! or small dense ones), and its offline run, [`simulate_newmark`].
 
+use super::Operators;
 use crate::error::StructureError;
-use crate::model::ShearBuilding;
-use crate::tridiagonal::{Tridiagonal, TridiagonalFactor};
+use crate::simulate::{PartialResponse, Response};
 use serde::{Deserialize, Serialize};
 
 /// Standard gravity (m/s²), for the structure's displacement scale.
-const G: f64 = 9.806_65;
+pub(crate) const G: f64 = 9.806_65;
 
 /// Options of the implicit Newmark solver.
 ///
@@ -92,10 +95,12 @@ impl NewmarkOptions {
 /// second order, no numerical damping; energy-conserving for linear structures (the discrete
 /// energy balance with trapezoidal quadrature holds exactly).
 ///
-/// Each step solves `R(x) = p_{k+1} - M a(x) - C v(x) - r(x) = 0`, with
-/// `a = 4/Δt² (x - x_k - Δt v_k) - a_k`, `v = v_k + Δt/2 (a_k + a)`, by Newton–Raphson from
-/// `x = x_k` with the consistent tangent `K_eff = 4/Δt² M + 2/Δt C + K_t` (tridiagonal, `K_t`
-/// from each law's `trial` tangent): `Δx = K_eff⁻¹ R(x)`, `x ← x + Δx`.
+/// Each step solves `R(x) = p_{k+1} - M a(x) - C v(x) - r_s(x) = 0`, with
+/// `a = 4/Δt² (x - x_k - Δt v_k) - a_k`, `v = v_k + Δt/2 (a_k + a)` and `r_s` the static
+/// internal forces (linear part and laws), by Newton–Raphson from `x = x_k` with the consistent
+/// tangent `K_eff = 4/Δt² M + 2/Δt C + K_t` (`K_t` from each law's `trial` tangent, assembled
+/// and factorised in the storage's own matrices every iteration, allocating nothing):
+/// `Δx = K_eff⁻¹ R(x)`, `x ← x + Δx`.
 ///
 /// **Convergence test** (OpenSees' `NormDispIncr` and `EnergyIncr`, made relative so that
 /// round-off can always meet them): after each update,
@@ -104,8 +109,8 @@ impl NewmarkOptions {
 /// * `½ |Δxᵀ R| ≤ tol² · ½ k_s s_x²` (energy increment),
 ///
 /// where `s_x = max(‖x‖∞, ‖x_k‖∞, d_g)` is the step's displacement scale, `d_g` the structure's
-/// size (`‖K₀⁻¹ M 1 g‖∞`, its static displacement under a 1 g lateral load), and
-/// `k_s = max_j (4/Δt² m_j + 2/Δt C_jj + K0_jj)` the effective stiffness scale, so that
+/// size ([`Operators::displacement_scale`], its static displacement under a 1 g lateral load),
+/// and `k_s = max_j (4/Δt² M_jj + 2/Δt C_jj + K0_jj)` the effective stiffness scale, so that
 /// `½ k_s s_x²` is the step's energy scale. Round-off leaves `Δx` at a few ulps of `s_x` (the
 /// residual's round-off, `ε · k_s s_x`, divided by `K_eff`) and the energy increment at
 /// `ε² k_s s_x²`, far below `tol ≥ 1e-14`: unlike a residual test (`‖R‖ ≤ tol · s_f` with
@@ -116,11 +121,13 @@ impl NewmarkOptions {
 /// the last iterate.
 ///
 /// **Fallbacks** (as OpenSees users script them): after half the iteration cap without
-/// convergence (Newton can cycle at the kinks of piecewise-linear laws) the iterations continue
-/// with the initial-stiffness tangent (modified Newton, OpenSees' `ModifiedNewton -initial`: it
-/// converges for softening laws); at the cap the step is halved (loads interpolated linearly, the laws
-/// committed at the half step), recursively up to `max_halvings` times; only then does it return
-/// [`StructureError::NoConvergence`].
+/// convergence (Newton can cycle at the kinks of piecewise-linear laws), or when the tangent is
+/// not positive definite, the iterations continue with the initial-stiffness tangent (modified
+/// Newton, OpenSees' `ModifiedNewton -initial`: it converges for softening laws; its factor is
+/// computed once per step length); at the cap the step is halved (loads interpolated linearly,
+/// the laws committed at the half step), recursively up to `max_halvings` times; only then does
+/// it return [`StructureError::NoConvergence`]. A non-finite residual or increment is
+/// [`StructureError::Diverged`].
 ///
 /// # Reference
 /// Newmark N. M. (1959), *A method of computation for structural dynamics*, J. Eng. Mech. Div.
@@ -130,21 +137,35 @@ impl NewmarkOptions {
 /// NormDispIncr`/`EnergyIncr` convergence tests and the step-halving of its
 /// `VariableTransient`/user scripts.
 #[derive(Debug, Clone)]
-pub(crate) struct ImplicitNewmark {
-    pub b: ShearBuilding,
+pub(crate) struct ImplicitNewmark<S: Operators> {
+    pub b: S,
     dt: f64,
     opts: NewmarkOptions,
     pub x: Vec<f64>,
     pub v: Vec<f64>,
     pub a: Vec<f64>,
-    pub fh: Vec<f64>,
     pub hforce: Vec<f64>,
+    /// Static internal forces `r_s(x)`, loads, residual, `C v` and `M a`.
+    fs: Vec<f64>,
     p: Vec<f64>,
     r: Vec<f64>,
-    w: Vec<f64>,
-    kt: Tridiagonal,
-    /// `4/h² M + 2/h C + K0` factorised, for `h = Δt / 2^level`, `level = 0..=max_halvings`.
-    initial_factors: Vec<TridiagonalFactor>,
+    cv: Vec<f64>,
+    ma: Vec<f64>,
+    /// The (sub-)step's start `x_k`, `v_k`, `a_k`, and the iterate `x`, `a(x)`, `v(x)`, `Δx`.
+    x_k: Vec<f64>,
+    v_k: Vec<f64>,
+    a_k: Vec<f64>,
+    x_it: Vec<f64>,
+    a_it: Vec<f64>,
+    v_it: Vec<f64>,
+    dx: Vec<f64>,
+    /// Tangent `K_t`, effective tangent and its factor (storage reused every iteration).
+    kt: S::Matrix,
+    k_eff: S::Matrix,
+    k_eff_factor: S::Factor,
+    /// Per step length `h = Δt / 2^level`, `level = 0..=max_halvings`: the factor of
+    /// `4/h² M + 2/h C + K0` and `k_s`, computed when a step is first halved to that level.
+    levels: Vec<Option<Level<S::Factor>>>,
     /// The structure's displacement scale `d_g` (m).
     size: f64,
     /// Loads `(ground_acc, f_ext)` of the last accepted state.
@@ -159,15 +180,22 @@ pub(crate) struct ImplicitNewmark {
     pub accepted_relative_residual: f64,
 }
 
+/// The initial-stiffness factor and the stiffness scale of one step length.
+#[derive(Debug, Clone)]
+struct Level<F> {
+    initial: F,
+    k_s: f64,
+}
+
 /// A (sub-)step that did not converge within the cap.
 struct Stall {
     iterations: usize,
     increment: f64,
 }
 
-impl ImplicitNewmark {
+impl<S: Operators> ImplicitNewmark<S> {
     pub fn new(
-        b: ShearBuilding,
+        b: S,
         dt: f64,
         opts: NewmarkOptions,
         x0: &[f64],
@@ -176,32 +204,35 @@ impl ImplicitNewmark {
         opts.validate()?;
         let n = b.dofs();
         let e = b.elements();
-        let mut initial_factors = Vec::with_capacity(opts.max_halvings + 1);
-        for level in 0..=opts.max_halvings {
-            let h = dt / f64::powi(2.0, level as i32);
-            let mut k_init = b.k0.combine(1.0, &b.c, 2.0 / h);
-            for (d, m) in k_init.diag.iter_mut().zip(&b.mass) {
-                *d += 4.0 / (h * h) * m;
-            }
-            initial_factors.push(k_init.factor().ok_or_else(|| {
-                StructureError::invalid("", "4/dt^2 M + 2/dt C + K0 is not positive definite")
-            })?);
-        }
-        let size = structure_size(&b);
+        let first = level_for(&b, dt, 0)?;
+        let size = b.displacement_scale();
+        let mut levels = vec![None; opts.max_halvings + 1];
+        let k_eff_factor = first.initial.clone();
+        levels[0] = Some(first);
         Ok(ImplicitNewmark {
+            kt: b.combination(0.0, 0.0, 1.0),
+            k_eff: b.combination(1.0, 1.0, 1.0),
+            k_eff_factor,
             b,
             dt,
             opts,
             x: x0.to_vec(),
             v: v0.to_vec(),
             a: vec![0.0; n],
-            fh: vec![0.0; n],
             hforce: vec![0.0; e],
+            fs: vec![0.0; n],
             p: vec![0.0; n],
             r: vec![0.0; n],
-            w: vec![0.0; n],
-            kt: Tridiagonal::zeros(n),
-            initial_factors,
+            cv: vec![0.0; n],
+            ma: vec![0.0; n],
+            x_k: vec![0.0; n],
+            v_k: vec![0.0; n],
+            a_k: vec![0.0; n],
+            x_it: vec![0.0; n],
+            a_it: vec![0.0; n],
+            v_it: vec![0.0; n],
+            dx: vec![0.0; n],
+            levels,
             size,
             last_load: (0.0, 0.0),
             iterations: 0,
@@ -210,16 +241,26 @@ impl ImplicitNewmark {
         })
     }
 
-    /// Initial acceleration from the equation of motion at t_0.
+    /// `p = ground_load·d̈ + e_i f_ext`.
+    fn load(&mut self, ground_acc: f64, f_ext: f64) {
+        for (pj, gj) in self.p.iter_mut().zip(self.b.ground_load()) {
+            *pj = gj * ground_acc;
+        }
+        self.p[self.b.interface()] += f_ext;
+    }
+
+    /// Initial acceleration from the equation of motion at t_0, `M a_0 = p_0 - C v_0 - r_s(x_0)`
+    /// (the laws loaded to `x_0` and committed).
     pub fn start(&mut self, ground_acc: f64, f_ext: f64) {
         self.b
-            .trial_hysteresis(&self.x, &mut self.fh, &mut self.kt, &mut self.hforce);
-        self.b.commit();
-        self.b.load(ground_acc, f_ext, &mut self.p);
-        self.b.c.matvec(&self.v, &mut self.w);
+            .trial_static(&self.x, &mut self.fs, &mut self.kt, &mut self.hforce);
+        self.b.commit_laws();
+        self.load(ground_acc, f_ext);
+        self.b.damping_product(&self.v, &mut self.cv);
         for j in 0..self.x.len() {
-            self.a[j] = (self.p[j] - self.fh[j] - self.w[j]) * self.b.inv_mass[j];
+            self.a[j] = self.p[j] - self.fs[j] - self.cv[j];
         }
+        self.b.mass_solve(&mut self.a);
         self.last_load = (ground_acc, f_ext);
         self.iterations = 0;
         self.halvings = 0;
@@ -243,7 +284,7 @@ impl ImplicitNewmark {
         from: (f64, f64),
         to: (f64, f64),
     ) -> Result<(), StructureError> {
-        self.b.load(to.0, to.1, &mut self.p);
+        self.load(to.0, to.1);
         match self.newton(k, level)? {
             Ok(it) => {
                 self.iterations += it;
@@ -276,113 +317,109 @@ impl ImplicitNewmark {
         let n = self.x.len();
         let h = self.dt / f64::powi(2.0, level as i32);
         let c4 = 4.0 / (h * h);
+        let c2 = 2.0 / h;
         let tol = self.opts.tolerance;
-        let x_k = self.x.clone();
-        let v_k = self.v.clone();
-        let a_k = self.a.clone();
-        let x_k_norm = norm_inf(&x_k);
-        let k_s = (0..n)
-            .map(|j| c4 * self.b.mass[j] + 2.0 / h * self.b.c.diag[j] + self.b.k0.diag[j])
-            .fold(0.0, f64::max);
-        let mut x = x_k.clone();
-        let mut a_new = vec![0.0; n];
-        let mut v_new = vec![0.0; n];
-        let mut dx = vec![0.0; n];
+        if self.levels[level].is_none() {
+            self.levels[level] = Some(level_for(&self.b, self.dt, level)?);
+        }
+        let k_s = self.levels[level].as_ref().map_or(0.0, |l| l.k_s);
+        self.x_k.copy_from_slice(&self.x);
+        self.v_k.copy_from_slice(&self.v);
+        self.a_k.copy_from_slice(&self.a);
+        self.x_it.copy_from_slice(&self.x);
+        let x_k_norm = norm_inf(&self.x_k);
         let mut increment = f64::INFINITY;
         for it in 0..self.opts.max_iterations {
             for j in 0..n {
-                a_new[j] = c4 * (x[j] - x_k[j] - h * v_k[j]) - a_k[j];
-                v_new[j] = v_k[j] + 0.5 * h * (a_k[j] + a_new[j]);
+                self.a_it[j] = c4 * (self.x_it[j] - self.x_k[j] - h * self.v_k[j]) - self.a_k[j];
+                self.v_it[j] = self.v_k[j] + 0.5 * h * (self.a_k[j] + self.a_it[j]);
             }
-            self.b.revert();
+            self.b.revert_laws();
             self.b
-                .trial_hysteresis(&x, &mut self.fh, &mut self.kt, &mut self.hforce);
-            self.b.c.matvec(&v_new, &mut self.w);
+                .trial_static(&self.x_it, &mut self.fs, &mut self.kt, &mut self.hforce);
+            self.b.damping_product(&self.v_it, &mut self.cv);
+            self.b.mass_product(&self.a_it, &mut self.ma);
             let mut res = 0.0_f64;
-            let mut s_f = 0.0_f64;
             for j in 0..n {
-                let ma = self.b.mass[j] * a_new[j];
-                self.r[j] = self.p[j] - ma - self.w[j] - self.fh[j];
+                self.r[j] = self.p[j] - self.ma[j] - self.cv[j] - self.fs[j];
                 res = res.max(self.r[j].abs());
-                s_f = s_f
-                    .max(self.p[j].abs())
-                    .max(ma.abs())
-                    .max(self.w[j].abs())
-                    .max(self.fh[j].abs());
             }
             if !res.is_finite() {
-                self.b.revert();
+                self.b.revert_laws();
                 return Err(self.diverged(k));
             }
-            dx.copy_from_slice(&self.r);
-            self.solve(level, it, h, &mut dx);
+            self.dx.copy_from_slice(&self.r);
+            self.solve(level, it, c4, c2);
             for j in 0..n {
-                x[j] += dx[j];
+                self.x_it[j] += self.dx[j];
             }
-            let s_x = norm_inf(&x).max(x_k_norm).max(self.size);
+            let s_x = norm_inf(&self.x_it).max(x_k_norm).max(self.size);
             let energy = 0.5
-                * dx.iter()
+                * self
+                    .dx
+                    .iter()
                     .zip(&self.r)
                     .map(|(d, r)| d * r)
                     .sum::<f64>()
                     .abs();
-            increment = norm_inf(&dx) / s_x;
+            increment = norm_inf(&self.dx) / s_x;
             if !increment.is_finite() {
-                self.b.revert();
+                self.b.revert_laws();
                 return Err(self.diverged(k));
             }
             if increment <= tol && energy <= tol * tol * 0.5 * k_s * s_x * s_x {
-                self.accept(x, &x_k, &v_k, &a_k, h);
+                self.accept(h);
                 return Ok(Ok(it + 1));
             }
         }
-        self.b.revert();
+        self.b.revert_laws();
         Ok(Err(Stall {
             iterations: self.opts.max_iterations,
             increment,
         }))
     }
 
-    /// `dx ← K⁻¹ dx` with the consistent tangent for the first half of the cap, then (or when
-    /// the tangent matrix is not positive definite) with the initial stiffness.
-    fn solve(&self, level: usize, it: usize, h: f64, dx: &mut [f64]) {
+    /// `dx ← K⁻¹ dx` with the consistent tangent `K_t + c2 C + c4 M` for the first half of the
+    /// cap, then (or when the tangent is not positive definite) with the initial stiffness.
+    fn solve(&mut self, level: usize, it: usize, c4: f64, c2: f64) {
         if it < self.opts.max_iterations / 2 {
-            let mut keff = self.kt.combine(1.0, &self.b.c, 2.0 / h);
-            for (d, m) in keff.diag.iter_mut().zip(&self.b.mass) {
-                *d += 4.0 / (h * h) * m;
-            }
-            if let Some(f) = keff.factor() {
-                f.solve_in_place(dx);
+            self.b.effective_tangent(&self.kt, c4, c2, &mut self.k_eff);
+            if self.b.refactor(&self.k_eff, &mut self.k_eff_factor) {
+                S::solve(&self.k_eff_factor, &mut self.dx);
                 return;
             }
         }
-        self.initial_factors[level].solve_in_place(dx);
+        let l = self.levels[level]
+            .as_ref()
+            .expect("the level's factor is computed before its Newton iterations");
+        S::solve(&l.initial, &mut self.dx);
     }
 
-    /// Make `x` the new state: kinematics, the laws' trial at `x`, commit.
-    fn accept(&mut self, x: Vec<f64>, x_k: &[f64], v_k: &[f64], a_k: &[f64], h: f64) {
+    /// Make the iterate the new state: kinematics, the laws' trial at it, commit.
+    fn accept(&mut self, h: f64) {
         let c4 = 4.0 / (h * h);
-        for j in 0..x.len() {
-            self.a[j] = c4 * (x[j] - x_k[j] - h * v_k[j]) - a_k[j];
-            self.v[j] = v_k[j] + 0.5 * h * (a_k[j] + self.a[j]);
+        for j in 0..self.x.len() {
+            self.a[j] = c4 * (self.x_it[j] - self.x_k[j] - h * self.v_k[j]) - self.a_k[j];
+            self.v[j] = self.v_k[j] + 0.5 * h * (self.a_k[j] + self.a[j]);
         }
-        self.b.revert();
+        self.b.revert_laws();
         self.b
-            .trial_hysteresis(&x, &mut self.fh, &mut self.kt, &mut self.hforce);
-        self.b.commit();
-        self.b.c.matvec(&self.v, &mut self.w);
+            .trial_static(&self.x_it, &mut self.fs, &mut self.kt, &mut self.hforce);
+        self.b.commit_laws();
+        self.b.damping_product(&self.v, &mut self.cv);
+        self.b.mass_product(&self.a, &mut self.ma);
         let (mut res, mut s_f) = (0.0_f64, 0.0_f64);
-        for j in 0..x.len() {
-            let ma = self.b.mass[j] * self.a[j];
-            res = res.max((self.p[j] - ma - self.w[j] - self.fh[j]).abs());
+        for j in 0..self.x.len() {
+            let (ma, cv, fs) = (self.ma[j], self.cv[j], self.fs[j]);
+            res = res.max((self.p[j] - ma - cv - fs).abs());
             s_f = s_f
                 .max(self.p[j].abs())
                 .max(ma.abs())
-                .max(self.w[j].abs())
-                .max(self.fh[j].abs());
+                .max(cv.abs())
+                .max(fs.abs());
         }
         self.accepted_relative_residual = if s_f > 0.0 { res / s_f } else { 0.0 };
-        self.x = x;
+        self.x.copy_from_slice(&self.x_it);
     }
 
     fn diverged(&self, k: usize) -> StructureError {
@@ -393,28 +430,85 @@ impl ImplicitNewmark {
     }
 }
 
-fn norm_inf(v: &[f64]) -> f64 {
+/// The factor of `4/h² M + 2/h C + K0` and `k_s` for `h = Δt / 2^level`.
+fn level_for<S: Operators>(
+    b: &S,
+    dt: f64,
+    level: usize,
+) -> Result<Level<S::Factor>, StructureError> {
+    let h = dt / f64::powi(2.0, level as i32);
+    let (c4, c2) = (4.0 / (h * h), 2.0 / h);
+    let initial = b.factor(&b.combination(c4, c2, 1.0)).ok_or_else(|| {
+        StructureError::invalid("", "4/dt^2 M + 2/dt C + K0 is not positive definite")
+    })?;
+    Ok(Level {
+        initial,
+        k_s: b.effective_diagonal_max(c4, c2),
+    })
+}
+
+pub(crate) fn norm_inf(v: &[f64]) -> f64 {
     v.iter().fold(0.0, |m, x| m.max(x.abs()))
 }
 
-/// The structure's displacement scale: `‖K₀⁻¹ M 1 g‖∞`, its static displacement under a 1 g
-/// lateral load (1 m if the initial stiffness is singular).
-fn structure_size(b: &ShearBuilding) -> f64 {
-    let mut d: Vec<f64> = b.mass.iter().map(|m| m * G).collect();
-    match b.k0.factor() {
-        Some(f) => {
-            f.solve_in_place(&mut d);
-            let s = norm_inf(&d);
-            if s.is_finite() && s > 0.0 { s } else { 1.0 }
+/// Offline run of implicit Newmark on the built structure `b` from `x0`, `v0`: every channel at
+/// every sample, up to a failure (no convergence, divergence), which is returned with the
+/// samples before it.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn simulate_newmark<S: Operators>(
+    b: S,
+    opts: NewmarkOptions,
+    dt: f64,
+    ground_acc: &[f64],
+    interface_force: Option<&[f64]>,
+    x0: &[f64],
+    v0: &[f64],
+) -> Result<PartialResponse, StructureError> {
+    super::check_initial_state(b.dofs(), x0, v0)?;
+    let mut nm = ImplicitNewmark::new(b, dt, opts, x0, v0)?;
+    let e = nm.b.elements();
+    let (mut drift, mut sf) = (vec![0.0; e], vec![0.0; e]);
+    let mut out = Response::with_capacity(dt, ground_acc.len());
+    let f_at = |k: usize| interface_force.map_or(0.0, |f| f[k]);
+    for (k, &ag) in ground_acc.iter().enumerate() {
+        if k == 0 {
+            nm.start(ag, f_at(0));
+        } else if let Err(e) = nm.step(k, ag, f_at(k)) {
+            return Ok(PartialResponse {
+                response: out,
+                failure: Some(e),
+            });
         }
-        None => 1.0,
+        if nm.x.iter().any(|v| !v.is_finite()) {
+            return Ok(PartialResponse {
+                response: out,
+                failure: Some(StructureError::Diverged {
+                    step: k,
+                    time: k as f64 * dt,
+                }),
+            });
+        }
+        nm.b.drifts(&nm.x, &mut drift);
+        nm.b.element_forces(&nm.v, &nm.hforce, &mut sf);
+        out.x.push(nm.x.clone());
+        out.v.push(nm.v.clone());
+        out.a.push(nm.a.clone());
+        out.drift.push(drift.clone());
+        out.storey_force.push(sf.clone());
+        out.hysteretic_force.push(nm.hforce.clone());
+        out.iterations.push(nm.iterations);
     }
+    Ok(PartialResponse {
+        response: out,
+        failure: None,
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::building::ShearBuildingSpec;
+    use crate::model::ShearBuilding;
     use crate::{PhysicalSpec, simulate};
 
     /// The paper's emulated structure (trilinear storey, softened to a tenth beyond 30 mm)

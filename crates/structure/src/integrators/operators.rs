@@ -1,11 +1,14 @@
-//! The seam between the explicit schemes and the storage of a structure's matrices:
+//! The seam between the time integrators and the storage of a structure's matrices:
 //! [`Operators`].
 //!
 //! Each real-time scheme ([`super::Cr`], [`super::KrAlpha`], [`super::CentralDifference`],
 //! [`super::ExplicitNewmark`]) is written once, generic over what it needs of the structure: the
 //! internal-force pass over its elements, products and solves with the mass matrix, and products
 //! and precomputed factorisations of combinations `μ M + c C + k K_0` (the effective matrices the
-//! schemes invert). Two storages implement it:
+//! schemes invert). The offline implicit Newmark solver (`newmark.rs`) is written once on the
+//! same seam: it adds the laws' trial (static forces and the tangent `K_t`, assembled into the
+//! storage's own matrix), the effective tangent `K_t + a_1 C + a_0 M` assembled in place, and its
+//! refactorisation every Newton iteration without allocating. Two storages implement it:
 //!
 //! | storage | type | file |
 //! |---|---|---|
@@ -19,12 +22,13 @@ use crate::model::ShearBuilding;
 use crate::tridiagonal::{Tridiagonal, TridiagonalFactor};
 use std::fmt::Debug;
 
-/// What an explicit scheme needs of a structure: its elements and its matrices `M`, `C` (with
+/// What a time integrator needs of a structure: its elements and its matrices `M`, `C` (with
 /// the element dashpots) and `K_0` (initial stiffness, with the elements), in some storage.
 ///
-/// Every method used while stepping (`element_pass` … `solve`) allocates nothing and has a
-/// fixed cost; the constructors of matrices and factors (`combination`, `combine`, `factor`)
-/// run once, when a scheme is built.
+/// Every method used while stepping (`element_pass` … `solve`, and the implicit solver's
+/// `trial_static` … `refactor`) allocates nothing; the explicit schemes' have a fixed cost. The
+/// constructors of matrices and factors (`combination`, `combine`, `factor`) run once, when a
+/// scheme is built.
 pub trait Operators: Clone + Send + Debug {
     /// A symmetric matrix in this storage.
     type Matrix: Clone + Send + Debug;
@@ -76,6 +80,36 @@ pub trait Operators: Clone + Send + Debug {
     fn product(m: &Self::Matrix, x: &[f64], out: &mut [f64]);
     /// `b ← m⁻¹ b` with the factor of `m`.
     fn solve(f: &Self::Factor, b: &mut [f64]);
+
+    /// The laws' trial at the deformations of `x` (from the committed state; nothing
+    /// committed): the static internal forces `r_s = K x + Σ_e h_e(u_e)` into `fs`, the tangent
+    /// stiffness `K_t = K + Σ_e k_t,e` into `kt` (overwritten in place; `kt` has the storage of
+    /// `combination(0, 0, 1)`), and each element's hysteretic force.
+    fn trial_static(
+        &mut self,
+        x: &[f64],
+        fs: &mut [f64],
+        kt: &mut Self::Matrix,
+        hforce: &mut [f64],
+    );
+    /// Accept every law's trial.
+    fn commit_laws(&mut self);
+    /// Discard every law's trial.
+    fn revert_laws(&mut self);
+    /// `out = C v` (the damping with the element dashpots).
+    fn damping_product(&self, v: &[f64], out: &mut [f64]);
+    /// `out ← kt + a1 C + a0 M` in place (`out` has the storage of `combination(a0, a1, 1)`):
+    /// the effective tangent of an implicit step.
+    fn effective_tangent(&self, kt: &Self::Matrix, a0: f64, a1: f64, out: &mut Self::Matrix);
+    /// Factorise `m` into `f` (a factor of a matrix of the same storage), reusing its memory;
+    /// false (and `f` unspecified) when `m` is not positive definite. For a matrix solved once
+    /// per factorisation (a Newton tangent), unlike [`factor`](Self::factor)'s.
+    fn refactor(&self, m: &Self::Matrix, f: &mut Self::Factor) -> bool;
+    /// `max_j (a0 M_jj + a1 C_jj + K0_jj)`: the scale of the effective stiffness.
+    fn effective_diagonal_max(&self, a0: f64, a1: f64) -> f64;
+    /// The structure's displacement scale (m) for relative convergence tests: its static
+    /// displacement under a 1 g lateral load (see each storage for how it is estimated).
+    fn displacement_scale(&self) -> f64;
 
     /// Refuse `ω_max Δt > 2` (central difference, explicit Newmark), `ω_max` of the linearised
     /// model with each law at its largest tangent.
@@ -174,6 +208,50 @@ impl Operators for ShearBuilding {
     #[inline]
     fn solve(f: &TridiagonalFactor, b: &mut [f64]) {
         f.solve_in_place(b);
+    }
+
+    fn trial_static(
+        &mut self,
+        x: &[f64],
+        fs: &mut [f64],
+        kt: &mut Tridiagonal,
+        hforce: &mut [f64],
+    ) {
+        // A shear building's stiffness is all in its elements: `K = 0`.
+        self.trial_hysteresis(x, fs, kt, hforce);
+    }
+    fn commit_laws(&mut self) {
+        self.commit();
+    }
+    fn revert_laws(&mut self) {
+        self.revert();
+    }
+    #[inline]
+    fn damping_product(&self, v: &[f64], out: &mut [f64]) {
+        self.c.matvec(v, out);
+    }
+    fn effective_tangent(&self, kt: &Tridiagonal, a0: f64, a1: f64, out: &mut Tridiagonal) {
+        out.assign_sum(kt, a1, &self.c, a0, &self.mass);
+    }
+    fn refactor(&self, m: &Tridiagonal, f: &mut TridiagonalFactor) -> bool {
+        m.factor_into(f)
+    }
+    fn effective_diagonal_max(&self, a0: f64, a1: f64) -> f64 {
+        (0..ShearBuilding::dofs(self))
+            .map(|j| a0 * self.mass[j] + a1 * self.c.diag[j] + self.k0.diag[j])
+            .fold(0.0, f64::max)
+    }
+    /// `‖K₀⁻¹ M 1 g‖∞` by a tridiagonal solve (1 m if `K₀` is singular).
+    fn displacement_scale(&self) -> f64 {
+        let mut d: Vec<f64> = self.mass.iter().map(|m| m * super::newmark::G).collect();
+        match self.k0.factor() {
+            Some(f) => {
+                f.solve_in_place(&mut d);
+                let s = super::newmark::norm_inf(&d);
+                if s.is_finite() && s > 0.0 { s } else { 1.0 }
+            }
+            None => 1.0,
+        }
     }
 
     fn check_central_limit(&self, dt: f64, method: &'static str) -> Result<(), StructureError> {

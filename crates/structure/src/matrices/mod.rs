@@ -26,7 +26,6 @@
 mod files;
 mod input;
 mod model;
-mod newmark;
 mod operators;
 mod spec;
 
@@ -36,11 +35,8 @@ pub use operators::{MatrixFactor, SMALL_MAX_DOFS, SmallDense};
 pub use spec::{Assembled, ElementSpec, MODAL_MAX_DOFS, MatrixSpec};
 
 use crate::error::StructureError;
-use crate::integrators::{
-    IntegratorSpec, RealTimeStructure, build_on, check_dt, simulate_explicit,
-};
-use crate::simulate::{PartialResponse, Response, SimulationMethod};
-use newmark::MatrixNewmark;
+use crate::integrators::{IntegratorSpec, RealTimeStructure, build_on};
+use crate::simulate::{PartialResponse, SimulationMethod};
 
 /// Build a real-time matrix-form substructure (the step is checked against the scheme's
 /// stability limit).
@@ -63,62 +59,13 @@ pub(crate) fn simulate_partial_from(
     x0: &[f64],
     v0: &[f64],
 ) -> Result<PartialResponse, StructureError> {
-    check_dt(dt)?;
-    let steps = ground_acc.len();
-    crate::simulate::check_inputs(steps, ground_acc, interface_force)?;
-    let f_at = |k: usize| interface_force.map_or(0.0, |f| f[k]);
-    let mut out = Response::with_capacity(dt, steps);
-    let failure = match method {
-        SimulationMethod::Explicit(integ) => {
-            integ.validate()?;
-            return simulate_explicit(
-                MatrixStructure::from_spec(spec)?,
-                &integ,
-                dt,
-                ground_acc,
-                interface_force,
-                x0,
-                v0,
-            );
-        }
-        SimulationMethod::ImplicitNewmark(opts) => {
-            let b = MatrixStructure::from_spec(spec)?;
-            let n = b.dofs();
-            crate::integrators::check_initial_state(n, x0, v0)?;
-            let mut nm = MatrixNewmark::new(b, dt, opts, x0, v0)?;
-            let e = nm.b.elements();
-            let mut drift = vec![0.0; e];
-            let mut sf = vec![0.0; e];
-            let mut failure = None;
-            for (k, &ag) in ground_acc.iter().enumerate() {
-                if k == 0 {
-                    nm.start(ag, f_at(0));
-                } else if let Err(e) = nm.step(k, ag, f_at(k)) {
-                    failure = Some(e);
-                    break;
-                }
-                if nm.x.iter().any(|v| !v.is_finite()) {
-                    failure = Some(StructureError::Diverged {
-                        step: k,
-                        time: k as f64 * dt,
-                    });
-                    break;
-                }
-                nm.b.drifts(&nm.x, &mut drift);
-                nm.b.element_forces(&nm.v, &nm.hforce, &mut sf);
-                out.x.push(nm.x.clone());
-                out.v.push(nm.v.clone());
-                out.a.push(nm.a.clone());
-                out.drift.push(drift.clone());
-                out.storey_force.push(sf.clone());
-                out.hysteretic_force.push(nm.hforce.clone());
-                out.iterations.push(nm.iterations);
-            }
-            failure
-        }
-    };
-    Ok(PartialResponse {
-        response: out,
-        failure,
-    })
+    crate::simulate::simulate_on(
+        || MatrixStructure::from_spec(spec),
+        method,
+        dt,
+        ground_acc,
+        interface_force,
+        x0,
+        v0,
+    )
 }

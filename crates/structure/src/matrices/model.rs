@@ -274,7 +274,7 @@ impl MatrixStructure {
     }
 
     /// Trial (not committed) nodal internal forces without damping, `K x + Σ h_e`, and the
-    /// tangent `K + Σ k_t,e` written into `kt` (same bandwidth as `K_0`).
+    /// tangent `K + Σ k_t,e` written into `kt` in place (same bandwidth as `K_0`).
     pub(crate) fn trial_static(
         &mut self,
         x: &[f64],
@@ -283,7 +283,7 @@ impl MatrixStructure {
         hforce: &mut [f64],
     ) {
         self.k.matvec(x, fs);
-        *kt = self.k.combine(1.0, &self.k0, 0.0);
+        kt.copy_from(&self.k);
         for (q, e) in self.elements.iter_mut().enumerate() {
             let (h, t) = e.law.trial(e.deformation(x));
             fs[e.i] += h;
@@ -293,15 +293,6 @@ impl MatrixStructure {
             kt.add_element(e.i, e.j, t);
             hforce[q] = h;
         }
-    }
-
-    /// Load vector `p = ground_load·d̈ + e_i f_ext`.
-    #[inline]
-    pub(crate) fn load(&self, ground_acc: f64, f_ext: f64, p: &mut [f64]) {
-        for (pj, gj) in p.iter_mut().zip(&self.ground_load) {
-            *pj = gj * ground_acc;
-        }
-        p[self.interface] += f_ext;
     }
 
     pub(crate) fn commit(&mut self) {

@@ -242,6 +242,64 @@ impl Operators for MatrixStructure {
         }
     }
 
+    fn trial_static(&mut self, x: &[f64], fs: &mut [f64], kt: &mut SymBanded, hforce: &mut [f64]) {
+        MatrixStructure::trial_static(self, x, fs, kt, hforce);
+    }
+    fn commit_laws(&mut self) {
+        self.commit();
+    }
+    fn revert_laws(&mut self) {
+        self.revert();
+    }
+    #[inline]
+    fn damping_product(&self, v: &[f64], out: &mut [f64]) {
+        self.c_total.matvec(v, out);
+    }
+    fn effective_tangent(&self, kt: &SymBanded, a0: f64, a1: f64, out: &mut SymBanded) {
+        out.copy_from(kt);
+        out.add_scaled(a1, &self.c_total);
+        out.add_scaled(a0, &self.mass);
+    }
+    /// Banded Cholesky into `f`'s storage. A small model's tangent is refactored banded too
+    /// (the first time, `f`'s dense inverse is replaced by a banded factor): it is solved once
+    /// per factorisation, and the dense inverse would cost `n` solves to form.
+    fn refactor(&self, m: &SymBanded, f: &mut MatrixFactor) -> bool {
+        match f {
+            MatrixFactor::Banded(b) => m.cholesky_into(b),
+            MatrixFactor::Small(_) => match m.cholesky() {
+                Some(b) => {
+                    *f = MatrixFactor::Banded(b);
+                    true
+                }
+                None => false,
+            },
+        }
+    }
+    fn effective_diagonal_max(&self, a0: f64, a1: f64) -> f64 {
+        let (md, cd, kd) = (
+            self.mass.diagonal(),
+            self.c_total.diagonal(),
+            self.k0.diagonal(),
+        );
+        (0..self.dofs())
+            .map(|j| a0 * md[j] + a1 * cd[j] + kd[j])
+            .fold(0.0, f64::max)
+    }
+    /// Estimated from the diagonals, `max_j M_jj g / K0_jj` (1 m when no diagonal stiffness is
+    /// positive). Smaller than the static displacement of a chain of DOFs (whose storeys'
+    /// displacements add up); the convergence test is then stricter at small amplitudes.
+    fn displacement_scale(&self) -> f64 {
+        let size = self
+            .mass
+            .diagonal()
+            .iter()
+            .zip(&self.k0.diagonal())
+            .filter(|(_, k)| **k > 0.0)
+            .map(|(m, k)| m * crate::integrators::newmark::G / k)
+            .fold(0.0, f64::max);
+        if size > 0.0 { size } else { 1.0 }
+    }
+
     fn check_central_limit(&self, dt: f64, method: &'static str) -> Result<(), StructureError> {
         central_limit(self.omega_max(&self.k_max)?, dt, method)
     }
