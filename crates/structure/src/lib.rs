@@ -78,7 +78,7 @@ pub use integrators::{
 pub use linear_model::{LinearModel, Modal};
 pub use matrices::{ElementSpec, MatrixInput, MatrixSpec, MatrixStructure};
 pub use model::ShearBuilding;
-pub use numerical::{NumericalSpec, StructureSpec};
+pub use numerical::{BuiltStructure, NumericalSpec, StructureSpec};
 pub use simulate::{
     EnergyBalance, PartialResponse, Response, SimulationMethod, energy_balance, simulate,
     simulate_from, simulate_partial, simulate_partial_from,

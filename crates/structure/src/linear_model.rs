@@ -73,6 +73,20 @@ fn eigen(m_diag: &[f64], k: &DMatrix<f64>) -> Result<(Vec<f64>, DMatrix<f64>), S
     let kt = DMatrix::from_fn(n, n, |r, c| {
         0.5 * (k[(r, c)] + k[(c, r)]) * inv_sqrt[r] * inv_sqrt[c]
     });
+    sorted_modes(kt, |y| {
+        DMatrix::from_fn(n, n, |r, q| y[(r, q)] * inv_sqrt[r])
+    })
+}
+
+/// The modes of the symmetric standard problem `K̃ y = ω² y` (`K̃` the mass-scaled stiffness),
+/// sorted by frequency: `ω = 0` for an eigenvalue within [`RIGID_TOL`] of the largest, an error
+/// for a clearly negative one; `to_physical` maps the eigenvectors (columns) back to the
+/// physical DOFs (`M⁻½ Y` or `L⁻ᵀ Y`).
+fn sorted_modes(
+    kt: DMatrix<f64>,
+    to_physical: impl FnOnce(&DMatrix<f64>) -> DMatrix<f64>,
+) -> Result<(Vec<f64>, DMatrix<f64>), StructureError> {
+    let n = kt.nrows();
     if kt.iter().any(|v| !v.is_finite()) {
         return Err(StructureError::Modal(
             "stiffness matrix has non-finite entries".into(),
@@ -82,6 +96,7 @@ fn eigen(m_diag: &[f64], k: &DMatrix<f64>) -> Result<(Vec<f64>, DMatrix<f64>), S
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&a, &b| se.eigenvalues[a].total_cmp(&se.eigenvalues[b]));
     let lam_max = se.eigenvalues.iter().fold(0.0_f64, |a, &b| a.max(b.abs()));
+    let vecs = to_physical(&se.eigenvectors);
     let mut omega = Vec::with_capacity(n);
     let mut shapes = DMatrix::zeros(n, n);
     for (col, &q) in order.iter().enumerate() {
@@ -91,15 +106,12 @@ fn eigen(m_diag: &[f64], k: &DMatrix<f64>) -> Result<(Vec<f64>, DMatrix<f64>), S
                 "negative eigenvalue {lam}: the stiffness matrix is not positive semi-definite"
             )));
         }
-        let w = if lam <= RIGID_TOL * lam_max {
+        omega.push(if lam <= RIGID_TOL * lam_max {
             0.0
         } else {
             lam.sqrt()
-        };
-        omega.push(w);
-        for r in 0..n {
-            shapes[(r, col)] = se.eigenvectors[(r, q)] * inv_sqrt[r];
-        }
+        });
+        shapes.set_column(col, &vecs.column(q));
     }
     Ok((omega, shapes))
 }
@@ -134,33 +146,7 @@ pub(crate) fn generalized_eigen(
     let ks = 0.5 * (k + k.transpose());
     let kt = &l_inv * ks * l_inv.transpose();
     let kt = 0.5 * (&kt + kt.transpose());
-    if kt.iter().any(|v| !v.is_finite()) {
-        return Err(StructureError::Modal(
-            "stiffness matrix has non-finite entries".into(),
-        ));
-    }
-    let se = nalgebra::SymmetricEigen::new(kt);
-    let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&a, &b| se.eigenvalues[a].total_cmp(&se.eigenvalues[b]));
-    let lam_max = se.eigenvalues.iter().fold(0.0_f64, |a, &b| a.max(b.abs()));
-    let vecs = l_inv.transpose() * &se.eigenvectors;
-    let mut omega = Vec::with_capacity(n);
-    let mut shapes = DMatrix::zeros(n, n);
-    for (col, &q) in order.iter().enumerate() {
-        let lam = se.eigenvalues[q];
-        if lam < -RIGID_TOL * lam_max.max(f64::MIN_POSITIVE) {
-            return Err(StructureError::Modal(format!(
-                "negative eigenvalue {lam}: the stiffness matrix is not positive semi-definite"
-            )));
-        }
-        omega.push(if lam <= RIGID_TOL * lam_max {
-            0.0
-        } else {
-            lam.sqrt()
-        });
-        shapes.set_column(col, &vecs.column(q));
-    }
-    Ok((omega, shapes))
+    sorted_modes(kt, |y| l_inv.transpose() * y)
 }
 
 /// Undamped natural frequencies (rad/s, ascending) of `(diag(m), K)`.

@@ -7,21 +7,44 @@ use serde::{Deserialize, Serialize};
 use crate::building::{GroundLinkSpec, PhysicalSpec, RayleighSpec, ShearBuildingSpec, StoreySpec};
 use crate::error::StructureError;
 use crate::hysteresis::HysteresisSpec;
-use crate::integrators::{IntegratorSpec, RealTimeStructure};
+use crate::integrators::{IntegratorSpec, RealTimeStructure, build_on};
 use crate::linear_model::LinearModel;
-use crate::matrices::{ElementSpec, MatrixInput, MatrixSpec};
+use crate::matrices::{ElementSpec, MatrixInput, MatrixSpec, MatrixStructure};
+use crate::model::ShearBuilding;
 use crate::simulate::{PartialResponse, SimulationMethod};
 
-/// What a description of a numerical substructure offers, whatever its form.
+/// A numerical substructure built from its description, in the storage of its form (what
+/// [`StructureSpec::build`] returns): every real-time scheme and the offline solvers run on
+/// either through the [`crate::integrators::Operators`] seam.
+#[derive(Debug, Clone)]
+pub enum BuiltStructure {
+    /// A shear building: tridiagonal matrices.
+    ShearBuilding(Box<ShearBuilding>),
+    /// The matrix form: banded matrices (small dense ones up to
+    /// [`crate::matrices::SMALL_MAX_DOFS`] DOFs).
+    Matrices(Box<MatrixStructure>),
+}
+
+/// What a description of a numerical substructure offers, whatever its form: each form only
+/// says how it is built ([`build`](StructureSpec::build)); the real-time schemes and the offline
+/// simulation are the same for every form.
 pub trait StructureSpec {
     /// Number of DOFs.
     fn dofs(&self) -> usize;
+    /// Validate the description and build the structure.
+    fn build(&self) -> Result<BuiltStructure, StructureError>;
     /// Build a real-time scheme for it (refusing a step beyond the scheme's stability limit).
     fn build_realtime(
         &self,
         integrator: &IntegratorSpec,
         dt: f64,
-    ) -> Result<Box<dyn RealTimeStructure>, StructureError>;
+    ) -> Result<Box<dyn RealTimeStructure>, StructureError> {
+        integrator.validate()?;
+        Ok(match self.build()? {
+            BuiltStructure::ShearBuilding(b) => build_on(*b, integrator, dt)?,
+            BuiltStructure::Matrices(b) => build_on(*b, integrator, dt)?,
+        })
+    }
     /// Simulate offline from `x0`, `v0`, keeping the samples before a failure.
     #[allow(clippy::too_many_arguments)]
     fn simulate_partial_from(
@@ -32,38 +55,23 @@ pub trait StructureSpec {
         interface_force: Option<&[f64]>,
         x0: &[f64],
         v0: &[f64],
-    ) -> Result<PartialResponse, StructureError>;
+    ) -> Result<PartialResponse, StructureError> {
+        let run = crate::simulate::Run::new(method, dt, ground_acc, interface_force, x0, v0)?;
+        match self.build()? {
+            BuiltStructure::ShearBuilding(b) => run.on(*b),
+            BuiltStructure::Matrices(b) => run.on(*b),
+        }
+    }
 }
 
 impl StructureSpec for ShearBuildingSpec {
     fn dofs(&self) -> usize {
         self.masses.len()
     }
-    fn build_realtime(
-        &self,
-        integrator: &IntegratorSpec,
-        dt: f64,
-    ) -> Result<Box<dyn RealTimeStructure>, StructureError> {
-        crate::integrators::build_shear_realtime(self, integrator, dt)
-    }
-    fn simulate_partial_from(
-        &self,
-        method: SimulationMethod,
-        dt: f64,
-        ground_acc: &[f64],
-        interface_force: Option<&[f64]>,
-        x0: &[f64],
-        v0: &[f64],
-    ) -> Result<PartialResponse, StructureError> {
-        crate::simulate::simulate_shear_partial_from(
-            self,
-            method,
-            dt,
-            ground_acc,
-            interface_force,
-            x0,
-            v0,
-        )
+    fn build(&self) -> Result<BuiltStructure, StructureError> {
+        Ok(BuiltStructure::ShearBuilding(Box::new(
+            ShearBuilding::from_spec(self)?,
+        )))
     }
 }
 
@@ -71,31 +79,10 @@ impl StructureSpec for MatrixSpec {
     fn dofs(&self) -> usize {
         MatrixSpec::dofs(self)
     }
-    fn build_realtime(
-        &self,
-        integrator: &IntegratorSpec,
-        dt: f64,
-    ) -> Result<Box<dyn RealTimeStructure>, StructureError> {
-        crate::matrices::build_realtime(self, integrator, dt)
-    }
-    fn simulate_partial_from(
-        &self,
-        method: SimulationMethod,
-        dt: f64,
-        ground_acc: &[f64],
-        interface_force: Option<&[f64]>,
-        x0: &[f64],
-        v0: &[f64],
-    ) -> Result<PartialResponse, StructureError> {
-        crate::matrices::simulate_partial_from(
-            self,
-            method,
-            dt,
-            ground_acc,
-            interface_force,
-            x0,
-            v0,
-        )
+    fn build(&self) -> Result<BuiltStructure, StructureError> {
+        Ok(BuiltStructure::Matrices(Box::new(
+            MatrixStructure::from_spec(self)?,
+        )))
     }
 }
 
@@ -132,32 +119,10 @@ impl StructureSpec for NumericalSpec {
             NumericalSpec::Matrices(m) => StructureSpec::dofs(m.as_ref()),
         }
     }
-    fn build_realtime(
-        &self,
-        integrator: &IntegratorSpec,
-        dt: f64,
-    ) -> Result<Box<dyn RealTimeStructure>, StructureError> {
+    fn build(&self) -> Result<BuiltStructure, StructureError> {
         match self {
-            NumericalSpec::ShearBuilding(s) => s.build_realtime(integrator, dt),
-            NumericalSpec::Matrices(m) => m.build_realtime(integrator, dt),
-        }
-    }
-    fn simulate_partial_from(
-        &self,
-        method: SimulationMethod,
-        dt: f64,
-        ground_acc: &[f64],
-        interface_force: Option<&[f64]>,
-        x0: &[f64],
-        v0: &[f64],
-    ) -> Result<PartialResponse, StructureError> {
-        match self {
-            NumericalSpec::ShearBuilding(s) => {
-                s.simulate_partial_from(method, dt, ground_acc, interface_force, x0, v0)
-            }
-            NumericalSpec::Matrices(m) => {
-                m.simulate_partial_from(method, dt, ground_acc, interface_force, x0, v0)
-            }
+            NumericalSpec::ShearBuilding(s) => s.build(),
+            NumericalSpec::Matrices(m) => m.build(),
         }
     }
 }

@@ -215,49 +215,55 @@ pub fn simulate_partial_from<S: StructureSpec + ?Sized>(
     spec.simulate_partial_from(method.into(), dt, ground_acc, interface_force, x0, v0)
 }
 
-/// [`simulate_partial_from`] of a shear building.
-pub(crate) fn simulate_shear_partial_from(
-    spec: &ShearBuildingSpec,
+/// An offline run's method and inputs, checked (the step, the inputs' lengths and values, the
+/// method's parameters) before any structure is built; [`Run::on`] runs it on a structure in
+/// any storage: one loop per method for every form.
+pub(crate) struct Run<'a> {
     method: SimulationMethod,
     dt: f64,
-    ground_acc: &[f64],
-    interface_force: Option<&[f64]>,
-    x0: &[f64],
-    v0: &[f64],
-) -> Result<PartialResponse, StructureError> {
-    simulate_on(
-        || ShearBuilding::from_spec(spec),
-        method,
-        dt,
-        ground_acc,
-        interface_force,
-        x0,
-        v0,
-    )
+    ground_acc: &'a [f64],
+    interface_force: Option<&'a [f64]>,
+    x0: &'a [f64],
+    v0: &'a [f64],
 }
 
-/// The offline run of every form: checks the step, the inputs and the method, builds the
-/// structure (`build`, which validates its description) and runs the method on its storage
-/// (an explicit scheme as in the loop, or implicit Newmark), one loop for every storage.
-pub(crate) fn simulate_on<S: Operators + 'static>(
-    build: impl FnOnce() -> Result<S, StructureError>,
-    method: SimulationMethod,
-    dt: f64,
-    ground_acc: &[f64],
-    interface_force: Option<&[f64]>,
-    x0: &[f64],
-    v0: &[f64],
-) -> Result<PartialResponse, StructureError> {
-    check_dt(dt)?;
-    check_inputs(ground_acc.len(), ground_acc, interface_force)?;
-    match method {
-        SimulationMethod::Explicit(integ) => {
-            integ.validate()?;
-            simulate_explicit(build()?, &integ, dt, ground_acc, interface_force, x0, v0)
+impl<'a> Run<'a> {
+    pub fn new(
+        method: SimulationMethod,
+        dt: f64,
+        ground_acc: &'a [f64],
+        interface_force: Option<&'a [f64]>,
+        x0: &'a [f64],
+        v0: &'a [f64],
+    ) -> Result<Self, StructureError> {
+        check_dt(dt)?;
+        check_inputs(ground_acc.len(), ground_acc, interface_force)?;
+        match method {
+            SimulationMethod::Explicit(integ) => integ.validate()?,
+            SimulationMethod::ImplicitNewmark(opts) => opts.validate()?,
         }
-        SimulationMethod::ImplicitNewmark(opts) => {
-            opts.validate()?;
-            simulate_newmark(build()?, opts, dt, ground_acc, interface_force, x0, v0)
+        Ok(Run {
+            method,
+            dt,
+            ground_acc,
+            interface_force,
+            x0,
+            v0,
+        })
+    }
+
+    /// The explicit scheme as in the loop, or implicit Newmark, on `b`.
+    pub fn on<S: Operators + 'static>(&self, b: S) -> Result<PartialResponse, StructureError> {
+        let (dt, g, f, x0, v0) = (
+            self.dt,
+            self.ground_acc,
+            self.interface_force,
+            self.x0,
+            self.v0,
+        );
+        match self.method {
+            SimulationMethod::Explicit(integ) => simulate_explicit(b, &integ, dt, g, f, x0, v0),
+            SimulationMethod::ImplicitNewmark(opts) => simulate_newmark(b, opts, dt, g, f, x0, v0),
         }
     }
 }

@@ -17,8 +17,7 @@
 //! matrix a scheme inverts is factorised once at construction; `complete`/`advance` allocate
 //! nothing. Implicit Newmark is generic over the same seam: its Newton tangent is assembled and
 //! refactorised in each storage's own matrices; the offline runs of every form are one loop per
-//! method (`simulate_explicit`, `newmark::simulate_newmark`, dispatched by
-//! `simulate::simulate_on`).
+//! method (`simulate_explicit`, `newmark::simulate_newmark`, dispatched by `simulate::Run`).
 
 mod central_difference;
 mod cr;
@@ -34,7 +33,6 @@ pub use kr_alpha::KrAlpha;
 pub use newmark::NewmarkOptions;
 pub use operators::Operators;
 
-use crate::building::ShearBuildingSpec;
 use crate::error::StructureError;
 use crate::model::ShearBuilding;
 use crate::tridiagonal::Tridiagonal;
@@ -161,15 +159,6 @@ pub fn build_realtime<S: crate::StructureSpec + ?Sized>(
     dt: f64,
 ) -> Result<Box<dyn RealTimeStructure>, StructureError> {
     spec.build_realtime(integrator, dt)
-}
-
-/// [`build_realtime`] of a shear building (tridiagonal matrices, O(n) per step).
-pub(crate) fn build_shear_realtime(
-    spec: &ShearBuildingSpec,
-    integrator: &IntegratorSpec,
-    dt: f64,
-) -> Result<Box<dyn RealTimeStructure>, StructureError> {
-    Ok(build_on(ShearBuilding::from_spec(spec)?, integrator, dt)?)
 }
 
 /// A real-time scheme on a structure in storage `S`, with its state (for the offline

@@ -33,39 +33,3 @@ pub use input::{MatrixInput, SymSparse};
 pub use model::MatrixStructure;
 pub use operators::{MatrixFactor, SMALL_MAX_DOFS, SmallDense};
 pub use spec::{Assembled, ElementSpec, MODAL_MAX_DOFS, MatrixSpec};
-
-use crate::error::StructureError;
-use crate::integrators::{IntegratorSpec, RealTimeStructure, build_on};
-use crate::simulate::{PartialResponse, SimulationMethod};
-
-/// Build a real-time matrix-form substructure (the step is checked against the scheme's
-/// stability limit).
-pub(crate) fn build_realtime(
-    spec: &MatrixSpec,
-    integrator: &IntegratorSpec,
-    dt: f64,
-) -> Result<Box<dyn RealTimeStructure>, StructureError> {
-    integrator.validate()?;
-    Ok(build_on(MatrixStructure::from_spec(spec)?, integrator, dt)?)
-}
-
-/// Offline simulation of a matrix-form substructure (see [`crate::simulate_partial_from`]).
-pub(crate) fn simulate_partial_from(
-    spec: &MatrixSpec,
-    method: SimulationMethod,
-    dt: f64,
-    ground_acc: &[f64],
-    interface_force: Option<&[f64]>,
-    x0: &[f64],
-    v0: &[f64],
-) -> Result<PartialResponse, StructureError> {
-    crate::simulate::simulate_on(
-        || MatrixStructure::from_spec(spec),
-        method,
-        dt,
-        ground_acc,
-        interface_force,
-        x0,
-        v0,
-    )
-}
