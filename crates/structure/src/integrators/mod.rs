@@ -150,7 +150,7 @@ impl IntegratorSpec {
     }
 }
 
-/// Build a real-time numerical substructure (a [`ShearBuildingSpec`], a [`crate::MatrixSpec`] or
+/// Build a real-time numerical substructure (a [`crate::ShearBuildingSpec`], a [`crate::MatrixSpec`] or
 /// a [`crate::NumericalSpec`]): validates the spec, the integrator and the time step (refusing a
 /// step beyond the scheme's stability limit for the linearised model).
 pub fn build_realtime<S: crate::StructureSpec + ?Sized>(

@@ -5,7 +5,7 @@
 //! the linear part.
 //!
 //! The same four real-time schemes as for shear buildings (one implementation each, in
-//! [`crate::integrators`]) run on them behind [`RealTimeStructure`], through this form's
+//! [`crate::integrators`]) run on them behind [`crate::RealTimeStructure`], through this form's
 //! [`crate::integrators::Operators`] (`operators.rs`): banded matrices ([`crate::banded`]), and
 //! for models of at most [`SMALL_MAX_DOFS`] DOFs dense fixed-size arrays with precomputed
 //! inverses ([`SmallDense`]), chosen by the size. Every matrix a scheme inverts is factorised
