@@ -3,7 +3,7 @@
 
 use crate::building::ShearBuildingSpec;
 use crate::error::StructureError;
-use crate::hysteresis::{Hysteresis, HysteresisLaw, HysteresisSpec};
+use crate::hysteresis::{HysteresisLaw, HysteresisSpec};
 use crate::tridiagonal::Tridiagonal;
 
 /// One element: a law in parallel with a viscous coefficient (dashpot + Rayleigh `b_K k0`).
@@ -23,15 +23,15 @@ pub(crate) struct Element {
 /// to no storey.
 #[derive(Debug, Clone)]
 pub struct ShearBuilding {
-    n: usize,
+    pub(crate) n: usize,
     interface: usize,
     pub(crate) mass: Vec<f64>,
     pub(crate) inv_mass: Vec<f64>,
     /// Load per unit ground acceleration, `-(m_j + [j = i] m_g)`.
     pub(crate) ground_load: Vec<f64>,
-    base: Option<Element>,
-    storeys: Vec<Element>,
-    ground_links: Vec<(usize, Element)>,
+    pub(crate) base: Option<Element>,
+    pub(crate) storeys: Vec<Element>,
+    pub(crate) ground_links: Vec<(usize, Element)>,
     /// Initial stiffness matrix.
     pub(crate) k0: Tridiagonal,
     /// Largest-tangent stiffness matrix (for stability checks).
@@ -137,119 +137,7 @@ impl ShearBuilding {
         p[self.interface] += f_ext;
     }
 
-    /// The fused element pass of the explicit schemes: steps every law at the deformations of
-    /// `x` (trial + commit), adds the viscous forces at the rates of `v`, and fills the nodal
-    /// internal forces `r = r_h(x) + C v` (element dashpots, `b_K K_0` and `a_M M`), the element
-    /// deformations, hysteretic forces and total forces. One pass over the elements.
-    #[inline]
-    pub(crate) fn element_pass(
-        &mut self,
-        x: &[f64],
-        v: &[f64],
-        r: &mut [f64],
-        drift: &mut [f64],
-        hforce: &mut [f64],
-        sforce: &mut [f64],
-    ) {
-        let n = self.n;
-        let ns = self.storeys.len();
-        let l0 = usize::from(self.base.is_some());
-        assert!(
-            x.len() == n
-                && v.len() == n
-                && r.len() == n
-                && self.a_m_mass.len() == n
-                && drift.len() >= l0 + ns
-                && hforce.len() >= l0 + ns
-                && sforce.len() >= l0 + ns
-                && ns + 1 == n
-        );
-        r[0] = self.a_m_mass[0] * v[0];
-        if let Some(b) = &mut self.base {
-            let h = b.law.step(x[0]);
-            let f = h + b.c * v[0];
-            r[0] += f;
-            drift[0] = x[0];
-            hforce[0] = h;
-            sforce[0] = f;
-        }
-        let (drift_s, hforce_s, sforce_s) = (
-            &mut drift[l0..l0 + ns],
-            &mut hforce[l0..l0 + ns],
-            &mut sforce[l0..l0 + ns],
-        );
-        for (j, s) in self.storeys.iter_mut().enumerate() {
-            let d = x[j + 1] - x[j];
-            let h = s.law.step(d);
-            let f = h + s.c * (v[j + 1] - v[j]);
-            r[j] -= f;
-            r[j + 1] = self.a_m_mass[j + 1] * v[j + 1] + f;
-            drift_s[j] = d;
-            hforce_s[j] = h;
-            sforce_s[j] = f;
-        }
-        let l = l0 + ns;
-        for (q, (dof, g)) in self.ground_links.iter_mut().enumerate() {
-            let h = g.law.step(x[*dof]);
-            let f = h + g.c * v[*dof];
-            r[*dof] += f;
-            drift[l + q] = x[*dof];
-            hforce[l + q] = h;
-            sforce[l + q] = f;
-        }
-    }
-
-    /// Hysteretic nodal forces and tangent stiffness matrix at `x` (trial, not committed).
-    pub(crate) fn trial_hysteresis(
-        &mut self,
-        x: &[f64],
-        fh: &mut [f64],
-        kt: &mut Tridiagonal,
-        hforce: &mut [f64],
-    ) {
-        fh.fill(0.0);
-        kt.diag.fill(0.0);
-        kt.off.fill(0.0);
-        let mut l = 0;
-        if let Some(b) = &mut self.base {
-            let (f, k) = b.law.trial(x[0]);
-            fh[0] += f;
-            kt.diag[0] += k;
-            hforce[0] = f;
-            l = 1;
-        }
-        for (j, s) in self.storeys.iter_mut().enumerate() {
-            let (f, k) = s.law.trial(x[j + 1] - x[j]);
-            fh[j + 1] += f;
-            fh[j] -= f;
-            kt.add_element(j, k);
-            hforce[l + j] = f;
-        }
-        l += self.storeys.len();
-        for (q, (dof, g)) in self.ground_links.iter_mut().enumerate() {
-            let (f, k) = g.law.trial(x[*dof]);
-            fh[*dof] += f;
-            kt.diag[*dof] += k;
-            hforce[l + q] = f;
-        }
-    }
-
-    /// Commit every law's trial state.
-    pub(crate) fn commit(&mut self) {
-        self.for_each_law(|h| h.commit());
-    }
-
-    /// Revert every law's trial state.
-    pub(crate) fn revert(&mut self) {
-        self.for_each_law(|h| h.revert());
-    }
-
-    /// Back to the virgin state.
-    pub(crate) fn reset(&mut self) {
-        self.for_each_law(|h| h.reset());
-    }
-
-    fn for_each_law(&mut self, mut f: impl FnMut(&mut HysteresisLaw)) {
+    pub(crate) fn for_each_law(&mut self, mut f: impl FnMut(&mut HysteresisLaw)) {
         if let Some(b) = &mut self.base {
             f(&mut b.law);
         }
@@ -258,39 +146,6 @@ impl ShearBuilding {
         }
         for (_, g) in &mut self.ground_links {
             f(&mut g.law);
-        }
-    }
-
-    /// Element deformations at `x` (same order as the per-storey arrays).
-    pub(crate) fn drifts(&self, x: &[f64], out: &mut [f64]) {
-        let mut l = 0;
-        if self.base.is_some() {
-            out[0] = x[0];
-            l = 1;
-        }
-        for j in 0..self.storeys.len() {
-            out[l + j] = x[j + 1] - x[j];
-        }
-        l += self.storeys.len();
-        for (q, (dof, _)) in self.ground_links.iter().enumerate() {
-            out[l + q] = x[*dof];
-        }
-    }
-
-    /// Element forces: hysteretic + viscous (`c·` deformation rate).
-    #[inline]
-    pub(crate) fn element_forces(&self, v: &[f64], hforce: &[f64], out: &mut [f64]) {
-        let mut l = 0;
-        if let Some(b) = &self.base {
-            out[0] = hforce[0] + b.c * v[0];
-            l = 1;
-        }
-        for (j, s) in self.storeys.iter().enumerate() {
-            out[l + j] = hforce[l + j] + s.c * (v[j + 1] - v[j]);
-        }
-        l += self.storeys.len();
-        for (q, (dof, g)) in self.ground_links.iter().enumerate() {
-            out[l + q] = hforce[l + q] + g.c * v[*dof];
         }
     }
 }

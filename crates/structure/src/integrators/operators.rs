@@ -18,6 +18,7 @@
 //! A new storage (e.g. sparse) is one more implementation of the trait, in one file.
 
 use crate::error::StructureError;
+use crate::hysteresis::Hysteresis;
 use crate::model::ShearBuilding;
 use crate::tridiagonal::{Tridiagonal, TridiagonalFactor};
 use std::fmt::Debug;
@@ -142,6 +143,10 @@ impl Operators for ShearBuilding {
         &self.ground_load
     }
 
+    /// The fused element pass of the explicit schemes: steps every law at the deformations of
+    /// `x` (trial + commit), adds the viscous forces at the rates of `v`, and fills the nodal
+    /// internal forces `r = r_h(x) + C v` (element dashpots, `b_K K_0` and `a_M M`), the element
+    /// deformations, hysteretic forces and total forces. One pass over the elements.
     #[inline]
     fn element_pass(
         &mut self,
@@ -152,17 +157,87 @@ impl Operators for ShearBuilding {
         hforce: &mut [f64],
         sforce: &mut [f64],
     ) {
-        ShearBuilding::element_pass(self, x, v, r, drift, hforce, sforce);
+        let n = self.n;
+        let ns = self.storeys.len();
+        let l0 = usize::from(self.base.is_some());
+        assert!(
+            x.len() == n
+                && v.len() == n
+                && r.len() == n
+                && self.a_m_mass.len() == n
+                && drift.len() >= l0 + ns
+                && hforce.len() >= l0 + ns
+                && sforce.len() >= l0 + ns
+                && ns + 1 == n
+        );
+        r[0] = self.a_m_mass[0] * v[0];
+        if let Some(b) = &mut self.base {
+            let h = b.law.step(x[0]);
+            let f = h + b.c * v[0];
+            r[0] += f;
+            drift[0] = x[0];
+            hforce[0] = h;
+            sforce[0] = f;
+        }
+        let (drift_s, hforce_s, sforce_s) = (
+            &mut drift[l0..l0 + ns],
+            &mut hforce[l0..l0 + ns],
+            &mut sforce[l0..l0 + ns],
+        );
+        for (j, s) in self.storeys.iter_mut().enumerate() {
+            let d = x[j + 1] - x[j];
+            let h = s.law.step(d);
+            let f = h + s.c * (v[j + 1] - v[j]);
+            r[j] -= f;
+            r[j + 1] = self.a_m_mass[j + 1] * v[j + 1] + f;
+            drift_s[j] = d;
+            hforce_s[j] = h;
+            sforce_s[j] = f;
+        }
+        let l = l0 + ns;
+        for (q, (dof, g)) in self.ground_links.iter_mut().enumerate() {
+            let h = g.law.step(x[*dof]);
+            let f = h + g.c * v[*dof];
+            r[*dof] += f;
+            drift[l + q] = x[*dof];
+            hforce[l + q] = h;
+            sforce[l + q] = f;
+        }
     }
+    /// Element forces: hysteretic + viscous (`c·` deformation rate).
     #[inline]
     fn element_forces(&self, v: &[f64], hforce: &[f64], out: &mut [f64]) {
-        ShearBuilding::element_forces(self, v, hforce, out);
+        let mut l = 0;
+        if let Some(b) = &self.base {
+            out[0] = hforce[0] + b.c * v[0];
+            l = 1;
+        }
+        for (j, s) in self.storeys.iter().enumerate() {
+            out[l + j] = hforce[l + j] + s.c * (v[j + 1] - v[j]);
+        }
+        l += self.storeys.len();
+        for (q, (dof, g)) in self.ground_links.iter().enumerate() {
+            out[l + q] = hforce[l + q] + g.c * v[*dof];
+        }
     }
+    /// Element deformations at `x` (same order as the per-storey arrays).
     fn drifts(&self, x: &[f64], out: &mut [f64]) {
-        ShearBuilding::drifts(self, x, out);
+        let mut l = 0;
+        if self.base.is_some() {
+            out[0] = x[0];
+            l = 1;
+        }
+        for j in 0..self.storeys.len() {
+            out[l + j] = x[j + 1] - x[j];
+        }
+        l += self.storeys.len();
+        for (q, (dof, _)) in self.ground_links.iter().enumerate() {
+            out[l + q] = x[*dof];
+        }
     }
+    /// Back to the virgin state.
     fn reset_laws(&mut self) {
-        ShearBuilding::reset(self);
+        self.for_each_law(|h| h.reset());
     }
 
     #[inline]
@@ -210,21 +285,47 @@ impl Operators for ShearBuilding {
         f.solve_in_place(b);
     }
 
+    /// Hysteretic nodal forces and tangent stiffness matrix at `x` (trial, not committed).
     fn trial_static(
         &mut self,
         x: &[f64],
-        fs: &mut [f64],
+        fh: &mut [f64],
         kt: &mut Tridiagonal,
         hforce: &mut [f64],
     ) {
-        // A shear building's stiffness is all in its elements: `K = 0`.
-        self.trial_hysteresis(x, fs, kt, hforce);
+        fh.fill(0.0);
+        kt.diag.fill(0.0);
+        kt.off.fill(0.0);
+        let mut l = 0;
+        if let Some(b) = &mut self.base {
+            let (f, k) = b.law.trial(x[0]);
+            fh[0] += f;
+            kt.diag[0] += k;
+            hforce[0] = f;
+            l = 1;
+        }
+        for (j, s) in self.storeys.iter_mut().enumerate() {
+            let (f, k) = s.law.trial(x[j + 1] - x[j]);
+            fh[j + 1] += f;
+            fh[j] -= f;
+            kt.add_element(j, k);
+            hforce[l + j] = f;
+        }
+        l += self.storeys.len();
+        for (q, (dof, g)) in self.ground_links.iter_mut().enumerate() {
+            let (f, k) = g.law.trial(x[*dof]);
+            fh[*dof] += f;
+            kt.diag[*dof] += k;
+            hforce[l + q] = f;
+        }
     }
+    /// Commit every law's trial state.
     fn commit_laws(&mut self) {
-        self.commit();
+        self.for_each_law(|h| h.commit());
     }
+    /// Revert every law's trial state.
     fn revert_laws(&mut self) {
-        self.revert();
+        self.for_each_law(|h| h.revert());
     }
     #[inline]
     fn damping_product(&self, v: &[f64], out: &mut [f64]) {

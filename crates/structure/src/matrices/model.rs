@@ -3,7 +3,7 @@
 
 use crate::banded::{BandedCholesky, SymBanded};
 use crate::error::StructureError;
-use crate::hysteresis::{Hysteresis, HysteresisLaw};
+use crate::hysteresis::HysteresisLaw;
 use crate::matrices::operators::Small;
 use crate::matrices::spec::MatrixSpec;
 use crate::model::max_tangent;
@@ -22,7 +22,7 @@ pub(crate) struct Element {
 
 impl Element {
     #[inline]
-    fn deformation(&self, x: &[f64]) -> f64 {
+    pub(crate) fn deformation(&self, x: &[f64]) -> f64 {
         match self.j {
             Some(j) => x[self.i] - x[j],
             None => x[self.i],
@@ -201,115 +201,6 @@ impl MatrixStructure {
                 }) => inv.apply_in_place(b),
                 _ => self.mass_factor.solve_in_place(b),
             },
-        }
-    }
-
-    /// Internal forces `r = K x + C v + Σ_e (h_e(u_e) + c_e u̇_e)` (assembled), stepping every
-    /// law at the deformations of `x` (trial + commit), with the element deformations,
-    /// hysteretic and total forces.
-    #[inline]
-    pub(crate) fn element_pass(
-        &mut self,
-        x: &[f64],
-        v: &[f64],
-        r: &mut [f64],
-        drift: &mut [f64],
-        hforce: &mut [f64],
-        sforce: &mut [f64],
-    ) {
-        match (&self.small, &mut self.rayleigh) {
-            (Some(s), _) => s.k.matvec_pair(x, &s.c, v, r),
-            (None, Some(ry)) => {
-                let n = r.len();
-                let b_k = ry.b_k;
-                {
-                    let (xv, x, v) = (&mut ry.xv[..n], &x[..n], &v[..n]);
-                    for j in 0..n {
-                        xv[j] = x[j] + b_k * v[j];
-                    }
-                }
-                self.k.matvec(&ry.xv, r);
-                if ry.a_m_mass.len() == n {
-                    for ((rj, am), vj) in r.iter_mut().zip(&ry.a_m_mass).zip(v) {
-                        *rj += am * vj;
-                    }
-                } else {
-                    self.mass.matvec(v, &mut ry.mv);
-                    for (rj, mv) in r.iter_mut().zip(&ry.mv) {
-                        *rj += ry.a_m * mv;
-                    }
-                }
-            }
-            (None, None) => self.k.matvec_pair(x, &self.c, v, r),
-        }
-        for (q, e) in self.elements.iter_mut().enumerate() {
-            let u = e.deformation(x);
-            let rate = e.deformation(v);
-            let h = e.law.step(u);
-            let f = h + e.c * rate;
-            let nodal = f + e.c_rayleigh * rate;
-            r[e.i] += nodal;
-            if let Some(j) = e.j {
-                r[j] -= nodal;
-            }
-            drift[q] = u;
-            hforce[q] = h;
-            sforce[q] = f;
-        }
-    }
-
-    /// Element forces `h + c u̇` at the rates of `v`.
-    #[inline]
-    pub(crate) fn element_forces(&self, v: &[f64], hforce: &[f64], out: &mut [f64]) {
-        for (q, e) in self.elements.iter().enumerate() {
-            out[q] = hforce[q] + e.c * e.deformation(v);
-        }
-    }
-
-    /// Element deformations at `x`.
-    pub(crate) fn drifts(&self, x: &[f64], out: &mut [f64]) {
-        for (q, e) in self.elements.iter().enumerate() {
-            out[q] = e.deformation(x);
-        }
-    }
-
-    /// Trial (not committed) nodal internal forces without damping, `K x + Σ h_e`, and the
-    /// tangent `K + Σ k_t,e` written into `kt` in place (same bandwidth as `K_0`).
-    pub(crate) fn trial_static(
-        &mut self,
-        x: &[f64],
-        fs: &mut [f64],
-        kt: &mut SymBanded,
-        hforce: &mut [f64],
-    ) {
-        self.k.matvec(x, fs);
-        kt.copy_from(&self.k);
-        for (q, e) in self.elements.iter_mut().enumerate() {
-            let (h, t) = e.law.trial(e.deformation(x));
-            fs[e.i] += h;
-            if let Some(j) = e.j {
-                fs[j] -= h;
-            }
-            kt.add_element(e.i, e.j, t);
-            hforce[q] = h;
-        }
-    }
-
-    pub(crate) fn commit(&mut self) {
-        for e in &mut self.elements {
-            e.law.commit();
-        }
-    }
-
-    pub(crate) fn revert(&mut self) {
-        for e in &mut self.elements {
-            e.law.revert();
-        }
-    }
-
-    pub(crate) fn reset(&mut self) {
-        for e in &mut self.elements {
-            e.law.reset();
         }
     }
 
