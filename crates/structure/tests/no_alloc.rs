@@ -1,10 +1,11 @@
 //! The real-time path allocates nothing: `complete` and `advance` of every scheme, with every
 //! law, in the shear-building and the matrix (banded) form, under a counting global allocator
-//! (this test binary only).
+//! (this test binary only). The offline implicit Newmark allocates nothing per step or Newton
+//! iteration beyond the response's rows.
 
 use dss_structure::{
-    HysteresisSpec, IntegratorSpec, RayleighSpec, RealTimeStructure, ShearBuildingSpec, StoreySpec,
-    build_realtime,
+    HysteresisSpec, IntegratorSpec, NewmarkOptions, RayleighSpec, RealTimeStructure,
+    ShearBuildingSpec, StoreySpec, build_realtime, simulate,
 };
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -130,5 +131,81 @@ fn complete_and_advance_do_not_allocate() {
         );
         // The laws were driven into their nonlinear range.
         assert!(peak > 0.02, "{form} {integ:?}: peak drift {peak}");
+    }
+}
+
+#[test]
+fn implicit_newmark_allocates_only_the_response_rows() {
+    // 12 storeys of yielding laws: above the matrix form's small dense size, so both forms
+    // refactor their tangent (tridiagonal, banded) in place every Newton iteration.
+    let laws = [
+        HysteresisSpec::Bilinear {
+            k0: 2.0e5,
+            dy: 0.01,
+            k2_ratio: 0.1,
+        },
+        HysteresisSpec::enokida2016(),
+        HysteresisSpec::Takeda {
+            k0: 2.0e5,
+            d1: 0.004,
+            d2: 0.02,
+            k2_ratio: 0.4,
+            k3_ratio: 0.05,
+            alpha: 0.4,
+        },
+    ];
+    let spec = ShearBuildingSpec {
+        masses: vec![1.0e4; 12],
+        base: Some(storey(laws[0].clone())),
+        storeys: (0..11).map(|j| storey(laws[j % 3].clone())).collect(),
+        rayleigh: Some(RayleighSpec::Coefficients {
+            alpha: 0.05,
+            beta: 1e-4,
+        }),
+        interface_dof: 1,
+        interface_ground_mass: 100.0,
+        ground_links: Vec::new(),
+    };
+    let matrices = spec.to_matrices();
+    let ground: Vec<f64> = (0..3000)
+        .map(|k| 8.0 * (k as f64 * 1e-3 * 9.0).sin())
+        .collect();
+    for form in ["shear building", "matrices"] {
+        let run = |samples: usize| {
+            let before = allocations();
+            let r = if form == "matrices" {
+                simulate(
+                    &matrices,
+                    NewmarkOptions::default(),
+                    1e-3,
+                    &ground[..samples],
+                    None,
+                )
+            } else {
+                simulate(
+                    &spec,
+                    NewmarkOptions::default(),
+                    1e-3,
+                    &ground[..samples],
+                    None,
+                )
+            }
+            .unwrap();
+            (allocations() - before, r)
+        };
+        let (setup, _) = run(1);
+        let (all, r) = run(ground.len());
+        let steps = ground.len() - 1;
+        let iterations: usize = r.iterations.iter().sum();
+        let peak = r.drift.iter().flatten().fold(0.0f64, |a, b| a.max(b.abs()));
+        // Six rows a sample (x, v, a, drifts, element forces, hysteretic forces), nothing else.
+        assert_eq!(
+            all - setup,
+            6 * steps,
+            "{form}: {} allocations in {steps} steps ({iterations} Newton iterations)",
+            all - setup
+        );
+        assert!(iterations > steps, "{form}: Newton iterated ({iterations})");
+        assert!(peak > 0.02, "{form}: peak drift {peak}");
     }
 }
