@@ -1,5 +1,5 @@
 //! Time integrators: the real-time stepping seam [`RealTimeStructure`] with four explicit
-//! schemes (one file each), and the offline implicit Newmark solver.
+//! schemes (one file each), and the offline implicit Newmark solver (one file too).
 //!
 //! | scheme | file | stability (linear, initial stiffness) |
 //! |---|---|---|
@@ -15,7 +15,9 @@
 //! ([`crate::MatrixStructure`], O(n w), with a dense path for small models). `Cr` alone (and
 //! likewise the others) is the shear building's; `Cr<MatrixStructure>` the matrix form's. Every
 //! matrix a scheme inverts is factorised once at construction; `complete`/`advance` allocate
-//! nothing.
+//! nothing. Implicit Newmark is generic over the same seam: its Newton tangent is assembled and
+//! refactorised in each storage's own matrices; the offline runs of every form are one loop per
+//! method (`simulate_explicit`, `newmark::simulate_newmark`, dispatched by `simulate::Run`).
 
 mod central_difference;
 mod cr;
@@ -31,7 +33,6 @@ pub use kr_alpha::KrAlpha;
 pub use newmark::NewmarkOptions;
 pub use operators::Operators;
 
-use crate::building::ShearBuildingSpec;
 use crate::error::StructureError;
 use crate::model::ShearBuilding;
 use crate::tridiagonal::Tridiagonal;
@@ -149,7 +150,7 @@ impl IntegratorSpec {
     }
 }
 
-/// Build a real-time numerical substructure (a [`ShearBuildingSpec`], a [`crate::MatrixSpec`] or
+/// Build a real-time numerical substructure (a [`crate::ShearBuildingSpec`], a [`crate::MatrixSpec`] or
 /// a [`crate::NumericalSpec`]): validates the spec, the integrator and the time step (refusing a
 /// step beyond the scheme's stability limit for the linearised model).
 pub fn build_realtime<S: crate::StructureSpec + ?Sized>(
@@ -158,15 +159,6 @@ pub fn build_realtime<S: crate::StructureSpec + ?Sized>(
     dt: f64,
 ) -> Result<Box<dyn RealTimeStructure>, StructureError> {
     spec.build_realtime(integrator, dt)
-}
-
-/// [`build_realtime`] of a shear building (tridiagonal matrices, O(n) per step).
-pub(crate) fn build_shear_realtime(
-    spec: &ShearBuildingSpec,
-    integrator: &IntegratorSpec,
-    dt: f64,
-) -> Result<Box<dyn RealTimeStructure>, StructureError> {
-    Ok(build_on(ShearBuilding::from_spec(spec)?, integrator, dt)?)
 }
 
 /// A real-time scheme on a structure in storage `S`, with its state (for the offline

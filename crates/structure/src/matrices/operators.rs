@@ -9,6 +9,7 @@
 
 use crate::banded::{BandedCholesky, SymBanded};
 use crate::error::StructureError;
+use crate::hysteresis::Hysteresis;
 use crate::integrators::{Operators, central_limit, kr_limit};
 use crate::matrices::model::MatrixStructure;
 
@@ -169,6 +170,9 @@ impl Operators for MatrixStructure {
         &self.ground_load
     }
 
+    /// Internal forces `r = K x + C v + Σ_e (h_e(u_e) + c_e u̇_e)` (assembled), stepping every
+    /// law at the deformations of `x` (trial + commit), with the element deformations,
+    /// hysteretic and total forces.
     #[inline]
     fn element_pass(
         &mut self,
@@ -179,17 +183,63 @@ impl Operators for MatrixStructure {
         hforce: &mut [f64],
         sforce: &mut [f64],
     ) {
-        MatrixStructure::element_pass(self, x, v, r, drift, hforce, sforce);
+        match (&self.small, &mut self.rayleigh) {
+            (Some(s), _) => s.k.matvec_pair(x, &s.c, v, r),
+            (None, Some(ry)) => {
+                let n = r.len();
+                let b_k = ry.b_k;
+                {
+                    let (xv, x, v) = (&mut ry.xv[..n], &x[..n], &v[..n]);
+                    for j in 0..n {
+                        xv[j] = x[j] + b_k * v[j];
+                    }
+                }
+                self.k.matvec(&ry.xv, r);
+                if ry.a_m_mass.len() == n {
+                    for ((rj, am), vj) in r.iter_mut().zip(&ry.a_m_mass).zip(v) {
+                        *rj += am * vj;
+                    }
+                } else {
+                    self.mass.matvec(v, &mut ry.mv);
+                    for (rj, mv) in r.iter_mut().zip(&ry.mv) {
+                        *rj += ry.a_m * mv;
+                    }
+                }
+            }
+            (None, None) => self.k.matvec_pair(x, &self.c, v, r),
+        }
+        for (q, e) in self.elements.iter_mut().enumerate() {
+            let u = e.deformation(x);
+            let rate = e.deformation(v);
+            let h = e.law.step(u);
+            let f = h + e.c * rate;
+            let nodal = f + e.c_rayleigh * rate;
+            r[e.i] += nodal;
+            if let Some(j) = e.j {
+                r[j] -= nodal;
+            }
+            drift[q] = u;
+            hforce[q] = h;
+            sforce[q] = f;
+        }
     }
+    /// Element forces `h + c u̇` at the rates of `v`.
     #[inline]
     fn element_forces(&self, v: &[f64], hforce: &[f64], out: &mut [f64]) {
-        MatrixStructure::element_forces(self, v, hforce, out);
+        for (q, e) in self.elements.iter().enumerate() {
+            out[q] = hforce[q] + e.c * e.deformation(v);
+        }
     }
+    /// Element deformations at `x`.
     fn drifts(&self, x: &[f64], out: &mut [f64]) {
-        MatrixStructure::drifts(self, x, out);
+        for (q, e) in self.elements.iter().enumerate() {
+            out[q] = e.deformation(x);
+        }
     }
     fn reset_laws(&mut self) {
-        MatrixStructure::reset(self);
+        for e in &mut self.elements {
+            e.law.reset();
+        }
     }
 
     #[inline]
@@ -240,6 +290,80 @@ impl Operators for MatrixStructure {
             MatrixFactor::Banded(f) => f.solve_in_place(b),
             MatrixFactor::Small(inv) => inv.apply_in_place(b),
         }
+    }
+
+    /// Trial (not committed) nodal internal forces without damping, `K x + Σ h_e`, and the
+    /// tangent `K + Σ k_t,e` written into `kt` in place (same bandwidth as `K_0`).
+    fn trial_static(&mut self, x: &[f64], fs: &mut [f64], kt: &mut SymBanded, hforce: &mut [f64]) {
+        self.k.matvec(x, fs);
+        kt.copy_from(&self.k);
+        for (q, e) in self.elements.iter_mut().enumerate() {
+            let (h, t) = e.law.trial(e.deformation(x));
+            fs[e.i] += h;
+            if let Some(j) = e.j {
+                fs[j] -= h;
+            }
+            kt.add_element(e.i, e.j, t);
+            hforce[q] = h;
+        }
+    }
+    fn commit_laws(&mut self) {
+        for e in &mut self.elements {
+            e.law.commit();
+        }
+    }
+    fn revert_laws(&mut self) {
+        for e in &mut self.elements {
+            e.law.revert();
+        }
+    }
+    #[inline]
+    fn damping_product(&self, v: &[f64], out: &mut [f64]) {
+        self.c_total.matvec(v, out);
+    }
+    fn effective_tangent(&self, kt: &SymBanded, a0: f64, a1: f64, out: &mut SymBanded) {
+        out.copy_from(kt);
+        out.add_scaled(a1, &self.c_total);
+        out.add_scaled(a0, &self.mass);
+    }
+    /// Banded Cholesky into `f`'s storage. A small model's tangent is refactored banded too
+    /// (the first time, `f`'s dense inverse is replaced by a banded factor): it is solved once
+    /// per factorisation, and the dense inverse would cost `n` solves to form.
+    fn refactor(&self, m: &SymBanded, f: &mut MatrixFactor) -> bool {
+        match f {
+            MatrixFactor::Banded(b) => m.cholesky_into(b),
+            MatrixFactor::Small(_) => match m.cholesky() {
+                Some(b) => {
+                    *f = MatrixFactor::Banded(b);
+                    true
+                }
+                None => false,
+            },
+        }
+    }
+    fn effective_diagonal_max(&self, a0: f64, a1: f64) -> f64 {
+        let (md, cd, kd) = (
+            self.mass.diagonal(),
+            self.c_total.diagonal(),
+            self.k0.diagonal(),
+        );
+        (0..self.dofs())
+            .map(|j| a0 * md[j] + a1 * cd[j] + kd[j])
+            .fold(0.0, f64::max)
+    }
+    /// Estimated from the diagonals, `max_j M_jj g / K0_jj` (1 m when no diagonal stiffness is
+    /// positive). Smaller than the static displacement of a chain of DOFs (whose storeys'
+    /// displacements add up); the convergence test is then stricter at small amplitudes.
+    fn displacement_scale(&self) -> f64 {
+        let size = self
+            .mass
+            .diagonal()
+            .iter()
+            .zip(&self.k0.diagonal())
+            .filter(|(_, k)| **k > 0.0)
+            .map(|(m, k)| m * crate::integrators::newmark::G / k)
+            .fold(0.0, f64::max);
+        if size > 0.0 { size } else { 1.0 }
     }
 
     fn check_central_limit(&self, dt: f64, method: &'static str) -> Result<(), StructureError> {
