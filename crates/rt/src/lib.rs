@@ -100,6 +100,7 @@ pub mod ramp;
 pub mod raw;
 pub mod raw_server;
 pub mod runner;
+pub mod rx_time;
 pub mod safety;
 pub mod sched;
 pub mod sequence;

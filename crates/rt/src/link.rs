@@ -14,6 +14,7 @@ use std::os::fd::AsRawFd;
 use serde::Serialize;
 
 use crate::clock::now_ns;
+use crate::rx_time::RxSocket;
 use crate::protocol::{self, DecodeError, EncodeError, HEADER_LEN, Header, Kind, MAX_DATAGRAM};
 use crate::sequence::{SeqClass, SequenceWindow};
 
@@ -81,7 +82,7 @@ pub enum Dropped {
 
 /// One end of the link.
 pub struct Link {
-    socket: UdpSocket,
+    socket: RxSocket,
     peer: Option<SocketAddr>,
     session: Option<u64>,
     tx_seq: u32,
@@ -90,6 +91,7 @@ pub struct Link {
     rx: [u8; MAX_DATAGRAM + 1],
     rx_len: usize,
     rx_from: Option<SocketAddr>,
+    rx_at: (i64, bool),
     /// Counters.
     pub stats: LinkStats,
 }
@@ -99,7 +101,7 @@ impl Link {
     pub fn new(socket: UdpSocket) -> io::Result<Self> {
         socket.set_nonblocking(true)?;
         Ok(Self {
-            socket,
+            socket: RxSocket::new(socket),
             peer: None,
             session: None,
             tx_seq: 0,
@@ -108,6 +110,7 @@ impl Link {
             rx: [0; MAX_DATAGRAM + 1],
             rx_len: 0,
             rx_from: None,
+            rx_at: (0, false),
             stats: LinkStats::default(),
         })
     }
@@ -119,7 +122,7 @@ impl Link {
 
     /// The local address.
     pub fn local_addr(&self) -> io::Result<SocketAddr> {
-        self.socket.local_addr()
+        self.socket.socket().local_addr()
     }
 
     /// The peer, once set.
@@ -183,7 +186,7 @@ impl Link {
             self.stats.send_errors += 1;
             return false;
         };
-        match self.socket.send_to(&self.tx[..len], dest) {
+        match self.socket.socket().send_to(&self.tx[..len], dest) {
             Ok(_) => {
                 self.stats.sent += 1;
                 true
@@ -201,7 +204,7 @@ impl Link {
             self.stats.send_errors += 1;
             return false;
         };
-        match self.socket.send_to(bytes, dest) {
+        match self.socket.socket().send_to(bytes, dest) {
             Ok(_) => {
                 self.stats.sent += 1;
                 true
@@ -240,11 +243,12 @@ impl Link {
     pub fn recv(&mut self) -> Option<SocketAddr> {
         loop {
             match self.socket.recv_from(&mut self.rx) {
-                Ok((n, from)) => {
+                Ok(r) => {
                     self.stats.received += 1;
-                    self.rx_len = n;
-                    self.rx_from = Some(from);
-                    return Some(from);
+                    self.rx_len = r.len;
+                    self.rx_from = Some(r.from);
+                    self.rx_at = (r.at_ns, !r.kernel);
+                    return Some(r.from);
                 }
                 Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
                 // WouldBlock, or an ICMP "port unreachable" reported on a later receive
@@ -252,6 +256,17 @@ impl Link {
                 Err(_) => return None,
             }
         }
+    }
+
+    /// When the datagram just received arrived (monotonic ns): the kernel's receive time
+    /// ([`crate::rx_time`]), else its read time.
+    pub fn arrived_ns(&self) -> i64 {
+        self.rx_at.0
+    }
+
+    /// Whether [`arrived_ns`](Self::arrived_ns) is the read time (the kernel gave no stamp).
+    pub fn arrived_at_read_time(&self) -> bool {
+        self.rx_at.1
     }
 
     /// The datagram just received.
@@ -328,7 +343,7 @@ impl Link {
     /// Wait until a datagram is pending or the monotonic instant `until_ns` has passed; true if
     /// one is pending. Uses `ppoll` (nanosecond timeout).
     pub fn wait_readable(&self, until_ns: i64) -> bool {
-        wait_readable(self.socket.as_raw_fd(), until_ns)
+        wait_readable(self.socket.socket().as_raw_fd(), until_ns)
     }
 }
 

@@ -15,10 +15,12 @@
 //! safe position itself (velocity and acceleration limited, [`Ramp`]) and reports
 //! [`RigStatus::INTERLOCK`] until the session ends (Bye, or `session_timeout` of silence).
 //!
-//! The tick phase follows the controller's clock: the earliest arrival offset of the commands over
-//! each second is compared with that of the first second and the ticks are slewed (at most
-//! 100 µs per second, 100 ppm) to keep it, so that two machines' crystals drifting apart do not
-//! slide the commands past the ticks. On one machine the correction stays zero.
+//! The tick phase follows the controller's clock with the one clock follower of both ends
+//! ([`crate::peer_clock`], [`FollowerSpec::rig`]): the earliest kernel receive time of the
+//! commands in each clean window of 0.1 s against the first one's, the drift fitted through them,
+//! the ticks slewed (at most 100 ppm) to keep the phase, so that two machines' crystals drifting
+//! apart do not slide the commands past the ticks. On one machine the correction stays within
+//! the deadband (20 µs).
 //!
 //! Everything not from the session's peer with its id is counted and dropped; a Hello from
 //! another controller during a session is rejected as busy. Nothing received can make the server
@@ -40,6 +42,7 @@ use crate::protocol::{
     self, Bye, ByeReason, DecodeError, HeartbeatAck, Hello, Kind, MAX_CHANNELS, Reject, RejectCode,
     Welcome, channel,
 };
+use crate::peer_clock::{Arrival, ClockFollower, FollowerSpec, PeerClock};
 use crate::ramp::Ramp;
 
 /// How the server runs its sessions.
@@ -139,6 +142,8 @@ pub struct SessionReport {
     pub watchdog_tripped_at_s: Option<f64>,
     /// Total slew of the ticks to follow the controller's clock (µs).
     pub tick_slew_us: f64,
+    /// The controller's clock as the ticks followed it ([`crate::peer_clock`]).
+    pub controller_clock: PeerClock,
     /// Hellos rejected while waiting for this session (bad version, sample time, channels).
     pub rejected_hellos: u64,
     /// Hellos from other controllers rejected as busy during the session.
@@ -191,50 +196,6 @@ pub struct RigServer {
     tap: Option<RigTap>,
 }
 
-/// Tracks the earliest arrival offset of commands over windows of one second and slews the ticks.
-#[derive(Clone, Copy, Debug)]
-struct Drift {
-    window: u32,
-    n: u32,
-    min: i64,
-    reference: Option<i64>,
-    adjust_ns: i64,
-}
-
-impl Drift {
-    const DEADBAND_NS: i64 = 20_000;
-    const MAX_STEP_NS: i64 = 100_000;
-
-    fn new(samples_per_second: u32) -> Self {
-        Self {
-            window: samples_per_second.max(1),
-            n: 0,
-            min: i64::MAX,
-            reference: None,
-            adjust_ns: 0,
-        }
-    }
-
-    fn on_time_command(&mut self, offset_ns: i64) {
-        self.min = self.min.min(offset_ns);
-        self.n += 1;
-        if self.n < self.window {
-            return;
-        }
-        match self.reference {
-            None => self.reference = Some(self.min),
-            Some(r) => {
-                let d = self.min - r;
-                if d.abs() > Self::DEADBAND_NS {
-                    self.adjust_ns += d.clamp(-Self::MAX_STEP_NS, Self::MAX_STEP_NS);
-                }
-            }
-        }
-        self.n = 0;
-        self.min = i64::MAX;
-    }
-}
-
 /// The state of a session.
 struct Session {
     peer: SocketAddr,
@@ -257,7 +218,10 @@ struct Session {
     last_rx_ns: i64,
     silent_since: Option<i64>,
     values: [f64; MAX_CHANNELS],
-    drift: Drift,
+    /// The controller's clock, followed by the ticks.
+    drift: ClockFollower,
+    /// The sample of the latest on-time command (to tell one after a gap).
+    last_command: Option<u64>,
     tick_lateness: Histogram,
     /// The server was asked to stop: the rig ramps to rest, then the session ends.
     stopping: bool,
@@ -353,7 +317,8 @@ impl RigServer {
         s.report.ticks = s.k;
         s.report.link = self.link.stats;
         s.report.faults = s.injector.counts;
-        s.report.tick_slew_us = s.drift.adjust_ns as f64 * 1e-3;
+        s.report.tick_slew_us = s.drift.report().shift_us;
+        s.report.controller_clock = s.drift.report();
         s.report.tick_lateness_s = s.tick_lateness.quantiles();
         let _ = s.rig.stop();
         self.link.close_session();
@@ -513,7 +478,8 @@ impl RigServer {
             last_rx_ns: now_ns(),
             silent_since: None,
             values: [0.0; MAX_CHANNELS],
-            drift: Drift::new((1.0 / ts).round() as u32),
+            drift: ClockFollower::new(FollowerSpec::rig(ts)),
+            last_command: None,
             tick_lateness: Histogram::new(),
             stopping: false,
             report: SessionReport {
@@ -545,7 +511,7 @@ impl RigServer {
     fn tick_ns(&self, s: &Session, k: u64) -> i64 {
         s.s0_ns
             + ((k as f64 + self.opts.tick_phase) * s.period_ns).round() as i64
-            + s.drift.adjust_ns
+            + s.drift.shift_ns()
     }
 
     /// Run a session to its end; returns how it ended.
@@ -694,7 +660,15 @@ impl RigServer {
                     self.link.stats.late += 1;
                 } else {
                     let nominal = s.s0_ns + (h.sample as f64 * s.period_ns).round() as i64;
-                    s.drift.on_time_command(now - nominal - s.drift.adjust_ns);
+                    let at = self.link.arrived_ns();
+                    s.drift.arrival(Arrival {
+                        offset_ns: at - nominal,
+                        at_ns: at,
+                        loop_late: false,
+                        after_gap: s.last_command.is_some_and(|c| c + 1 != h.sample),
+                        read_time: self.link.arrived_at_read_time(),
+                    });
+                    s.last_command = Some(h.sample);
                 }
                 s.slots[(h.sample % SLOTS as u64) as usize] = (h.sample, u[0]);
             }
@@ -800,6 +774,7 @@ impl RigServer {
                 status: RigStatus::INTERLOCK,
             },
         };
+        s.drift.sample(k);
         s.k += 1;
         let truth = s.rig.truth();
         let n = s.map.len();
@@ -909,35 +884,56 @@ pub(crate) fn serve_sessions<R>(
 
 #[cfg(test)]
 mod tests {
-    use super::Drift;
+    use crate::peer_clock::{Arrival, ClockFollower, FollowerSpec};
 
-    /// Commands arriving 50 µs later every second (the controller's clock 50 ppm slow): the ticks
-    /// follow, second by second; jitter on top (later arrivals only) changes nothing.
+    /// Commands `offset(k)` ns after their nominal instant, kernel-stamped, into the rig's
+    /// follower for `samples` ticks of 1 ms.
+    fn follow(samples: u64, offset: impl Fn(u64) -> i64) -> ClockFollower {
+        let mut d = ClockFollower::new(FollowerSpec::rig(1e-3));
+        for k in 0..samples {
+            let off = offset(k);
+            d.arrival(Arrival {
+                offset_ns: off,
+                at_ns: k as i64 * 1_000_000 + off,
+                ..Arrival::default()
+            });
+            d.sample(k);
+        }
+        d
+    }
+
+    /// Commands arriving 50 µs later every second (the controller's clock 50 ppm slow), with
+    /// jitter on top (later arrivals only: a late controller, one command in seven 300 µs
+    /// late): the ticks follow, their shift within a window's drift and the deadband of the
+    /// controller's, and the drift is measured to a ppm.
     #[test]
     fn the_ticks_follow_a_drifting_controller_clock() {
-        let mut d = Drift::new(1000);
-        for second in 0..10i64 {
-            for k in 0..1000i64 {
-                let jitter = if k % 7 == 0 {
-                    300_000
-                } else {
-                    (k * 37) % 20_000
-                };
-                let drift = 50_000 * second;
-                d.on_time_command(30_000 + drift + jitter - d.adjust_ns);
-            }
-            // The first second is the reference; each later one is caught up at its end.
-            let expected = 50_000 * second;
-            assert_eq!(d.adjust_ns, expected, "second {second}");
-        }
-        // A fast jump is followed at 100 µs per second only.
-        let mut d = Drift::new(1000);
-        for second in 0..4i64 {
-            for _ in 0..1000 {
-                let off = if second == 0 { 0 } else { 1_000_000 };
-                d.on_time_command(off - d.adjust_ns);
-            }
-        }
-        assert_eq!(d.adjust_ns, 300_000);
+        let d = follow(10_000, |k| {
+            let jitter = if k % 7 == 0 {
+                300_000
+            } else {
+                (k as i64 * 37) % 20_000
+            };
+            30_000 + k as i64 * 50 + jitter
+        });
+        let r = d.report();
+        assert!((r.drift_ppm - 50.0).abs() < 1.0, "{r:?}");
+        // 10 s at 50 ppm: 500 µs, less at most the deadband and one window's drift (5 µs).
+        assert!((d.shift_ns() - 500_000).abs() < 30_000, "{r:?}");
+        assert_eq!(r.windows_rejected, 0, "{r:?}");
+        assert!((r.shift_us - r.drift_ppm * 10.0).abs() < 30.0, "{r:?}");
+    }
+
+    /// A fast jump (1 ms) is followed at 100 µs per second only; on one machine (no drift, the
+    /// controller's own lateness as jitter) the ticks stay where they are.
+    #[test]
+    fn a_jump_is_followed_at_100_ppm_and_no_drift_is_not_followed() {
+        let d = follow(4000, |k| if k < 1000 { 0 } else { 1_000_000 });
+        // Slewed from the first window after the jump on: about 3 s at 100 ppm.
+        let shift = d.shift_ns();
+        assert!((280_000..=300_000).contains(&shift), "{shift} ns");
+        let d = follow(10_000, |k| 40_000 + ((k * 7919) % 97) as i64 * 1000);
+        assert!(d.shift_ns().abs() < 20_000, "{:?}", d.report());
+        assert!(d.report().drift_ppm.abs() < 5.0, "{:?}", d.report());
     }
 }

@@ -145,6 +145,7 @@ fn assert_followed(r: &RunReport, t: &Ticks, ppm: f64) {
         t.overruns,
         t.steps
     );
+    eprintln!("  {c:?}");
     assert!(o.is_completed(), "{o:?}");
     assert!(c.followed);
     assert!(c.measured_s > 2.0, "{c:?}");

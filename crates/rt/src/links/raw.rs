@@ -25,9 +25,10 @@ use crate::clock::now_ns;
 use crate::config::RtSettings;
 use crate::histogram::Histogram;
 use crate::link::{LinkStats, wait_readable};
-use crate::peer_clock::{ClockFollower, PeerClock};
+use crate::peer_clock::{Arrival, ClockFollower, FollowerSpec, PeerClock};
 use crate::protocol::ByeReason;
 use crate::raw::{MAX_RAW, PeerClockMode, RawError, RawLayout, RawSpec};
+use crate::rx_time::RxSocket;
 use crate::summary::{Check, RigSummary};
 use crate::udp_rig::{ChannelMap, Missing, Reception};
 
@@ -38,7 +39,7 @@ const START: u32 = u32::MAX;
 
 /// The controller's end of a raw link.
 pub struct RawLink {
-    socket: UdpSocket,
+    socket: RxSocket,
     peer: SocketAddr,
     spec: RawSpec,
     cmd: RawLayout,
@@ -66,8 +67,17 @@ pub struct RawLink {
     started: bool,
     /// When the last command went out (for the round trip of its answer).
     sent_ns: i64,
-    /// When the latest accepted datagram arrived.
+    /// When the latest accepted datagram arrived (the kernel's receive time where it gives
+    /// one, [`crate::rx_time`]).
     arrived_ns: i64,
+    /// Whether that time is the read time (no kernel stamp).
+    arrived_read_time: bool,
+    /// When the latest datagram read arrived (accepted or not).
+    rx_at: (i64, bool),
+    /// Whether the last command went out past a quarter of a period after its instant.
+    command_late: bool,
+    /// Whether the previous sample's measurement came fresh.
+    prev_fresh: bool,
     /// The peer's clock against dss's grid (followed with `link.clock = "target"`).
     clock: ClockFollower,
     stats: LinkStats,
@@ -82,7 +92,11 @@ impl RawLink {
     /// The socket cannot be bound or connected.
     pub fn connect(peer: SocketAddr, settings: &RtSettings, ts: f64) -> Result<Self, RtError> {
         let spec = settings.link.clone();
-        let clock = ClockFollower::new(ts, spec.clock == PeerClockMode::Target, spec.max_drift_ppm);
+        let clock = ClockFollower::new(FollowerSpec::target(
+            ts,
+            spec.clock == PeerClockMode::Target,
+            spec.max_drift_ppm,
+        ));
         let ip: std::net::IpAddr = if peer.is_ipv4() {
             [0, 0, 0, 0].into()
         } else {
@@ -95,7 +109,7 @@ impl RawLink {
             .set_nonblocking(true)
             .map_err(|e| RtError::io("non-blocking socket", e))?;
         Ok(Self {
-            socket,
+            socket: RxSocket::new(socket),
             peer,
             cmd: spec.command_layout(),
             meas: spec.measurement_layout(),
@@ -124,6 +138,10 @@ impl RawLink {
             started: false,
             sent_ns: 0,
             arrived_ns: 0,
+            arrived_read_time: false,
+            rx_at: (0, false),
+            command_late: false,
+            prev_fresh: true,
             clock,
             stats: LinkStats::default(),
             rtt: Histogram::new(),
@@ -134,7 +152,7 @@ impl RawLink {
     fn send(&mut self, counter: u32, u: f64) -> bool {
         let n = self.cmd.encode(counter, &[u], &mut self.tx);
         self.sent_ns = now_ns();
-        match self.socket.send_to(&self.tx[..n], self.peer) {
+        match self.socket.socket().send_to(&self.tx[..n], self.peer) {
             Ok(_) => {
                 self.stats.sent += 1;
                 true
@@ -148,7 +166,9 @@ impl RawLink {
 
     /// Read one pending datagram from the peer and decode it into `values`: its counter.
     fn recv(&mut self) -> Option<Result<u32, ()>> {
-        let (len, from) = self.socket.recv_from(&mut self.rx).ok()?;
+        let r = self.socket.recv_from(&mut self.rx).ok()?;
+        let (len, from) = (r.len, r.from);
+        self.rx_at = (r.at_ns, !r.kernel);
         self.stats.received += 1;
         if from != self.peer {
             self.stats.wrong_peer += 1;
@@ -181,14 +201,17 @@ impl RawLink {
                 *slot = c;
                 if !self.spec.sequence || c == want {
                     self.stats.accepted += 1;
-                    let at = now_ns();
+                    let (at, read_time) = self.rx_at;
                     self.arrived_ns = at;
-                    self.last_rtt_ns = Some(at - self.sent_ns);
+                    self.arrived_read_time = read_time;
+                    // The round trip as the loop sees it (read time), as dss's protocol's.
+                    self.last_rtt_ns = Some(now_ns() - self.sent_ns);
                     return true;
                 }
                 self.stats.late += 1;
             }
-            if now_ns() >= until_ns || !wait_readable(self.socket.as_raw_fd(), until_ns) {
+            if now_ns() >= until_ns || !wait_readable(self.socket.socket().as_raw_fd(), until_ns)
+            {
                 return false;
             }
         }
@@ -203,9 +226,14 @@ impl RawLink {
         }
     }
 
+    /// dss's instant of sample k on its grid, not moved.
+    fn nominal_instant_ns(&self, k: u64) -> i64 {
+        self.origin_ns + (k as f64 * self.ts * 1e9).round() as i64
+    }
+
     /// dss's instant of sample k: on its grid, moved with a followed peer's clock.
     fn sample_instant_ns(&self, k: u64) -> i64 {
-        self.origin_ns + (k as f64 * self.ts * 1e9).round() as i64 + self.clock.shift_ns()
+        self.nominal_instant_ns(k) + self.clock.shift_ns()
     }
 
     /// How long after the start exchange's answer t = 0 is: half a period with a free-running
@@ -292,7 +320,7 @@ impl LabLink for RawLink {
                     format!(
                         "raw UDP with {} (dss on port {}): the peer answers",
                         self.peer,
-                        self.socket.local_addr().map_or(0, |a| a.port())
+                        self.socket.socket().local_addr().map_or(0, |a| a.port())
                     )
                 } else {
                     format!(
@@ -374,11 +402,12 @@ impl LabLink for RawLink {
                 // A free-running target ticked just before its answer: dss's sample instants
                 // go half a period after it, so that its tick falls between dss's command
                 // and its receive deadline (docs/lab-links.md, timing).
-                self.origin_ns = now_ns() + self.start_delay_ns();
+                self.origin_ns = self.arrived_ns + self.start_delay_ns();
                 self.started = true;
                 self.consumed = Some(0);
                 self.consecutive_missed = 0;
                 self.prev = None;
+                self.prev_fresh = true;
                 return Ok(self.take(0));
             }
         }
@@ -405,6 +434,9 @@ impl LabLink for RawLink {
             self.drain_stale();
         }
         if self.send(k as u32, u) {
+            // Past a quarter of a period the target may have ticked before the command came.
+            self.command_late = (self.sent_ns - self.sample_instant_ns(k)) as f64
+                > 0.25 * self.ts * 1e9;
             Ok(())
         } else {
             Err(RigError::Link(format!(
@@ -415,11 +447,23 @@ impl LabLink for RawLink {
     }
 
     fn wait_measurement(&mut self, k: u64, until_ns: i64) -> Reception {
-        self.clock.advance();
-        if self.wait_for(k as u32, until_ns) {
-            // The answer to command k − 1, against its (shifted) instant on dss's grid.
-            let instant = self.sample_instant_ns(k.saturating_sub(1));
-            self.clock.arrival(k, self.arrived_ns - instant);
+        let fresh = self.wait_for(k as u32, until_ns);
+        if fresh {
+            // The answer to command k − 1, against its instant on dss's grid (not moved).
+            let nominal = self.nominal_instant_ns(k.saturating_sub(1));
+            self.clock.arrival(Arrival {
+                offset_ns: self.arrived_ns - nominal,
+                at_ns: self.arrived_ns,
+                loop_late: self.command_late,
+                after_gap: !self.prev_fresh,
+                read_time: self.arrived_read_time,
+            });
+        } else if self.command_late {
+            self.clock.loop_late();
+        }
+        self.prev_fresh = fresh;
+        self.clock.sample(k);
+        if fresh {
             self.consumed = Some(k as u32);
             self.consecutive_missed = 0;
             if let Some(r) = self.last_rtt_ns {
