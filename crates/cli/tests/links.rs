@@ -41,6 +41,19 @@ fn serve_and_run(
     std::process::Output,
     tempfile::TempDir,
 ) {
+    serve_and_run_with(example_name, serve_args, &[])
+}
+
+/// [`serve_and_run`], `dss run` with the overrides `run_sets` too.
+fn serve_and_run_with(
+    example_name: &str,
+    serve_args: &[&str],
+    run_sets: &[&str],
+) -> (
+    std::process::Output,
+    std::process::Output,
+    tempfile::TempDir,
+) {
     let port = free_port();
     let mut serve = dss();
     serve
@@ -60,6 +73,7 @@ fn serve_and_run(
     let mut run = dss();
     run.args(["run", "--no-plots", "--quiet"]);
     with_sets(&mut run, &RELAXED);
+    with_sets(&mut run, run_sets);
     let out = run
         .arg("--rig")
         .arg(format!("udp://127.0.0.1:{port}"))
@@ -91,6 +105,55 @@ fn rig_serve_raw_and_run_over_loopback() {
     let report: serde_json::Value = serde_json::from_str(line.lines().last().unwrap()).unwrap();
     assert!(report["commands"].as_u64().unwrap() >= 2001, "{report}");
     assert!(report["end"].as_str().unwrap().contains("rest"), "{report}");
+}
+
+/// `dss rig serve --protocol raw --free-run-ppm 300`, a stand-in target that keeps its own
+/// clock 300 ppm slow, and `dss run` with `link.clock = "target"`: the test completes, dss
+/// follows the target's tick and `summary.json` reports its drift.
+#[test]
+fn a_free_running_stand_in_is_followed_by_dss_run() {
+    let (out, served, dir) = serve_and_run_with(
+        "realtime-raw.toml",
+        &["--protocol", "raw", "--free-run-ppm", "300"],
+        &["link.clock=\"target\""],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["outcome"]["kind"], "completed", "{summary}");
+    let c = &summary["link"]["peer_clock"];
+    eprintln!("{c}");
+    assert_eq!(c["followed"], true, "{c}");
+    assert_eq!(c["timestamps"], "kernel", "{c}");
+    let drift = c["drift_ppm"].as_f64().unwrap();
+    assert!((drift - 300.0).abs() < 50.0, "{c}");
+    // Followed over about 2 s: dss's instants moved later by about 600 µs.
+    let shift = c["shift_us"].as_f64().unwrap();
+    let measured = c["measured_s"].as_f64().unwrap();
+    assert!(measured > 1.0, "{c}");
+    assert!((shift - 300.0 * measured).abs() < 0.5 * 300.0 * measured + 60.0, "{c}");
+    assert_eq!(served.status.code(), Some(0));
+    let line = String::from_utf8_lossy(&served.stdout);
+    let report: serde_json::Value = serde_json::from_str(line.lines().last().unwrap()).unwrap();
+    assert!(report["commands"].as_u64().unwrap() > 1000, "{report}");
+    // The stand-in ticked on its own clock: about as many steps as the test's samples.
+    assert!(report["ticks"].as_u64().unwrap() > 1900, "{report}");
+}
+
+/// `--free-run-ppm` is refused for dss's protocol, naming the flag.
+#[test]
+fn free_run_is_for_the_raw_profile() {
+    let out = dss()
+        .args(["rig", "serve", "--once", "--protocol", "dss", "--free-run-ppm", "300"])
+        .arg(example("realtime-raw.toml"))
+        .output()
+        .unwrap();
+    assert_ne!(out.status.code(), Some(0));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("--free-run-ppm"), "{stderr}");
 }
 
 #[test]

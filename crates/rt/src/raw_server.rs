@@ -13,6 +13,15 @@
 //! `realtime.session_timeout` of silence before the start ends the session too. A datagram of
 //! another length, a failed checksum or a non-finite command is counted and refused, never
 //! applied.
+//!
+//! **Free-running** ([`RawServer::set_free_run`], `dss rig serve --protocol raw --free-run-ppm
+//! P`): the stand-in of a target that keeps its own clock (`[link] clock = "target"`,
+//! docs/lab-links.md, arrangement 2). From the start exchange's answer on it ticks on its own
+//! clock every T·(1 + P·10⁻⁶) (an absolute sleep, [`crate::clock::sleep_until_ns`]); at each
+//! tick it reads every command that came since, steps the rig with the latest one (holding the
+//! last when none came, counted as held) and sends its measurement with the latest counter + 1,
+//! whether or not a command came. A tick it woke a period late for or more is skipped, as a
+//! real-time target's overrun drops it (counted as held too).
 
 use std::net::{SocketAddr, UdpSocket};
 use std::os::fd::AsRawFd;
@@ -41,6 +50,8 @@ pub struct RawServer {
     meas: RawLayout,
     /// The console's end, when `dss rig serve --console` shows the rig's side.
     tap: Option<RigTap>,
+    /// Free-running at T·(1 + ppm·10⁻⁶) (None: driven by the commands).
+    free_run_ppm: Option<f64>,
 }
 
 /// Where a session stands.
@@ -89,7 +100,25 @@ impl RawServer {
             opts,
             ts,
             tap: None,
+            free_run_ppm: None,
         })
+    }
+
+    /// Free-run once started: tick every T·(1 + `ppm`·10⁻⁶) on the server's own clock, sending a
+    /// measurement at each tick whether or not a command came (the module's guide).
+    ///
+    /// # Errors
+    /// `ppm` not finite or beyond ± 10⁵.
+    pub fn set_free_run(&mut self, ppm: f64) -> Result<(), RtError> {
+        if !(ppm.is_finite() && ppm.abs() < 1e5) {
+            return Err(RtError::config(
+                "--free-run-ppm",
+                "free_run_ppm",
+                format!("must be a finite drift within ±100000 ppm, got {ppm}"),
+            ));
+        }
+        self.free_run_ppm = Some(ppm);
+        Ok(())
     }
 
     /// Show every step on a rig console ([`crate::console::rig`]): one allocation-free push per
@@ -215,6 +244,9 @@ impl RawServer {
                 if let Some(end) = self.on_command(s, c, u) {
                     return end;
                 }
+                if let (true, Some(ppm)) = (s.started, self.free_run_ppm) {
+                    return self.free_run(s, ppm, stop);
+                }
             }
             let now = now_ns();
             let wait = if s.started {
@@ -255,6 +287,93 @@ impl RawServer {
                     Err(RawError::Length(..)) => s.stats.malformed += 1,
                 }
             }
+        }
+    }
+
+    /// Free-running from the start's answer (just sent, tick 0) until the session ends.
+    fn free_run(&mut self, s: &mut Session, ppm: f64, stop: &AtomicBool) -> String {
+        let period = self.ts * 1e9 * (1.0 + ppm * 1e-6);
+        let s0 = now_ns();
+        let watchdog = (self.opts.watchdog_samples as f64 * self.ts * 1e9) as i64;
+        let mut buf = [0u8; 512];
+        let mut values = [0.0; MAX_RAW];
+        // The latest command: counter and value (none yet: the start's, counter 0 answered).
+        let mut latest: Option<(u32, f64)> = None;
+        let mut j = 0u64;
+        loop {
+            if stop.load(Ordering::Relaxed) {
+                return self.to_rest(s, "stopped (Ctrl-C)");
+            }
+            j += 1;
+            crate::clock::sleep_until_ns(s0 + (j as f64 * period).round() as i64);
+            let now = now_ns();
+            let behind = ((now - s0) as f64 / period) as u64;
+            if behind > j {
+                // Overrun: the ticks missed are dropped, the last command held over them.
+                for _ in j..behind {
+                    s.report.held += 1;
+                    s.stats.missed_samples += 1;
+                    let hold = s.last_u;
+                    if self.step(s, hold).is_err() {
+                        return self.to_rest(s, "rig fault");
+                    }
+                }
+                j = behind;
+            }
+            let sock = &self.socket;
+            let peer = s.peer;
+            s.injector.release_due(now, &mut |b| {
+                let _ = sock.send_to(b, peer);
+            });
+            let mut fresh = false;
+            while let Ok((len, from)) = self.socket.recv_from(&mut buf) {
+                s.stats.received += 1;
+                if from != s.peer {
+                    s.stats.wrong_peer += 1;
+                    continue;
+                }
+                match self.cmd.decode(&buf[..len], &mut values) {
+                    Ok(c) if c >= 1 << 31 => s.stats.late += 1,
+                    Ok(_) if !values[0].is_finite() => s.report.non_finite_commands += 1,
+                    Ok(c) => {
+                        s.stats.accepted += 1;
+                        s.report.commands += 1;
+                        s.last_rx_ns = now;
+                        latest = Some((c, values[0]));
+                        fresh = true;
+                    }
+                    Err(RawError::Checksum) => s.stats.corrupt += 1,
+                    Err(RawError::Length(..)) => s.stats.malformed += 1,
+                }
+            }
+            if now - s.last_rx_ns > watchdog {
+                s.report.watchdog_tripped_at_s = Some(s.next as f64 * self.ts);
+                return self.to_rest(s, "watchdog: no command; ramped to rest");
+            }
+            if !fresh {
+                s.report.held += 1;
+                s.stats.missed_samples += 1;
+            }
+            let (c, u) = latest.unwrap_or((u32::MAX, s.last_u));
+            let m = match self.step(s, u) {
+                Ok(m) => m,
+                Err(e) => return self.to_rest(s, &format!("rig fault: {e}")),
+            };
+            let t = s.next as f64 * self.ts;
+            if s.injector.silent(t) {
+                s.injector.silenced();
+                return self.to_rest(s, "stopped answering (fault injection)");
+            }
+            let mut v = [0.0; MAX_RAW];
+            fill(&self.link.receive, &m, s.rig.truth().as_ref(), &mut v);
+            s.injector
+                .sensors(s.next, &mut v[..self.link.receive.len()]);
+            let counter = if self.link.sequence {
+                c.wrapping_add(1)
+            } else {
+                s.next as u32
+            };
+            self.answer(s, counter, &v);
         }
     }
 

@@ -18,7 +18,7 @@ use crate::common::Overrides;
 /// (flags win), seeded: packet faults act on the measurement datagrams.
 #[derive(clap::Args, Debug)]
 #[command(
-    after_help = "EXAMPLES:\n  dss rig serve examples/realtime-loopback.toml --listen 127.0.0.1:9000\n  dss rig serve examples/realtime-loopback.toml --listen 0.0.0.0:9000 --drop 0.01 --reorder 0.01 --fault-seed 7\n  dss rig serve examples/realtime-loopback.toml --sensor-spike 2.0 --sensor-channel f_p_N --spike-value 20e3\n  dss rig serve examples/realtime-loopback.toml --stop-answering 3.0 --once\n  dss rig serve examples/realtime-raw.toml --listen 127.0.0.1:9001        # raw UDP profile ([link], docs/lab-links.md)\n  dss rig serve --protocol openfresco --listen 127.0.0.1:8090 examples/openfresco.toml [--ideal]   # docs/openfresco.md\n  dss rig serve --protocol openfresco --transport udp --listen 127.0.0.1:8090 examples/openfresco.toml   # genericClient ... -udp\n  dss rig serve --protocol openfresco --rig udp://127.0.0.1:9000 --listen 127.0.0.1:8090 examples/openfresco.toml   # the site drives the rig at :9000 through [link]\n  dss rig serve examples/realtime-loopback.toml --console 127.0.0.1:8089   # the rig's side in a browser (docs/console.md)\n\nStops on Ctrl-C (a session in progress is told so with a Bye)."
+    after_help = "EXAMPLES:\n  dss rig serve examples/realtime-loopback.toml --listen 127.0.0.1:9000\n  dss rig serve examples/realtime-loopback.toml --listen 0.0.0.0:9000 --drop 0.01 --reorder 0.01 --fault-seed 7\n  dss rig serve examples/realtime-loopback.toml --sensor-spike 2.0 --sensor-channel f_p_N --spike-value 20e3\n  dss rig serve examples/realtime-loopback.toml --stop-answering 3.0 --once\n  dss rig serve examples/realtime-raw.toml --listen 127.0.0.1:9001        # raw UDP profile ([link], docs/lab-links.md)\n  dss rig serve examples/realtime-raw.toml --free-run-ppm 300   # a target keeping its own clock, 300 ppm slow (run with --set 'link.clock=\"target\"')\n  dss rig serve --protocol openfresco --listen 127.0.0.1:8090 examples/openfresco.toml [--ideal]   # docs/openfresco.md\n  dss rig serve --protocol openfresco --transport udp --listen 127.0.0.1:8090 examples/openfresco.toml   # genericClient ... -udp\n  dss rig serve --protocol openfresco --rig udp://127.0.0.1:9000 --listen 127.0.0.1:8090 examples/openfresco.toml   # the site drives the rig at :9000 through [link]\n  dss rig serve examples/realtime-loopback.toml --console 127.0.0.1:8089   # the rig's side in a browser (docs/console.md)\n\nStops on Ctrl-C (a session in progress is told so with a Bye)."
 )]
 pub struct Args {
     /// The test description (TOML); its [rig], [realtime], [safety] and [faults] are used.
@@ -53,6 +53,12 @@ pub struct Args {
     /// raw profile) instead of the virtual rig; one link session per OpenSees session.
     #[arg(long, value_name = "udp://HOST:PORT")]
     pub rig: Option<String>,
+    /// With the raw profile: free-run as a target that keeps its own clock (for `dss run`
+    /// with [link] clock = "target", docs/lab-links.md): from the start on, tick every
+    /// T·(1 + P·10⁻⁶) and send a measurement at each tick whether or not a command came, with
+    /// the latest command applied (P: its crystal's drift in ppm, e.g. 300 or -400).
+    #[arg(long, value_name = "P", allow_hyphen_values = true)]
+    pub free_run_ppm: Option<f64>,
     /// Fraction of measurement datagrams dropped.
     #[arg(long, value_name = "P")]
     pub drop: Option<f64>,
@@ -202,6 +208,15 @@ fn serve(
             c.session_ended(r);
         }
     };
+    let raw = match args.protocol.as_deref() {
+        Some(p) => p == "raw",
+        None => rt.link.protocol == dss_rt::raw::Protocol::Raw,
+    };
+    if args.free_run_ppm.is_some() && !raw {
+        anyhow::bail!(
+            "--free-run-ppm is for the raw profile (--protocol raw, or [link] protocol = \"raw\"): a target keeping its own clock"
+        );
+    }
     if args.protocol.as_deref() == Some("openfresco") {
         return serve_openfresco(args, cfg, rt, opts, stop, tap, &ended);
     }
@@ -213,19 +228,23 @@ fn serve(
             "--transport tcp is for --protocol openfresco: the dss protocol and the raw profile are UDP"
         );
     }
-    let raw = match args.protocol.as_deref() {
-        Some(p) => p == "raw",
-        None => rt.link.protocol == dss_rt::raw::Protocol::Raw,
-    };
     if raw {
         let mut server =
             dss_rt::raw_server::RawServer::bind(addr, &cfg.rig, &rt.link, opts, cfg.sample_time)?;
+        if let Some(ppm) = args.free_run_ppm {
+            server.set_free_run(ppm)?;
+        }
         if let Some(t) = tap {
             server.set_console(t);
         }
         outln!(
-            "dss rig serve: listening on udp://{} (raw profile of [link])",
-            server.local_addr()?
+            "dss rig serve: listening on udp://{} (raw profile of [link]{})",
+            server.local_addr()?,
+            args.free_run_ppm.map_or(String::new(), |p| format!(
+                ", free-running at T·(1 {} {} ppm)",
+                if p < 0.0 { '-' } else { '+' },
+                p.abs()
+            ))
         );
         outln!("  {}", server.description());
         let json = args.json;
