@@ -9,7 +9,10 @@
 //! The peer is written here from the documented layout (Byte Unpack {uint32, double}, Byte
 //! Pack {uint32, double, double}, little-endian), not with dss's encoder; its ticks are its own
 //! `Instant` deadlines (sleeping: the loaded machine's wake-ups are its jitter, plus the jitter
-//! it is given). The tests run one at a time (a mutex) so that their loops do not compete.
+//! it is given; a tick it wakes a period late for is skipped). dss times the answers by the
+//! kernel's receive stamps and fits the drift to its clean windows only, so the stalls of this
+//! shared VM (either side's) neither fool the drift's size nor its sign. The tests run one at a
+//! time (a mutex) so that their loops do not compete.
 
 mod common;
 
@@ -161,21 +164,23 @@ fn assert_followed(r: &RunReport, t: &Ticks, ppm: f64) {
         "moved {} µs, the peer drifted {expected_shift_us} µs",
         c.shift_us
     );
-    // Unfollowed, the tick would cross dss's receive deadline (at 300 ppm within 3 s) and
-    // every sample there be missed: a lost link; followed, only the loaded machine's stalls
-    // (of either side) miss one.
+    // Unfollowed, the tick would cross dss's receive deadline (at 300 ppm within 2 s) and
+    // every sample from there be missed: a lost link. Followed, a sample is missed where the
+    // loaded machine stalled either side: the peer's stalls are its ticks skipped (each
+    // answer it did not send is a sample missed), and dss's own stalls must stay rare.
     let samples = s.timing.as_ref().unwrap().samples;
     assert!(
-        st.missed_samples * 10 < samples,
-        "{} of {samples} samples missed",
-        st.missed_samples
+        st.missed_samples.saturating_sub(t.overruns) * 20 < samples,
+        "{} of {samples} samples missed, {} of them ticks the peer skipped",
+        st.missed_samples,
+        t.overruns
     );
+    assert_eq!(c.timestamps, "kernel", "{c:?}");
 }
 
 /// A target 300 ppm slow, a second target 400 ppm fast with ± 100 µs of jitter on its ticks:
 /// both followed over 3 s, their drift measured to some ppm.
 #[test]
-#[ignore = "the window-median clock follower is fooled by this VM's stalls (a -400 ppm peer read as +607 ppm, a +600 ppm one as -1980 ppm): run with --ignored on a quiet machine; issue 12"]
 fn a_free_running_target_that_drifts_is_followed_and_its_drift_reported() {
     let _g = serial();
     let (r, t) = against_free_runner(&["duration=3"], 300.0, 0.0);
@@ -188,7 +193,6 @@ fn a_free_running_target_that_drifts_is_followed_and_its_drift_reported() {
 /// has been measured for a second, the test stops with the typed outcome (aborted, link) and
 /// the interlock `clock_drift`; the rig is brought to rest.
 #[test]
-#[ignore = "the window-median clock follower is fooled by this VM's stalls (a -400 ppm peer read as +607 ppm, a +600 ppm one as -1980 ppm): run with --ignored on a quiet machine; issue 12"]
 fn a_target_drifting_past_the_bound_stops_the_test() {
     let _g = serial();
     let (r, t) = against_free_runner(&["duration=3", "link.max_drift_ppm=200"], 600.0, 0.0);
@@ -200,20 +204,15 @@ fn a_target_drifting_past_the_bound_stops_the_test() {
     let at = o.stopped_at_s().unwrap();
     assert!((1.0..2.0).contains(&at), "stopped at {at} s");
     let c = s.link.peer_clock.unwrap();
-    assert!(c.drift_ppm.abs() > 200.0, "{c:?}");
-    // The drift's sign and size are the peer's only where neither side stalled: on this VM a
-    // stalled loop once read this +600 ppm peer as -1980 ppm (the follower chasing the stalls;
-    // a known limit of the window-median phase detector, see docs/lab-links.md).
-    let missed = s.link.stats.missed_samples;
-    let samples = s.timing.as_ref().unwrap().samples;
-    if t.overruns == 0 && missed * 100 < samples {
-        assert!(c.drift_ppm > 200.0, "{c:?}");
-    } else {
-        eprintln!(
-            "the peer skipped {} ticks and {missed} of {samples} samples were missed: the drift's sign is not checked ({c:?})",
-            t.overruns
-        );
-    }
+    eprintln!(
+        "free-running peer at +600 ppm, bound 200 ppm: stopped at {at} s; the peer skipped {} ticks, {} of {} samples missed; {c:?}",
+        t.overruns,
+        s.link.stats.missed_samples,
+        s.timing.as_ref().unwrap().samples
+    );
+    // The kernel's receive times and the clean windows' fit: sign and size are the peer's,
+    // whatever either side's stalls.
+    assert!((c.drift_ppm - 600.0).abs() < 50.0, "{c:?}");
     assert!(s.stop.as_ref().unwrap().reached);
 }
 
