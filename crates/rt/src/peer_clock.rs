@@ -106,11 +106,16 @@ pub struct FollowerSpec {
     pub deadband_ns: i64,
     /// The quantile of a window's clean offsets taken as its phase (0: the minimum).
     pub quantile: f64,
+    /// The phase to hold (ns after the nominal instant; None: where the first clean window
+    /// found it).
+    pub hold_phase_ns: Option<i64>,
 }
 
 impl FollowerSpec {
     /// The controller following a free-running raw target: slews up to 2000 ppm, a 10 µs
-    /// deadband, a window's phase its clean arrivals' 25 % quantile.
+    /// deadband, a window's phase its clean arrivals' 25 % quantile, the tick held half a
+    /// period after dss's command (where the start aims it: a stall of either side at the
+    /// start exchange would otherwise leave it near the receive deadline for the whole test).
     pub fn target(ts: f64, follow: bool, max_drift_ppm: f64) -> Self {
         Self {
             ts,
@@ -119,6 +124,7 @@ impl FollowerSpec {
             max_slew: 2e-3,
             deadband_ns: 10_000,
             quantile: 0.25,
+            hold_phase_ns: Some((0.5 * ts * 1e9).round() as i64),
         }
     }
 
@@ -132,6 +138,7 @@ impl FollowerSpec {
             max_slew: 1e-4,
             deadband_ns: 20_000,
             quantile: 0.0,
+            hold_phase_ns: None,
         }
     }
 }
@@ -307,8 +314,8 @@ impl ClockFollower {
         self.head = (self.head + 1) % Self::MAX_POINTS;
         self.npts = (self.npts + 1).min(Self::MAX_POINTS);
         self.fit();
-        let Some(reference) = self.reference else {
-            self.reference = Some(phase_rel);
+        let first = *self.reference.get_or_insert(phase_rel);
+        let Some(reference) = self.spec.hold_phase_ns.or((self.used > 1).then_some(first)) else {
             return;
         };
         if !self.spec.follow {
@@ -485,22 +492,31 @@ mod tests {
         assert_eq!(f.report().windows_rejected, 1);
     }
 
-    /// A triggered peer (its answer a fixed time after the command, whatever the grid): nothing
-    /// to follow, 0 ppm; a peer 3000 ppm fast exceeds a bound of 1000 ppm.
+    /// A triggered peer (its answer a fixed time after the command, whatever the grid):
+    /// measured, 0 ppm; followed as if it free-ran (a misconfiguration), its answer cannot be
+    /// moved to half a period and the follower's own slew is read as a drift beyond the bound.
+    /// A peer 3000 ppm fast exceeds a bound of 1000 ppm.
     #[test]
     fn a_triggered_peer_does_not_drift_and_a_wrong_rate_is_caught() {
-        let mut f = ClockFollower::new(FollowerSpec::target(1e-3, true, 1000.0));
-        for k in 1..3000u64 {
-            let offset = 40_000 + (k % 7) as i64 * 1000 + f.shift_ns();
-            f.arrival(Arrival {
-                offset_ns: offset,
-                at_ns: k as i64 * 1_000_000 + offset,
-                ..Arrival::default()
-            });
-            f.sample(k);
+        for follow in [false, true] {
+            let mut f = ClockFollower::new(FollowerSpec::target(1e-3, follow, 1000.0));
+            for k in 1..3000u64 {
+                let offset = 40_000 + (k % 7) as i64 * 1000 + f.shift_ns();
+                f.arrival(Arrival {
+                    offset_ns: offset,
+                    at_ns: k as i64 * 1_000_000 + offset,
+                    ..Arrival::default()
+                });
+                f.sample(k);
+            }
+            let r = f.report();
+            if follow {
+                assert!(r.exceeded().is_some(), "{r:?}");
+            } else {
+                assert_eq!(f.shift_ns(), 0);
+                assert!(r.drift_ppm.abs() < 1.0, "{r:?}");
+            }
         }
-        assert_eq!(f.shift_ns(), 0);
-        assert!(f.report().drift_ppm.abs() < 1.0, "{:?}", f.report());
         let mut f = ClockFollower::new(FollowerSpec::target(1e-3, false, 1000.0));
         for k in 1..3000u64 {
             let offset = 500_000 - k as i64 * 3000;

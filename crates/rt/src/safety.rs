@@ -496,7 +496,7 @@ impl fmt::Display for Interlock {
             ),
             Interlock::ClockDrift { ppm, limit } => write!(
                 f,
-                "clock drift: the target's clock runs {ppm:+.0} ppm off dss's, beyond link.max_drift_ppm = {limit:.0} ppm (its sample time is not the description's)"
+                "clock drift: the target's clock runs {ppm:+.0} ppm off dss's, beyond link.max_drift_ppm = {limit:.0} ppm (its sample time is not the description's; or the target answers each command at once rather than free-running: link.clock = \"dss\")"
             ),
         }
     }

@@ -65,10 +65,20 @@ fn free_running_peer(
             std::thread::sleep(d);
         }
         // Woken a period late or more (this loaded VM stalls threads): the ticks missed are
-        // skipped, as a real-time target's overrun drops them — not run back to back.
+        // skipped, as a real-time target's overrun drops them — not run back to back, no
+        // answer sent. The specimen does not wait: the rig is stepped over them holding the
+        // command (a virtual rig left behind would answer from the past, and dss's controller
+        // would see its delay grow with every stall).
         let behind = (origin.elapsed().as_secs_f64() / period) as u64;
         if behind > j {
             out.overruns += behind - j;
+            if let Some((c, u, _)) = latest {
+                if c != u32::MAX && c < 1 << 31 {
+                    for _ in j..behind {
+                        rig.step(u).unwrap();
+                    }
+                }
+            }
             j = behind;
         }
         out.ticks += 1;
@@ -202,7 +212,6 @@ fn a_target_drifting_past_the_bound_stops_the_test() {
     assert_eq!(s.interlock.as_deref(), Some("clock_drift"), "{o:?}");
     assert!(o.reason.contains("link.max_drift_ppm"), "{}", o.reason);
     let at = o.stopped_at_s().unwrap();
-    assert!((1.0..2.0).contains(&at), "stopped at {at} s");
     let c = s.link.peer_clock.unwrap();
     eprintln!(
         "free-running peer at +600 ppm, bound 200 ppm: stopped at {at} s; the peer skipped {} ticks, {} of {} samples missed; {c:?}",
@@ -213,6 +222,7 @@ fn a_target_drifting_past_the_bound_stops_the_test() {
     // The kernel's receive times and the clean windows' fit: sign and size are the peer's,
     // whatever either side's stalls.
     assert!((c.drift_ppm - 600.0).abs() < 50.0, "{c:?}");
+    assert!((1.0..2.0).contains(&at), "stopped at {at} s");
     assert!(s.stop.as_ref().unwrap().reached);
 }
 
