@@ -134,7 +134,10 @@ fn a_free_running_stand_in_is_followed_by_dss_run() {
     let shift = c["shift_us"].as_f64().unwrap();
     let measured = c["measured_s"].as_f64().unwrap();
     assert!(measured > 1.0, "{c}");
-    assert!((shift - 300.0 * measured).abs() < 0.5 * 300.0 * measured + 60.0, "{c}");
+    assert!(
+        (shift - 300.0 * measured).abs() < 0.5 * 300.0 * measured + 60.0,
+        "{c}"
+    );
     assert_eq!(served.status.code(), Some(0));
     let line = String::from_utf8_lossy(&served.stdout);
     let report: serde_json::Value = serde_json::from_str(line.lines().last().unwrap()).unwrap();
@@ -147,7 +150,15 @@ fn a_free_running_stand_in_is_followed_by_dss_run() {
 #[test]
 fn free_run_is_for_the_raw_profile() {
     let out = dss()
-        .args(["rig", "serve", "--once", "--protocol", "dss", "--free-run-ppm", "300"])
+        .args([
+            "rig",
+            "serve",
+            "--once",
+            "--protocol",
+            "dss",
+            "--free-run-ppm",
+            "300",
+        ])
         .arg(example("realtime-raw.toml"))
         .output()
         .unwrap();

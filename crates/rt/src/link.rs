@@ -14,8 +14,8 @@ use std::os::fd::AsRawFd;
 use serde::Serialize;
 
 use crate::clock::now_ns;
-use crate::rx_time::RxSocket;
 use crate::protocol::{self, DecodeError, EncodeError, HEADER_LEN, Header, Kind, MAX_DATAGRAM};
+use crate::rx_time::RxSocket;
 use crate::sequence::{SeqClass, SequenceWindow};
 
 /// Counters of one end of a link over a session.

@@ -481,7 +481,11 @@ mod tests {
         // A burst: two arrivals 0.1 ms apart rejects its window.
         let mut f = ClockFollower::new(FollowerSpec::target(1e-3, false, 1000.0));
         for k in 1..=100u64 {
-            let at = if k == 50 { 49 * 1_000_000 + 100_000 } else { k as i64 * 1_000_000 };
+            let at = if k == 50 {
+                49 * 1_000_000 + 100_000
+            } else {
+                k as i64 * 1_000_000
+            };
             f.arrival(Arrival {
                 offset_ns: 0,
                 at_ns: at,

@@ -209,7 +209,8 @@ fn socket_addr(s: &libc::sockaddr_storage) -> Option<SocketAddr> {
     match libc::c_int::from(s.ss_family) {
         libc::AF_INET => {
             // SAFETY: the family says the storage holds a sockaddr_in.
-            let a: libc::sockaddr_in = unsafe { std::ptr::read((s as *const libc::sockaddr_storage).cast()) };
+            let a: libc::sockaddr_in =
+                unsafe { std::ptr::read((s as *const libc::sockaddr_storage).cast()) };
             Some(SocketAddr::V4(SocketAddrV4::new(
                 u32::from_be(a.sin_addr.s_addr).into(),
                 u16::from_be(a.sin_port),
@@ -217,7 +218,8 @@ fn socket_addr(s: &libc::sockaddr_storage) -> Option<SocketAddr> {
         }
         libc::AF_INET6 => {
             // SAFETY: the family says the storage holds a sockaddr_in6.
-            let a: libc::sockaddr_in6 = unsafe { std::ptr::read((s as *const libc::sockaddr_storage).cast()) };
+            let a: libc::sockaddr_in6 =
+                unsafe { std::ptr::read((s as *const libc::sockaddr_storage).cast()) };
             Some(SocketAddr::V6(SocketAddrV6::new(
                 a.sin6_addr.s6_addr.into(),
                 u16::from_be(a.sin6_port),
@@ -251,8 +253,16 @@ mod tests {
         assert_eq!((r.len, r.from), (1, a.local_addr().unwrap()));
         assert!(r.kernel, "{r:?}");
         // The bracket of the offset is a few µs wide.
-        assert!(r.at_ns >= before - 50_000, "{} before the send", before - r.at_ns);
-        assert!(r.at_ns <= sent + 20_000_000, "{} ns after the send", r.at_ns - sent);
+        assert!(
+            r.at_ns >= before - 50_000,
+            "{} before the send",
+            before - r.at_ns
+        );
+        assert!(
+            r.at_ns <= sent + 20_000_000,
+            "{} ns after the send",
+            r.at_ns - sent
+        );
         assert!(read - r.at_ns >= 25_000_000, "{r:?}");
         assert_eq!((b.kernel_timestamps(), b.read_timestamps()), (1, 0));
         b.socket().set_nonblocking(true).unwrap();

@@ -38,11 +38,11 @@ use crate::console::rig::{RigPhase, RigSample, RigTap};
 use crate::faults::{FaultCounts, FaultInjector, FaultSpec};
 use crate::histogram::Histogram;
 use crate::link::{Dropped, Link, LinkStats};
+use crate::peer_clock::{Arrival, ClockFollower, FollowerSpec, PeerClock};
 use crate::protocol::{
     self, Bye, ByeReason, DecodeError, HeartbeatAck, Hello, Kind, MAX_CHANNELS, Reject, RejectCode,
     Welcome, channel,
 };
-use crate::peer_clock::{Arrival, ClockFollower, FollowerSpec, PeerClock};
 use crate::ramp::Ramp;
 
 /// How the server runs its sessions.

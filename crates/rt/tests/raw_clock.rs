@@ -121,7 +121,17 @@ fn against_free_runner(overrides: &[&str], ppm: f64, jitter: f64) -> (RunReport,
     let stop = Arc::new(AtomicBool::new(false));
     let rig = VirtualRig::new(&cfg.rig).unwrap();
     let (s, ts) = (stop.clone(), cfg.sample_time);
-    let peer = std::thread::spawn(move || free_running_peer(sock, rig, ts, ppm, jitter, s));
+    let priority = rt.realtime.priority;
+    let peer = std::thread::spawn(move || {
+        // A real-time target: real-time priority where dss's loop has it too, on CPU 0 (as
+        // the rig server of the other tests), so that the machine's builds stall it less.
+        dss_rt::sched::apply(&dss_rt::sched::ThreadSetup {
+            priority: if priority > 0 { priority - 10 } else { 0 },
+            cpu: (priority > 0).then_some(0),
+            lock_memory: false,
+        });
+        free_running_peer(sock, rig, ts, ppm, jitter, s)
+    });
     let dir = tempfile::tempdir().unwrap();
     let report = dss_rt::run(&cfg, &rt, &options(addr, dir.path()), &|_, _| {}).unwrap();
     stop.store(true, Ordering::Relaxed);

@@ -210,8 +210,7 @@ impl RawLink {
                 }
                 self.stats.late += 1;
             }
-            if now_ns() >= until_ns || !wait_readable(self.socket.socket().as_raw_fd(), until_ns)
-            {
+            if now_ns() >= until_ns || !wait_readable(self.socket.socket().as_raw_fd(), until_ns) {
                 return false;
             }
         }
@@ -435,8 +434,8 @@ impl LabLink for RawLink {
         }
         if self.send(k as u32, u) {
             // Past a quarter of a period the target may have ticked before the command came.
-            self.command_late = (self.sent_ns - self.sample_instant_ns(k)) as f64
-                > 0.25 * self.ts * 1e9;
+            self.command_late =
+                (self.sent_ns - self.sample_instant_ns(k)) as f64 > 0.25 * self.ts * 1e9;
             Ok(())
         } else {
             Err(RigError::Link(format!(
