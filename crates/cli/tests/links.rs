@@ -115,7 +115,12 @@ fn a_free_running_stand_in_is_followed_by_dss_run() {
     let (out, served, dir) = serve_and_run_with(
         "realtime-raw.toml",
         &["--protocol", "raw", "--free-run-ppm", "300"],
-        &["link.clock=\"target\""],
+        // Relaxed as RELAXED relaxes the rest: with dss's loop at normal priority on this
+        // loaded machine it stalls for milliseconds; the free-running target meanwhile holds the
+        // last command and then jumps to the newest, and the controller's answer to that step
+        // (1.5-2 m/s for a sample) trips the stroke check's braking distance at the default
+        // ramp acceleration: an interlock of the stall, not of the clock under test.
+        &["link.clock=\"target\"", "safety.ramp_acceleration=1000"],
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -130,13 +135,13 @@ fn a_free_running_stand_in_is_followed_by_dss_run() {
     assert_eq!(c["timestamps"], "kernel", "{c}");
     let drift = c["drift_ppm"].as_f64().unwrap();
     assert!((drift - 300.0).abs() < 50.0, "{c}");
-    // Followed over about 2 s: dss's instants moved later by about 600 µs.
+    // Followed over the whole run (about 2 s): dss's instants moved later by about 600 µs.
+    assert!(c["measured_s"].as_f64().unwrap() > 1.0, "{c}");
     let shift = c["shift_us"].as_f64().unwrap();
-    let measured = c["measured_s"].as_f64().unwrap();
-    assert!(measured > 1.0, "{c}");
+    let run_s = summary["timing"]["samples"].as_f64().unwrap() * 1e-3;
     assert!(
-        (shift - 300.0 * measured).abs() < 0.5 * 300.0 * measured + 60.0,
-        "{c}"
+        (shift - 300.0 * run_s).abs() < 0.5 * 300.0 * run_s + 60.0,
+        "{c}, over {run_s} s"
     );
     assert_eq!(served.status.code(), Some(0));
     let line = String::from_utf8_lossy(&served.stdout);

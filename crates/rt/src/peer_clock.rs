@@ -290,6 +290,11 @@ impl ClockFollower {
             self.close_clean(k);
         } else {
             self.rejected += 1;
+            // A phase error is corrected over one window only: after a rejected one the grid
+            // moves with the fitted drift alone.
+            if self.spec.follow && self.reference.is_some() {
+                self.slew = self.feed_forward();
+            }
         }
         self.seen = 0;
         self.n = 0;
@@ -322,18 +327,23 @@ impl ClockFollower {
             return;
         }
         let error = phase_rel - reference;
-        let mut slew = if self.npts >= Self::MIN_FIT_POINTS as usize
-            && self.span * self.spec.ts >= Self::MIN_FIT_S
-        {
-            self.drift
-        } else {
-            0.0
-        };
+        let mut slew = self.feed_forward();
         if error.abs() > self.spec.deadband_ns {
             slew += error as f64 / f64::from(self.window);
         }
         let max = self.spec.max_slew * self.period_ns;
         self.slew = slew.clamp(-max, max);
+    }
+
+    /// The slew of the fitted drift alone (ns per sample; 0 until the fit has enough points).
+    fn feed_forward(&self) -> f64 {
+        let max = self.spec.max_slew * self.period_ns;
+        if self.npts >= Self::MIN_FIT_POINTS as usize && self.span * self.spec.ts >= Self::MIN_FIT_S
+        {
+            self.drift.clamp(-max, max)
+        } else {
+            0.0
+        }
     }
 
     /// The Theil–Sen line through the points kept: its slope, the span, the spread.

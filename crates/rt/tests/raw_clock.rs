@@ -178,7 +178,8 @@ fn assert_followed(r: &RunReport, t: &Ticks, ppm: f64) {
         c.drift_ppm
     );
     // Followed: the whole drift was taken up (less one window's), not slipped across the period.
-    let expected_shift_us = ppm * 1e-6 * c.measured_s * 1e6;
+    let run_s = s.timing.as_ref().unwrap().samples as f64 * 1e-3; // T = 1 ms
+    let expected_shift_us = ppm * run_s;
     assert!(
         (c.shift_us - expected_shift_us).abs() < 0.5 * expected_shift_us.abs() + 60.0,
         "moved {} µs, the peer drifted {expected_shift_us} µs",
