@@ -25,7 +25,7 @@
 //! * it came within a quarter of a period of the previous one (a burst: a peer catching up).
 //!
 //! A window is **rejected** when fewer than half of its samples are clean arrivals, when more
-//! than a tenth of them were late on dss's side, or when it held a burst. Of a clean window the
+//! than a quarter of them were late on dss's side, or when it held a burst. Of a clean window the
 //! follower keeps one point: the [`FollowerSpec::quantile`] of its clean offsets (a low one: a
 //! late tick of either side only delays an arrival, never advances it). The drift ε is the
 //! **Theil–Sen slope** of the last [`ClockFollower::MAX_POINTS`] such points (the median of the
@@ -72,6 +72,10 @@ pub struct PeerClock {
     /// Windows rejected: dss's loop late, a burst of the peer's datagrams, too few clean
     /// arrivals.
     pub windows_rejected: u32,
+    /// Of those: more than a quarter of the window's commands late on dss's side.
+    pub rejected_loop_late: u32,
+    /// Of those: a burst of the peer's datagrams.
+    pub rejected_burst: u32,
     /// Where the arrival times came from: `kernel` (`SO_TIMESTAMPNS`), `read` (the loop's read
     /// time: the kernel gave no stamp), or `kernel+read`.
     pub timestamps: &'static str,
@@ -185,6 +189,8 @@ pub struct ClockFollower {
     span: f64,
     used: u32,
     rejected: u32,
+    rejected_late: u32,
+    rejected_burst: u32,
     kernel: u64,
     read: u64,
     /// The shift applied so far (ns) and per sample from now on.
@@ -229,6 +235,8 @@ impl ClockFollower {
             span: 0.0,
             used: 0,
             rejected: 0,
+            rejected_late: 0,
+            rejected_burst: 0,
             kernel: 0,
             read: 0,
             shift: 0.0,
@@ -285,7 +293,13 @@ impl ClockFollower {
         if self.seen < self.window {
             return;
         }
-        let clean = self.n >= self.window / 2 && self.late * 10 <= self.window && self.bursts == 0;
+        let late = self.late * 4 > self.window;
+        let clean = self.n >= self.window / 2 && !late && self.bursts == 0;
+        if late {
+            self.rejected_late += 1;
+        } else if self.bursts > 0 {
+            self.rejected_burst += 1;
+        }
         if clean {
             self.close_clean(k);
         } else {
@@ -390,6 +404,8 @@ impl ClockFollower {
             fit_spread_us: 1e-3 * self.spread,
             windows_used: self.used,
             windows_rejected: self.rejected,
+            rejected_loop_late: self.rejected_late,
+            rejected_burst: self.rejected_burst,
             timestamps: match (self.kernel, self.read) {
                 (_, 0) => "kernel",
                 (0, _) => "read",
@@ -471,7 +487,7 @@ mod tests {
         let mut f = ClockFollower::new(FollowerSpec::target(1e-3, false, 1000.0));
         for k in 1..3000u64 {
             let bad_window = (k / 100) % 3 == 1;
-            let late = bad_window && k % 5 == 0;
+            let late = bad_window && k % 3 == 0;
             // In the bad windows the arrivals look 300 µs late.
             let offset = 400_000 + if bad_window { 300_000 } else { 0 } - (k as i64) * 100;
             f.arrival(Arrival {
@@ -485,6 +501,7 @@ mod tests {
         }
         let r = f.report();
         assert_eq!(r.windows_rejected, 10, "{r:?}");
+        assert_eq!(r.rejected_loop_late, 10, "{r:?}");
         assert_eq!(r.windows_used, 19, "{r:?}");
         assert!((r.drift_ppm + 100.0).abs() < 2.0, "{r:?}");
         assert_eq!(r.timestamps, "read");
@@ -504,6 +521,7 @@ mod tests {
             f.sample(k);
         }
         assert_eq!(f.report().windows_rejected, 1);
+        assert_eq!(f.report().rejected_burst, 1);
     }
 
     /// A triggered peer (its answer a fixed time after the command, whatever the grid):
