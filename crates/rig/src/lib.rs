@@ -185,6 +185,7 @@ mod discretise;
 mod error;
 mod first_order;
 mod linear;
+mod linear_displacement;
 mod linear_plant;
 mod rig;
 mod sensors;
@@ -197,7 +198,7 @@ mod status;
 mod virtual_rig;
 
 pub use error::RigError;
-pub use linear::LinearSpec;
+pub use linear::{LinearOutput, LinearSpec};
 pub use rig::{Measurement, Rig, RigTruth};
 pub use silva2020::Silva2020Spec;
 pub use spec::{

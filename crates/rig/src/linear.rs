@@ -1,11 +1,13 @@
 //! A general linear transfer system (`model = "linear"`): the actuator as any linear model from
-//! the command and the specimen's displacement to the force it applies to the specimen, loaded by
-//! the linear specimen (control–structure interaction).
+//! the command and the specimen's displacement to the force it applies to the specimen (`output =
+//! "force"`, the default), or from the command and the specimen's force to the actuator's
+//! displacement (`output = "displacement"`), loaded by the linear specimen (control–structure
+//! interaction).
 //!
 //! The actuator is given in the description either by transfer functions over a common
 //! denominator or by its state space, with two inputs, the interpolated delayed command `w` and
-//! the specimen's displacement `x_p` (the motion fed back: the CSI path), and one output, the
-//! force `F` on the specimen:
+//! the specimen's quantity fed back, and one output. The force form feeds back the specimen's
+//! displacement `x_p` (the CSI path) and outputs the force `F` on the specimen:
 //!
 //! ```text
 //!   F(s) = N_w(s)/D(s) · w(s) + N_x(s)/D(s) · x_p(s)                (tf form)
@@ -19,6 +21,17 @@
 //! `[z_a, x_p, ẋ_p]`. The RTHS benchmark's plant (`model = "silva2020"`) is one such model:
 //! `N_w = gain·a1β0`, `N_x = −(a1β0 + a2 s (s² + β1 s + β2))`, `D = (s + a3)(s² + β1 s + β2)`.
 //!
+//! The displacement form feeds back the specimen's restoring force `f_p` and outputs the
+//! actuator's displacement `x = x_p`:
+//!
+//! ```text
+//!   X(s) = N_w(s)/D(s) · w(s) + N_f(s)/D(s) · f_p(s)                (tf form)
+//!   ż_a = A z_a + B [w, f_p]ᵀ,   x = C z_a + D [w, f_p]ᵀ              (ss form)
+//!   f_p = m_p ẍ_p + c_p ẋ_p + k_p x_p                                (the specimen)
+//! ```
+//!
+//! Its loop is closed in [`crate::linear_displacement`], which also states when it is proper.
+//!
 //! # Reference
 //! T. Kailath (1980), *Linear Systems*, Prentice-Hall, §2.1 (observable canonical realisation);
 //! S. J. Dyke, B. F. Spencer Jr., P. Quast, M. K. Sain (1995), "Role of control-structure
@@ -31,11 +44,67 @@ use serde::{Deserialize, Serialize};
 use crate::RigError;
 use crate::linear_plant::{LinearModel, OUTPUTS};
 
-/// The largest number of actuator states (the specimen adds two).
+/// The largest number of actuator states of the force form (the specimen adds two).
 pub const MAX_ACTUATOR_STATES: usize = 6;
 
+/// The largest number of actuator states of the displacement form (the specimen adds none: its
+/// force is an output of the actuator's states).
+pub const MAX_DISPLACEMENT_ACTUATOR_STATES: usize = 8;
+
+/// What the actuator of `model = "linear"` outputs, and so which quantity of the specimen is fed
+/// back into its second input (`output` in `[rig.transfer]`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LinearOutput {
+    /// The force `F` (N) on the specimen, from the command `w` and the specimen's displacement
+    /// `x_p` (the default).
+    #[default]
+    Force,
+    /// The actuator's (= the specimen's) displacement `x` (m), from the command `w` and the
+    /// specimen's restoring force `f_p` (N) fed back (see [`crate::linear_displacement`]).
+    Displacement,
+}
+
+impl LinearOutput {
+    fn is_force(&self) -> bool {
+        *self == LinearOutput::Force
+    }
+
+    /// The transfer-function key of the fed-back path.
+    fn feedback_key(self) -> &'static str {
+        match self {
+            LinearOutput::Force => "num_displacement",
+            LinearOutput::Displacement => "num_force",
+        }
+    }
+
+    /// The second input's and the output's symbols.
+    fn signals(self) -> (&'static str, &'static str) {
+        match self {
+            LinearOutput::Force => ("x_p", "F"),
+            LinearOutput::Displacement => ("f_p", "x"),
+        }
+    }
+
+    /// The `output` value as written in the description.
+    fn name(self) -> &'static str {
+        match self {
+            LinearOutput::Force => "force",
+            LinearOutput::Displacement => "displacement",
+        }
+    }
+
+    fn max_states(self) -> usize {
+        match self {
+            LinearOutput::Force => MAX_ACTUATOR_STATES,
+            LinearOutput::Displacement => MAX_DISPLACEMENT_ACTUATOR_STATES,
+        }
+    }
+}
+
 /// The actuator of `model = "linear"`: exactly one of the transfer-function keys (`den`,
-/// `num_command`, `num_displacement`) or the state-space keys (`a`, `b`, `c`, `d`).
+/// `num_command` and the fed-back path's numerator, `num_displacement` for `output = "force"`,
+/// `num_force` for `output = "displacement"`) or the state-space keys (`a`, `b`, `c`, `d`).
 ///
 /// ```toml
 /// [rig.transfer]
@@ -44,58 +113,110 @@ pub const MAX_ACTUATOR_STATES: usize = 6;
 /// num_command = [2.1838e13]                        # N_w(s): command w (m) -> force F (N)
 /// num_displacement = [-4.2297e6, -1.7976e9, -4.2287e11, -2.1283e13]   # N_x(s): x_p (m) -> F (N)
 /// ```
+///
+/// The displacement form (the actuator's displacement from the command and the specimen's force):
+///
+/// ```toml
+/// [rig.transfer]
+/// model = "linear"
+/// output = "displacement"
+/// den = [1.0, 275.0, 15000.0]      # D(s) = (s + 75)(s + 200)
+/// num_command = [75.0, 15000.0]     # N_w(s) = 75 (s + 200): command w (m) -> x (m)
+/// num_force = [-3.0e-3]             # N_f(s): f_p (N) -> x (m), degree <= deg D - 2
+/// ```
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LinearSpec {
+    /// What the actuator outputs: `"force"` (default) or `"displacement"`.
+    #[serde(default, skip_serializing_if = "LinearOutput::is_force")]
+    pub output: LinearOutput,
     /// Common denominator `D(s)` of the transfer functions, descending powers.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub den: Option<Vec<f64>>,
-    /// Numerator `N_w(s)` from the command `w` (m) to the force `F` (N), descending powers.
+    /// Numerator `N_w(s)` from the command `w` (m) to the output (the force `F` in N, or the
+    /// displacement `x` in m), descending powers.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub num_command: Option<Vec<f64>>,
-    /// Numerator `N_x(s)` from the specimen's displacement `x_p` (m) to the force `F` (N),
-    /// descending powers (the control–structure interaction; `[0.0]` for none).
+    /// Force form: numerator `N_x(s)` from the specimen's displacement `x_p` (m) to the force `F`
+    /// (N), descending powers (the control–structure interaction; `[0.0]` for none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub num_displacement: Option<Vec<f64>>,
+    /// Displacement form: numerator `N_f(s)` from the specimen's force `f_p` (N) to the
+    /// displacement `x` (m), descending powers, of degree at most that of `den` minus 2 (the
+    /// actuator's compliance; `[0.0]` for an ideal displacement source).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub num_force: Option<Vec<f64>>,
     /// State matrix `A` (n×n, rows).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub a: Option<Vec<Vec<f64>>>,
-    /// Input matrix `B` (n×2, rows; columns `w`, `x_p`).
+    /// Input matrix `B` (n×2, rows; columns `w` and `x_p`, or `w` and `f_p`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub b: Option<Vec<Vec<f64>>>,
     /// Output matrix `C` (1×n: one row).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub c: Option<Vec<Vec<f64>>>,
-    /// Feed-through `D` (1×2: one row, columns `w`, `x_p`).
+    /// Feed-through `D` (1×2: one row, columns as `B`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub d: Option<Vec<Vec<f64>>>,
 }
 
 impl LinearSpec {
-    /// Checks the description and returns the actuator's state space (inputs `[w, x_p]`, output
-    /// `F`). Errors name the key under `prefix` and say what was expected.
+    /// Checks the description and returns the actuator's state space (inputs `[w, x_p]` and
+    /// output `F`, or inputs `[w, f_p]` and output `x`). Errors name the key under `prefix` and
+    /// say what was expected.
     pub fn actuator(&self, prefix: &str) -> Result<Ss<Continuous>, RigError> {
-        let tf_given = self.den.is_some() || self.num_command.is_some();
+        let out = self.output;
+        let (wrong, wrong_key) = match out {
+            LinearOutput::Force => (&self.num_force, "num_force"),
+            LinearOutput::Displacement => (&self.num_displacement, "num_displacement"),
+        };
+        if wrong.is_some() {
+            let other = match out {
+                LinearOutput::Force => LinearOutput::Displacement,
+                LinearOutput::Displacement => LinearOutput::Force,
+            };
+            return Err(RigError::invalid(
+                format!("{prefix}.{wrong_key}"),
+                format!(
+                    "belongs to output = \"{}\"; with output = \"{}\" the fed-back path is \
+                     `{}`",
+                    other.name(),
+                    out.name(),
+                    out.feedback_key()
+                ),
+            ));
+        }
+        let fb = out.feedback_key();
+        let tf_given = self.den.is_some()
+            || self.num_command.is_some()
+            || self.num_displacement.is_some()
+            || self.num_force.is_some();
         let ss_given = self.a.is_some() || self.b.is_some() || self.c.is_some();
         let sys = match (tf_given, ss_given) {
             (true, true) => Err(RigError::invalid(
                 prefix,
-                "give the actuator either as transfer functions (den, num_command, \
-                 num_displacement) or as a state space (a, b, c, d), not both",
+                format!(
+                    "give the actuator either as transfer functions (den, num_command, {fb}) or \
+                     as a state space (a, b, c, d), not both"
+                ),
             )),
             (false, false) => Err(RigError::invalid(
                 prefix,
-                "model \"linear\" needs the actuator: transfer functions (den, num_command, \
-                 num_displacement) or a state space (a, b, c, d)",
+                format!(
+                    "model \"linear\" needs the actuator: transfer functions (den, num_command, \
+                     {fb}) or a state space (a, b, c, d)"
+                ),
             )),
             (true, false) => self.tf_actuator(prefix),
             (false, true) => self.ss_actuator(prefix),
         }?;
-        if sys.n_states() > MAX_ACTUATOR_STATES {
+        if sys.n_states() > out.max_states() {
             return Err(RigError::invalid(
                 prefix,
                 format!(
-                    "the actuator may have at most {MAX_ACTUATOR_STATES} states, got {}",
+                    "the actuator of output = \"{}\" may have at most {} states, got {}",
+                    out.name(),
+                    out.max_states(),
                     sys.n_states()
                 ),
             ));
@@ -104,10 +225,17 @@ impl LinearSpec {
     }
 
     fn tf_actuator(&self, prefix: &str) -> Result<Ss<Continuous>, RigError> {
+        let out = self.output;
+        let fb = out.feedback_key();
         let key = |k: &str| format!("{prefix}.{k}");
         let need = |v: &Option<Vec<f64>>, k: &str| -> Result<Vec<f64>, RigError> {
             let v = v.as_ref().ok_or_else(|| {
-                RigError::invalid(key(k), "missing (the transfer-function form needs den, num_command and num_displacement)")
+                RigError::invalid(
+                    key(k),
+                    format!(
+                        "missing (the transfer-function form needs den, num_command and {fb})"
+                    ),
+                )
             })?;
             if v.is_empty() {
                 return Err(RigError::invalid(
@@ -125,7 +253,10 @@ impl LinearSpec {
         };
         let den = need(&self.den, "den")?;
         let nw = need(&self.num_command, "num_command")?;
-        let nx = need(&self.num_displacement, "num_displacement")?;
+        let nfb = match out {
+            LinearOutput::Force => need(&self.num_displacement, fb)?,
+            LinearOutput::Displacement => need(&self.num_force, fb)?,
+        };
         if den.iter().all(|x| *x == 0.0) {
             return Err(RigError::invalid(
                 key("den"),
@@ -133,23 +264,53 @@ impl LinearSpec {
             ));
         }
         let n = den.len() - 1;
-        for (num, k) in [(&nw, "num_command"), (&nx, "num_displacement")] {
-            if num.len() - 1 > n {
+        // The degree a numerator may have: proper in the force form; in the displacement form the
+        // displacement lags the command (strictly proper) and the force path has a relative degree
+        // of at least 2 (the specimen's inertia m_p ẍ_p is fed back).
+        let (max_w, max_fb, why_w, why_fb) = match out {
+            LinearOutput::Force => (n as isize, n as isize, "", ""),
+            LinearOutput::Displacement => (
+                n as isize - 1,
+                n as isize - 2,
+                " (output = \"displacement\": the displacement cannot follow the command \
+                 without lag, x/w must be strictly proper)",
+                " (output = \"displacement\": the specimen's inertia force m_p ẍ_p is fed back, \
+                 so the force path x/f_p needs a relative degree of at least 2 for the loop to \
+                 stay proper)",
+            ),
+        };
+        for (num, k, max, why) in [(&nw, "num_command", max_w, why_w), (&nfb, fb, max_fb, why_fb)]
+        {
+            let zero = num.iter().all(|x| *x == 0.0);
+            let deg = num.len() as isize - 1;
+            if !zero && deg > max {
+                let expected = if max < 0 {
+                    format!("[0.0] or a denominator of degree >= {}", deg - max + n as isize)
+                } else {
+                    format!("a degree <= {max}")
+                };
                 return Err(RigError::invalid(
                     key(k),
                     format!(
-                        "the transfer function is improper: numerator degree {} over \
-                         denominator degree {n}; expected a degree <= {n}",
-                        num.len() - 1
+                        "the transfer function is improper: numerator degree {deg} over \
+                         denominator degree {n}; expected {expected}{why}"
                     ),
                 ));
             }
         }
-        observable_form(&den, &nw, &nx)
+        if out == LinearOutput::Displacement && n == 0 {
+            return Err(RigError::invalid(
+                key("den"),
+                "output = \"displacement\" needs a denominator of degree >= 1 (the displacement \
+                 lags the command)",
+            ));
+        }
+        observable_form(&den, &nw, &nfb)
             .map_err(|e| RigError::invalid(prefix, format!("the actuator model: {e}")))
     }
 
     fn ss_actuator(&self, prefix: &str) -> Result<Ss<Continuous>, RigError> {
+        let (input, output) = self.output.signals();
         let key = |k: &str| format!("{prefix}.{k}");
         let mat = |v: &Option<Vec<Vec<f64>>>, k: &str| -> Result<Vec<Vec<f64>>, RigError> {
             let v = v.as_ref().ok_or_else(|| {
@@ -190,8 +351,8 @@ impl LinearSpec {
                 Err(RigError::invalid(
                     key(k),
                     format!(
-                        "must be {rows}×{cols} (n = {n} states from `a`; inputs w and x_p; one \
-                         output F), got {} rows of lengths [{}]",
+                        "must be {rows}×{cols} (n = {n} states from `a`; inputs w and {input}; \
+                         one output {output}), got {} rows of lengths [{}]",
                         m.len(),
                         got.join(", ")
                     ),
@@ -202,8 +363,12 @@ impl LinearSpec {
         let b = shape(&b, "b", n, 2)?;
         let c = shape(&c, "c", 1, n)?;
         let d = shape(&d, "d", 1, 2)?;
-        Ss::new(a, b, c, d, Continuous)
-            .map_err(|e| RigError::invalid(prefix, format!("the actuator model: {e}")))
+        let sys = Ss::new(a, b, c, d, Continuous)
+            .map_err(|e| RigError::invalid(prefix, format!("the actuator model: {e}")))?;
+        if self.output == LinearOutput::Displacement {
+            crate::linear_displacement::check_state_space(&sys, prefix)?;
+        }
+        Ok(sys)
     }
 }
 
@@ -247,8 +412,9 @@ fn observable_form(
     Ok(Ss::new(a, b, c, d, Continuous)?.balance())
 }
 
-/// The transfer system with the specimen `m_p`, `c_p`, `k_p`: states `[z_a, x_p, ẋ_p]`, outputs
-/// `[x_p, ẋ_p, ẍ_p, F, 0]`.
+/// The transfer system with the specimen `m_p`, `c_p`, `k_p`, outputs `[x_p, ẋ_p, ẍ_p, F, 0]`:
+/// states `[z_a, x_p, ẋ_p]` for the force form, the actuator's own for the displacement form
+/// ([`crate::linear_displacement::model`]).
 pub(crate) fn model(
     spec: &LinearSpec,
     mass: f64,
@@ -257,6 +423,15 @@ pub(crate) fn model(
 ) -> Result<LinearModel, RigError> {
     let key = "rig.transfer";
     let act = spec.actuator(key)?;
+    if spec.output == LinearOutput::Displacement {
+        // The key of the force path's leading coefficient, for the improper-loop error.
+        let lead = if spec.den.is_some() {
+            "rig.transfer.num_force"
+        } else {
+            "rig.transfer.b"
+        };
+        return crate::linear_displacement::model(&act, mass, damping, stiffness, lead);
+    }
     let lti =
         |e: dss_lti::LtiError| RigError::invalid(key, format!("the loop with the specimen: {e}"));
     let (m, c, k) = (mass, damping, stiffness);

@@ -31,9 +31,12 @@ enum Plant {
     General(GeneralPlant),
 }
 
-/// The general linear model's plant by its number of states (actuator states + 2).
+/// The general linear model's plant by its number of states (actuator states + 2 for the force
+/// form, the actuator's states for the displacement form).
 #[derive(Clone, Debug)]
 enum GeneralPlant {
+    N1(LinearPlant<1>),
+    N2(LinearPlant<2>),
     N3(LinearPlant<3>),
     N4(LinearPlant<4>),
     N5(LinearPlant<5>),
@@ -46,6 +49,8 @@ enum GeneralPlant {
 macro_rules! with_general {
     ($g:expr, $p:ident => $body:expr) => {
         match $g {
+            GeneralPlant::N1($p) => $body,
+            GeneralPlant::N2($p) => $body,
             GeneralPlant::N3($p) => $body,
             GeneralPlant::N4($p) => $body,
             GeneralPlant::N5($p) => $body,
@@ -65,6 +70,8 @@ impl GeneralPlant {
     ) -> Result<Self, RigError> {
         let n = model.a().nrows();
         Ok(match n {
+            1 => GeneralPlant::N1(LinearPlant::new(model, command, m_p, c_p)),
+            2 => GeneralPlant::N2(LinearPlant::new(model, command, m_p, c_p)),
             3 => GeneralPlant::N3(LinearPlant::new(model, command, m_p, c_p)),
             4 => GeneralPlant::N4(LinearPlant::new(model, command, m_p, c_p)),
             5 => GeneralPlant::N5(LinearPlant::new(model, command, m_p, c_p)),
@@ -75,9 +82,11 @@ impl GeneralPlant {
                 return Err(RigError::invalid(
                     "rig.transfer",
                     format!(
-                        "the linear model with the specimen has {n} states; expected 3 to 8 \
-                         (1 to {} actuator states)",
-                        crate::linear::MAX_ACTUATOR_STATES
+                        "the linear model with the specimen has {n} states; expected 1 to 8 \
+                         (1 to {} actuator states for output = \"force\", 1 to {} for \
+                         \"displacement\")",
+                        crate::linear::MAX_ACTUATOR_STATES,
+                        crate::linear::MAX_DISPLACEMENT_ACTUATOR_STATES
                     ),
                 ));
             }
