@@ -27,7 +27,7 @@
 //!
 //! ```text
 //! u[k] ─► zero-order hold ─► delay τ ─► interpolation ─► transfer system ─► x_p, ẋ_p, ẍ_p ─► specimen ─► f_p
-//!                                                         ▲   (servo-hydraulic model only)      │
+//!                                                         ▲   (models with CSI only)            │
 //!                                                         └──────────── f_k(x_p), m_p, c_p ◄────┘
 //!                                               sensors: x_p ─► LVDT,  f_p ─► load cell ─► Measurement
 //! ```
@@ -46,7 +46,12 @@
 //!      (below), whose response depends on the specimen;
 //!   4. `silva2020`: the RTHS benchmark's servo-hydraulic form with control–structure
 //!      interaction (servo-valve a1β0/(s²+β1 s+β2), actuator 1/(s+a3), CSI a2·s, gain; see
-//!      [`Silva2020Spec`]), loaded by a linear specimen.
+//!      [`Silva2020Spec`]), loaded by a linear specimen;
+//!   5. `linear`: any linear actuator given as transfer functions or a state space ([`LinearSpec`]),
+//!      loaded by a linear specimen: from the command and the specimen's displacement to the
+//!      force on the specimen (`output = "force"`, the default), or from the command and the
+//!      specimen's force to the actuator's displacement (`output = "displacement"`, with the
+//!      properness condition of the loop in the module `linear_displacement`).
 //! * **Specimen** (`[specimen]`): plate mass m_p, dashpot c_p, and a linear spring k_p or a
 //!   `dss_structure` hysteresis law; the load cell and LVDT sit on the actuator rod, rigidly
 //!   connected to the plate, so f_p = m_p ẍ_p + c_p ẋ_p + f_k(x_p), plate inertia included.

@@ -147,8 +147,8 @@ fn a_held_command_gives_the_superposed_closed_form_step_responses() {
             assert!((truth.f_p - f).abs() < 1e-9 * peak_f, "{form}: {} vs {f}", truth.f_p);
         }
         eprintln!("{form}: max |Δx| {ex:e} m of {peak_x:e}, max |Δf_p| {ef:e} N of {peak_f:e}");
-        assert!(ex < 1e-11 * peak_x, "{form}: x_p differs by {ex} m");
-        assert!(ef < 1e-9 * peak_f, "{form}: f_p differs by {ef} N");
+        assert!(ex < 1e-12 * peak_x, "{form}: x_p differs by {ex} m");
+        assert!(ef < 1e-12 * peak_f, "{form}: f_p differs by {ef} N");
     }
 }
 
@@ -342,9 +342,53 @@ fn one_physical_rig_in_displacement_force_and_named_form_gives_one_test() {
             ef = ef.max((f - w.f_p).abs());
         }
         eprintln!("{form}: max |Δx_p| {ex:e} m of {peak_x:e}, max |Δf_p| {ef:e} N of {peak_f:e}");
-        assert!(ex < 1e-9 * peak_x, "{form}: x_p differs by {ex} m");
-        assert!(ef < 1e-8 * peak_f, "{form}: f_p differs by {ef} N");
+        assert!(ex < 1e-12 * peak_x, "{form}: x_p differs by {ex} m");
+        assert!(ef < 1e-12 * peak_f, "{form}: f_p differs by {ef} N");
     }
+}
+
+/// A state space in physical coordinates keeps them: x and ẋ are the states the end stops clamp,
+/// so a test that runs into the stops is the named model's to round-off.
+#[test]
+fn the_end_stops_clamp_the_physical_states_of_a_state_space() {
+    let phys = Physical {
+        s: ServoHydraulicSpec::enokida2016(),
+    };
+    let mut base = RigSpec::enokida2016().with_ideal_sensors();
+    base.limits.stroke = 0.002;
+    base.sensors.allow_clipping = true;
+    let named = RigSpec {
+        transfer: TransferSpec::ServoHydraulic(phys.s.clone()),
+        ..base.clone()
+    };
+    let linear = RigSpec {
+        transfer: TransferSpec::Linear(phys.displacement_ss()),
+        ..base
+    };
+    let (mut a, mut b) = (
+        VirtualRig::new(&named).unwrap(),
+        VirtualRig::new(&linear).unwrap(),
+    );
+    a.start().unwrap();
+    b.start().unwrap();
+    let (mut pinned, mut ex, mut ef) = (0, 0.0_f64, 0.0_f64);
+    for k in 0..1500 {
+        let u = 0.004 * (2.0 * std::f64::consts::PI * 2.0 * k as f64 * 1e-3).sin();
+        let (ma, mb) = (a.step(u).unwrap(), b.step(u).unwrap());
+        use dss_rig::RigStatus;
+        assert_eq!(
+            ma.status.contains(RigStatus::STROKE_LIMIT),
+            mb.status.contains(RigStatus::STROKE_LIMIT),
+            "sample {k}"
+        );
+        pinned += usize::from(mb.status.contains(RigStatus::STROKE_LIMIT));
+        let (ta, tb) = (a.truth().unwrap(), b.truth().unwrap());
+        ex = ex.max((ta.x_p - tb.x_p).abs());
+        ef = ef.max((ta.f_p - tb.f_p).abs());
+    }
+    eprintln!("{pinned} samples at the stops; max |Δx_p| {ex:e} m, max |Δf_p| {ef:e} N");
+    assert!(pinned > 100, "{pinned}");
+    assert!(ex < 1e-12 * 0.002 && ef < 1e-9, "{ex} {ef}");
 }
 
 #[test]
