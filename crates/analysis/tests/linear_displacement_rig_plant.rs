@@ -28,8 +28,9 @@ fn load(name: &str) -> TestConfig {
 }
 
 fn poly(c: &[f64], s: Complex64) -> Complex64 {
-    c.iter()
-        .fold(Complex64::default(), |acc, v| acc * s + Complex64::new(*v, 0.0))
+    c.iter().fold(Complex64::default(), |acc, v| {
+        acc * s + Complex64::new(*v, 0.0)
+    })
 }
 
 #[test]

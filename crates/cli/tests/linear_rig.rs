@@ -150,8 +150,9 @@ fn the_displacement_form_example_simulates_and_analyses_as_the_named_servo_hydra
     }
     eprintln!("max |Δx_p| {ex:e} m of {peak_x:e}, max |Δf_p| {ef:e} N of {peak_f:e}");
     assert!(peak_x > 1e-3 && peak_f > 100.0, "{peak_x} {peak_f}");
-    assert!(ex < 1e-6 * peak_x, "x_p differs by {ex} m");
-    assert!(ef < 1e-6 * peak_f, "f_p differs by {ef} N");
+    // Measured: 1.0e-13 m of 0.101 m, 7.5e-8 N of 16.0 kN (the coefficients have ten digits).
+    assert!(ex < 1e-9 * peak_x, "x_p differs by {ex} m");
+    assert!(ef < 1e-9 * peak_f, "f_p differs by {ef} N");
 
     let (code, nlsc) = stability("linear-displacement-rig.toml");
     let (code_n, nlsc_n) = stability("enokida2016-servo-hydraulic.toml");

@@ -232,9 +232,7 @@ impl LinearSpec {
             let v = v.as_ref().ok_or_else(|| {
                 RigError::invalid(
                     key(k),
-                    format!(
-                        "missing (the transfer-function form needs den, num_command and {fb})"
-                    ),
+                    format!("missing (the transfer-function form needs den, num_command and {fb})"),
                 )
             })?;
             if v.is_empty() {
@@ -279,13 +277,18 @@ impl LinearSpec {
                  stay proper)",
             ),
         };
-        for (num, k, max, why) in [(&nw, "num_command", max_w, why_w), (&nfb, fb, max_fb, why_fb)]
-        {
+        for (num, k, max, why) in [
+            (&nw, "num_command", max_w, why_w),
+            (&nfb, fb, max_fb, why_fb),
+        ] {
             let zero = num.iter().all(|x| *x == 0.0);
             let deg = num.len() as isize - 1;
             if !zero && deg > max {
                 let expected = if max < 0 {
-                    format!("[0.0] or a denominator of degree >= {}", deg - max + n as isize)
+                    format!(
+                        "[0.0] or a denominator of degree >= {}",
+                        deg - max + n as isize
+                    )
                 } else {
                     format!("a degree <= {max}")
                 };

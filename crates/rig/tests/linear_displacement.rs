@@ -51,10 +51,7 @@ fn lagged_ss() -> LinearSpec {
 /// The closed loop N(s)/D(s): numerator and denominator coefficients (descending).
 fn closed_form() -> ([f64; 2], [f64; 3]) {
     let g = A * WC / KC;
-    (
-        [A, A * WC],
-        [1.0 + g * M, A + WC + g * C, A * WC + g * K],
-    )
+    ([A, A * WC], [1.0 + g * M, A + WC + g * C, A * WC + g * K])
 }
 
 fn rig_spec(transfer: LinearSpec, interpolation: Interpolation, substeps: usize) -> RigSpec {
@@ -92,7 +89,11 @@ fn step(t: f64) -> [f64; 3] {
         (-den[1] + disc) / (2.0 * den[0]),
         (-den[1] - disc) / (2.0 * den[0]),
     ];
-    let mut y = [Complex64::new(num[1] / den[2], 0.0), Complex64::default(), Complex64::default()];
+    let mut y = [
+        Complex64::new(num[1] / den[2], 0.0),
+        Complex64::default(),
+        Complex64::default(),
+    ];
     for p in poles {
         // Residue of N/D at p: N(p)/D'(p).
         let r = (num[0] * p + num[1]) / (2.0 * den[0] * p + den[1]);
@@ -144,7 +145,11 @@ fn a_held_command_gives_the_superposed_closed_form_step_responses() {
             ef = ef.max((truth.f_p - w.1).abs());
             // The load cell reads the specimen's force of the motion.
             let f = M * truth.a_p + C * truth.v_p + K * truth.x_p;
-            assert!((truth.f_p - f).abs() < 1e-9 * peak_f, "{form}: {} vs {f}", truth.f_p);
+            assert!(
+                (truth.f_p - f).abs() < 1e-9 * peak_f,
+                "{form}: {} vs {f}",
+                truth.f_p
+            );
         }
         eprintln!("{form}: max |Δx| {ex:e} m of {peak_x:e}, max |Δf_p| {ef:e} N of {peak_f:e}");
         assert!(ex < 1e-12 * peak_x, "{form}: x_p differs by {ex} m");
@@ -207,7 +212,10 @@ impl Physical {
         let g = area * ch * kq * kp * w * w;
         // D = (m_a s² + c_a s) L S_v + A² c_h s S_v + g,  N_w = g,  N_f = −L S_v.
         let den = add(
-            &add(&mul(&mul(&[ma, ca, 0.0], &l), &sv), &mul(&[area * area * ch, 0.0], &sv)),
+            &add(
+                &mul(&mul(&[ma, ca, 0.0], &l), &sv),
+                &mul(&[area * area * ch, 0.0], &sv),
+            ),
             &[g],
         );
         LinearSpec {
@@ -547,7 +555,10 @@ fn bad_displacement_descriptions_are_refused_naming_the_key() {
         vec![vec![1.0, 0.0]],
         None,
     ));
-    assert!(e.contains("rig.transfer.b") && e.contains("improper"), "{e}");
+    assert!(
+        e.contains("rig.transfer.b") && e.contains("improper"),
+        "{e}"
+    );
     // Nine states.
     let mut den = vec![1.0];
     for _ in 0..9 {
