@@ -61,7 +61,12 @@ pub enum LinearOutput {
     #[default]
     Force,
     /// The actuator's (= the specimen's) displacement `x` (m), from the command `w` and the
-    /// specimen's restoring force `f_p` (N) fed back (see [`crate::linear_displacement`]).
+    /// specimen's restoring force `f_p` (N) fed back. With the specimen's mass in the loop it is
+    /// proper only when `x/w` is strictly proper and `x/f_p` has a relative degree of at least 2
+    /// (`deg N_w ≤ deg D − 1`, `deg N_f ≤ deg D − 2`; in the state space `D = 0` and
+    /// `C b_f = 0`) and, at exactly 2, `1 − m_p C A b_f ≠ 0` (`d₀ − m_p n_f0 ≠ 0`): the
+    /// derivation is in docs/configuration.md and in the source of the module
+    /// `linear_displacement`.
     Displacement,
 }
 
