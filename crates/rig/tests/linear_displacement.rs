@@ -157,6 +157,81 @@ fn a_held_command_gives_the_superposed_closed_form_step_responses() {
     }
 }
 
+/// Ramp response `R(t) = ∫₀ᵗ s` of N/D with the step response and its rate: `[R, s, ṡ]`, zero for
+/// `t ≤ 0` (the left limit at the knots).
+fn ramp(t: f64) -> [f64; 3] {
+    if t <= 0.0 {
+        return [0.0; 3];
+    }
+    let (num, den) = closed_form();
+    let disc = Complex64::new(den[1] * den[1] - 4.0 * den[0] * den[2], 0.0).sqrt();
+    let g0 = num[1] / den[2];
+    let mut y = [
+        Complex64::new(g0 * t, 0.0),
+        Complex64::new(g0, 0.0),
+        Complex64::default(),
+    ];
+    for p in [
+        (-den[1] + disc) / (2.0 * den[0]),
+        (-den[1] - disc) / (2.0 * den[0]),
+    ] {
+        let r = (num[0] * p + num[1]) / (2.0 * den[0] * p + den[1]);
+        let e = (p * t).exp();
+        y[0] += r / (p * p) * (e - 1.0);
+        y[1] += r / p * e;
+        y[2] += r * e;
+    }
+    y.map(|v| v.re)
+}
+
+/// With `interpolation = "linear"` and τ = T/2 (the interpolator's own delay) the rig is driven by
+/// the piecewise-linear `w(t) = Σ_i Δu_i ramp((t − t_i)/T)`: a command with a rate, which `x/w` of
+/// relative degree 1 passes to the state (the loop's `ẇ` term). The exact solution is the
+/// superposition of the closed form's ramp responses.
+#[test]
+fn a_linearly_interpolated_command_gives_the_superposed_closed_form_ramp_responses() {
+    let n = 500;
+    let t = 1e-3;
+    let cmd: Vec<f64> = (0..n)
+        .map(|k| {
+            let x = k as f64 * t;
+            0.004 * (2.0 * std::f64::consts::PI * 4.0 * x).sin()
+                + if k >= 200 { 0.002 } else { 0.0 }
+        })
+        .collect();
+    let mut want = vec![];
+    for j in 0..n {
+        let mut acc = [0.0; 3];
+        for i in 0..=j {
+            let du = cmd[i] - if i > 0 { cmd[i - 1] } else { 0.0 };
+            // Whole samples: the knot at t_{j+1} is exactly 0 (its left limit), not round-off.
+            let (r0, r1) = (ramp((j + 1 - i) as f64 * t), ramp((j - i) as f64 * t));
+            for q in 0..3 {
+                acc[q] += du * (r0[q] - r1[q]) / t;
+            }
+        }
+        want.push((acc[0], M * acc[2] + C * acc[1] + K * acc[0]));
+    }
+    let peak_x = want.iter().map(|w| w.0.abs()).fold(0.0, f64::max);
+    let peak_f = want.iter().map(|w| w.1.abs()).fold(0.0, f64::max);
+    for (form, transfer) in [("tf", lagged_tf()), ("ss", lagged_ss())] {
+        let mut spec = rig_spec(transfer, Interpolation::Linear, 4);
+        spec.delay = 0.5 * t;
+        let mut rig = VirtualRig::new(&spec).unwrap();
+        rig.start().unwrap();
+        let (mut ex, mut ef) = (0.0_f64, 0.0_f64);
+        for (u, w) in cmd.iter().zip(&want) {
+            rig.step(*u).unwrap();
+            let truth = rig.truth().unwrap();
+            ex = ex.max((truth.x_p - w.0).abs());
+            ef = ef.max((truth.f_p - w.1).abs());
+        }
+        eprintln!("{form}: max |Δx| {ex:e} m of {peak_x:e}, max |Δf_p| {ef:e} N of {peak_f:e}");
+        assert!(ex < 1e-12 * peak_x, "{form}: x_p differs by {ex} m");
+        assert!(ef < 1e-12 * peak_f, "{form}: f_p differs by {ef} N");
+    }
+}
+
 // ---- one physical rig, three descriptions -------------------------------------------------
 
 /// Polynomial product (descending coefficients).
