@@ -3,7 +3,10 @@
 //! `CARGO_TARGET_DIR=/work/targets/rig cargo bench -p dss-rig --bench step`
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use dss_rig::{FlowModel, Rig, RigSpec, ServoValveSpec, SpecimenSpec, TransferSpec, VirtualRig};
+use dss_rig::{
+    FlowModel, LinearOutput, LinearSpec, Rig, RigSpec, ServoValveSpec, SpecimenSpec, TransferSpec,
+    VirtualRig,
+};
 use dss_structure::HysteresisSpec;
 use std::hint::black_box;
 
@@ -51,6 +54,33 @@ fn benches(c: &mut Criterion) {
         "step/servo-hydraulic linearised (exact)",
         RigSpec::enokida2016_servo_hydraulic(),
     );
+    // The same actuator as a linear displacement model (examples/linear-displacement-rig.toml).
+    let mut disp = RigSpec::enokida2016_servo_hydraulic();
+    disp.transfer = TransferSpec::Linear(LinearSpec {
+        output: LinearOutput::Displacement,
+        den: Some(vec![
+            10.0,
+            14944.68915,
+            35973464.56,
+            34253211470.0,
+            22012746200000.0,
+            1325759261000000.0,
+        ]),
+        num_command: Some(vec![1325759261000000.0]),
+        num_force: Some(vec![-1.0, -1494.468915, -1119171.456, -155446269.3]),
+        ..LinearSpec::default()
+    });
+    bench_spec(c, "step/linear, displacement form (5 states)", disp);
+    // The force form of examples/linear-rig.toml (oil column, 3 states with the specimen).
+    let mut force = RigSpec::enokida2016();
+    force.delay = 0.004;
+    force.transfer = TransferSpec::Linear(LinearSpec {
+        den: Some(vec![1.0, 175.0]),
+        num_command: Some(vec![1.49252775e9]),
+        num_displacement: Some(vec![-2.478175e7, -1.49252775e9]),
+        ..LinearSpec::default()
+    });
+    bench_spec(c, "step/linear, force form (3 states)", force);
     let mut orifice = RigSpec::enokida2016_servo_hydraulic();
     if let TransferSpec::ServoHydraulic(s) = &mut orifice.transfer {
         s.flow = FlowModel::Orifice;
