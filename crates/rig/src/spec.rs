@@ -217,8 +217,10 @@ pub enum TransferSpec {
     /// `silva2020`: the RTHS benchmark's servo-hydraulic form (servo-valve a1β0/(s²+β1 s+β2),
     /// actuator 1/(s+a3), control–structure interaction a2·s, gain), loaded by the specimen.
     Silva2020(crate::Silva2020Spec),
-    /// `linear`: any linear actuator from the command and the specimen's displacement to the
-    /// force on the specimen, as transfer functions or a state space, loaded by the specimen.
+    /// `linear`: any linear actuator, as transfer functions or a state space, loaded by the
+    /// specimen: from the command and the specimen's displacement to the force on the specimen
+    /// (`output = "force"`, the default), or from the command and the specimen's force to the
+    /// actuator's displacement (`output = "displacement"`).
     Linear(crate::LinearSpec),
 }
 
