@@ -17,7 +17,7 @@ use dss::TestConfig;
 use dss::clock::VirtualClock;
 use dss::config::Scheme;
 use dss::design::Design;
-use dss::engine::{self, metrics};
+use dss::engine::{self, Layout, RowSink, RunOutcome, metrics};
 use dss::outcome::Outcome;
 use dss_motion::GroundMotion;
 use dss_rig::VirtualRig;
@@ -132,6 +132,46 @@ pub struct VirtualTest {
 }
 
 /// The full nonlinear virtual test of a cell over `motion` (at the controller rate), against the
+/// description's virtual rig, its rows into the sink `make_sink` makes (σ not recorded: no sink
+/// of a cell reads it).
+fn run_virtual<S: RowSink>(
+    c: &TestConfig,
+    design: Option<&Design>,
+    motion: &GroundMotion,
+    make_sink: impl FnOnce(Layout, usize) -> S,
+) -> Result<RunOutcome<S>> {
+    let mut controller = dss::simulation::build_controller(c, design)?;
+    controller.record_sigma(false);
+    let mut numerical = dss_structure::build_realtime(&c.numerical, &c.integrator, c.sample_time)
+        .map_err(dss::DssError::from)?;
+    let mut rig = VirtualRig::new(&c.rig).map_err(dss::DssError::from)?;
+    let mut clock = VirtualClock::new();
+    Ok(engine::run_into(
+        numerical.as_mut(),
+        controller.as_mut(),
+        &mut rig,
+        &mut clock,
+        &motion.acc,
+        &c.limits,
+        &mut |_, _| {},
+        make_sink,
+    )
+    .map_err(dss::DssError::from)?)
+}
+
+/// What a row of `dss sweep` needs of a cell's virtual test: how it ended and max |e| (m), the
+/// rows streamed into [`metrics::MaxAbsError`] (nothing else accumulated). The same figures as
+/// [`virtual_test`]'s `outcome` and `max_abs_error_m`.
+pub fn virtual_verdict(
+    c: &TestConfig,
+    design: Option<&Design>,
+    motion: &GroundMotion,
+) -> Result<(Outcome, f64)> {
+    let out = run_virtual(c, design, motion, |_, _| metrics::MaxAbsError::new())?;
+    Ok((out.outcome, out.record.max_abs_error_m()))
+}
+
+/// The full nonlinear virtual test of a cell over `motion` (at the controller rate), against the
 /// description's virtual rig, into the streaming metrics; `j1` also accumulates J1 (its
 /// cross-correlation costs about 200 multiply-adds a sample).
 pub fn virtual_test(
@@ -140,25 +180,10 @@ pub fn virtual_test(
     motion: &GroundMotion,
     j1: bool,
 ) -> Result<VirtualTest> {
-    let mut controller = dss::simulation::build_controller(c, design)?;
-    // The streaming metrics do not read σ.
-    controller.record_sigma(false);
-    let mut numerical = dss_structure::build_realtime(&c.numerical, &c.integrator, c.sample_time)
-        .map_err(dss::DssError::from)?;
-    let mut rig = VirtualRig::new(&c.rig).map_err(dss::DssError::from)?;
-    let mut clock = VirtualClock::new();
     let j1 = j1.then_some((c.sample_time, J1_MAX_LAG_S));
-    let out = engine::run_into(
-        numerical.as_mut(),
-        controller.as_mut(),
-        &mut rig,
-        &mut clock,
-        &motion.acc,
-        &c.limits,
-        &mut |_, _| {},
-        |layout, _| metrics::Streaming::new(layout, j1),
-    )
-    .map_err(dss::DssError::from)?;
+    let out = run_virtual(c, design, motion, |layout, _| {
+        metrics::Streaming::new(layout, j1)
+    })?;
     let m = &out.record;
     let [peak_x_n_m, peak_x_p_m, peak_f_p, peak_u_m] = m.peaks();
     Ok(VirtualTest {

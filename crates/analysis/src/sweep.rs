@@ -412,12 +412,12 @@ fn run_cell(
             cell.linear_stable = Some(l.linear_stable);
         }
         if let Some(m) = motion {
-            // The row needs max |e| only: no J1.
-            let v = cell::virtual_test(&c, design.as_ref(), m, false)?;
-            cell.virtual_stable = Some(v.outcome.is_completed());
-            cell.max_abs_error_m = Some(v.max_abs_error_m);
-            cell.unstable_at_s = v.outcome.stopped_at_s();
-            cell.reason = (!v.outcome.is_completed()).then_some(v.outcome.reason);
+            // The row needs the outcome and max |e| only: nothing else is accumulated.
+            let (outcome, max_abs_error_m) = cell::virtual_verdict(&c, design.as_ref(), m)?;
+            cell.virtual_stable = Some(outcome.is_completed());
+            cell.max_abs_error_m = Some(max_abs_error_m);
+            cell.unstable_at_s = outcome.stopped_at_s();
+            cell.reason = (!outcome.is_completed()).then_some(outcome.reason);
         }
         Ok(())
     })();

@@ -18,8 +18,9 @@
 //! * [`outcome`]: how a test ended ([`Outcome`]: completed, diverged, tracking lost, rig limit,
 //!   sensor fault, aborted), the linear verdict beside it and the exit status of each;
 //! * [`simulation`]: a complete virtual test from a description, with the monolithic reference
-//!   and the evaluation criteria; [`output`]: CSV, JSON and figures; [`out_dir`]: an output
-//!   folder holds the files of its own run only.
+//!   and the evaluation criteria; [`output`]: CSV, JSON and figures ([`digits`]: the CSV's
+//!   optional fixed number of significant digits); [`out_dir`]: an output folder holds the files
+//!   of its own run only.
 //!
 //! It builds on `dss-lti` (transfer functions and runtime filters), `dss-structure` (hysteresis,
 //! shear buildings, integrators), `dss-motion` (ground motions), `dss-rig` (the virtual rig) and
@@ -37,6 +38,7 @@ pub mod config;
 pub mod controller;
 pub mod criteria;
 pub mod design;
+pub mod digits;
 pub mod engine;
 pub mod fuzzing;
 pub mod npy;

@@ -62,7 +62,8 @@ pub fn write_all_as(
 
 /// The columns of a virtual test's time series: the channels its scheme computes (the virtual
 /// rig reports the truth), then the monolithic reference's interface displacement
-/// (`x_n_reference_m`) where there is one.
+/// (`x_n_reference_m`) where there is one; the CSV's reals with `[output] csv_digits`
+/// significant digits where the description sets it.
 pub fn timeseries_schema(sim: &Simulation) -> Schema {
     let record = &sim.outcome.record;
     let layout = record.layout().unwrap_or(Layout {
@@ -74,7 +75,8 @@ pub fn timeseries_schema(sim: &Simulation) -> Schema {
         layout,
         Computed::of(c.scheme, c.nlsc_form, true),
         sim.config.sample_time,
-    );
+    )
+    .with_digits(sim.config.output.csv_digits);
     if sim.reference.is_some() {
         schema.push("x_n_reference_m", Kind::Real, record.width());
     }

@@ -13,7 +13,10 @@
 //!   integers;
 //! * times `k·T` are the exact decimal of the integer sample index `k` times the decimal sample
 //!   time `T` ([`DecimalTime`]): `0.009`, never `0.009000000000000001`;
-//! * text fields are quoted where they need it (RFC 4180).
+//! * text fields are quoted where they need it (RFC 4180);
+//! * optionally (`[output] csv_digits = N`, `--csv-digits N`: [`CsvWriter::with_digits`],
+//!   [`Schema::with_digits`]) reals are rounded to N significant digits instead
+//!   ([`crate::digits`], in the same layout; times and integers as above).
 //!
 //! Formatting allocates nothing per value; the writer is buffered.
 
@@ -233,6 +236,8 @@ pub struct CsvWriter<W: Write> {
     quoter: csv_core::Writer,
     float: zmij::Buffer,
     time: Option<DecimalTime>,
+    /// Significant digits of reals ([`crate::digits`]); `None`: shortest round-trip.
+    digits: Option<u8>,
     /// Buffered bytes at which finished rows go to the inner writer.
     flush_at: usize,
 }
@@ -269,8 +274,17 @@ impl<W: Write> CsvWriter<W> {
             quoter: csv_core::Writer::new(),
             float: zmij::Buffer::new(),
             time: sample_time.and_then(DecimalTime::new),
+            digits: None,
             flush_at: FLUSH_AT,
         }
+    }
+
+    /// The same writer, writing reals with `digits` significant digits ([`crate::digits`];
+    /// `None`: the shortest round-trip decimal, the default). Times on the sample grid and
+    /// integers are written as before.
+    pub fn with_digits(mut self, digits: Option<u8>) -> Self {
+        self.digits = digits.map(|n| n.clamp(1, crate::digits::MAX));
+        self
     }
 
     /// Number of columns.
@@ -301,7 +315,13 @@ impl<W: Write> CsvWriter<W> {
                 let mut b = itoa::Buffer::new();
                 put_short(&mut self.buf, b.format(v as i64).as_bytes());
             }
-            _ => put_short(&mut self.buf, format_f64(&mut self.float, v).as_bytes()),
+            _ => match self.digits {
+                None => put_short(&mut self.buf, format_f64(&mut self.float, v).as_bytes()),
+                Some(n) => {
+                    let mut text = [0u8; crate::digits::TEXT_MAX];
+                    put_short(&mut self.buf, crate::digits::format(v, n, &mut text));
+                }
+            },
         }
         Ok(())
     }
@@ -533,7 +553,7 @@ impl CsvWriter<Spool> {
 
 /// A writer for the columns of `schema`, its header written.
 pub fn for_schema<W: Write>(w: W, schema: &Schema) -> std::io::Result<CsvWriter<W>> {
-    CsvWriter::new(w, schema.names(), Some(schema.sample_time()))
+    Ok(CsvWriter::new(w, schema.names(), Some(schema.sample_time()))?.with_digits(schema.digits()))
 }
 
 /// A CSV file read strictly, as `pandas.read_csv(path)` with no options reads it: one header

@@ -23,7 +23,9 @@
 //! * the evaluation: J1–J9 ([`dss::criteria`]) against the reference structure
 //!   ([`reference::response`]), the 8,900 N actuator capacity, J2's noise floor
 //!   (100·std(x_m − x_p,true)/std(x_t): the measurement noise's own share, below which no
-//!   controller goes) and the command's roughness (RMS of u's increments over those of x_t).
+//!   controller goes), the command's roughness ([`run::command_roughness_ratio`]: the RMS of u's
+//!   increments over those of x_t, dimensionless; not a figure of the benchmark) and the
+//!   command's peak |u| (m).
 //!
 //! # Reference
 //! C. E. Silva, D. Gomez, A. Maghareh, S. J. Dyke, B. F. Spencer Jr. (2020), "Benchmark control
@@ -362,8 +364,10 @@ pub struct Trial {
     pub criteria: Criteria,
     /// J2's noise floor (%): 100·std(x_m − x_p,true)/std(x_t).
     pub j2_noise_floor_pct: f64,
-    /// RMS of the command's increments over the RMS of x_t's increments.
-    pub command_roughness: f64,
+    /// The command's roughness, dimensionless ([`run::command_roughness_ratio`]).
+    pub command_roughness_ratio: f64,
+    /// Largest |u| (m).
+    pub peak_command_m: f64,
     /// The error loop's β, b, corner of the run (`None`: HS).
     pub params: Option<LoopParams>,
 }
@@ -536,7 +540,8 @@ pub fn campaign_until(opts: &Options, stop: &AtomicBool) -> Result<Option<Campai
                     peak_force_n: e.peak_force_n,
                     criteria: e.criteria,
                     j2_noise_floor_pct: e.j2_noise_floor_pct,
-                    command_roughness: e.command_roughness,
+                    command_roughness_ratio: e.command_roughness_ratio,
+                    peak_command_m: e.peak_command_m,
                     params,
                 },
                 shown,
@@ -657,7 +662,7 @@ pub struct Group {
 }
 
 /// Names of the per-trial figures summarised in a [`Group`], in order.
-pub const GROUP_NAMES: [&str; 12] = [
+pub const GROUP_NAMES: [&str; 13] = [
     "J1_ms",
     "J2_pct",
     "J3_pct",
@@ -668,12 +673,13 @@ pub const GROUP_NAMES: [&str; 12] = [
     "J8_pct",
     "J9_pct",
     "J2_noise_floor_pct",
-    "command_roughness",
+    "command_roughness_ratio",
+    "peak_command_m",
     "peak_force_N",
 ];
 
 /// The per-trial figures of [`GROUP_NAMES`], in order (a row of `trials.csv`).
-pub fn figures(t: &Trial) -> [f64; 12] {
+pub fn figures(t: &Trial) -> [f64; 13] {
     let j = t.criteria.as_array();
     [
         j[0],
@@ -686,7 +692,8 @@ pub fn figures(t: &Trial) -> [f64; 12] {
         j[7],
         j[8],
         t.j2_noise_floor_pct,
-        t.command_roughness,
+        t.command_roughness_ratio,
+        t.peak_command_m,
         t.peak_force_n,
     ]
 }
@@ -704,7 +711,8 @@ pub fn groups(trials: &[Trial]) -> Vec<Group> {
                 .iter()
                 .filter(|t| t.case == case && t.input == input && t.scheme == scheme)
                 .collect();
-            let ok: Vec<[f64; 12]> = all.iter().filter(|t| !t.void).map(|t| figures(t)).collect();
+            let ok: Vec<[f64; GROUP_NAMES.len()]> =
+                all.iter().filter(|t| !t.void).map(|t| figures(t)).collect();
             let mut median = Vec::new();
             let mut p95 = Vec::new();
             let mut worst = Vec::new();

@@ -102,8 +102,12 @@ pub struct Evaluation {
     pub criteria: Criteria,
     /// J2's noise floor (%): 100·std(x_m − x_p,true)/std(x_t).
     pub j2_noise_floor_pct: f64,
-    /// RMS of the command's increments over the RMS of x_t's increments.
-    pub command_roughness: f64,
+    /// The command's roughness, dimensionless (m/m): the RMS of the command's increments
+    /// `u[k+1] − u[k]` over the RMS of the target's increments `x_t[k+1] − x_t[k]`, both in m per
+    /// sample (see [`command_roughness_ratio`]).
+    pub command_roughness_ratio: f64,
+    /// Largest |u| (m): the command's peak, to hold against the actuator's stroke.
+    pub peak_command_m: f64,
     /// Largest |true actuator force| (N).
     pub peak_force_n: f64,
 }
@@ -163,14 +167,65 @@ pub fn evaluate(kept: &Kept, reference: &[Vec<f64>], ts: f64, outcome: &str) -> 
     let xtrue = kept.x_true();
     let noise = dss::criteria::std((0..xm.len()).map(|k| xm[k] - xtrue[k]));
     let floor = 100.0 * noise / dss::criteria::std(xt.iter().copied());
-    let rms_inc = |x: &[f64]| {
-        (x.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum::<f64>() / x.len().max(2) as f64).sqrt()
-    };
     Evaluation {
         outcome: outcome.to_string(),
         criteria,
         j2_noise_floor_pct: floor,
-        command_roughness: rms_inc(kept.u()) / rms_inc(xt),
+        command_roughness_ratio: command_roughness_ratio(kept.u(), xt),
+        peak_command_m: dss::engine::metrics::max_abs(kept.u()),
         peak_force_n: dss::engine::metrics::max_abs(kept.f_true()),
+    }
+}
+
+/// RMS of the increments `x[k+1] − x[k]` (in `x`'s unit per sample; 0 for fewer than two
+/// samples).
+pub fn rms_increment(x: &[f64]) -> f64 {
+    if x.len() < 2 {
+        return 0.0;
+    }
+    let sum: f64 = x.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum();
+    (sum / (x.len() - 1) as f64).sqrt()
+}
+
+/// The command's roughness: [`rms_increment`] of the command `u` over that of the target `x_t`,
+/// both displacements in m, so the ratio is dimensionless. The benchmark (Silva et al. 2020)
+/// does not define it; dss reports it to show how much of the command is high-frequency content
+/// that the target does not have: 1 for a command that moves like the target (`u = x_t`), about
+/// the ratio of their RMS velocities for a smooth command, and far above 1 where measurement
+/// noise goes through the error loop and the inverse of the plant into `u` (the increments of
+/// white noise do not shrink with the sample time, those of a smooth target do: the figure of a
+/// noisy command grows with the sample rate). NaN when the target does not move.
+pub fn command_roughness_ratio(u: &[f64], x_t: &[f64]) -> f64 {
+    let den = rms_increment(x_t);
+    if den > 0.0 {
+        rms_increment(u) / den
+    } else {
+        f64::NAN
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn roughness_is_one_for_the_target_itself_and_grows_with_added_noise() {
+        let x: Vec<f64> = (0..4096).map(|k| 1e-3 * (k as f64 * 2e-3).sin()).collect();
+        assert!((command_roughness_ratio(&x, &x) - 1.0).abs() < 1e-15);
+        // Twice the target, in the same unit: twice as rough.
+        let twice: Vec<f64> = x.iter().map(|v| 2.0 * v).collect();
+        assert!((command_roughness_ratio(&twice, &x) - 2.0).abs() < 1e-12);
+        // An alternating ±1 µm on top: increments of about 2 µm against the target's 2 µm/sample.
+        let noisy: Vec<f64> = x
+            .iter()
+            .enumerate()
+            .map(|(k, v)| v + if k % 2 == 0 { 1e-6 } else { -1e-6 })
+            .collect();
+        let r = command_roughness_ratio(&noisy, &x);
+        assert!(r > 1.0 && r < 2.0, "{r}");
+        assert!(command_roughness_ratio(&x, &[0.0; 4096]).is_nan());
+        assert_eq!(rms_increment(&[1.0]), 0.0);
+        // The mean over the n − 1 increments: one step of 3 between two samples is an RMS of 3.
+        assert_eq!(rms_increment(&[0.0, 3.0]), 3.0);
     }
 }

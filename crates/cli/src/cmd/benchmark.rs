@@ -26,8 +26,8 @@ pub enum Which {
 /// 8,900 N capacity check, percentiles over the trials.
 ///
 /// Reads the benchmark's numbers from DIR/rths-benchmark/ (--shared, default $DSS_SHARED_DIR).
-/// Writes OUT/trials.csv (one row per run: J1-J9, J2's noise floor, the command's roughness,
-/// the peak actuator force, the drawn parameters), OUT/summary.json (median, 95th percentile
+/// Writes OUT/trials.csv (one row per run: J1-J9, J2's noise floor, the command's roughness
+/// (dimensionless) and peak (m), the peak actuator force, the drawn parameters), OUT/summary.json (median, 95th percentile
 /// and worst per case, input and scheme) and, unless --no-plots, the figures: rths-criteria.png
 /// (J1, J2, J4 across the trials, one strip per scheme) and, for the nominal trial of the first
 /// case and input of each scheme, rths-tracking-*.png (target vs measured displacement) and

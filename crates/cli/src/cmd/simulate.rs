@@ -55,6 +55,11 @@ pub struct Args {
     /// and faster for long records).
     #[arg(long, default_value = "csv", value_parser = ["csv", "npy"], value_name = "FORMAT")]
     pub format: String,
+    /// Round the reals of timeseries.csv to N significant digits (1 to 17; the description's
+    /// [output] csv_digits). Default: the shortest decimal that reads back to the same f64.
+    /// Times and integer channels are written as always; pandas reads both forms.
+    #[arg(long, value_name = "N")]
+    pub csv_digits: Option<u8>,
     #[command(flatten)]
     pub console: super::console::ConsoleArgs,
     /// No progress bar, only the final line.
@@ -66,6 +71,9 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     let mut overrides = args.overrides.clone();
     if let Some(s) = &args.scheme {
         overrides.set.push(format!("controller.scheme={s}"));
+    }
+    if let Some(n) = args.csv_digits {
+        overrides.set.push(format!("output.csv_digits={n}"));
     }
     let mut cfg = load_config(&args.config, &overrides)?;
     if let Some(spec) = args.motion.spec()? {

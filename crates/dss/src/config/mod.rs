@@ -386,6 +386,24 @@ impl ReferenceConfig {
     }
 }
 
+/// `[output]`: how the outputs are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputConfig {
+    /// Significant digits of the reals in the CSV files (`timeseries.csv`), 1 to 17
+    /// ([`crate::digits`]); absent (the default): the shortest decimal that reads back to the
+    /// same `f64`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub csv_digits: Option<u8>,
+}
+
+impl OutputConfig {
+    /// Nothing set.
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
 /// A complete test description.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -421,6 +439,9 @@ pub struct TestConfig {
     /// Monolithic reference.
     #[serde(default)]
     pub reference: ReferenceConfig,
+    /// `[output]`: how the outputs are written.
+    #[serde(default, skip_serializing_if = "OutputConfig::is_default")]
+    pub output: OutputConfig,
     /// `[realtime]`: the real-time runner's settings (read and checked by `dss-rt`; the offline
     /// commands keep them as they are).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -571,6 +592,17 @@ impl TestConfig {
             .transfer
             .zpk()
             .map_err(|e| self.design_error("design.transfer", e))?;
+        if let Some(n) = self.output.csv_digits
+            && !(1..=crate::digits::MAX).contains(&n)
+        {
+            return Err(self.invalid(
+                "output.csv_digits",
+                format!(
+                    "must be 1 to {} significant digits, got {n} (leave it out for the shortest round-trip decimal)",
+                    crate::digits::MAX
+                ),
+            ));
+        }
         self.validate_controller()?;
         self.validate_limits()
     }

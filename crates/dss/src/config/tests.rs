@@ -494,3 +494,22 @@ fn the_reference_table_reads_and_checks_its_keys() {
         assert!(err.contains(key), "{set}: {err}");
     }
 }
+
+#[test]
+fn output_csv_digits_is_checked() {
+    assert_eq!(parse(&example(), &[]).unwrap().output.csv_digits, None);
+    let cfg = parse(&example(), &["output.csv_digits=7"]).unwrap();
+    assert_eq!(cfg.output.csv_digits, Some(7));
+    let text = format!("{}\n[output]\ncsv_digits = 9\n", example());
+    assert_eq!(parse(&text, &[]).unwrap().output.csv_digits, Some(9));
+    for set in [
+        "output.csv_digits=0",
+        "output.csv_digits=18",
+        "output.csv_digits=300",
+        "output.csv_digits=-1",
+        "output.digits=7",
+    ] {
+        let err = parse(&example(), &[set]).unwrap_err().to_string();
+        assert!(err.contains("digits"), "{set}: {err}");
+    }
+}

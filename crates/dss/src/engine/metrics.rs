@@ -282,6 +282,41 @@ impl super::RowSink for Streaming {
     }
 }
 
+/// Only max |e| of a test, one row at a time (a [`RowSink`](super::RowSink) for
+/// [`run_into`](super::run_into)): what a row of `dss sweep` needs of its virtual test, with
+/// nothing else accumulated. The same value as [`Streaming::max_abs_error_m`] and as
+/// [`max_abs`] of the `e_m` channel of the full record.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MaxAbsError {
+    max: f64,
+    steps: usize,
+}
+
+impl MaxAbsError {
+    /// Nothing taken yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// max |e| (m) of the rows taken (NaN ignored; 0 for none).
+    pub fn max_abs_error_m(&self) -> f64 {
+        self.max
+    }
+
+    /// Rows taken.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+}
+
+impl super::RowSink for MaxAbsError {
+    #[inline]
+    fn push_row(&mut self, row: &[f64]) {
+        self.steps += 1;
+        peak(&mut self.max, row[super::ch::E]);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -332,6 +367,36 @@ mod tests {
                 s.value()
             );
         }
+    }
+
+    #[test]
+    fn max_abs_error_is_the_streaming_and_the_record_figure() {
+        use super::super::{Layout, RowSink, ch};
+        let layout = Layout {
+            dofs: 1,
+            storeys: 1,
+        };
+        let width = super::super::record::FIXED.len() + 4;
+        let mut full = Streaming::new(layout, None);
+        let mut only = MaxAbsError::new();
+        let mut e = Vec::new();
+        for k in 0..500 {
+            let mut row = vec![0.0; width];
+            row[ch::E] = match k {
+                17 => f64::NAN,
+                // The largest, negative.
+                301 => -2.5e-3,
+                _ => 1e-3 * (k as f64 * 0.05).sin(),
+            };
+            e.push(row[ch::E]);
+            full.push_row(&row);
+            only.push_row(&row);
+        }
+        assert_eq!(only.steps(), 500);
+        assert_eq!(only.max_abs_error_m(), 2.5e-3);
+        assert_eq!(only.max_abs_error_m(), full.max_abs_error_m());
+        assert_eq!(only.max_abs_error_m(), max_abs(&e));
+        assert_eq!(MaxAbsError::new().max_abs_error_m(), 0.0);
     }
 
     #[test]

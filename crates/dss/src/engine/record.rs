@@ -185,7 +185,11 @@ impl Record {
         let mut w = out.into_inner()?;
         let parts = rows.div_ceil(CSV_PART_ROWS);
         let range = |p: usize| p * CSV_PART_ROWS..((p + 1) * CSV_PART_ROWS).min(rows);
-        let (fields, ts) = (schema.columns().len(), schema.sample_time());
+        let (fields, ts, digits) = (
+            schema.columns().len(),
+            schema.sample_time(),
+            schema.digits(),
+        );
         std::thread::scope(|s| -> std::io::Result<()> {
             // Thread `i` formats parts i, i + threads, …, each into one of its two buffers, and
             // hands it over; this thread writes the parts in order (one call each) and gives each
@@ -195,7 +199,7 @@ impl Record {
                     let (done_tx, done_rx) = sync_channel::<std::io::Result<Part>>(2);
                     let (back_tx, back_rx) = sync_channel::<Part>(2);
                     for _ in 0..2 {
-                        let mut part = CsvWriter::in_memory(fields, Some(ts));
+                        let mut part = CsvWriter::in_memory(fields, Some(ts)).with_digits(digits);
                         // A part's text without growing its buffer (a field: 25 bytes at most).
                         part.reserve(CSV_PART_ROWS * fields * 25);
                         let _ = back_tx.send(part);
@@ -296,7 +300,7 @@ impl<'a> CsvColumns<'a> {
                 continue;
             };
             let field = if rows > 1 && same_bits(&col[1..], &col[..rows - 1]) {
-                let mut one = CsvWriter::in_memory(1, Some(ts));
+                let mut one = CsvWriter::in_memory(1, Some(ts)).with_digits(schema.digits());
                 // Formatting into memory cannot fail.
                 let _ = one.value(col[0], c.kind).and_then(|()| one.end_row());
                 let text = one.rows();

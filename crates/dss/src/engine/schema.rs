@@ -226,11 +226,13 @@ pub struct Column {
 }
 
 /// The columns of a file, each taken from a row of values (the engine's row, and whatever a
-/// writer appends to it), and the sample time that times are written with.
+/// writer appends to it), the sample time that times are written with, and the significant
+/// digits of its reals (`None`: the shortest round-trip decimal, the default).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Schema {
     columns: Vec<Column>,
     sample_time: f64,
+    digits: Option<u8>,
 }
 
 impl Schema {
@@ -239,7 +241,21 @@ impl Schema {
         Self {
             columns: Vec::new(),
             sample_time,
+            digits: None,
         }
+    }
+
+    /// The same columns, their reals written with `digits` significant digits
+    /// ([`crate::digits`]; `None`: the shortest round-trip decimal). Times and integers are
+    /// written as before.
+    pub fn with_digits(mut self, digits: Option<u8>) -> Self {
+        self.digits = digits;
+        self
+    }
+
+    /// The significant digits of the reals (`None`: shortest round-trip).
+    pub fn digits(&self) -> Option<u8> {
+        self.digits
     }
 
     /// The columns of a test's `timeseries.csv`: the channels of the engine's row (in its order)

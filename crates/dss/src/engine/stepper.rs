@@ -169,8 +169,8 @@ impl<'a> Stepper<'a> {
         ];
         let (head, tail) = row.split_at_mut(FIXED.len());
         head.copy_from_slice(&fixed);
-        let n = self.numerical.dofs();
-        let s = self.numerical.storey_drifts().len();
+        // The layout, taken once from the numerical substructure: no calls for it per sample.
+        let (n, s) = (self.layout.dofs, self.layout.storeys);
         tail[..n].copy_from_slice(self.numerical.displacements());
         tail[n..2 * n].copy_from_slice(self.numerical.accelerations());
         tail[2 * n..2 * n + s].copy_from_slice(self.numerical.storey_drifts());
