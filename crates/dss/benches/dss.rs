@@ -1,8 +1,9 @@
 //! Benches: the complete design (with discretisation), one controller step, and a whole 40 s
 //! virtual test at 1 kHz with the paper's 2-DOF structure and the rig's internal substeps; beside
 //! it, in the same group and run, the same test into the streaming metrics of a sweep cell, and
-//! writing every output of the test but the figures (`timeseries.csv` or `.npy`, and
-//! `summary.json`), with the former writer (`format!` per value) as the yardstick.
+//! writing every output of the test but the figures (`timeseries.csv` — shortest round-trip, and
+//! with `csv_digits` = 7 and 9 — or `.npy`, and `summary.json`), with the former writer (`format!`
+//! per value) as the yardstick; and the test into the sink of a `dss sweep` row (max |e| only).
 //!
 //! `cargo bench -p dss --bench dss` (`-- "virtual test 40 s"` for the engine and outputs only)
 
@@ -107,12 +108,41 @@ fn bench(c: &mut Criterion) {
             black_box(out.record.max_abs_error_m())
         })
     });
+    // What a row of `dss sweep` keeps: max |e| only.
+    group.bench_function("nlsc, max |e| only (a sweep row's sink, no record)", |b| {
+        b.iter(|| {
+            let mut ctl = simulation::build_controller(&cfg, design.as_ref()).unwrap();
+            let mut ns = build_realtime(&cfg.numerical, &cfg.integrator, 1e-3).unwrap();
+            let mut rig = VirtualRig::new(&cfg.rig).unwrap();
+            let out = engine::run_into(
+                ns.as_mut(),
+                ctl.as_mut(),
+                &mut rig,
+                &mut VirtualClock::new(),
+                &motion.acc,
+                &cfg.limits,
+                &mut |_, _| {},
+                |_, _| engine::metrics::MaxAbsError::new(),
+            )
+            .unwrap();
+            black_box(out.record.max_abs_error_m())
+        })
+    });
     // Every output of the NLSC test with its reference, figures aside.
-    let sim = dss::simulate(&cfg, &mut |_, _| {}).unwrap();
+    let mut sim = dss::simulate(&cfg, &mut |_, _| {}).unwrap();
     let dir = tempfile::tempdir().unwrap();
     group.bench_function("nlsc, write timeseries.csv + summary.json", |b| {
         b.iter(|| black_box(dss::output::write_all(&sim, dir.path(), false).unwrap()))
     });
+    // The same with `[output] csv_digits = N`.
+    for digits in [7, 9] {
+        sim.config.output.csv_digits = Some(digits);
+        group.bench_function(
+            format!("nlsc, write timeseries.csv (csv_digits = {digits}) + summary.json"),
+            |b| b.iter(|| black_box(dss::output::write_all(&sim, dir.path(), false).unwrap())),
+        );
+    }
+    sim.config.output.csv_digits = None;
     group.bench_function("nlsc, write timeseries.npy + summary.json", |b| {
         b.iter(|| {
             black_box(

@@ -276,7 +276,7 @@ mod tests {
         assert_eq!(text(9.9999996, 7), "10.0");
         assert_eq!(text(1.25e-7, 7), "1.25e-7");
         assert_eq!(text(6.02214076e23, 3), "6.02e23");
-        assert_eq!(text(f64::MIN_POSITIVE / 3.0, 4), "7.416e-309");
+        assert_eq!(text(f64::MIN_POSITIVE / 3.0, 4), "7.417e-309");
         assert_eq!(text(f64::MAX, 9), "1.79769313e308");
         assert_eq!(text(f64::NEG_INFINITY, 9), "-inf");
         assert_eq!(text(f64::NAN, 9), "NaN");
