@@ -42,9 +42,10 @@ fn fast(a: f64, n: u8) -> Option<(u64, i32)> {
         return None;
     }
     let n = i32::from(n);
-    // floor(log10(a)) from the binary exponent, low by at most one.
+    // floor(log10(a)) from the binary exponent, low by at most one: floor(bin·log10 2) as
+    // (bin·78913) >> 18 (exact for |bin| < 1650; the shift floors negative products too).
     let bin = ((a.to_bits() >> 52) as i32) - 1023;
-    let mut e = ((f64::from(bin) * std::f64::consts::LOG10_2).floor()) as i32;
+    let mut e = (bin * 78913) >> 18;
     for _ in 0..2 {
         let k = n - 1 - e;
         let scaled = match k {
@@ -62,14 +63,16 @@ fn fast(a: f64, n: u8) -> Option<(u64, i32)> {
             // let the exact formatter decide.
             return None;
         }
-        let floor = scaled.floor();
-        let frac = scaled - floor;
+        // 0 < scaled < 10^15: the cast truncates, i.e. floors (without a call to libm's
+        // `floor`, which `roundsd` would need SSE4.1 for), and the difference is exact.
+        let floor = scaled as u64;
+        let frac = scaled - floor as f64;
         // One ulp of `scaled` (< 2^50): the scaling's error is at most half of it.
         let ulp = f64::from_bits(scaled.to_bits() + 1) - scaled;
         if (frac - 0.5).abs() <= ulp {
             return None;
         }
-        let mut digits = floor as u64 + u64::from(frac > 0.5);
+        let mut digits = floor + u64::from(frac > 0.5);
         if digits == POW10[n as usize] as u64 {
             // 9.99…5 rounded up: 10^n is 1 followed by n zeros, one decade up.
             digits /= 10;
@@ -152,19 +155,12 @@ pub fn format(v: f64, n: u8, buf: &mut [u8; TEXT_MAX]) -> &[u8] {
     }
     let n = n.clamp(1, MAX);
     let a = v.abs();
-    let (mut digits, e) = fast(a, n).unwrap_or_else(|| exact(a, n));
-    // Trailing zeros dropped.
-    let mut len = usize::from(n);
-    while len > 1 && digits % 10 == 0 {
-        digits /= 10;
-        len -= 1;
-    }
-    let mut text = [0u8; 17];
-    for c in text[..len].iter_mut().rev() {
-        *c = b'0' + (digits % 10) as u8;
-        digits /= 10;
-    }
-    let text = &text[..len];
+    let (digits, e) = fast(a, n).unwrap_or_else(|| exact(a, n));
+    // Exactly n digits (10^(n−1) ≤ digits < 10^n), trailing zeros dropped.
+    let mut itoa = itoa::Buffer::new();
+    let all = itoa.format(digits).as_bytes();
+    let len = all.iter().rposition(|&c| c != b'0').map_or(1, |i| i + 1);
+    let text = &all[..len];
     let mut out = Text {
         buf: &mut *buf,
         len: 0,
