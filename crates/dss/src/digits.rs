@@ -30,6 +30,14 @@ const POW10: [f64; 23] = [
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
 
+/// The exponent of [`POW10_NEAR`]'s first power.
+const POW10_NEAR_MIN: i32 = -30;
+
+/// The f64 nearest to 10^k for k = −30 … 40 (the decimal exponents of the fast path, and one
+/// more).
+#[rustfmt::skip]
+const POW10_NEAR: [f64; 71] = [1e-30, 1e-29, 1e-28, 1e-27, 1e-26, 1e-25, 1e-24, 1e-23, 1e-22, 1e-21, 1e-20, 1e-19, 1e-18, 1e-17, 1e-16, 1e-15, 1e-14, 1e-13, 1e-12, 1e-11, 1e-10, 1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22, 1e23, 1e24, 1e25, 1e26, 1e27, 1e28, 1e29, 1e30, 1e31, 1e32, 1e33, 1e34, 1e35, 1e36, 1e37, 1e38, 1e39, 1e40];
+
 /// The fast path's largest `N`.
 const FAST_MAX: u8 = 15;
 
@@ -42,45 +50,38 @@ fn fast(a: f64, n: u8) -> Option<(u64, i32)> {
         return None;
     }
     let n = i32::from(n);
-    // floor(log10(a)) from the binary exponent, low by at most one: floor(bin·log10 2) as
-    // (bin·78913) >> 18 (exact for |bin| < 1650; the shift floors negative products too).
+    // floor(log10(a)) from the binary exponent: floor(bin·log10 2) as (bin·78913) >> 18 (exact
+    // for |bin| < 1650; the shift floors negative products too) is low by at most one, which one
+    // comparison with the next power of ten settles (a literal: the f64 nearest to it; where `a`
+    // lies within its rounding, the range checks below send the value to the exact formatter).
     let bin = ((a.to_bits() >> 52) as i32) - 1023;
-    let mut e = (bin * 78913) >> 18;
-    for _ in 0..2 {
-        let k = n - 1 - e;
-        let scaled = match k {
-            0..=22 => a * POW10[k as usize],
-            -22..=-1 => a / POW10[(-k) as usize],
-            _ => return None,
-        };
-        if scaled >= POW10[n as usize] {
-            // The estimate was low: one more digit before the point.
-            e += 1;
-            continue;
-        }
-        if scaled < POW10[(n - 1) as usize] {
-            // Only the rounding of the scaling brings a value just above 10^(n−1) below it:
-            // let the exact formatter decide.
-            return None;
-        }
-        // 0 < scaled < 10^15: the cast truncates, i.e. floors (without a call to libm's
-        // `floor`, which `roundsd` would need SSE4.1 for), and the difference is exact.
-        let floor = scaled as u64;
-        let frac = scaled - floor as f64;
-        // One ulp of `scaled` (< 2^50): the scaling's error is at most half of it.
-        let ulp = f64::from_bits(scaled.to_bits() + 1) - scaled;
-        if (frac - 0.5).abs() <= ulp {
-            return None;
-        }
-        let mut digits = floor + u64::from(frac > 0.5);
-        if digits == POW10[n as usize] as u64 {
-            // 9.99…5 rounded up: 10^n is 1 followed by n zeros, one decade up.
-            digits /= 10;
-            e += 1;
-        }
-        return Some((digits, e));
+    let low = (bin * 78913) >> 18;
+    let next = usize::try_from(low + 1 - POW10_NEAR_MIN).ok()?;
+    let e = low + i32::from(a >= *POW10_NEAR.get(next)?);
+    let k = n - 1 - e;
+    let scaled = match k {
+        0..=22 => a * POW10[k as usize],
+        -22..=-1 => a / POW10[(-k) as usize],
+        _ => return None,
+    };
+    if !(POW10[(n - 1) as usize]..POW10[n as usize]).contains(&scaled) {
+        return None;
     }
-    None
+    // 0 < scaled < 10^15: the cast truncates, i.e. floors (without a call to libm's `floor`,
+    // which `roundsd` would need SSE4.1 for), and the difference is exact.
+    let floor = scaled as u64;
+    let frac = scaled - floor as f64;
+    // One ulp of `scaled` (< 2^50): the scaling's error is at most half of it.
+    let ulp = f64::from_bits(scaled.to_bits() + 1) - scaled;
+    if (frac - 0.5).abs() <= ulp {
+        return None;
+    }
+    let digits = floor + u64::from(frac > 0.5);
+    if digits == POW10[n as usize] as u64 {
+        // 9.99…5 rounded up: 10^n is 1 followed by n zeros, one decade up.
+        return Some((digits / 10, e + 1));
+    }
+    Some((digits, e))
 }
 
 /// `|v|` (finite, non-zero) as [`fast`]'s `(digits, exponent)`, by the standard library's exact
