@@ -84,6 +84,10 @@ fn one_nominal_run_writes_trials_and_summary() {
     let j2: f64 = col("J2_pct").parse().unwrap();
     let floor: f64 = col("J2_noise_floor_pct").parse().unwrap();
     assert!(j2 >= floor && j2 < floor + 0.3, "J2 {j2} floor {floor}");
+    // The command's roughness (dimensionless) and peak (m), beside the criteria.
+    let roughness: f64 = col("command_roughness_ratio").parse().unwrap();
+    let peak_u: f64 = col("peak_command_m").parse().unwrap();
+    assert!(roughness > 1.0 && peak_u > 0.0, "{roughness} {peak_u}");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
             .unwrap();

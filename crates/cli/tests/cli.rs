@@ -701,6 +701,59 @@ fn simulate_writes_npy_on_request() {
     assert!(!dir.path().join("timeseries.csv").exists());
 }
 
+/// `--csv-digits 7`: every real of timeseries.csv has at most 7 significant digits and is the
+/// 7-digit rounding of the value the default writes; times and integer channels are unchanged.
+#[test]
+fn simulate_rounds_the_csv_to_the_digits_asked() {
+    let write = |extra: &[&str]| {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dss()
+            .args(["simulate", "--quiet", "--no-plots", "--set", "duration=1"])
+            .args(extra)
+            .arg("--out")
+            .arg(dir.path())
+            .arg(example("enokida2016.toml"))
+            .output()
+            .unwrap();
+        assert_ok(&out);
+        strict_csv(&dir.path().join("timeseries.csv"))
+    };
+    let full = write(&[]);
+    let seven = write(&["--csv-digits", "7"]);
+    assert_eq!(full.names, seven.names);
+    assert_eq!(full.rows.len(), seven.rows.len());
+    let t = full.names.iter().position(|n| n == "t_s").unwrap();
+    let status = full.names.iter().position(|n| n == "rig_status").unwrap();
+    let mut shorter = 0;
+    for (a, b) in full.rows.iter().zip(&seven.rows) {
+        assert_eq!(a[t], b[t]);
+        assert_eq!(a[status], b[status]);
+        for (x, y) in a.iter().zip(b) {
+            let (xv, yv): (f64, f64) = (x.parse().unwrap(), y.parse().unwrap());
+            let want: f64 = format!("{xv:.6e}").parse().unwrap();
+            assert_eq!(yv.to_bits(), want.to_bits(), "{x} -> {y}");
+            shorter += usize::from(y.len() < x.len());
+        }
+    }
+    assert!(shorter > 1000, "{shorter}");
+    // Out of range: refused, naming the key.
+    let out = dss()
+        .args([
+            "simulate",
+            "--quiet",
+            "--no-plots",
+            "--csv-digits",
+            "0",
+            "--out",
+        ])
+        .arg(tempfile::tempdir().unwrap().path())
+        .arg(example("enokida2016.toml"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("output.csv_digits"));
+}
+
 fn csv_rows(path: &Path) -> (Vec<String>, usize) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
