@@ -1,7 +1,7 @@
 //! Numbers written with a fixed number of significant digits: the CSV option
 //! `[output] csv_digits = N` (`--csv-digits N`) of [`crate::table::CsvWriter`].
 //!
-//! [`write`] writes `v` rounded to `N` significant digits (1 ≤ N ≤ [`MAX`]), exactly as
+//! [`write()`] writes `v` rounded to `N` significant digits (1 ≤ N ≤ [`MAX`]), exactly as
 //! `format!("{:.*e}", N - 1, v)` rounds it (the decimal nearest to the exact binary value; a tie,
 //! where the exact value lies halfway, as the standard library breaks it), with trailing zeros
 //! dropped, in the layout of the default shortest round-trip format ([`crate::table::format_f64`]):
@@ -106,7 +106,7 @@ fn exact(a: f64, n: u8) -> (u64, i32) {
     (digits, if neg { -exp } else { exp })
 }
 
-/// Room for any text of [`format`]: a sign, `0.`, four zeros and 17 digits, or 17 digits, a
+/// Room for any text of [`format()`]: a sign, `0.`, four zeros and 17 digits, or 17 digits, a
 /// point, `e`, a sign and three exponent digits.
 pub const TEXT_MAX: usize = 32;
 
@@ -205,7 +205,7 @@ pub fn format(v: f64, n: u8, buf: &mut [u8; TEXT_MAX]) -> &[u8] {
     &buf[..len]
 }
 
-/// [`format`], appended to `out`.
+/// [`format()`], appended to `out`.
 pub fn write(v: f64, n: u8, out: &mut Vec<u8>) {
     let mut buf = [0u8; TEXT_MAX];
     out.extend_from_slice(format(v, n, &mut buf));
