@@ -24,7 +24,7 @@ class BenchmarkResult(NamedTuple):
 
     #: One row per run, the columns of ``trials.csv``: ``case``, ``input``, ``trial`` (0
     #: nominal), ``scheme``, ``outcome``, ``void``, ``J1_ms``, ``J2_pct`` … ``J9_pct``,
-    #: ``J2_noise_floor_pct``, ``command_roughness``, ``peak_force_N`` and the drawn parameters
+    #: ``J2_noise_floor_pct``, ``command_roughness_ratio``, ``peak_command_m``, ``peak_force_N`` and the drawn parameters
     #: (``rig.specimen.stiffness``, ``rig.transfer.a3``, …). A DataFrame (a dict of numpy
     #: arrays without pandas).
     trials: Any

@@ -271,7 +271,12 @@ impl RigServer {
             dss_rig::TransferSpec::Silva2020(_) => {
                 "RTHS-benchmark servo-hydraulic (CSI)".to_string()
             }
-            dss_rig::TransferSpec::Linear(_) => "linear (CSI)".to_string(),
+            dss_rig::TransferSpec::Linear(l) => match l.output {
+                dss_rig::LinearOutput::Force => "linear, force output (CSI)".to_string(),
+                dss_rig::LinearOutput::Displacement => {
+                    "linear, displacement output (specimen force fed back)".to_string()
+                }
+            },
         };
         format!(
             "dss virtual rig {}: {transfer}, delay {} ms, stroke ±{} mm, force ±{} kN",
