@@ -381,6 +381,26 @@ impl LinearSpec {
 }
 
 /// Leading zeros removed (at least one coefficient kept).
+/// Refuses a transfer system that is unstable when loaded by the specimen `[m, c, k]` (both
+/// output forms): the first pole in the right half-plane is named.
+pub(crate) fn require_stable(
+    key: &str,
+    poles: &[num_complex::Complex64],
+    [m, c, k]: [f64; 3],
+) -> Result<(), RigError> {
+    match poles.iter().find(|p| p.re > 0.0) {
+        None => Ok(()),
+        Some(p) => Err(RigError::invalid(
+            key,
+            format!(
+                "the actuator loaded by the specimen (m = {m}, c = {c}, k = {k}) is unstable: it \
+                 has the pole {:.6e} {:+.6e}j 1/s in the right half-plane; expected a stable rig",
+                p.re, p.im
+            ),
+        )),
+    }
+}
+
 fn strip(v: &[f64]) -> Vec<f64> {
     let first = v.iter().position(|x| *x != 0.0).unwrap_or(v.len() - 1);
     v[first..].to_vec()
@@ -460,16 +480,7 @@ pub(crate) fn model(
     )
     .map_err(lti)?;
     let cl = open.feedback(&pick, 1.0).map_err(lti)?;
-    if let Some(p) = cl.poles().map_err(lti)?.into_iter().find(|p| p.re > 0.0) {
-        return Err(RigError::invalid(
-            key,
-            format!(
-                "the actuator loaded by the specimen (m = {m}, c = {c}, k = {k}) is unstable: it \
-                 has the pole {:.6e} {:+.6e}j 1/s in the right half-plane; expected a stable rig",
-                p.re, p.im
-            ),
-        ));
-    }
+    require_stable(key, &cl.poles().map_err(lti)?, [m, c, k])?;
     let n = cl.n_states();
     let na = act.n_states();
     let mut cm = DMatrix::zeros(OUTPUTS, n);

@@ -166,16 +166,7 @@ pub(crate) fn model(
     .map_err(lti)?
     .poles()
     .map_err(lti)?;
-    if let Some(p) = poles.into_iter().find(|p| p.re > 0.0) {
-        return Err(RigError::invalid(
-            key,
-            format!(
-                "the actuator loaded by the specimen (m = {m}, c = {c}, k = {k}) is unstable: it \
-                 has the pole {:.6e} {:+.6e}j 1/s in the right half-plane; expected a stable rig",
-                p.re, p.im
-            ),
-        ));
-    }
+    crate::linear::require_stable(key, &poles, [m, c, k])?;
     // Output rows in z': x, ẋ, ẍ (state part, then the coefficients of w and ẇ).
     let dv = g * cbw;
     let r_a = &ca * &a_cl;
