@@ -59,6 +59,11 @@
 //!   clipping to the converter range and quantisation, sampled at the controller rate. Defaults:
 //!   16 bits over ±120 mm (3.7 µm) with 5 µm rms noise, 16 bits over ±25 kN (0.76 N) with 2.5 N
 //!   rms noise; `noise_std = 0`, `bits = 0` make them ideal ([`RigSpec::with_ideal_sensors`]).
+//! * **Command D/A converter** (`[command_converter]`, optional): `range` (m) and `bits`; the
+//!   command is saturated at ±range and quantised with the sensors' converter model where it
+//!   enters the rig, before the hold, delay and interpolation. A saturated command raises
+//!   [`RigStatus::COMMAND_SATURATION`] and is counted ([`VirtualRig::saturated_commands`]): it is
+//!   reported, not a stop. Absent: an ideal converter, the command passes unchanged.
 //! * **Limits** (`[limits]`, default ±120 mm, ±25 kN): the stroke saturates physically at the end
 //!   stops ([`RigStatus::STROKE_LIMIT`]); the force rating is reported
 //!   ([`RigStatus::FORCE_LIMIT`]); a clipped sensor raises [`RigStatus::SENSOR_FAULT`]; a fully
@@ -207,8 +212,8 @@ pub use linear::{LinearOutput, LinearSpec};
 pub use rig::{Measurement, Rig, RigTruth};
 pub use silva2020::Silva2020Spec;
 pub use spec::{
-    FirstOrderSpec, FlowModel, Interpolation, LimitsSpec, RigSpec, SensorSpec, SensorsSpec,
-    ServoHydraulicSpec, ServoValveSpec, SpecimenSpec, TransferSpec,
+    CommandConverterSpec, FirstOrderSpec, FlowModel, Interpolation, LimitsSpec, RigSpec,
+    SensorSpec, SensorsSpec, ServoHydraulicSpec, ServoValveSpec, SpecimenSpec, TransferSpec,
 };
 pub use status::RigStatus;
 pub use virtual_rig::VirtualRig;

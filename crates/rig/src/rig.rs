@@ -33,7 +33,9 @@ pub struct RigTruth {
     pub f_p: f64,
     /// Restoring force f_k(x_p) of the specimen (spring or hysteresis law) (N).
     pub f_k: f64,
-    /// Command u\[k−1\] held over the sample interval that ended at this instant (m).
+    /// Command u\[k−1\] held over the sample interval that ended at this instant, as the rig
+    /// applied it: after the D/A converter when the rig has one (`[rig.command_converter]`:
+    /// saturated and quantised), else as given (m).
     pub u: f64,
     /// Delayed command u_zoh(t − τ) entering the actuator at this instant (left limit) (m).
     pub u_delayed: f64,

@@ -13,6 +13,10 @@
 //! noise of one sensor on or off leaves the other's sequence unchanged, and restarting the rig
 //! restarts both sequences.
 //!
+//! The converter itself ([`Converter`]: clip, then quantise) is also the D/A converter of the
+//! command (`[rig.command_converter]`), without offset and noise: u_applied = q(clip(u)), a
+//! saturated command raising `COMMAND_SATURATION` (reported, not a stop).
+//!
 //! # Reference
 //! B. Widrow, I. Kollár (2008), *Quantization Noise*, Cambridge University Press, ch. 4
 //! (the uniform mid-tread quantiser); G. Marsaglia, W. W. Tsang (2000), "The ziggurat method for
@@ -24,15 +28,56 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
-/// One sensor and its noise stream.
-#[derive(Clone, Debug)]
-pub(crate) struct Sensor {
-    spec: SensorSpec,
+/// A bipolar converter of range ±`range` and `bits` bits (0: no quantisation): clip to the
+/// range, then the mid-tread quantiser `q(v) = Δ·round(v/Δ)`, Δ = 2·range/2^bits, codes
+/// −2^{bits−1} … 2^{bits−1} − 1. The one converter model of the rig: the sensors' A/D
+/// converters and the command's D/A converter (`[rig.command_converter]`) are both one.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Converter {
+    range: f64,
     step: Option<f64>,
     /// 1/Δ (0 without quantisation).
     inv_step: f64,
     code_min: f64,
     code_max: f64,
+}
+
+impl Converter {
+    /// A converter of range ±`range` with `bits` bits (0: no quantisation).
+    pub fn new(range: f64, bits: u32) -> Self {
+        let step = (bits > 0).then(|| 2.0 * range / 2f64.powi(bits as i32));
+        let codes = 2f64.powi(bits.saturating_sub(1) as i32);
+        Converter {
+            range,
+            step,
+            inv_step: step.map_or(0.0, |d| 1.0 / d),
+            code_min: -codes,
+            code_max: codes - 1.0,
+        }
+    }
+
+    /// Converts `v`: the value clipped to ±range and quantised, and whether it was clipped
+    /// (|v| > range).
+    #[inline]
+    pub fn convert(&self, v: f64) -> (f64, bool) {
+        let r = self.range;
+        let clipped = v.abs() > r;
+        let v = v.clamp(-r, r);
+        match self.step {
+            None => (v, clipped),
+            Some(d) => {
+                let code = round(quotient(v, d, self.inv_step)).clamp(self.code_min, self.code_max);
+                (code * d, clipped)
+            }
+        }
+    }
+}
+
+/// One sensor and its noise stream.
+#[derive(Clone, Debug)]
+pub(crate) struct Sensor {
+    spec: SensorSpec,
+    converter: Converter,
     rng: ChaCha8Rng,
     seed: u64,
     stream: u64,
@@ -41,17 +86,11 @@ pub(crate) struct Sensor {
 impl Sensor {
     /// A sensor reading from stream `stream` of `seed`.
     pub fn new(spec: SensorSpec, seed: u64, stream: u64) -> Self {
-        let step = spec.step();
-        let half = spec.bits.saturating_sub(1);
-        let codes = 2f64.powi(half as i32);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(stream);
         Sensor {
             spec,
-            step,
-            inv_step: step.map_or(0.0, |d| 1.0 / d),
-            code_min: -codes,
-            code_max: codes - 1.0,
+            converter: Converter::new(spec.range, spec.bits),
             rng,
             seed,
             stream,
@@ -73,16 +112,7 @@ impl Sensor {
             let n: f64 = self.rng.sample(StandardNormal);
             v += self.spec.noise_std * n;
         }
-        let r = self.spec.range;
-        let fault = v.abs() > r;
-        let v = v.clamp(-r, r);
-        match self.step {
-            None => (v, fault),
-            Some(d) => {
-                let code = round(quotient(v, d, self.inv_step)).clamp(self.code_min, self.code_max);
-                (code * d, fault)
-            }
-        }
+        self.converter.convert(v)
     }
 }
 
@@ -188,5 +218,44 @@ mod round_tests {
             assert_eq!(super::round(x).to_bits(), x.round().to_bits(), "{x:e}");
         }
         assert!(super::round(f64::NAN).is_nan());
+    }
+}
+
+#[cfg(test)]
+mod converter_tests {
+    use super::Converter;
+
+    /// Saturation at ±range and the mid-tread codes, on known values.
+    #[test]
+    fn clips_then_quantises_exactly() {
+        // 3 bits over ±1: Δ = 0.25, codes −4 … 3, i.e. −1.0 … 0.75.
+        let c = Converter::new(1.0, 3);
+        for (v, want, clipped) in [
+            (0.0, 0.0, false),
+            (0.1, 0.0, false),
+            (0.13, 0.25, false),
+            (-0.13, -0.25, false),
+            (0.375, 0.5, false), // half a step rounds away from zero
+            (-0.375, -0.5, false),
+            (0.9, 0.75, false), // the top code is 2^{bits−1} − 1
+            (1.0, 0.75, false),
+            (1.5, 0.75, true),
+            (-1.0, -1.0, false),
+            (-7.0, -1.0, true),
+        ] {
+            let (got, c_out) = c.convert(v);
+            assert_eq!((got, c_out), (want, clipped), "{v}");
+        }
+        // Without quantisation: the clip alone, the value unchanged inside the range.
+        let c = Converter::new(0.038, 0);
+        assert_eq!(c.convert(0.012_345_678_9), (0.012_345_678_9, false));
+        assert_eq!(c.convert(29.7), (0.038, true));
+        assert_eq!(c.convert(-29.7), (-0.038, true));
+        // 18 bits over ±38 mm: Δ = 0.076/2^18 m, codes exactly.
+        let c = Converter::new(0.038, 18);
+        let d = 0.076 / 262_144.0;
+        assert_eq!(c.convert(1000.4 * d), (1000.0 * d, false));
+        assert_eq!(c.convert(-1000.6 * d), (-1001.0 * d, false));
+        assert_eq!(c.convert(0.05), (131_071.0 * d, true));
     }
 }

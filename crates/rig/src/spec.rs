@@ -35,6 +35,16 @@
 //! offset = 0.0               # (N)
 //! ```
 //!
+//! An optional D/A converter of the command (absent: ideal, the command passes unchanged): the
+//! command u is saturated at ±range and quantised where it enters the rig, and a saturated
+//! sample raises `COMMAND_SATURATION` (counted and reported, not a stop):
+//!
+//! ```text
+//! [command_converter]
+//! range = 0.038              # ± (m)
+//! bits = 18                  # 0 (no quantisation) or 2..=32
+//! ```
+//!
 //! `substeps`, `interpolation`, `seed`, `[limits]` and `[sensors]` may be left out (the values
 //! above are the defaults), and so may any key of a sensor table: a partial table such as
 //! `[sensors.lvdt] range = 0.2` takes that sensor's defaults for the rest. Ideal sensors (no
@@ -118,6 +128,11 @@ pub struct RigSpec {
     /// LVDT and load cell (default: 16-bit, small noise; see [`SensorsSpec`]).
     #[serde(default)]
     pub sensors: SensorsSpec,
+    /// The D/A converter of the command (`[rig.command_converter]`): u is saturated at ±range
+    /// and quantised where it enters the rig, before the hold, delay and interpolation. Absent
+    /// (the default): an ideal converter, the command passes unchanged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub command_converter: Option<CommandConverterSpec>,
     /// Seed of the sensor noise (ChaCha8 streams); the same seed gives the same noise.
     #[serde(default = "default_seed")]
     pub seed: u64,
@@ -498,6 +513,38 @@ impl SensorsSpec {
     }
 }
 
+/// The D/A converter of the command: u_applied = quantise(clip(u)), the sensors' converter
+/// model without offset and noise. A command beyond ±range is saturated there and the sample
+/// raises [`RigStatus::COMMAND_SATURATION`](crate::RigStatus::COMMAND_SATURATION): reported and
+/// counted (`command_saturated_fraction` in the summaries), not a stop.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CommandConverterSpec {
+    /// Converter range ± (m).
+    pub range: f64,
+    /// Resolution in bits (2…32), or 0 for no quantisation (saturation only). The quantisation
+    /// step is 2·range/2^bits.
+    pub bits: u32,
+}
+
+impl CommandConverterSpec {
+    fn validate(&self, prefix: &str) -> Result<(), RigError> {
+        positive(&format!("{prefix}.range"), self.range)?;
+        bits(&format!("{prefix}.bits"), self.bits)
+    }
+}
+
+/// A converter's `bits`: 0 (no quantisation) or 2..=32 (one bit has no mid-tread zero code).
+fn bits(key: &str, bits: u32) -> Result<(), RigError> {
+    if bits == 1 || bits > 32 {
+        return Err(RigError::invalid(
+            key,
+            format!("must be 0 (no quantisation) or 2..=32 (got {bits})"),
+        ));
+    }
+    Ok(())
+}
+
 /// One sensor: reading = quantise(clip(true value + offset + N(0, noise_std²))).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -597,6 +644,7 @@ impl RigSpec {
             specimen: SpecimenSpec::enokida2016(),
             limits: LimitsSpec::default(),
             sensors: SensorsSpec::default(),
+            command_converter: None,
             seed: default_seed(),
         }
     }
@@ -703,6 +751,9 @@ impl RigSpec {
         positive("rig.limits.force", self.limits.force)?;
         self.sensors.lvdt.validate("rig.sensors.lvdt")?;
         self.sensors.load_cell.validate("rig.sensors.load_cell")?;
+        if let Some(c) = &self.command_converter {
+            c.validate("rig.command_converter")?;
+        }
         self.check_sensor_ranges()
     }
 
@@ -859,12 +910,7 @@ impl SpecimenSpec {
 impl SensorSpec {
     fn validate(&self, prefix: &str) -> Result<(), RigError> {
         positive(&format!("{prefix}.range"), self.range)?;
-        if self.bits == 1 || self.bits > 32 {
-            return Err(RigError::invalid(
-                format!("{prefix}.bits"),
-                format!("must be 0 (no quantisation) or 2..=32 (got {})", self.bits),
-            ));
-        }
+        bits(&format!("{prefix}.bits"), self.bits)?;
         non_negative(&format!("{prefix}.noise_std"), self.noise_std)?;
         finite(&format!("{prefix}.offset"), self.offset)?;
         Ok(())

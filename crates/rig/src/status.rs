@@ -18,8 +18,9 @@ use std::ops::{BitOr, BitOrAssign};
 /// | [`VALVE_SATURATION`](Self::VALVE_SATURATION) | 4 | servo-hydraulic model, real rigs | the servo-valve is fully open: the actuator is flow (velocity) limited and no longer follows the inner-loop law |
 /// | [`DEADLINE_MISS`](Self::DEADLINE_MISS) | 5 | real-time rigs | a real-time deadline was missed: the command of this sample was applied late or the previous one was held |
 /// | [`LINK_FAULT`](Self::LINK_FAULT) | 6 | remote rigs | a packet was lost, late or corrupted on the link to the rig; the measurement may be stale |
+/// | [`COMMAND_SATURATION`](Self::COMMAND_SATURATION) | 7 | virtual rig with `[rig.command_converter]` | the command u of the sample was beyond the D/A converter's range and was saturated there (reported and counted, not a stop) |
 ///
-/// Bits 7–31 are free for future use; [`fmt::Display`] prints unknown bits as `BIT<n>`.
+/// Bits 8–31 are free for future use; [`fmt::Display`] prints unknown bits as `BIT<n>`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct RigStatus(pub u32);
 
@@ -40,9 +41,11 @@ impl RigStatus {
     pub const DEADLINE_MISS: RigStatus = RigStatus(1 << 5);
     /// A packet was lost, late or corrupted on the link to a remote rig.
     pub const LINK_FAULT: RigStatus = RigStatus(1 << 6);
+    /// The command was beyond the D/A converter's range and was saturated there.
+    pub const COMMAND_SATURATION: RigStatus = RigStatus(1 << 7);
 
     /// The named flags, in bit order, for printing and parsing.
-    pub const NAMED: [(RigStatus, &'static str); 7] = [
+    pub const NAMED: [(RigStatus, &'static str); 8] = [
         (Self::STROKE_LIMIT, "STROKE_LIMIT"),
         (Self::FORCE_LIMIT, "FORCE_LIMIT"),
         (Self::SENSOR_FAULT, "SENSOR_FAULT"),
@@ -50,6 +53,7 @@ impl RigStatus {
         (Self::VALVE_SATURATION, "VALVE_SATURATION"),
         (Self::DEADLINE_MISS, "DEADLINE_MISS"),
         (Self::LINK_FAULT, "LINK_FAULT"),
+        (Self::COMMAND_SATURATION, "COMMAND_SATURATION"),
     ];
 
     /// True when no flag is set.

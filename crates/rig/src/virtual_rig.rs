@@ -2,7 +2,7 @@
 
 use crate::command::{CommandPath, apply};
 use crate::linear_plant::{Kinematics, LinearModel, LinearPlant};
-use crate::sensors::Sensor;
+use crate::sensors::{Converter, Sensor};
 use crate::servo_hydraulic::{NonlinearCsi, Params};
 use crate::servo_valve::ServoValve;
 use crate::specimen::Specimen;
@@ -122,6 +122,10 @@ pub struct VirtualRig {
     specimen: Specimen,
     lvdt: Sensor,
     load_cell: Sensor,
+    /// The command's D/A converter (`None`: ideal).
+    dac: Option<Converter>,
+    /// Samples whose command the D/A converter saturated since `start`.
+    saturated_commands: u64,
     stroke: f64,
     force_limit: f64,
     /// Piston area A for the load pressure (1 for the first-order models, unused).
@@ -186,6 +190,10 @@ impl VirtualRig {
             specimen,
             lvdt: Sensor::new(spec.sensors.lvdt, spec.seed, 1),
             load_cell: Sensor::new(spec.sensors.load_cell, spec.seed, 2),
+            dac: spec
+                .command_converter
+                .map(|c| Converter::new(c.range, c.bits)),
+            saturated_commands: 0,
             stroke: spec.limits.stroke,
             force_limit: spec.limits.force,
             piston_area: match &spec.transfer {
@@ -208,6 +216,13 @@ impl VirtualRig {
     /// Index k of the latest measurement (0 after `start`).
     pub fn sample_index(&self) -> u64 {
         self.sample
+    }
+
+    /// Samples since `start` whose command the D/A converter (`[rig.command_converter]`)
+    /// saturated (0 without one). Each raised [`RigStatus::COMMAND_SATURATION`] on its
+    /// measurement.
+    pub fn saturated_commands(&self) -> u64 {
+        self.saturated_commands
     }
 
     /// Time t_k of the latest measurement (s).
@@ -277,6 +292,7 @@ impl Rig for VirtualRig {
         self.lvdt.reset();
         self.load_cell.reset();
         self.sample = 0;
+        self.saturated_commands = 0;
         self.running = true;
         let f_k = self.specimen.commit(0.0);
         self.truth = RigTruth {
@@ -298,6 +314,12 @@ impl Rig for VirtualRig {
                 value: u,
             });
         }
+        // The D/A converter, where the command enters the rig: saturated and quantised.
+        let (u, saturated) = match &self.dac {
+            None => (u, false),
+            Some(c) => c.convert(u),
+        };
+        self.saturated_commands += u64::from(saturated);
         self.command.push(u);
         let limits = Limits {
             stroke: self.stroke,
@@ -337,7 +359,9 @@ impl Rig for VirtualRig {
             },
             valve: kin.valve,
         };
-        Ok(self.measure(kin.x, end.f_p, end.status))
+        let mut status = end.status;
+        status.set_if(RigStatus::COMMAND_SATURATION, saturated);
+        Ok(self.measure(kin.x, end.f_p, status))
     }
 
     fn stop(&mut self) -> Result<(), RigError> {
