@@ -176,6 +176,28 @@ fn the_lean_run_gives_the_criteria_of_dss_simulate_and_clean_figures() {
         dss::engine::metrics::max_abs(rec.column(ch::F_P_TRUE))
     );
     assert!(e.j2_noise_floor_pct > 0.0 && e.criteria.j2_percent >= e.j2_noise_floor_pct);
+    // The benchmark's D/A converter on the command: ±38 mm, 18 bits; the fraction of saturated
+    // commands is the one `dss simulate`'s summary counts from the same flags.
+    assert_eq!(
+        cfg.rig.command_converter,
+        Some(dss_rig::CommandConverterSpec {
+            range: 0.038,
+            bits: 18
+        })
+    );
+    assert_eq!(
+        e.command_saturated_fraction,
+        sim.summary.command_saturated_fraction
+    );
+    assert_eq!(
+        sim.summary.command_saturated_samples,
+        dss::engine::metrics::command_saturated_samples(rec.column(ch::STATUS))
+    );
+    assert!(
+        e.command_saturated_fraction > 0.0 && e.command_saturated_fraction <= 1.0,
+        "{}",
+        e.command_saturated_fraction
+    );
     // The figures of this run, checked on their pixels and SVG.
     let shown = rths::figures::Shown {
         case: 1,

@@ -1207,3 +1207,36 @@ fn record_options_without_a_record_are_a_usage_error() {
         assert!(err.contains("--ground-motion"), "{flags:?}: {err}");
     }
 }
+
+#[test]
+fn a_saturated_command_is_counted_in_summary_json_and_does_not_stop_the_test() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dss()
+        .args(["simulate", "--quiet", "--no-plots", "--set", "duration=3"])
+        .args(["--set", "rig.command_converter.range=0.004"])
+        .args(["--set", "rig.command_converter.bits=16", "--out"])
+        .arg(dir.path())
+        .arg(example("enokida2016.toml"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let s = json_file(&dir.path().join("summary.json"));
+    assert_ne!(s["outcome"]["kind"], "sensor-fault", "{}", s["outcome"]);
+    let csv = strict_csv(&dir.path().join("timeseries.csv"));
+    let i = csv.column("rig_status").unwrap();
+    let flagged = csv
+        .rows
+        .iter()
+        .filter(|r| r[i].parse::<u32>().unwrap() & (1 << 7) != 0)
+        .count();
+    assert!(flagged > 0, "{stdout}");
+    assert_eq!(s["command_saturated_samples"].as_u64(), Some(flagged as u64));
+    let fraction = s["command_saturated_fraction"].as_f64().unwrap();
+    assert_eq!(fraction, flagged as f64 / csv.rows.len() as f64);
+    assert!(stdout.contains("the D/A converter saturated the command"), "{stdout}");
+    // Without the table: none, and the one-line summary does not mention it.
+    let (out, s) = simulate_with("enokida2016.toml", &["--set", "duration=1"]);
+    assert_eq!(s["command_saturated_samples"].as_u64(), Some(0));
+    assert_eq!(s["command_saturated_fraction"].as_f64(), Some(0.0));
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("D/A"));
+}

@@ -158,8 +158,14 @@ pub struct Summary {
     pub relative_error_vs_reference: Option<f64>,
     /// Peak measured |f_p| (N).
     pub peak_f_p_N: f64,
-    /// Peak |u| (m).
+    /// Peak |u| (m): the controller's command, before the rig's D/A converter.
     pub peak_u_m: f64,
+    /// Samples whose command the rig's D/A converter saturated (`[rig.command_converter]`;
+    /// the rig's `COMMAND_SATURATION` flag in `rig_status`): reported, not a stop. 0 without
+    /// a converter.
+    pub command_saturated_samples: usize,
+    /// The same over the samples recorded ([`metrics::command_saturated_fraction`]).
+    pub command_saturated_fraction: f64,
     /// Samples stepped.
     pub steps: usize,
     /// Samples planned.
@@ -519,6 +525,8 @@ pub fn summarise(
         relative_error_vs_reference: relative_vs_ref,
         peak_f_p_N: metrics::max_abs(r.column(ch::F_P)),
         peak_u_m: metrics::max_abs(r.column(ch::U)),
+        command_saturated_samples: metrics::command_saturated_samples(r.column(ch::STATUS)),
+        command_saturated_fraction: metrics::command_saturated_fraction(r.column(ch::STATUS)),
         steps: outcome.steps,
         planned_steps: motion.acc.len(),
         sample_time_s: ts,
@@ -656,8 +664,15 @@ pub fn one_line(s: &Summary) -> String {
         ),
         None => String::new(),
     };
+    let saturated = match s.command_saturated_samples {
+        0 => String::new(),
+        n => format!(
+            ", the D/A converter saturated the command in {n} samples ({:.1} %)",
+            100.0 * s.command_saturated_fraction
+        ),
+    };
     format!(
-        "{}: {verdict}, max |e| = {:.3} mm, J1 = {:.2} ms, J2 = {:.2} %, J3 = {:.2} %{tracking}, peak x_n = {:.1} mm{reference}; {} steps in {:.3} s ({:.0}× real time)",
+        "{}: {verdict}, max |e| = {:.3} mm, J1 = {:.2} ms, J2 = {:.2} %, J3 = {:.2} %{tracking}, peak x_n = {:.1} mm{reference}{saturated}; {} steps in {:.3} s ({:.0}× real time)",
         s.scheme,
         1e3 * s.max_abs_error_m,
         s.J1_ms,

@@ -15,6 +15,9 @@
 //! * the inputs: the records at 0.4 of their amplitude, and a chirp 0 → 10 Hz
 //!   ([`inputs::chirp`]), at 4096 Hz;
 //! * the sensors: the benchmark's noise (16 µm and 2.2 N RMS per sample) and 18-bit converters;
+//! * the command's D/A converter: ±3.8 V at 10 mm/V, 18 bits ([`COMMAND_RANGE_M`]): the command is
+//!   saturated at ±38 mm and quantised where it enters the rig; the fraction of saturated
+//!   samples is reported (`command_saturated_fraction`), the test is not stopped by it;
 //! * the uncertainty ([`crate::uncertainty`]): a3 σ 1.3, β1 σ 3.3, β2 σ 3.3e3, k_e σ 50e3 N/m;
 //!   c_e and the numerical substructure's K_N = K − K_E, C_N = C − C_E follow the drawn k_e, so
 //!   the reference structure is the same in every trial, as in the benchmark;
@@ -25,7 +28,8 @@
 //!   (100·std(x_m − x_p,true)/std(x_t): the measurement noise's own share, below which no
 //!   controller goes), the command's roughness ([`run::command_roughness_ratio`]: the RMS of u's
 //!   increments over those of x_t, dimensionless; not a figure of the benchmark) and the
-//!   command's peak |u| (m).
+//!   command's peak |u| (m, the controller's, before the D/A converter) and the fraction of
+//!   samples the D/A converter saturated.
 //!
 //! # Reference
 //! C. E. Silva, D. Gomez, A. Maghareh, S. J. Dyke, B. F. Spencer Jr. (2020), "Benchmark control
@@ -68,6 +72,11 @@ pub const CONVERTER_BITS: u32 = 18;
 pub const LVDT_RANGE_M: f64 = 0.038;
 /// Range of the force channel (N): ±3.8 V at 2.632 kN/V, i.e. ±10 kN over the 8.9 kN capacity.
 pub const LOAD_CELL_RANGE_N: f64 = 10e3;
+/// Range of the command's D/A converter (m): the benchmark's "A/D and D/A converters saturate at
+/// ±3.8 V with 18-bit quantisation", at the LVDT's 10 mm/V (the command is a displacement
+/// command in the same calibration), i.e. [`LVDT_RANGE_M`]; with [`CONVERTER_BITS`] bits
+/// (`rig.command_converter = { range = 0.038, bits = 18 }`).
+pub const COMMAND_RANGE_M: f64 = LVDT_RANGE_M;
 
 /// The error loop's parameters of LSC and NLSC.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -262,6 +271,13 @@ pub fn description(
     sensors.insert("lvdt".into(), sensor(LVDT_RANGE_M, nx));
     sensors.insert("load_cell".into(), sensor(LOAD_CELL_RANGE_N, nf));
     rig.insert("sensors".into(), toml::Value::Table(sensors));
+    rig.insert(
+        "command_converter".into(),
+        toml::Value::Table(toml::toml! {
+            range = COMMAND_RANGE_M
+            bits = (CONVERTER_BITS as i64)
+        }),
+    );
 
     let mut t = toml::Table::new();
     t.insert(
@@ -366,8 +382,10 @@ pub struct Trial {
     pub j2_noise_floor_pct: f64,
     /// The command's roughness, dimensionless ([`run::command_roughness_ratio`]).
     pub command_roughness_ratio: f64,
-    /// Largest |u| (m).
+    /// Largest |u| (m): the controller's command, before the D/A converter.
     pub peak_command_m: f64,
+    /// Fraction of the samples whose command the D/A converter saturated (at ±38 mm).
+    pub command_saturated_fraction: f64,
     /// The error loop's β, b, corner of the run (`None`: HS).
     pub params: Option<LoopParams>,
 }
@@ -542,6 +560,7 @@ pub fn campaign_until(opts: &Options, stop: &AtomicBool) -> Result<Option<Campai
                     j2_noise_floor_pct: e.j2_noise_floor_pct,
                     command_roughness_ratio: e.command_roughness_ratio,
                     peak_command_m: e.peak_command_m,
+                    command_saturated_fraction: e.command_saturated_fraction,
                     params,
                 },
                 shown,
@@ -637,7 +656,8 @@ pub fn percentiles(v: &[f64]) -> [f64; 3] {
     [q(0.5), q(0.95), s[s.len() - 1]]
 }
 
-/// Percentiles of J1–J9 (and the noise floor, the roughness and the peak force) over the trials
+/// Percentiles of J1–J9 (and the noise floor, the roughness, the peak command, the saturated
+/// fraction and the peak force) over the trials
 /// of one case, input and scheme that are not void.
 #[derive(Debug, Clone, Serialize)]
 pub struct Group {
@@ -662,7 +682,7 @@ pub struct Group {
 }
 
 /// Names of the per-trial figures summarised in a [`Group`], in order.
-pub const GROUP_NAMES: [&str; 13] = [
+pub const GROUP_NAMES: [&str; 14] = [
     "J1_ms",
     "J2_pct",
     "J3_pct",
@@ -675,11 +695,12 @@ pub const GROUP_NAMES: [&str; 13] = [
     "J2_noise_floor_pct",
     "command_roughness_ratio",
     "peak_command_m",
+    "command_saturated_fraction",
     "peak_force_N",
 ];
 
 /// The per-trial figures of [`GROUP_NAMES`], in order (a row of `trials.csv`).
-pub fn figures(t: &Trial) -> [f64; 13] {
+pub fn figures(t: &Trial) -> [f64; GROUP_NAMES.len()] {
     let j = t.criteria.as_array();
     [
         j[0],
@@ -694,6 +715,7 @@ pub fn figures(t: &Trial) -> [f64; 13] {
         t.j2_noise_floor_pct,
         t.command_roughness_ratio,
         t.peak_command_m,
+        t.command_saturated_fraction,
         t.peak_force_n,
     ]
 }

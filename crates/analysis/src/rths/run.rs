@@ -1,7 +1,7 @@
 //! One run of the benchmark, lean: the engine's loop ([`dss::engine::run_into`]) over the
 //! input's ground motion prepared once per input, into a sink that keeps only the channels the
-//! evaluation reads ([`Kept`]), then J1–J9, J2's noise floor, the command's roughness and the
-//! peak force from them.
+//! evaluation reads ([`Kept`]), then J1–J9, J2's noise floor, the command's roughness, its peak,
+//! the fraction of it saturated by the D/A converter and the peak force from them.
 //!
 //! `dss simulate` ([`dss::simulation::simulate`]) runs the same loop with the same controller,
 //! numerical substructure and rig built by the same functions; what it adds and the benchmark
@@ -28,8 +28,16 @@ pub struct Kept {
 }
 
 impl Kept {
-    /// The fixed channels kept: x_p (measured), x_n (target), x_p true, u, f_p true.
-    pub const FIXED: [usize; 5] = [ch::X_P, ch::X_N, ch::X_P_TRUE, ch::U, ch::F_P_TRUE];
+    /// The fixed channels kept: x_p (measured), x_n (target), x_p true, u, f_p true, the rig's
+    /// status flags.
+    pub const FIXED: [usize; 6] = [
+        ch::X_P,
+        ch::X_N,
+        ch::X_P_TRUE,
+        ch::U,
+        ch::F_P_TRUE,
+        ch::STATUS,
+    ];
 
     /// A sink for a test of `layout` that keeps the fixed channels and the numerical
     /// displacements `x_<j>_m` of DOFs 1…`floors − 1`, with room for `capacity` samples.
@@ -76,6 +84,11 @@ impl Kept {
         &self.cols[4]
     }
 
+    /// The rig's status flags (`rig_status`, as numbers).
+    pub fn status(&self) -> &[f64] {
+        &self.cols[5]
+    }
+
     /// The numerical floors after the interface (floor 2, 3, …), displacements (m).
     pub fn floors(&self) -> Vec<&[f64]> {
         self.cols[Self::FIXED.len()..]
@@ -106,8 +119,12 @@ pub struct Evaluation {
     /// `u[k+1] − u[k]` over the RMS of the target's increments `x_t[k+1] − x_t[k]`, both in m per
     /// sample (see [`command_roughness_ratio`]).
     pub command_roughness_ratio: f64,
-    /// Largest |u| (m): the command's peak, to hold against the actuator's stroke.
+    /// Largest |u| (m): the controller's command's peak, before the D/A converter, to hold
+    /// against the converter's range and the actuator's stroke.
     pub peak_command_m: f64,
+    /// The fraction of samples whose command the rig's D/A converter saturated
+    /// ([`dss::engine::metrics::command_saturated_fraction`]).
+    pub command_saturated_fraction: f64,
     /// Largest |true actuator force| (N).
     pub peak_force_n: f64,
 }
@@ -173,6 +190,7 @@ pub fn evaluate(kept: &Kept, reference: &[Vec<f64>], ts: f64, outcome: &str) -> 
         j2_noise_floor_pct: floor,
         command_roughness_ratio: command_roughness_ratio(kept.u(), xt),
         peak_command_m: dss::engine::metrics::max_abs(kept.u()),
+        command_saturated_fraction: dss::engine::metrics::command_saturated_fraction(kept.status()),
         peak_force_n: dss::engine::metrics::max_abs(kept.f_true()),
     }
 }

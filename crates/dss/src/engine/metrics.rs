@@ -8,11 +8,34 @@
 //!   cross-correlation peak, unbiased by the records' ends), refined to a fraction of a sample;
 //!   `J2 = 100·sqrt(Σ(x_p − x_n)² / Σ x_n²)`, the normalised RMS tracking error (%);
 //!   `J3 = 100·max|x_p − x_n| / max|x_n|`, the normalised peak tracking error (%);
-//! * the error of the substructured response against the monolithic emulated system.
+//! * the error of the substructured response against the monolithic emulated system;
+//! * the share of samples whose command the rig's D/A converter saturated
+//!   ([`command_saturated_samples`], [`command_saturated_fraction`]).
 //!
 //! # Reference
 //! Silva, C. E., Gomez, D., Maghareh, A., Dyke, S. J., Spencer, B. F. (2020), *Benchmark control
 //! problem for real-time hybrid simulation*, Mech. Syst. Signal Process. 135, 106381.
+
+/// Samples of a `rig_status` column (the rig's flags as numbers) that carry the rig's
+/// `COMMAND_SATURATION`: the command the rig was given before that measurement was saturated by
+/// its D/A converter.
+pub fn command_saturated_samples(status: &[f64]) -> usize {
+    let bit = f64::from(dss_rig::RigStatus::COMMAND_SATURATION.0);
+    status
+        .iter()
+        // The flags are exact integers below 2^32: bit 7 is set when ⌊s / 128⌋ is odd.
+        .filter(|s| s.is_finite() && (s.div_euclid(bit) as u64) % 2 == 1)
+        .count()
+}
+
+/// [`command_saturated_samples`] over the samples of `status` (0 for none).
+pub fn command_saturated_fraction(status: &[f64]) -> f64 {
+    if status.is_empty() {
+        0.0
+    } else {
+        command_saturated_samples(status) as f64 / status.len() as f64
+    }
+}
 
 /// Largest absolute value, ignoring NaN (0 for an empty slice).
 pub fn max_abs(x: &[f64]) -> f64 {
@@ -320,6 +343,27 @@ impl super::RowSink for MaxAbsError {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn saturated_commands_are_counted_from_the_flag_alone() {
+        let sat = f64::from(dss_rig::RigStatus::COMMAND_SATURATION.0);
+        let valve = f64::from(dss_rig::RigStatus::VALVE_SATURATION.0);
+        let link = f64::from(dss_rig::RigStatus::LINK_FAULT.0);
+        let col = [
+            0.0,
+            sat,
+            sat + valve,
+            valve,
+            link,
+            256.0,
+            256.0 + sat,
+            f64::NAN,
+        ];
+        assert_eq!(command_saturated_samples(&col), 3);
+        assert_eq!(command_saturated_fraction(&col), 3.0 / 8.0);
+        assert_eq!(command_saturated_fraction(&[]), 0.0);
+        assert_eq!(command_saturated_samples(&[0.0; 5]), 0);
+    }
 
     #[test]
     fn j1_recovers_a_known_delay() {
