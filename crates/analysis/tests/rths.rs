@@ -96,7 +96,7 @@ fn cases_load_and_a_bad_case_is_named() {
     assert!(e.contains("case-9.toml"), "{e}");
 }
 
-/// Options of a short campaign: case 1, the chirp, fixed loop parameters, no noise.
+/// Options of a short campaign: case 1, the chirp, fixed loop parameters, the benchmark's noise.
 fn short_options(shared: PathBuf, work: &std::path::Path) -> rths::Options {
     rths::Options {
         shared,
@@ -106,10 +106,12 @@ fn short_options(shared: PathBuf, work: &std::path::Path) -> rths::Options {
         schemes: vec![dss::config::Scheme::Lsc],
         noise: true,
         seed: 5,
+        // A loop whose command stays within the benchmark's D/A converter (±38 mm) with the
+        // noise (docs/validation.md, section 7).
         params: Some(rths::LoopParams {
-            beta_per_s: 555.0,
-            b_per_s: 69.0,
-            corner_rad_s: 5550.0,
+            beta_per_s: 100.0,
+            b_per_s: 25.0,
+            corner_rad_s: 1000.0,
         }),
         targets: dss_analysis::tune::Targets::defaults(1.0 / rths::SAMPLE_RATE),
         hs: dss::controller::HsCompensation {
@@ -131,12 +133,19 @@ fn the_lean_run_gives_the_criteria_of_dss_simulate_and_clean_figures() {
     let opts = short_options(dir.clone(), work.path());
     let case = Case::load(&dir, 1).unwrap();
     let motion = rths::ground_motion(rths::Input::Chirp, &dir, work.path()).unwrap();
+    // dss's noise-blind choice for case 1 (β = 555 1/s, corner 5550 rad/s): its command
+    // saturates the D/A converter, which both paths must count alike.
+    let saturating = rths::LoopParams {
+        beta_per_s: 555.0,
+        b_per_s: 69.0,
+        corner_rad_s: 5550.0,
+    };
     let mut t = rths::description(
         &case,
         &motion,
         dss::config::Scheme::Nlsc,
         &opts,
-        opts.params.as_ref(),
+        Some(&saturating),
         0,
     )
     .unwrap();

@@ -44,8 +44,10 @@ fn without_the_shared_data_the_message_says_where_to_find_it() {
     );
 }
 
-/// One nominal LSC run of case 1 under the chirp (about 80,000 samples at 4096 Hz): completed,
-/// within the capacity, J2 within 0.3 percentage points of its noise floor (< 1 s).
+/// One nominal LSC run of case 1 under the chirp (about 80,000 samples at 4096 Hz) with dss's
+/// (noise-blind) choice of β: its command saturates the benchmark's D/A converter and the test is
+/// void; then with β = 100 1/s, b = 25 1/s, corner 1000 rad/s: completed, within the capacity,
+/// no command saturated, J2 within 0.5 percentage points of its noise floor (< 1 s each).
 #[test]
 fn one_nominal_run_writes_trials_and_summary() {
     let Some(shared) = shared() else {
@@ -79,15 +81,16 @@ fn one_nominal_run_writes_trials_and_summary() {
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
     let row: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |n: &str| row[head.iter().position(|h| *h == n).unwrap()];
-    assert_eq!(col("outcome"), "completed");
-    assert_eq!(col("void"), "false");
-    let j2: f64 = col("J2_pct").parse().unwrap();
-    let floor: f64 = col("J2_noise_floor_pct").parse().unwrap();
-    assert!(j2 >= floor && j2 < floor + 0.3, "J2 {j2} floor {floor}");
+    // The tuner knows nothing of the sensors' noise: the loop it chooses sends the measurement
+    // noise through the inverse of the plant into u, the D/A converter (±38 mm) saturates nearly
+    // every command, and the actuator reaches its capacity (docs/validation.md, section 7).
+    assert_eq!(col("void"), "true", "{}", col("outcome"));
+    let saturated: f64 = col("command_saturated_fraction").parse().unwrap();
+    assert!(saturated > 0.5 && saturated <= 1.0, "{saturated}");
     // The command's roughness (dimensionless) and peak (m), beside the criteria.
     let roughness: f64 = col("command_roughness_ratio").parse().unwrap();
     let peak_u: f64 = col("peak_command_m").parse().unwrap();
-    assert!(roughness > 1.0 && peak_u > 0.0, "{roughness} {peak_u}");
+    assert!(roughness > 1.0 && peak_u > 0.038, "{roughness} {peak_u}");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
             .unwrap();
@@ -115,7 +118,7 @@ fn one_nominal_run_writes_trials_and_summary() {
     let again = dss()
         .args(["benchmark", "rths", "--cases", "1", "--inputs", "chirp"])
         .args(["--trials", "0", "--schemes", "lsc", "--no-plots", "-q"])
-        .args(["--beta", "555", "--shared"])
+        .args(["--beta", "100", "--b", "25", "--corner", "1000", "--shared"])
         .arg(&shared)
         .arg("--out")
         .arg(&out_dir)
@@ -123,5 +126,17 @@ fn one_nominal_run_writes_trials_and_summary() {
         .unwrap();
     assert_eq!(again.status.code(), Some(0), "{again:?}");
     assert!(!out_dir.join("rths-criteria.png").exists());
-    assert!(out_dir.join("trials.csv").exists());
+    let csv = std::fs::read_to_string(out_dir.join("trials.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let row: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| row[head.iter().position(|h| *h == n).unwrap()];
+    assert_eq!(col("outcome"), "completed");
+    assert_eq!(col("void"), "false");
+    assert_eq!(col("command_saturated_fraction"), "0");
+    let j2: f64 = col("J2_pct").parse().unwrap();
+    let floor: f64 = col("J2_noise_floor_pct").parse().unwrap();
+    assert!(j2 >= floor && j2 < floor + 0.5, "J2 {j2} floor {floor}");
+    let peak_u: f64 = col("peak_command_m").parse().unwrap();
+    assert!(peak_u > 0.0 && peak_u < 0.038, "{peak_u}");
 }

@@ -1230,10 +1230,16 @@ fn a_saturated_command_is_counted_in_summary_json_and_does_not_stop_the_test() {
         .filter(|r| r[i].parse::<u32>().unwrap() & (1 << 7) != 0)
         .count();
     assert!(flagged > 0, "{stdout}");
-    assert_eq!(s["command_saturated_samples"].as_u64(), Some(flagged as u64));
+    assert_eq!(
+        s["command_saturated_samples"].as_u64(),
+        Some(flagged as u64)
+    );
     let fraction = s["command_saturated_fraction"].as_f64().unwrap();
     assert_eq!(fraction, flagged as f64 / csv.rows.len() as f64);
-    assert!(stdout.contains("the D/A converter saturated the command"), "{stdout}");
+    assert!(
+        stdout.contains("the D/A converter saturated the command"),
+        "{stdout}"
+    );
     // Without the table: none, and the one-line summary does not mention it.
     let (out, s) = simulate_with("enokida2016.toml", &["--set", "duration=1"]);
     assert_eq!(s["command_saturated_samples"].as_u64(), Some(0));
