@@ -1,10 +1,13 @@
 //! The real-time path allocates nothing: a counting global allocator watches every controller's
 //! `step`, the virtual rig's `step` and the numerical substructure's `complete`/`advance` over a
-//! few thousand samples of the paper's test.
+//! few thousand samples of the paper's test. Only the test's own thread is counted: under load
+//! the harness's main thread may allocate meanwhile (its "running for over 60 seconds" notice),
+//! which once showed up here as 4 allocations.
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use dss::controller::ControllerInput;
 use dss::{TestConfig, simulation};
@@ -14,11 +17,19 @@ use dss_structure::build_realtime;
 struct Counting;
 
 static COUNT: AtomicUsize = AtomicUsize::new(0);
-static ARMED: AtomicBool = AtomicBool::new(false);
+thread_local! {
+    /// Counting is on for this thread (const-initialised, no destructor: reading it allocates
+    /// nothing and works during thread teardown).
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn armed() -> bool {
+    ARMED.try_with(Cell::get).unwrap_or(false)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if ARMED.load(Ordering::Relaxed) {
+        if armed() {
             COUNT.fetch_add(1, Ordering::Relaxed);
         }
         unsafe { System.alloc(layout) }
@@ -27,7 +38,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if ARMED.load(Ordering::Relaxed) {
+        if armed() {
             COUNT.fetch_add(1, Ordering::Relaxed);
         }
         unsafe { System.realloc(ptr, layout, new_size) }
@@ -63,7 +74,7 @@ fn the_loop_allocates_nothing() {
         let mut rig = VirtualRig::new(&cfg.rig).unwrap();
         let mut m = rig.start().unwrap();
         COUNT.store(0, Ordering::SeqCst);
-        ARMED.store(true, Ordering::SeqCst);
+        ARMED.with(|a| a.set(true));
         for k in 0..5000 {
             let ag = 2.0 * (k as f64 * 0.008).sin();
             ns.complete(ag, -m.f_p);
@@ -80,7 +91,7 @@ fn the_loop_allocates_nothing() {
             m = rig.step(out.u).unwrap();
             ns.advance();
         }
-        ARMED.store(false, Ordering::SeqCst);
+        ARMED.with(|a| a.set(false));
         assert_eq!(
             COUNT.load(Ordering::SeqCst),
             0,
