@@ -272,20 +272,8 @@ impl RawServer {
             if !wait_readable(self.socket.as_raw_fd(), until) {
                 continue;
             }
-            while let Ok((len, from)) = self.socket.recv_from(&mut buf) {
-                s.stats.received += 1;
-                if from != s.peer {
-                    s.stats.wrong_peer += 1;
-                    continue;
-                }
-                match self.cmd.decode(&buf[..len], &mut values) {
-                    Ok(c) => {
-                        pending = Some((c, values[0]));
-                        break;
-                    }
-                    Err(RawError::Checksum) => s.stats.corrupt += 1,
-                    Err(RawError::Length(..)) => s.stats.malformed += 1,
-                }
+            if let Some(c) = self.next_command(s, &mut buf, &mut values) {
+                pending = Some((c, values[0]));
             }
         }
     }
@@ -326,24 +314,17 @@ impl RawServer {
                 let _ = sock.send_to(b, peer);
             });
             let mut fresh = false;
-            while let Ok((len, from)) = self.socket.recv_from(&mut buf) {
-                s.stats.received += 1;
-                if from != s.peer {
-                    s.stats.wrong_peer += 1;
-                    continue;
-                }
-                match self.cmd.decode(&buf[..len], &mut values) {
-                    Ok(c) if c >= 1 << 31 => s.stats.late += 1,
-                    Ok(_) if !values[0].is_finite() => s.report.non_finite_commands += 1,
-                    Ok(c) => {
-                        s.stats.accepted += 1;
-                        s.report.commands += 1;
-                        s.last_rx_ns = now;
-                        latest = Some((c, values[0]));
-                        fresh = true;
-                    }
-                    Err(RawError::Checksum) => s.stats.corrupt += 1,
-                    Err(RawError::Length(..)) => s.stats.malformed += 1,
+            while let Some(c) = self.next_command(s, &mut buf, &mut values) {
+                if c >= 1 << 31 {
+                    s.stats.late += 1;
+                } else if !values[0].is_finite() {
+                    s.report.non_finite_commands += 1;
+                } else {
+                    s.stats.accepted += 1;
+                    s.report.commands += 1;
+                    s.last_rx_ns = now;
+                    latest = Some((c, values[0]));
+                    fresh = true;
                 }
             }
             if now - s.last_rx_ns > watchdog {
@@ -378,6 +359,25 @@ impl RawServer {
     }
 
     /// One command (counter `c`, value `u`): answered, or the session's end.
+    /// The next command datagram from the session's peer waiting on the socket, decoded into
+    /// `values` (its counter), or `None` when none is waiting. Every datagram read is counted;
+    /// those from another address, with a bad checksum or a wrong length are counted and skipped.
+    fn next_command(&self, s: &mut Session, buf: &mut [u8], values: &mut [f64]) -> Option<u32> {
+        while let Ok((len, from)) = self.socket.recv_from(buf) {
+            s.stats.received += 1;
+            if from != s.peer {
+                s.stats.wrong_peer += 1;
+                continue;
+            }
+            match self.cmd.decode(&buf[..len], values) {
+                Ok(c) => return Some(c),
+                Err(RawError::Checksum) => s.stats.corrupt += 1,
+                Err(RawError::Length(..)) => s.stats.malformed += 1,
+            }
+        }
+        None
+    }
+
     fn on_command(&mut self, s: &mut Session, c: u32, u: f64) -> Option<String> {
         s.stats.accepted += 1;
         if c == u32::MAX || (!s.started && !self.link.sequence) {
