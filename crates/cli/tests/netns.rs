@@ -300,7 +300,13 @@ fn report(what: &str, s: &serde_json::Value, relay: &serde_json::Value) {
 
 #[test]
 fn the_dss_protocol_across_an_impaired_veth_path() {
-    let Some((s, relay)) = across("realtime-loopback.toml", &[], &IMPAIR) else {
+    // The relay's round trip (400-800 µs of delay, Python's own on top) is about a 1 ms sample;
+    // at 2 ms the measurement's one-way trip is well inside the sample on a loaded machine too.
+    let Some((s, relay)) = across(
+        "realtime-loopback.toml",
+        &["sample_time=0.002", "duration=4"],
+        &IMPAIR,
+    ) else {
         return;
     };
     report("dss protocol", &s, &relay);
@@ -321,7 +327,16 @@ fn the_dss_protocol_across_an_impaired_veth_path() {
 
 #[test]
 fn the_raw_profile_across_an_impaired_veth_path() {
-    let Some((s, relay)) = across("realtime-raw.toml", &[], &IMPAIR) else {
+    // A raw target answers each command (it keeps no clock of its own here), so the whole round
+    // trip must fit in the sample: the relay's 400-800 µs plus Python's own on a loaded machine
+    // took most of a 1 ms sample (p50 950 µs in one CI run: 465 of 605 measurements missed, the
+    // extrapolated plant ran away). At 2 ms the round trip takes under half the sample, as a lab
+    // would choose for a path this slow; 4 s keep some 4000 datagrams through the relay.
+    let Some((s, relay)) = across(
+        "realtime-raw.toml",
+        &["sample_time=0.002", "duration=4"],
+        &IMPAIR,
+    ) else {
         return;
     };
     report("raw profile", &s, &relay);
