@@ -61,6 +61,14 @@ pub struct LinkStats {
 }
 
 impl LinkStats {
+    /// Counts a sample without a fresh measurement (or command), the `consecutive`-th in a row.
+    pub fn count_missed(&mut self, consecutive: u32) {
+        self.missed_samples += 1;
+        self.max_consecutive_missed = self.max_consecutive_missed.max(u64::from(consecutive));
+    }
+}
+
+impl LinkStats {
     /// Datagrams dropped as not ours or broken: wrong peer, wrong session, corrupt, malformed.
     pub fn rejected(&self) -> u64 {
         self.wrong_peer + self.wrong_session + self.corrupt + self.malformed

@@ -748,12 +748,7 @@ impl RigServer {
                     .copied();
                 s.report.held += 1;
                 s.missing_run += 1;
-                self.link.stats.missed_samples += 1;
-                self.link.stats.max_consecutive_missed = self
-                    .link
-                    .stats
-                    .max_consecutive_missed
-                    .max(u64::from(s.missing_run));
+                self.link.stats.count_missed(s.missing_run);
                 status.insert(RigStatus::DEADLINE_MISS);
                 match newest {
                     Some((i, u)) => {

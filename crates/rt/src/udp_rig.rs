@@ -70,6 +70,30 @@ pub enum Missing {
     Hold,
 }
 
+impl Missing {
+    /// What stands in for sample `k`'s measurement: `last` (received for sample `last_sample`)
+    /// held, or continued along the line from `prev` (sample, x_p, f_p) through it; flagged
+    /// `LINK_FAULT` either way.
+    pub(crate) fn stand_in(
+        self,
+        last: Measurement,
+        last_sample: u64,
+        prev: Option<(u64, f64, f64)>,
+        k: u64,
+    ) -> Measurement {
+        let mut m = last;
+        if let (Missing::Extrapolate, Some((j, x, f))) = (self, prev) {
+            if last_sample > j && k > last_sample {
+                let r = (k - last_sample) as f64 / (last_sample - j) as f64;
+                m.x_p += r * (last.x_p - x);
+                m.f_p += r * (last.f_p - f);
+            }
+        }
+        m.status.insert(RigStatus::LINK_FAULT);
+        m
+    }
+}
+
 impl Default for UdpRigOptions {
     fn default() -> Self {
         Self {
@@ -562,21 +586,11 @@ impl UdpRig {
         }
         self.consumed = Some(k);
         self.consecutive_missed += 1;
-        self.link.stats.missed_samples += 1;
-        self.link.stats.max_consecutive_missed = self
-            .link
-            .stats
-            .max_consecutive_missed
-            .max(u64::from(self.consecutive_missed));
-        let mut m = self.last;
-        if let (Missing::Extrapolate, Some((j, x, f))) = (self.opts.missing, self.prev) {
-            if self.last_sample > j && k > self.last_sample {
-                let r = (k - self.last_sample) as f64 / (self.last_sample - j) as f64;
-                m.x_p += r * (self.last.x_p - x);
-                m.f_p += r * (self.last.f_p - f);
-            }
-        }
-        m.status.insert(RigStatus::LINK_FAULT);
+        self.link.stats.count_missed(self.consecutive_missed);
+        let m = self
+            .opts
+            .missing
+            .stand_in(self.last, self.last_sample, self.prev, k);
         Reception {
             measurement: m,
             fresh: false,
@@ -748,6 +762,27 @@ impl Rig for UdpRig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_missing_measurement_is_held_or_continued_along_the_last_two() {
+        let last = Measurement {
+            x_p: 2.0e-3,
+            f_p: 300.0,
+            status: RigStatus::OK,
+        };
+        // Received at samples 4 (x 1 mm, f 100 N) and 6 (2 mm, 300 N); sample 9 is missing.
+        let prev = Some((4, 1.0e-3, 100.0));
+        let x = Missing::Extrapolate.stand_in(last, 6, prev, 9);
+        assert!((x.x_p - 3.5e-3).abs() < 1e-15, "{x:?}");
+        assert!((x.f_p - 600.0).abs() < 1e-12, "{x:?}");
+        assert!(x.status.contains(RigStatus::LINK_FAULT));
+        let h = Missing::Hold.stand_in(last, 6, prev, 9);
+        assert_eq!((h.x_p, h.f_p), (last.x_p, last.f_p));
+        assert!(h.status.contains(RigStatus::LINK_FAULT));
+        // One measurement so far: nothing to continue along, so it is held.
+        let one = Missing::Extrapolate.stand_in(last, 6, None, 9);
+        assert_eq!((one.x_p, one.f_p), (last.x_p, last.f_p));
+    }
 
     #[test]
     fn an_interrupt_while_the_rig_is_awaited_gives_up_the_connection() {

@@ -11,7 +11,7 @@
 //! counter k + 1 (without a counter: the first datagram after command k). An older counter is
 //! *late* (counted, dropped), one seen before a *duplicate*, a wrong length or checksum
 //! *malformed*/*corrupt*; a measurement missing at its deadline is stood in for as with dss's
-//! protocol ([`Missing`]), flagged `LINK_FAULT`. The peer cannot say Bye, report its limits or
+//! protocol ([`Missing`](crate::udp_rig::Missing)), flagged `LINK_FAULT`. The peer cannot say Bye, report its limits or
 //! its interlock: dss's own interlocks (`[safety]`) are what protects the rig from dss's side.
 
 use std::net::{SocketAddr, UdpSocket};
@@ -30,7 +30,7 @@ use crate::protocol::ByeReason;
 use crate::raw::{MAX_RAW, PeerClockMode, RawError, RawLayout, RawSpec};
 use crate::rx_time::RxSocket;
 use crate::summary::{Check, RigSummary};
-use crate::udp_rig::{ChannelMap, Missing, Reception};
+use crate::udp_rig::{ChannelMap, Reception};
 
 /// Counters of the dry run's exchanges start here (the test's are the sample indices).
 const PING_BASE: u32 = 1 << 31;
@@ -478,20 +478,11 @@ impl LabLink for RawLink {
         }
         self.consumed = Some(k as u32);
         self.consecutive_missed += 1;
-        self.stats.missed_samples += 1;
-        self.stats.max_consecutive_missed = self
-            .stats
-            .max_consecutive_missed
-            .max(u64::from(self.consecutive_missed));
-        let mut m = self.last;
-        if let (Missing::Extrapolate, Some((j, x, f))) = (self.spec.missing, self.prev) {
-            if self.last_sample > j && k > self.last_sample {
-                let r = (k - self.last_sample) as f64 / (self.last_sample - j) as f64;
-                m.x_p += r * (self.last.x_p - x);
-                m.f_p += r * (self.last.f_p - f);
-            }
-        }
-        m.status.insert(RigStatus::LINK_FAULT);
+        self.stats.count_missed(self.consecutive_missed);
+        let m = self
+            .spec
+            .missing
+            .stand_in(self.last, self.last_sample, self.prev, k);
         Reception {
             measurement: m,
             fresh: false,
