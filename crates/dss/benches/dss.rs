@@ -3,7 +3,8 @@
 //! it, in the same group and run, the same test into the streaming metrics of a sweep cell, and
 //! writing every output of the test but the figures (`timeseries.csv` — shortest round-trip, and
 //! with `csv_digits` = 7 and 9 — or `.npy`, and `summary.json`), with the former writer (`format!`
-//! per value) as the yardstick; and the test into the sink of a `dss sweep` row (max |e| only).
+//! per value) as the yardstick, and the CSV's text formatted into memory alone (what the file
+//! system adds); and the test into the sink of a `dss sweep` row (max |e| only).
 //!
 //! `cargo bench -p dss --bench dss` (`-- "virtual test 40 s"` for the engine and outputs only)
 
@@ -149,6 +150,28 @@ fn bench(c: &mut Criterion) {
                 dss::output::write_all_as(&sim, dir.path(), false, dss::output::Format::Npy)
                     .unwrap(),
             )
+        })
+    });
+    // The CSV's text alone, into memory (no file): what the file system adds to the above.
+    let schema = dss::output::timeseries_schema(&sim);
+    let reference = sim
+        .reference
+        .as_ref()
+        .map(|r| r.displacement(sim.config.numerical.interface_dof()));
+    let mut text = Vec::new();
+    group.bench_function("nlsc, format timeseries.csv into memory (no file)", |b| {
+        b.iter(|| {
+            text.clear();
+            text = sim
+                .outcome
+                .record
+                .write_csv(&schema, std::mem::take(&mut text), &mut |k, v| {
+                    if let (Some(x), Some(v)) = (&reference, v.first_mut()) {
+                        *v = x.get(k).copied().unwrap_or(f64::NAN);
+                    }
+                })
+                .unwrap();
+            black_box(text.len())
         })
     });
     group.bench_function(

@@ -54,6 +54,11 @@ pub fn header<S: AsRef<str>>(names: impl IntoIterator<Item = S>, rows: usize) ->
 /// buffer as large as the file).
 const CHUNK_ROWS: usize = 4096;
 
+/// Samples gathered column by column at a time within a chunk: 128 records of a 20-column table
+/// are 20 KiB, which stay in the first-level cache while every column is put into them (a whole
+/// chunk, gathered column by column, went through the caches once per column).
+const BLOCK_ROWS: usize = 128;
+
 /// Write a `.npy` file of `rows` records named `names`, record k's field j being `columns[j][k]`
 /// (NaN where a column is shorter than `rows`). The records are gathered from the columns in
 /// chunks into one reused buffer and handed to `w` with one `write_all` per chunk, so `w` needs
@@ -70,27 +75,33 @@ pub fn write_columns<W: Write, S: AsRef<str>>(
     let names: Vec<S> = names.into_iter().collect();
     assert_eq!(names.len(), columns.len(), "one column per name");
     w.write_all(&header(&names, rows))?;
-    let width = columns.len();
-    let mut bytes: Vec<u8> = Vec::with_capacity(8 * width * CHUNK_ROWS.min(rows));
+    let record = 8 * columns.len();
+    if record == 0 {
+        w.flush()?;
+        return Ok(w);
+    }
+    // Zeroed once: every chunk overwrites all of its bytes.
+    let mut bytes = vec![0u8; record * CHUNK_ROWS.min(rows)];
     let mut start = 0;
     while start < rows {
         let end = (start + CHUNK_ROWS).min(rows);
-        bytes.clear();
-        bytes.resize(8 * width * (end - start), 0);
-        // Column by column into the record-major chunk: each column is read sequentially.
-        for (j, col) in columns.iter().enumerate() {
-            let have = col.len().clamp(start, end);
-            let mut at = 8 * j;
-            for &v in col.get(start..have).unwrap_or(&[]) {
-                bytes[at..at + 8].copy_from_slice(&v.to_le_bytes());
-                at += 8 * width;
-            }
-            for _ in have..end {
-                bytes[at..at + 8].copy_from_slice(&f64::NAN.to_le_bytes());
-                at += 8 * width;
+        let chunk = &mut bytes[..record * (end - start)];
+        for (b, block) in chunk.chunks_mut(record * BLOCK_ROWS).enumerate() {
+            let first = start + b * BLOCK_ROWS;
+            // Column by column into the block's records: each column is read sequentially.
+            for (j, col) in columns.iter().enumerate() {
+                let values = col.get(first..).unwrap_or(&[]);
+                let mut records = block.chunks_exact_mut(record);
+                // The values first: `zip` stops at their end without taking a record.
+                for (&v, rec) in values.iter().zip(records.by_ref()) {
+                    rec[8 * j..8 * j + 8].copy_from_slice(&v.to_le_bytes());
+                }
+                for rec in records {
+                    rec[8 * j..8 * j + 8].copy_from_slice(&f64::NAN.to_le_bytes());
+                }
             }
         }
-        w.write_all(&bytes)?;
+        w.write_all(chunk)?;
         start = end;
     }
     w.flush()?;

@@ -4,6 +4,7 @@
 //! against drift; `f_p` against `x_p`), with the monolithic reference where there is one.
 
 use std::fs::File;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use dss_plot::{Figure, Marker, Panel, Series, save_all};
@@ -23,6 +24,28 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> DssError + '_ {
 /// Create `dir` (and parents).
 pub fn ensure_dir(dir: &Path) -> Result<(), DssError> {
     std::fs::create_dir_all(dir).map_err(io_err(dir))
+}
+
+/// Create the output file `path` for writing, as a new file: an existing regular file of that
+/// name (a former run's output) is removed first rather than truncated; a symbolic link is
+/// written through, as `File::create` does.
+///
+/// Truncating a file that has data costs far more than writing it anew on Linux's ext4 (the
+/// usual file system): with its default `auto_da_alloc`, closing a file that was truncated to
+/// zero starts writing its new data back to the disk at once, and the next truncation of the
+/// same file waits for that writeback to end and frees its blocks. Rewriting the 6 MB
+/// `timeseries.npy` in place took 7–9 ms of waiting in `open` and 0.3–0.5 ms in `close`, beside
+/// 2–3 ms to write it (docs/benchmarks.md); a removed file's pages are dropped, and a new file
+/// goes to the disk with the kernel's ordinary writeback. Outputs are not synced either way
+/// (offline results, written again by running the test again; the real-time log of `dss run`
+/// has its own writer).
+pub fn create_file(path: &Path) -> Result<File, DssError> {
+    if std::fs::symlink_metadata(path).is_ok_and(|m| m.is_file() && m.len() > 0) {
+        // Where it cannot be removed (read-only directory, a file held open elsewhere on
+        // Windows), `File::create` below truncates it or says why it cannot.
+        let _ = std::fs::remove_file(path);
+    }
+    File::create(path).map_err(io_err(path))
 }
 
 /// The format of the time series.
@@ -93,7 +116,7 @@ fn reference_column(sim: &Simulation) -> Option<Vec<f64>> {
 /// `timeseries.csv`: the columns of [`timeseries_schema`].
 pub fn write_timeseries(sim: &Simulation, dir: &Path) -> Result<PathBuf, DssError> {
     let path = dir.join("timeseries.csv");
-    let f = File::create(&path).map_err(io_err(&path))?;
+    let f = create_file(&path)?;
     let schema = timeseries_schema(sim);
     let reference = reference_column(sim);
     sim.outcome
@@ -110,7 +133,7 @@ pub fn write_timeseries(sim: &Simulation, dir: &Path) -> Result<PathBuf, DssErro
 /// `timeseries.npy`: the columns of [`timeseries_schema`] as a structured array ([`crate::npy`]).
 pub fn write_timeseries_npy(sim: &Simulation, dir: &Path) -> Result<PathBuf, DssError> {
     let path = dir.join("timeseries.npy");
-    let f = File::create(&path).map_err(io_err(&path))?;
+    let f = create_file(&path)?;
     let schema = timeseries_schema(sim);
     let reference = reference_column(sim);
     let record = &sim.outcome.record;
@@ -136,7 +159,9 @@ pub fn write_summary(sim: &Simulation, dir: &Path) -> Result<PathBuf, DssError> 
     let path = dir.join("summary.json");
     let text = serde_json::to_string_pretty(&sim.summary)
         .map_err(|e| DssError::Other(format!("summary.json: {e}")))?;
-    std::fs::write(&path, text + "\n").map_err(io_err(&path))?;
+    let mut f = create_file(&path)?;
+    f.write_all((text + "\n").as_bytes())
+        .map_err(io_err(&path))?;
     Ok(path)
 }
 
