@@ -148,13 +148,25 @@ mod tests {
         let a: Vec<f64> = (0..rows).map(|k| k as f64).collect();
         let b: Vec<f64> = (0..rows).map(|k| -(k as f64) * 0.5).collect();
         let c: Vec<f64> = (0..CHUNK_ROWS + 3).map(|k| 1e-3 * k as f64).collect();
-        let data = write_columns(Vec::new(), ["a", "b", "c"], &[&a, &b, &c], rows).unwrap();
-        let body = &data[header(["a", "b", "c"], rows).len()..];
-        assert_eq!(body.len(), rows * 3 * 8);
+        // One that ends with a block of records, and one within the first block.
+        let d: Vec<f64> = (0..2 * BLOCK_ROWS).map(|k| k as f64 + 0.25).collect();
+        let e = [7.0; 5];
+        let cols: [&[f64]; 5] = [&a, &b, &c, &d, &e];
+        let names = ["a", "b", "c", "d", "e"];
+        let data = write_columns(Vec::new(), names, &cols, rows).unwrap();
+        let body = &data[header(names, rows).len()..];
+        assert_eq!(body.len(), rows * 5 * 8);
         let at = |k: usize, j: usize| {
-            let i = 8 * (3 * k + j);
+            let i = 8 * (5 * k + j);
             f64::from_le_bytes(body[i..i + 8].try_into().unwrap())
         };
+        // Every field of every record, against the columns.
+        for k in 0..rows {
+            for (j, col) in cols.iter().enumerate() {
+                let want = col.get(k).copied().unwrap_or(f64::NAN);
+                assert_eq!(at(k, j).to_bits(), want.to_bits(), "record {k}, field {j}");
+            }
+        }
         for k in [0, 1, CHUNK_ROWS - 1, CHUNK_ROWS, CHUNK_ROWS + 2, rows - 1] {
             assert_eq!(at(k, 0), k as f64, "a[{k}]");
             assert_eq!(at(k, 1), -(k as f64) * 0.5, "b[{k}]");

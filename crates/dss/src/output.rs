@@ -378,6 +378,84 @@ pub fn html_report(sim: &Simulation) -> dss_plot::html::Report {
 mod tests {
     use dss_plot::Marker;
 
+    /// An output written over a former run's file is the bytes of the same output written into
+    /// a new directory (and the same test's time series written once more is the same CSV), a
+    /// file the former run left there is replaced rather than written into (another name for it
+    /// keeps the former bytes), and a symbolic link is written through.
+    #[test]
+    fn outputs_written_over_former_ones_are_the_bytes_of_new_ones() {
+        let text = include_str!("../../../examples/enokida2016.toml");
+        let cfg = crate::TestConfig::from_toml(
+            text,
+            "examples/enokida2016.toml",
+            std::path::Path::new("."),
+            &["duration=2".to_string()],
+        )
+        .unwrap();
+        let sim = crate::simulate(&cfg, &mut |_, _| {}).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let (fresh, over) = (tmp.path().join("fresh"), tmp.path().join("over"));
+        let names = ["timeseries.csv", "timeseries.npy", "summary.json"];
+        let write = |dir: &std::path::Path| {
+            super::write_all_as(&sim, dir, false, super::Format::Csv).unwrap();
+            super::write_all_as(&sim, dir, false, super::Format::Npy).unwrap();
+        };
+        write(&fresh);
+        // A longer former file of each name, and a hard link to one of them.
+        super::ensure_dir(&over).unwrap();
+        for n in names {
+            std::fs::write(over.join(n), vec![b'#'; 3 << 20]).unwrap();
+        }
+        std::fs::hard_link(over.join("timeseries.csv"), tmp.path().join("kept.csv")).unwrap();
+        write(&over);
+        for n in names {
+            let (a, b) = (
+                std::fs::read(fresh.join(n)).unwrap(),
+                std::fs::read(over.join(n)).unwrap(),
+            );
+            assert!(
+                a == b,
+                "{n}: {} bytes new, {} over a former file",
+                a.len(),
+                b.len()
+            );
+        }
+        assert_eq!(
+            std::fs::read(tmp.path().join("kept.csv")).unwrap(),
+            vec![b'#'; 3 << 20]
+        );
+        // The CSV read back has the record's values (shortest round trip: the same f64).
+        let csv = std::fs::read(fresh.join("timeseries.csv")).unwrap();
+        let table = crate::table::StrictCsv::parse(&csv).unwrap();
+        let numbers = table.numbers().unwrap();
+        let r = &sim.outcome.record;
+        assert_eq!(numbers.len(), r.len());
+        let x_p = table.column("x_p_m").unwrap();
+        for (k, row) in numbers.iter().enumerate() {
+            // `-0` is written `0`.
+            let want = r.column(crate::engine::ch::X_P)[k];
+            assert!(
+                row[x_p] == want || (row[x_p].is_nan() && want.is_nan()),
+                "row {k}"
+            );
+        }
+        #[cfg(unix)]
+        {
+            let link = tmp.path().join("link");
+            super::ensure_dir(&link).unwrap();
+            let target = tmp.path().join("target.csv");
+            std::fs::write(&target, b"former").unwrap();
+            std::os::unix::fs::symlink(&target, link.join("timeseries.csv")).unwrap();
+            super::write_timeseries(&sim, &link).unwrap();
+            assert!(
+                std::fs::symlink_metadata(link.join("timeseries.csv"))
+                    .unwrap()
+                    .is_symlink()
+            );
+            assert!(std::fs::read(&target).unwrap() == csv);
+        }
+    }
+
     #[test]
     fn a_failed_reference_is_marked_where_it_stopped() {
         let sim = |extra: &str| {
