@@ -3,8 +3,9 @@
 //! it, in the same group and run, the same test into the streaming metrics of a sweep cell, and
 //! writing every output of the test but the figures (`timeseries.csv` — shortest round-trip, and
 //! with `csv_digits` = 7 and 9 — or `.npy`, and `summary.json`), with the former writer (`format!`
-//! per value) as the yardstick, and the CSV's text formatted into memory alone (what the file
-//! system adds); and the test into the sink of a `dss sweep` row (max |e| only).
+//! per value) as the yardstick, the CSV's text formatted into memory alone (what the file
+//! system adds) and the shortest round-trip formatter alone on every recorded value (the
+//! floor); and the test into the sink of a `dss sweep` row (max |e| only).
 //!
 //! `cargo bench -p dss --bench dss` (`-- "virtual test 40 s"` for the engine and outputs only)
 
@@ -174,6 +175,27 @@ fn bench(c: &mut Criterion) {
             black_box(text.len())
         })
     });
+    // The formatter alone: the shortest round-trip text of every value of the record, on one
+    // thread, into zmij's own buffer (no copy, no separators, no file): the floor of the CSV.
+    let values: usize = (0..sim.outcome.record.width())
+        .map(|i| sim.outcome.record.column(i).len())
+        .sum();
+    group.bench_function(
+        format!("nlsc, zmij alone: {values} recorded values (one thread, floor)"),
+        |b| {
+            b.iter(|| {
+                let mut f = zmij::Buffer::new();
+                let r = &sim.outcome.record;
+                let mut bytes = 0;
+                for i in 0..r.width() {
+                    for &v in r.column(i) {
+                        bytes += f.format(v).len();
+                    }
+                }
+                black_box(bytes)
+            })
+        },
+    );
     group.bench_function(
         "nlsc, former CSV writer (format! per value, yardstick)",
         |b| b.iter(|| black_box(former_csv(&sim.outcome.record).len())),
