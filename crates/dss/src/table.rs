@@ -214,6 +214,21 @@ impl DecimalTime {
     }
 }
 
+/// Room for the text of one real in either format of a [`CsvWriter`] ([`CsvWriter::real_text`]).
+pub(crate) struct RealText {
+    float: zmij::Buffer,
+    digits: [u8; crate::digits::TEXT_MAX],
+}
+
+impl RealText {
+    pub(crate) fn new() -> Self {
+        Self {
+            float: zmij::Buffer::new(),
+            digits: [0; crate::digits::TEXT_MAX],
+        }
+    }
+}
+
 /// A CSV file: a header of names, then rows of numbers (or text) in the format of the module
 /// documentation.
 ///
@@ -324,6 +339,16 @@ impl<W: Write> CsvWriter<W> {
             },
         }
         Ok(())
+    }
+
+    /// The text [`value`](Self::value) writes for the real `v` ([`Kind::Real`]), formatted into
+    /// `room` (without a separator; for [`formatted`](Self::formatted)).
+    #[inline(always)]
+    pub(crate) fn real_text<'b>(&self, v: f64, room: &'b mut RealText) -> &'b [u8] {
+        match self.digits {
+            None => format_f64(&mut room.float, v).as_bytes(),
+            Some(n) => crate::digits::format(v, n, &mut room.digits),
+        }
     }
 
     /// Where the next byte of the current row goes (a field's bytes span from before its value

@@ -4,7 +4,7 @@ use std::io::Write;
 use std::sync::mpsc::sync_channel;
 
 use super::schema::{Kind, Schema};
-use crate::table::CsvWriter;
+use crate::table::{CsvWriter, RealText};
 
 /// Column-oriented record of a test. Columns are allocated for the whole test before it starts,
 /// so recording a sample never allocates.
@@ -331,16 +331,57 @@ impl<'a> CsvColumns<'a> {
         }
     }
 
+    /// The real value of field `i` for sample `k`, for a field of the record's or the appended
+    /// values of [`Kind::Real`] (`None` for any other).
+    #[inline(always)]
+    fn real_at(&self, i: usize, k: usize) -> Option<f64> {
+        match *self.fields.get(i)? {
+            Field::Values(col, Kind::Real) => Some(col[k]),
+            Field::Appended(j, Kind::Real) => Some(self.appended[k * self.more + j]),
+            _ => None,
+        }
+    }
+
     /// Format sample k's row; `spans` (one per column) receives each field's bytes.
+    ///
+    /// Consecutive reals (up to [`REAL_RUN`]) are formatted one after the other, each into its
+    /// own `rooms` entry, before any is copied into the row: the copy of a text just formatted
+    /// (wide loads over the formatter's many narrow stores, which the processor does not forward
+    /// to them) would otherwise wait for those stores to reach the cache, once per value.
     fn row<W: Write>(
         &self,
         k: usize,
         out: &mut CsvWriter<W>,
         spans: &mut [std::ops::Range<usize>],
+        rooms: &mut [RealText; REAL_RUN],
     ) -> std::io::Result<()> {
-        for (i, field) in self.fields.iter().enumerate() {
+        let n = self.fields.len();
+        let mut i = 0;
+        while i < n {
+            let mut values = [0.0; REAL_RUN];
+            let mut run = 0;
+            while run < REAL_RUN {
+                let Some(v) = self.real_at(i + run, k) else {
+                    break;
+                };
+                values[run] = v;
+                run += 1;
+            }
+            if run > 0 {
+                let mut texts: [&[u8]; REAL_RUN] = [&[]; REAL_RUN];
+                for ((t, room), &v) in texts.iter_mut().zip(rooms.iter_mut()).zip(&values[..run]) {
+                    *t = out.real_text(v, room);
+                }
+                for (j, t) in texts[..run].iter().enumerate() {
+                    let before = out.position() + usize::from(i + j > 0);
+                    out.formatted(t);
+                    spans[i + j] = before..out.position();
+                }
+                i += run;
+                continue;
+            }
             let before = out.position() + usize::from(i > 0);
-            match *field {
+            match self.fields[i] {
                 Field::Values(col, kind) => out.value(col[k], kind)?,
                 Field::Appended(j, kind) => out.value(self.appended[k * self.more + j], kind)?,
                 Field::Constant(a, b) => out.formatted(&self.constants[a..b]),
@@ -348,6 +389,7 @@ impl<'a> CsvColumns<'a> {
                 Field::SameAs(j) => out.repeat(spans[j].clone()),
             }
             spans[i] = before..out.position();
+            i += 1;
         }
         out.end_row()
     }
@@ -359,12 +401,16 @@ impl<'a> CsvColumns<'a> {
         out: &mut CsvWriter<W>,
     ) -> std::io::Result<()> {
         let mut spans = vec![0..0; self.fields.len()];
+        let mut rooms: [RealText; REAL_RUN] = std::array::from_fn(|_| RealText::new());
         for k in range {
-            self.row(k, out, &mut spans)?;
+            self.row(k, out, &mut spans, &mut rooms)?;
         }
         Ok(())
     }
 }
+
+/// The most reals of a row formatted before they are copied into it ([`CsvColumns::row`]).
+const REAL_RUN: usize = 8;
 
 /// Where the engine puts the rows of a test ([`run_into`](super::run_into)): a [`Record`] keeps
 /// every channel, a [`metrics::Streaming`](super::metrics::Streaming) accumulator only the
