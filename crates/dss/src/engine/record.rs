@@ -240,9 +240,12 @@ impl Record {
 /// One part of the rows of a [`Record::write_csv`], formatted in memory.
 type Part = CsvWriter<std::io::Sink>;
 
-/// Rows formatted per part of a [`Record::write_csv`] (about 1.5 MB of text for the 19 columns
-/// of a test of the paper's structure).
-pub const CSV_PART_ROWS: usize = 4096;
+/// Rows formatted per part of a [`Record::write_csv`] (about 180 KB of text for the 19 columns
+/// of a test of the paper's structure: a part's buffer stays in the second-level cache between
+/// its formatting and its writing, and the buffers of a table, allocated for each table, are
+/// few pages to fault in; parts of 4096 rows, 1.9 MB buffers, spent 7 % of the writing's CPU time
+/// in page faults).
+pub const CSV_PART_ROWS: usize = 512;
 
 /// The most threads [`Record::write_csv`] formats on.
 pub const CSV_THREADS: usize = 8;
