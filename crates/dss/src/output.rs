@@ -27,7 +27,8 @@ pub fn ensure_dir(dir: &Path) -> Result<(), DssError> {
 }
 
 /// Create the output file `path` for writing, as a new file: an existing regular file of that
-/// name (a former run's output) is removed first rather than truncated; a symbolic link is
+/// name (a former run's output) is removed first rather than truncated, so the new file has the
+/// default permissions and other hard links to the former one keep its bytes; a symbolic link is
 /// written through, as `File::create` does.
 ///
 /// Truncating a file that has data costs far more than writing it anew on Linux's ext4 (the
