@@ -54,6 +54,11 @@ pub fn header<S: AsRef<str>>(names: impl IntoIterator<Item = S>, rows: usize) ->
 /// buffer as large as the file).
 const CHUNK_ROWS: usize = 4096;
 
+/// Samples gathered column by column at a time within a chunk: 128 records of a 20-column table
+/// are 20 KiB, which stay in the first-level cache while every column is put into them (a whole
+/// chunk, gathered column by column, went through the caches once per column).
+const BLOCK_ROWS: usize = 128;
+
 /// Write a `.npy` file of `rows` records named `names`, record k's field j being `columns[j][k]`
 /// (NaN where a column is shorter than `rows`). The records are gathered from the columns in
 /// chunks into one reused buffer and handed to `w` with one `write_all` per chunk, so `w` needs
@@ -70,27 +75,33 @@ pub fn write_columns<W: Write, S: AsRef<str>>(
     let names: Vec<S> = names.into_iter().collect();
     assert_eq!(names.len(), columns.len(), "one column per name");
     w.write_all(&header(&names, rows))?;
-    let width = columns.len();
-    let mut bytes: Vec<u8> = Vec::with_capacity(8 * width * CHUNK_ROWS.min(rows));
+    let record = 8 * columns.len();
+    if record == 0 {
+        w.flush()?;
+        return Ok(w);
+    }
+    // Zeroed once: every chunk overwrites all of its bytes.
+    let mut bytes = vec![0u8; record * CHUNK_ROWS.min(rows)];
     let mut start = 0;
     while start < rows {
         let end = (start + CHUNK_ROWS).min(rows);
-        bytes.clear();
-        bytes.resize(8 * width * (end - start), 0);
-        // Column by column into the record-major chunk: each column is read sequentially.
-        for (j, col) in columns.iter().enumerate() {
-            let have = col.len().clamp(start, end);
-            let mut at = 8 * j;
-            for &v in col.get(start..have).unwrap_or(&[]) {
-                bytes[at..at + 8].copy_from_slice(&v.to_le_bytes());
-                at += 8 * width;
-            }
-            for _ in have..end {
-                bytes[at..at + 8].copy_from_slice(&f64::NAN.to_le_bytes());
-                at += 8 * width;
+        let chunk = &mut bytes[..record * (end - start)];
+        for (b, block) in chunk.chunks_mut(record * BLOCK_ROWS).enumerate() {
+            let first = start + b * BLOCK_ROWS;
+            // Column by column into the block's records: each column is read sequentially.
+            for (j, col) in columns.iter().enumerate() {
+                let values = col.get(first..).unwrap_or(&[]);
+                let mut records = block.chunks_exact_mut(record);
+                // The values first: `zip` stops at their end without taking a record.
+                for (&v, rec) in values.iter().zip(records.by_ref()) {
+                    rec[8 * j..8 * j + 8].copy_from_slice(&v.to_le_bytes());
+                }
+                for rec in records {
+                    rec[8 * j..8 * j + 8].copy_from_slice(&f64::NAN.to_le_bytes());
+                }
             }
         }
-        w.write_all(&bytes)?;
+        w.write_all(chunk)?;
         start = end;
     }
     w.flush()?;
@@ -137,13 +148,25 @@ mod tests {
         let a: Vec<f64> = (0..rows).map(|k| k as f64).collect();
         let b: Vec<f64> = (0..rows).map(|k| -(k as f64) * 0.5).collect();
         let c: Vec<f64> = (0..CHUNK_ROWS + 3).map(|k| 1e-3 * k as f64).collect();
-        let data = write_columns(Vec::new(), ["a", "b", "c"], &[&a, &b, &c], rows).unwrap();
-        let body = &data[header(["a", "b", "c"], rows).len()..];
-        assert_eq!(body.len(), rows * 3 * 8);
+        // One that ends with a block of records, and one within the first block.
+        let d: Vec<f64> = (0..2 * BLOCK_ROWS).map(|k| k as f64 + 0.25).collect();
+        let e = [7.0; 5];
+        let cols: [&[f64]; 5] = [&a, &b, &c, &d, &e];
+        let names = ["a", "b", "c", "d", "e"];
+        let data = write_columns(Vec::new(), names, &cols, rows).unwrap();
+        let body = &data[header(names, rows).len()..];
+        assert_eq!(body.len(), rows * 5 * 8);
         let at = |k: usize, j: usize| {
-            let i = 8 * (3 * k + j);
+            let i = 8 * (5 * k + j);
             f64::from_le_bytes(body[i..i + 8].try_into().unwrap())
         };
+        // Every field of every record, against the columns.
+        for k in 0..rows {
+            for (j, col) in cols.iter().enumerate() {
+                let want = col.get(k).copied().unwrap_or(f64::NAN);
+                assert_eq!(at(k, j).to_bits(), want.to_bits(), "record {k}, field {j}");
+            }
+        }
         for k in [0, 1, CHUNK_ROWS - 1, CHUNK_ROWS, CHUNK_ROWS + 2, rows - 1] {
             assert_eq!(at(k, 0), k as f64, "a[{k}]");
             assert_eq!(at(k, 1), -(k as f64) * 0.5, "b[{k}]");

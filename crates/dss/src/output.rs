@@ -4,6 +4,7 @@
 //! against drift; `f_p` against `x_p`), with the monolithic reference where there is one.
 
 use std::fs::File;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use dss_plot::{Figure, Marker, Panel, Series, save_all};
@@ -23,6 +24,29 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> DssError + '_ {
 /// Create `dir` (and parents).
 pub fn ensure_dir(dir: &Path) -> Result<(), DssError> {
     std::fs::create_dir_all(dir).map_err(io_err(dir))
+}
+
+/// Create the output file `path` for writing, as a new file: an existing regular file of that
+/// name (a former run's output) is removed first rather than truncated, so the new file has the
+/// default permissions and other hard links to the former one keep its bytes; a symbolic link is
+/// written through, as `File::create` does.
+///
+/// Truncating a file that has data costs far more than writing it anew on Linux's ext4 (the
+/// usual file system): with its default `auto_da_alloc`, closing a file that was truncated to
+/// zero starts writing its new data back to the disk at once, and the next truncation of the
+/// same file waits for that writeback to end and frees its blocks. Rewriting the 6 MB
+/// `timeseries.npy` in place took 7–9 ms of waiting in `open` and 0.3–0.5 ms in `close`, beside
+/// 2–3 ms to write it (docs/benchmarks.md); a removed file's pages are dropped, and a new file
+/// goes to the disk with the kernel's ordinary writeback. Outputs are not synced either way
+/// (offline results, written again by running the test again; the real-time log of `dss run`
+/// has its own writer).
+pub fn create_file(path: &Path) -> Result<File, DssError> {
+    if std::fs::symlink_metadata(path).is_ok_and(|m| m.is_file() && m.len() > 0) {
+        // Where it cannot be removed (read-only directory, a file held open elsewhere on
+        // Windows), `File::create` below truncates it or says why it cannot.
+        let _ = std::fs::remove_file(path);
+    }
+    File::create(path).map_err(io_err(path))
 }
 
 /// The format of the time series.
@@ -93,7 +117,7 @@ fn reference_column(sim: &Simulation) -> Option<Vec<f64>> {
 /// `timeseries.csv`: the columns of [`timeseries_schema`].
 pub fn write_timeseries(sim: &Simulation, dir: &Path) -> Result<PathBuf, DssError> {
     let path = dir.join("timeseries.csv");
-    let f = File::create(&path).map_err(io_err(&path))?;
+    let f = create_file(&path)?;
     let schema = timeseries_schema(sim);
     let reference = reference_column(sim);
     sim.outcome
@@ -110,7 +134,7 @@ pub fn write_timeseries(sim: &Simulation, dir: &Path) -> Result<PathBuf, DssErro
 /// `timeseries.npy`: the columns of [`timeseries_schema`] as a structured array ([`crate::npy`]).
 pub fn write_timeseries_npy(sim: &Simulation, dir: &Path) -> Result<PathBuf, DssError> {
     let path = dir.join("timeseries.npy");
-    let f = File::create(&path).map_err(io_err(&path))?;
+    let f = create_file(&path)?;
     let schema = timeseries_schema(sim);
     let reference = reference_column(sim);
     let record = &sim.outcome.record;
@@ -136,7 +160,9 @@ pub fn write_summary(sim: &Simulation, dir: &Path) -> Result<PathBuf, DssError> 
     let path = dir.join("summary.json");
     let text = serde_json::to_string_pretty(&sim.summary)
         .map_err(|e| DssError::Other(format!("summary.json: {e}")))?;
-    std::fs::write(&path, text + "\n").map_err(io_err(&path))?;
+    let mut f = create_file(&path)?;
+    f.write_all((text + "\n").as_bytes())
+        .map_err(io_err(&path))?;
     Ok(path)
 }
 
@@ -352,6 +378,84 @@ pub fn html_report(sim: &Simulation) -> dss_plot::html::Report {
 #[cfg(test)]
 mod tests {
     use dss_plot::Marker;
+
+    /// An output written over a former run's file is the bytes of the same output written into
+    /// a new directory (and the same test's time series written once more is the same CSV), a
+    /// file the former run left there is replaced rather than written into (another name for it
+    /// keeps the former bytes), and a symbolic link is written through.
+    #[test]
+    fn outputs_written_over_former_ones_are_the_bytes_of_new_ones() {
+        let text = include_str!("../../../examples/enokida2016.toml");
+        let cfg = crate::TestConfig::from_toml(
+            text,
+            "examples/enokida2016.toml",
+            std::path::Path::new("."),
+            &["duration=2".to_string()],
+        )
+        .unwrap();
+        let sim = crate::simulate(&cfg, &mut |_, _| {}).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let (fresh, over) = (tmp.path().join("fresh"), tmp.path().join("over"));
+        let names = ["timeseries.csv", "timeseries.npy", "summary.json"];
+        let write = |dir: &std::path::Path| {
+            super::write_all_as(&sim, dir, false, super::Format::Csv).unwrap();
+            super::write_all_as(&sim, dir, false, super::Format::Npy).unwrap();
+        };
+        write(&fresh);
+        // A longer former file of each name, and a hard link to one of them.
+        super::ensure_dir(&over).unwrap();
+        for n in names {
+            std::fs::write(over.join(n), vec![b'#'; 3 << 20]).unwrap();
+        }
+        std::fs::hard_link(over.join("timeseries.csv"), tmp.path().join("kept.csv")).unwrap();
+        write(&over);
+        for n in names {
+            let (a, b) = (
+                std::fs::read(fresh.join(n)).unwrap(),
+                std::fs::read(over.join(n)).unwrap(),
+            );
+            assert!(
+                a == b,
+                "{n}: {} bytes new, {} over a former file",
+                a.len(),
+                b.len()
+            );
+        }
+        assert_eq!(
+            std::fs::read(tmp.path().join("kept.csv")).unwrap(),
+            vec![b'#'; 3 << 20]
+        );
+        // The CSV read back has the record's values (shortest round trip: the same f64).
+        let csv = std::fs::read(fresh.join("timeseries.csv")).unwrap();
+        let table = crate::table::StrictCsv::parse(&csv).unwrap();
+        let numbers = table.numbers().unwrap();
+        let r = &sim.outcome.record;
+        assert_eq!(numbers.len(), r.len());
+        let x_p = table.column("x_p_m").unwrap();
+        for (k, row) in numbers.iter().enumerate() {
+            // `-0` is written `0`.
+            let want = r.column(crate::engine::ch::X_P)[k];
+            assert!(
+                row[x_p] == want || (row[x_p].is_nan() && want.is_nan()),
+                "row {k}"
+            );
+        }
+        #[cfg(unix)]
+        {
+            let link = tmp.path().join("link");
+            super::ensure_dir(&link).unwrap();
+            let target = tmp.path().join("target.csv");
+            std::fs::write(&target, b"former").unwrap();
+            std::os::unix::fs::symlink(&target, link.join("timeseries.csv")).unwrap();
+            super::write_timeseries(&sim, &link).unwrap();
+            assert!(
+                std::fs::symlink_metadata(link.join("timeseries.csv"))
+                    .unwrap()
+                    .is_symlink()
+            );
+            assert!(std::fs::read(&target).unwrap() == csv);
+        }
+    }
 
     #[test]
     fn a_failed_reference_is_marked_where_it_stopped() {
