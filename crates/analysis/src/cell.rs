@@ -11,11 +11,12 @@
 //! Silva, C. E. et al. (2020), *Benchmark control problem for real-time hybrid simulation*, MSSP
 //! 135, 106381 (the criteria J1–J3).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
 use dss::TestConfig;
 use dss::clock::VirtualClock;
-use dss::config::Scheme;
+use dss::config::{Description, Scheme};
 use dss::design::Design;
 use dss::engine::{self, Layout, RowSink, RunOutcome, metrics};
 use dss::outcome::Outcome;
@@ -35,19 +36,110 @@ use crate::stability::LoopVerdict;
 pub const J1_MAX_LAG_S: f64 = 0.1;
 
 /// A cell's description: the base description's text with the cell's overrides applied,
-/// validated, and its design (none for HS).
+/// validated, and its design (none for HS). A set of cells of one description is cheaper through
+/// [`Base`], which parses the text once and shares designs; the result is the same.
 pub fn configure(
     text: &str,
     origin: &str,
     base_dir: &Path,
     overrides: &[String],
 ) -> Result<(TestConfig, Option<Design>)> {
-    let c = TestConfig::from_toml(text, origin, base_dir, overrides)?;
-    let design = match c.controller.scheme {
-        Scheme::Hs => None,
-        _ => Some(dss::simulation::design(&c)?),
-    };
-    Ok((c, design))
+    let (c, design) = Base::new(text, origin, base_dir)?.configure(overrides)?;
+    Ok((c, design.map(Arc::unwrap_or_clone)))
+}
+
+/// How many designs a [`Base`] keeps (the most recently computed).
+const DESIGNS_KEPT: usize = 64;
+
+/// The base description of a set of cells (a sweep's), parsed once, and the designs its cells
+/// needed, by what a design reads: each cell's overrides are applied to a copy of the parsed
+/// document ([`Description::overridden`]), and a cell whose design inputs equal those of an
+/// earlier cell (a sweep that perturbs only the rig or the specimen, or the LSC and NLSC cells
+/// of one point) shares that cell's design. Safe to use from the threads of a sweep.
+#[derive(Debug)]
+pub struct Base {
+    doc: Description,
+    base_dir: PathBuf,
+    /// The designs computed so far, by [`design_key`], oldest first.
+    designs: Mutex<Vec<(String, Arc<Design>)>>,
+}
+
+impl Base {
+    /// The description `text` (named `origin` in messages; relative paths against `base_dir`).
+    ///
+    /// # Errors
+    /// A TOML syntax error of `text`, naming `origin`.
+    pub fn new(text: &str, origin: &str, base_dir: &Path) -> Result<Self> {
+        Ok(Base {
+            doc: Description::parse(text, origin, &[])?,
+            base_dir: base_dir.to_path_buf(),
+            designs: Mutex::new(Vec::new()),
+        })
+    }
+
+    /// A cell's description: the base with `overrides` applied, validated, and its design (none
+    /// for HS), shared with the earlier cells whose design inputs are the same. The same as
+    /// [`configure`] of the base's text with `overrides`.
+    ///
+    /// # Errors
+    /// A malformed override or one that does not fit the description, an invalid value (naming
+    /// the `--set` that wrote it), or a design that refuses the estimates.
+    pub fn configure(&self, overrides: &[String]) -> Result<(TestConfig, Option<Arc<Design>>)> {
+        let doc = self.doc.overridden(overrides)?;
+        let c = TestConfig::from_description(&doc, &self.base_dir)?;
+        let design = match c.controller.scheme {
+            Scheme::Hs => None,
+            _ => Some(self.design(&c)?),
+        };
+        Ok((c, design))
+    }
+
+    /// The design of `c`, computed or the one of an earlier cell with the same inputs.
+    fn design(&self, c: &TestConfig) -> Result<Arc<Design>> {
+        let key = design_key(c)?;
+        let lock = || self.designs.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, d)) = lock().iter().find(|(k, _)| *k == key) {
+            return Ok(Arc::clone(d));
+        }
+        // Computed outside the lock: two threads may both compute a design (the same), never
+        // wait on each other.
+        let d = Arc::new(dss::simulation::design(c)?);
+        let mut designs = lock();
+        if !designs.iter().any(|(k, _)| *k == key) {
+            if designs.len() == DESIGNS_KEPT {
+                designs.remove(0);
+            }
+            designs.push((key, Arc::clone(&d)));
+        }
+        Ok(d)
+    }
+}
+
+/// What [`dss::simulation::design`] reads of a description: `[design]` (the estimates, the
+/// reduction, its numerical model), the numerical substructure where `[design]` has none (the
+/// design linearises it), and the controller's `beta`, `b` and `properness_corner`; not the rig,
+/// the specimen, the scheme, the limits or the sample time.
+#[derive(Serialize)]
+struct DesignInputs<'a> {
+    design: &'a dss::config::DesignConfig,
+    numerical: Option<&'a dss_structure::NumericalSpec>,
+    beta: f64,
+    b: Option<f64>,
+    properness_corner: Option<f64>,
+}
+
+/// [`DesignInputs`] of `c` as TOML text: equal texts, equal designs (the numbers are written as
+/// their shortest round-trip decimals, so two keys are equal only where the values are).
+fn design_key(c: &TestConfig) -> Result<String> {
+    let k = &c.controller;
+    toml::to_string(&DesignInputs {
+        design: &c.design,
+        numerical: c.design.numerical.is_none().then_some(&c.numerical),
+        beta: k.beta,
+        b: k.b,
+        properness_corner: k.properness_corner,
+    })
+    .map_err(|e| crate::error::AnalysisError::Numerical(format!("the design's inputs: {e}")))
 }
 
 /// The linear verdict of a cell's loop.

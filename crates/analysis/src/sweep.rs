@@ -330,13 +330,15 @@ pub fn sweep_until(
     }
     let total = jobs.len();
     let done = AtomicUsize::new(0);
+    // Parsed once; the cells share it and their designs.
+    let base = cell::Base::new(&text, &cfg.origin, &cfg.base_dir)?;
     let cells: Option<Vec<Cell>> = jobs
         .par_iter()
         .map(|j| {
             if stop.load(Ordering::Relaxed) {
                 return None;
             }
-            let c = run_cell(cfg, &text, &axes, j, motion.as_ref(), opts);
+            let c = run_cell(&base, &axes, j, motion.as_ref(), opts);
             let k = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(k, total);
             Some(c)
@@ -358,8 +360,7 @@ pub fn sweep_until(
 }
 
 fn run_cell(
-    cfg: &TestConfig,
-    text: &str,
+    base: &cell::Base,
     axes: &[Axis],
     j: &Job,
     motion: Option<&GroundMotion>,
@@ -401,9 +402,10 @@ fn run_cell(
         overrides.push(format!("{}={:e}", a.key, yv));
     }
     let result = (|| -> Result<()> {
-        let (c, design) = cell::configure(text, &cfg.origin, &cfg.base_dir, &overrides)?;
+        let (c, design) = base.configure(&overrides)?;
+        let design = design.as_deref();
         if opts.linear {
-            let l = cell::linear(&c, design.as_ref(), opts.pade_order, &opts.linearisation)?;
+            let l = cell::linear(&c, design, opts.pade_order, &opts.linearisation)?;
             cell.continuous_stable = Some(l.continuous_stable);
             cell.continuous_tau_cr_s = l.continuous_tau_cr_s;
             cell.spectral_abscissa_1_s = l.spectral_abscissa_per_s;
@@ -413,7 +415,7 @@ fn run_cell(
         }
         if let Some(m) = motion {
             // The row needs the outcome and max |e| only: nothing else is accumulated.
-            let (outcome, max_abs_error_m) = cell::virtual_verdict(&c, design.as_ref(), m)?;
+            let (outcome, max_abs_error_m) = cell::virtual_verdict(&c, design, m)?;
             cell.virtual_stable = Some(outcome.is_completed());
             cell.max_abs_error_m = Some(max_abs_error_m);
             cell.unstable_at_s = outcome.stopped_at_s();

@@ -10,6 +10,7 @@
 //! `numerical.storeys[0].damping` are the same key.
 
 use std::fmt;
+use std::sync::Arc;
 
 use serde::de::DeserializeOwned;
 use toml_edit::{ArrayOfTables, DocumentMut, Item, Value};
@@ -172,16 +173,27 @@ pub enum Origin {
 }
 
 /// A description's text with its overrides applied, ready to deserialise.
+///
+/// The file's parsed document is shared (an [`Arc`]) by the descriptions made from it with
+/// [`overridden`](Self::overridden): a sweep parses its base description once and applies each
+/// cell's overrides to a copy of the parsed document, with the same result as
+/// [`parse`](Self::parse) of the text with all the overrides.
 #[derive(Debug, Clone)]
 pub struct Description {
     origin: String,
-    original: String,
+    /// The file: its text and its parsed document (the spans of its values).
+    file: Arc<File>,
+    /// The document after the overrides (`None`: no overrides, the file's document).
+    doc: Option<DocumentMut>,
     edited: String,
-    /// Line `i` (from 0) of the edited text is line `line_map[i]` (from 1) of the file, or `None`
-    /// where an override wrote it.
-    line_map: Vec<Option<usize>>,
     overrides: Vec<Override>,
-    spans: Option<toml_edit::Document<String>>,
+}
+
+/// The text of a description's file and its parsed document.
+#[derive(Debug)]
+struct File {
+    text: String,
+    spans: toml_edit::Document<String>,
 }
 
 impl Description {
@@ -201,23 +213,55 @@ impl Description {
                 file: origin.to_string(),
                 msg: e.to_string(),
             })?;
-        let edited = if parsed.is_empty() {
-            text.to_string()
-        } else {
-            let mut doc = spans.clone().into_mut();
-            for o in &parsed {
-                set(&mut doc, o)?;
-            }
-            doc.to_string()
-        };
-        let line_map = line_map(text, &edited);
-        Ok(Description {
+        let base = Description {
             origin: origin.to_string(),
-            original: text.to_string(),
+            file: Arc::new(File {
+                text: text.to_string(),
+                spans,
+            }),
+            doc: None,
+            edited: text.to_string(),
+            overrides: Vec::new(),
+        };
+        base.with(parsed)
+    }
+
+    /// This description with `overrides` applied after its own, without parsing the file again:
+    /// the same description as [`parse`](Self::parse) of the file's text with this
+    /// description's overrides followed by `overrides`.
+    ///
+    /// # Errors
+    /// [`ConfigError::Override`] for a malformed override (a usage error),
+    /// [`ConfigError::OverridePath`] for one whose path does not fit the description.
+    pub fn overridden(&self, overrides: &[String]) -> Result<Self, ConfigError> {
+        let parsed = overrides
+            .iter()
+            .map(|o| Override::parse(o))
+            .collect::<Result<Vec<_>, _>>()?;
+        self.with(parsed)
+    }
+
+    /// This description with the parsed `more` applied after its own overrides.
+    fn with(&self, more: Vec<Override>) -> Result<Self, ConfigError> {
+        if more.is_empty() {
+            return Ok(self.clone());
+        }
+        let mut doc = match &self.doc {
+            Some(d) => d.clone(),
+            None => self.file.spans.clone().into_mut(),
+        };
+        for o in &more {
+            set(&mut doc, o)?;
+        }
+        let edited = doc.to_string();
+        let mut overrides = self.overrides.clone();
+        overrides.extend(more);
+        Ok(Description {
+            origin: self.origin.clone(),
+            file: Arc::clone(&self.file),
+            doc: Some(doc),
             edited,
-            line_map,
-            overrides: parsed,
-            spans: Some(spans),
+            overrides,
         })
     }
 
@@ -249,9 +293,11 @@ impl Description {
             return msg.to_string();
         };
         let (line, col) = line_col(&self.edited, span.start);
-        match self.line_map.get(line).copied().flatten() {
+        // Mapped only here: an error is rare, the map costs a longest common subsequence.
+        let line_map = line_map(&self.file.text, &self.edited);
+        match line_map.get(line).copied().flatten() {
             Some(l) => {
-                let text = self.original.lines().nth(l - 1).unwrap_or("");
+                let text = self.file.text.lines().nth(l - 1).unwrap_or("");
                 format!("line {l}, column {}: {msg}\n {l:>5} | {text}", col + 1)
             }
             None => {
@@ -285,10 +331,7 @@ impl Description {
         {
             return Origin::Set(o.arg.clone());
         }
-        let Some(doc) = &self.spans else {
-            return Origin::Unknown;
-        };
-        let mut cur = doc.as_item();
+        let mut cur = self.file.spans.as_item();
         for s in &path.0 {
             let next = match s {
                 Step::Key(k) => cur.get(k.as_str()),
@@ -304,7 +347,7 @@ impl Description {
             other => other.span(),
         };
         match span {
-            Some(s) => Origin::Line(line_col(&self.original, s.start).0 + 1),
+            Some(s) => Origin::Line(line_col(&self.file.text, s.start).0 + 1),
             None => Origin::Unknown,
         }
     }

@@ -513,3 +513,60 @@ fn output_csv_digits_is_checked() {
         assert!(err.contains("digits"), "{set}: {err}");
     }
 }
+
+/// A description parsed once and overridden per use (a sweep's cells) is the description parsed
+/// with all the overrides: the same text, the same values, the same errors and locations.
+#[test]
+fn overriding_a_parsed_description_is_parsing_with_the_overrides() {
+    let text = example();
+    let base = Description::parse(&text, "test.toml", &[]).unwrap();
+    let first = base.overridden(&["rig.delay=4e-3".to_string()]).unwrap();
+    let cases: [&[&str]; 7] = [
+        &[],
+        &["controller.beta=80"],
+        &[
+            "design.physical.stiffness=1.7e5",
+            "numerical.storeys[0].damping=300",
+        ],
+        &["rig.delay=six"],
+        &["limits.window=1e-5"],
+        &["controller.betta=3"],
+        &["rig.delay.x=1"],
+    ];
+    for o in cases {
+        let o: Vec<String> = o.iter().map(|s| s.to_string()).collect();
+        for (from, before) in [
+            (&base, vec![]),
+            (&first, vec!["rig.delay=4e-3".to_string()]),
+        ] {
+            let all: Vec<String> = before.iter().chain(&o).cloned().collect();
+            let direct = Description::parse(&text, "test.toml", &all);
+            let over = from.overridden(&o);
+            match (over, direct) {
+                (Ok(a), Ok(b)) => {
+                    assert_eq!(a.text(), b.text(), "{all:?}");
+                    for key in ["rig.delay", "controller.beta", "limits.window", "title"] {
+                        assert_eq!(a.locate(key), b.locate(key), "{all:?}: {key}");
+                    }
+                    let ca = TestConfig::from_description(&a, Path::new("."));
+                    let cb = TestConfig::from_description(&b, Path::new("."));
+                    match (ca, cb) {
+                        (Ok(x), Ok(y)) => assert_eq!(x, y, "{all:?}"),
+                        (Err(x), Err(y)) => assert_eq!(x.to_string(), y.to_string(), "{all:?}"),
+                        (x, y) => panic!("{all:?}: {:?} vs {:?}", x.is_ok(), y.is_ok()),
+                    }
+                }
+                (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string(), "{all:?}"),
+                (a, b) => panic!("{all:?}: {:?} vs {:?}", a.is_ok(), b.is_ok()),
+            }
+        }
+    }
+    // A bad value is named by its line in the file or by its --set, as parsed directly.
+    let err = TestConfig::from_description(
+        &base.overridden(&["rig.delay=six".to_string()]).unwrap(),
+        Path::new("."),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("--set rig.delay=six"), "{err}");
+}
