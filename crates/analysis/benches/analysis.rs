@@ -93,6 +93,28 @@ fn sweep_cell(c: &mut Criterion) {
             })
         },
     );
+    // The same marginal cost in a sweep of the rig's specimen (the true c_p and k_p): the
+    // design's inputs are those of the description in every cell, so the cells share one design.
+    let specimen = SweepOptions {
+        params: vec![
+            "rig.specimen.damping".to_string(),
+            "rig.specimen.stiffness".to_string(),
+        ],
+        ..grid.clone()
+    };
+    g.bench_function(
+        "per cell of a 2 × 2 sweep of the specimen (nlsc, 40 s virtual test only)",
+        |b| {
+            b.iter_custom(|iters| {
+                let started = std::time::Instant::now();
+                for _ in 0..iters {
+                    let r = one_thread.install(|| sweep(&cfg, &specimen, &|_, _| {}).unwrap());
+                    assert_eq!(r.cells.len(), 4);
+                }
+                started.elapsed() / 4
+            })
+        },
+    );
     // The engine benchmark's 40 s test (a full record), in the same run, as the yardstick.
     let motion =
         dss::simulation::prepare_motion(&cfg.ground_motion, &cfg.base_dir, 1e-3, cfg.duration)
@@ -117,6 +139,19 @@ fn sweep_cell(c: &mut Criterion) {
             .steps
         })
     });
+    // A cell's test alone, as a row of `dss sweep` runs it (max |e| only, no record), without
+    // the cell's set-up (its description, design and the sweep's motion): what a cell costs
+    // beyond this is its set-up.
+    g.bench_function(
+        "engine 40 s test (nlsc, max |e| only, a sweep row's test)",
+        |b| {
+            b.iter(|| {
+                dss_analysis::cell::virtual_verdict(&cfg, design.as_ref(), &motion)
+                    .unwrap()
+                    .1
+            })
+        },
+    );
     g.finish();
 }
 

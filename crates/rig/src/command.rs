@@ -229,7 +229,8 @@ impl CommandPath {
     #[inline]
     pub fn taps(&self, lag: usize) -> Taps {
         let i = self.head + self.depth - lag;
-        [self.hist[i - 2], self.hist[i - 1], self.hist[i]]
+        let t = &self.hist[i - 2..=i];
+        [t[0], t[1], t[2]]
     }
 
     /// Jet weights at the start and at the end of piece `idx`.

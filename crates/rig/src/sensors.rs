@@ -66,7 +66,7 @@ impl Converter {
         match self.step {
             None => (v, clipped),
             Some(d) => {
-                let code = round(quotient(v, d, self.inv_step)).clamp(self.code_min, self.code_max);
+                let code = code(v, d, self.inv_step).clamp(self.code_min, self.code_max);
                 (code * d, clipped)
             }
         }
@@ -116,18 +116,32 @@ impl Sensor {
     }
 }
 
-/// `v / d` where rounding it can tell, else `v · (1/d)`: the product differs from the correctly
-/// rounded quotient by at most a few ulps, which moves `round` only when the quotient is within
-/// them of a half-integer; there (a window of 1e-9, far wider than the ulps) the division is
-/// done. So the codes are those of `round(v / d)`, bit for bit, without a division per reading
-/// (a division's latency was a sixth of a reading). `v` is clipped to the range, so |v/d| is at
-/// most 2^{bits−1} and the products' error below 1e-10.
+/// 2^52: adding and subtracting it rounds a value of [0, 2^51) to the nearest integer.
+const SHIFT: f64 = 4_503_599_627_370_496.0;
+
+/// The code `round(v / d)` (half away from zero), bit for bit, without a division and without
+/// integer conversions: q = v · (1/d) differs from the rounded quotient v/d by at most a few ulps
+/// (a relative 2^-51), which moves the rounding only when q is within them of a half-integer. q
+/// is rounded to the nearest integer by the 2^52 shift (ties to even, exact below 2^51) and the
+/// sign put back; where |q| is within `1e-9 + |q|·2^-40` of a half-integer (a window far wider
+/// than the ulps; it covers every |q| ≥ 2^39, where the shift would not be exact, and NaN) the
+/// division and [`round`] are done. `v` is clipped to the range, so |q| is at most 2^31 + 1 (32
+/// bits) and the window is rarely entered.
 #[inline]
-fn quotient(v: f64, d: f64, inv_d: f64) -> f64 {
+fn code(v: f64, d: f64, inv_d: f64) -> f64 {
     let q = v * inv_d;
-    // |q| ≤ 2^{bits−1} + 1 after the clip, so `as i64` truncates it exactly.
-    let frac = (q - q as i64 as f64).abs();
-    if (frac - 0.5).abs() < 1e-9 { v / d } else { q }
+    let a = q.abs();
+    let r = (a + SHIFT) - SHIFT;
+    // How far a's fraction is from one half (a − r is exact: r is within a factor 2 of a, or 0).
+    let off_half = 0.5 - (a - r).abs();
+    let window = 1e-9 + a * (1.0 / 1_099_511_627_776.0); // 2^-40
+    // `!(≥)`: NaN takes the exact path too.
+    if !(off_half >= window) {
+        round(v / d)
+    } else {
+        // r ≥ 0 has the magnitude of the rounded q; its sign is q's (−0 for −0.3, as f64::round).
+        r.copysign(q)
+    }
 }
 
 /// `x.round()` (half away from zero) without the call into libm that `f64::round` is on a
@@ -150,7 +164,7 @@ fn round(x: f64) -> f64 {
 }
 
 #[cfg(test)]
-mod quotient_tests {
+mod code_tests {
     /// The codes through the reciprocal are those of the division, near half-integers too.
     #[test]
     fn codes_are_those_of_the_division() {
@@ -170,7 +184,7 @@ mod quotient_tests {
                     [h, h * (1.0 + f64::EPSILON), h * (1.0 - f64::EPSILON)][i % 3]
                 };
                 let want = super::round(v / d);
-                let got = super::round(super::quotient(v, d, inv));
+                let got = super::code(v, d, inv);
                 assert_eq!(got.to_bits(), want.to_bits(), "v = {v:e}, d = {d:e}");
             }
         }
@@ -257,5 +271,76 @@ mod converter_tests {
         assert_eq!(c.convert(1000.4 * d), (1000.0 * d, false));
         assert_eq!(c.convert(-1000.6 * d), (-1001.0 * d, false));
         assert_eq!(c.convert(0.05), (131_071.0 * d, true));
+    }
+}
+
+#[cfg(test)]
+mod exact_codes_tests {
+    use super::Converter;
+
+    /// The converter's reading against its definition, `Δ·clamp(round(clip(v)/Δ))` with the
+    /// division and `f64::round`, bit for bit: every resolution from 2 to 32 bits, values spread
+    /// over the range, exact half-codes and their neighbours a few ulps away, beyond the range,
+    /// ±0 and NaN.
+    #[test]
+    fn readings_are_the_definition_bit_for_bit() {
+        let mut u = 0x2545_F491_4F6C_DD1D_u64;
+        let mut next = move || {
+            u ^= u << 13;
+            u ^= u >> 7;
+            u ^= u << 17;
+            (u >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for bits in [2, 3, 8, 12, 16, 18, 20, 24, 28, 31, 32] {
+            for range in [0.038, 0.12, 25e3, 1.0, 3.3e-7] {
+                let c = Converter::new(range, bits);
+                let d = 2.0 * range / 2f64.powi(bits as i32);
+                let top = 2f64.powi(bits as i32 - 1);
+                let want = |v: f64| -> (f64, bool) {
+                    let w = v.clamp(-range, range);
+                    ((w / d).round().clamp(-top, top - 1.0) * d, v.abs() > range)
+                };
+                let mut check = |v: f64| {
+                    let (got, clipped) = c.convert(v);
+                    let (w, wc) = want(v);
+                    assert_eq!(
+                        (got.to_bits(), clipped),
+                        (w.to_bits(), wc),
+                        "{bits} bits, range {range:e}, v = {v:e}"
+                    );
+                };
+                for v in [
+                    0.0,
+                    -0.0,
+                    range,
+                    -range,
+                    2.0 * range,
+                    -2.0 * range,
+                    0.3 * d,
+                    -0.3 * d,
+                ] {
+                    check(v);
+                }
+                for _ in 0..20_000 {
+                    let m = 2.0 * next() - 1.0;
+                    check(1.1 * m * range);
+                    // A half-code and its neighbours: exact ties, and products a few ulps off.
+                    let h = ((m * top).trunc() + 0.5f64.copysign(m)) * d;
+                    let mut x = h;
+                    for _ in 0..4 {
+                        check(x);
+                        check(-x);
+                        x = f64::from_bits(x.to_bits() + 1);
+                    }
+                    let mut x = h;
+                    for _ in 0..4 {
+                        x = f64::from_bits(x.to_bits() - 1);
+                        check(x);
+                    }
+                }
+                let (n, clipped) = c.convert(f64::NAN);
+                assert!(n.is_nan() && !clipped);
+            }
+        }
     }
 }

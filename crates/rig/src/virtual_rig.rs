@@ -404,10 +404,16 @@ fn linear_sample<const N: usize>(
     let pieces = command.pieces();
     let last = pieces.len() - 1;
     let mut taps = [0.0; 3];
+    // The pieces of a sample mostly share one knot interval (all of them where the delay is on
+    // the sub-step grid): its taps are read once.
+    let mut lag = usize::MAX;
     let mut pinned = false;
     let mut f_k = 0.0;
     for (idx, piece) in pieces.iter().enumerate() {
-        taps = command.taps(piece.lag);
+        if piece.lag != lag {
+            lag = piece.lag;
+            taps = command.taps(lag);
+        }
         p.advance(idx, &taps);
         pinned = p.clamp(limits.stroke);
         let (x, f_dyn) = if pinned {
