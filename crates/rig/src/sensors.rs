@@ -135,12 +135,12 @@ fn code(v: f64, d: f64, inv_d: f64) -> f64 {
     // How far a's fraction is from one half (a − r is exact: r is within a factor 2 of a, or 0).
     let off_half = 0.5 - (a - r).abs();
     let window = 1e-9 + a * (1.0 / 1_099_511_627_776.0); // 2^-40
-    // `!(≥)`: NaN takes the exact path too.
-    if !(off_half >= window) {
-        round(v / d)
-    } else {
+    if off_half >= window {
         // r ≥ 0 has the magnitude of the rounded q; its sign is q's (−0 for −0.3, as f64::round).
         r.copysign(q)
+    } else {
+        // Near a half-integer, or NaN (every comparison with NaN is false).
+        round(v / d)
     }
 }
 
@@ -300,7 +300,7 @@ mod exact_codes_tests {
                     let w = v.clamp(-range, range);
                     ((w / d).round().clamp(-top, top - 1.0) * d, v.abs() > range)
                 };
-                let mut check = |v: f64| {
+                let check = |v: f64| {
                     let (got, clipped) = c.convert(v);
                     let (w, wc) = want(v);
                     assert_eq!(
