@@ -14,7 +14,9 @@
 //!
 //! built here column by column by applying one sample to unit vectors (every operation is linear,
 //! so this is exact up to rounding). The loop is stable when every eigenvalue of `Φ_cl` lies inside
-//! the unit circle; `s = ln(z)/T` gives the equivalent continuous poles. Nothing is cancelled: the
+//! the unit circle; `s = ln(z)/T` gives the equivalent continuous poles. The sensors' noise
+//! enters as two more inputs, where the controller reads `x_p` and the numerical substructure
+//! reads `f_p`; the command's response to it is an H2 norm ([`noise`]). Nothing is cancelled: the
 //! free–free substructure's double integrator, the controllers' hidden modes, the block-form
 //! NLSC's Tustin differentiator pole at `z = −1` are all eigenvalues. The tests check the model
 //! against the engine running the real controller, integrator and virtual rig, sample by sample.
@@ -27,6 +29,7 @@
 pub mod controller;
 pub mod integrator;
 pub mod margins;
+pub mod noise;
 pub mod rig;
 
 use dss::TestConfig;
@@ -60,6 +63,10 @@ pub struct SampledLoop {
     pub layout: [usize; 4],
     /// The same loop broken at the command into the rig.
     pub open: OpenLoop,
+    /// The closed loop from the sensors' noise to the command: `Φ_cl`, inputs the noise added to
+    /// the measured `x_p` (m, where the controller reads it) and to the measured `f_p` (N, where
+    /// the numerical substructure reads it), output `u` (m) ([`noise`]).
+    pub noise: Ss<Discrete>,
 }
 
 /// The sampled loop broken at the command into the rig (the actuator's input, where the continuous
@@ -133,7 +140,15 @@ impl Parts {
 
     /// One sample: next state and the outputs. `drive`: the command the rig receives (`None`: the
     /// controller's own `u`, the closed loop; `Some(v)`: the loop broken at the command).
-    fn step(&self, xi: &DVector<f64>, ground: f64, drive: Option<f64>) -> (DVector<f64>, [f64; 5]) {
+    /// `noise`: what the sensors add to the measured `[x_p, f_p]` (m, N), read by the controller
+    /// and by the numerical substructure; the outputs are the true `x_p`, `e` and `f_p`.
+    fn step(
+        &self,
+        xi: &DVector<f64>,
+        ground: f64,
+        drive: Option<f64>,
+        noise: [f64; 2],
+    ) -> (DVector<f64>, [f64; 5]) {
         let nr = self.rig.order();
         let nh = self.hist;
         let nn = self.integ.order();
@@ -143,7 +158,7 @@ impl Parts {
         let nu = xi.rows(nr + nh, nn).into_owned();
         let c: Vec<f64> = xi.rows(nr + nh + nn, nc).iter().copied().collect();
         let (x_p, f_p) = self.rig.measure(&z, &hist);
-        let done = self.integ.complete(&nu, -f_p, ground);
+        let done = self.integ.complete(&nu, -(f_p + noise[1]), ground);
         let i = self.integ.interface();
         let x = self.integ.x(&nu);
         let inputs = Inputs {
@@ -151,7 +166,7 @@ impl Parts {
             x_n: x[i],
             v_n: done.v[i],
             a_n: done.a[i],
-            x_p,
+            x_p: x_p + noise[0],
         };
         let (u, c_next) = self.ctrl.step(&c, &inputs);
         let v = drive.unwrap_or(u);
@@ -212,22 +227,39 @@ impl SampledLoop {
         for j in 0..n {
             let mut e = DVector::zeros(n);
             e[j] = 1.0;
-            let (next, y) = parts.step(&e, 0.0, None);
+            let (next, y) = parts.step(&e, 0.0, None, [0.0; 2]);
             phi.set_column(j, &next);
             for (r, v) in y.iter().enumerate() {
                 c[(r, j)] = *v;
             }
-            open_a.set_column(j, &parts.step(&e, 0.0, Some(0.0)).0);
+            open_a.set_column(j, &parts.step(&e, 0.0, Some(0.0), [0.0; 2]).0);
         }
-        let (gamma, y) = parts.step(&DVector::zeros(n), 1.0, None);
+        let (gamma, y) = parts.step(&DVector::zeros(n), 1.0, None, [0.0; 2]);
         if phi.iter().chain(gamma.iter()).any(|v| !v.is_finite()) {
             return Err(AnalysisError::Numerical(format!(
                 "the sampled {} loop has non-finite coefficients",
                 kind.name()
             )));
         }
-        let open_b = parts.step(&DVector::zeros(n), 0.0, Some(1.0)).0;
+        let open_b = parts.step(&DVector::zeros(n), 0.0, Some(1.0), [0.0; 2]).0;
         let open = OpenLoop::new(open_a, &open_b, &c.row(2).transpose(), ts)?;
+        // The sensors' noise: one column per sensor, into the next state and the command.
+        let mut noise_b = DMatrix::zeros(n, 2);
+        let mut noise_d = DMatrix::zeros(1, 2);
+        for s in 0..2 {
+            let mut w = [0.0; 2];
+            w[s] = 1.0;
+            let (next, y) = parts.step(&DVector::zeros(n), 0.0, None, w);
+            noise_b.set_column(s, &next);
+            noise_d[(0, s)] = y[2];
+        }
+        let noise = Ss::new(
+            phi.clone(),
+            noise_b,
+            c.rows(2, 1).into_owned(),
+            noise_d,
+            Discrete::new(ts)?,
+        )?;
         let sys = Ss::new(
             phi,
             DMatrix::from_column_slice(n, 1, gamma.as_slice()),
@@ -245,6 +277,7 @@ impl SampledLoop {
                 parts.ctrl.order(),
             ],
             open,
+            noise,
         })
     }
 

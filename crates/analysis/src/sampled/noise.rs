@@ -1,0 +1,237 @@
+//! The command's response to the sensors' noise: an H2 norm of the sampled loop.
+//!
+//! The LVDT's reading is `x_p + n_x`, the load cell's `f_p + n_f`, each error white from sample
+//! to sample (the rig's Gaussian noise plus its converter's quantisation). The controller reads
+//! `x_p` (in `e = x_n − x_p`), the numerical substructure reads `f_p` (and through `x_n` the
+//! controller again): the sampled loop with these two inputs and the command `u` as its output is
+//! [`SampledLoop::noise`](super::SampledLoop::noise),
+//!
+//! ```text
+//!   ξ[k+1] = Φ_cl ξ[k] + Γ_n n[k],   u[k] = C_u ξ[k] + D_n n[k],   n = [n_x, n_f].
+//! ```
+//!
+//! For independent white noises of variances `σ_x², σ_f²` per sample the stationary variance of
+//! `u` is the squared H2 norm of `H(z) diag(σ_x, σ_f)`:
+//!
+//! ```text
+//!   E[u²] = C_u P C_uᵀ + D_n Σ D_nᵀ,   P = Φ P Φᵀ + Γ_n Σ Γ_nᵀ,   Σ = diag(σ_x², σ_f²),
+//! ```
+//!
+//! `P` the state's covariance, the solution of the discrete Lyapunov equation. It is solved on the
+//! minimal realisation of the scaled noise loop ([`dss_lti::Ss::minreal`]: the modes the noise
+//! reaches and the command sees), by Smith's doubling `P ← P + A P Aᵀ, A ← A²` (each step doubles
+//! the number of terms of `P = Σ_k A^k Q A^kᵀ`; a mode of modulus `ρ` needs about
+//! `log₂(40/(1 − ρ))` steps). A minimal mode that does not decay (judged modulus
+//! ([`super::judged_moduli`]) not below `1 − UNIT_CIRCLE_TOL`) makes the variance unbounded:
+//! [`command_noise`] returns `None`. The variance of a sensor's error ([`sensor_variance`]) is
+//! `noise_std² + Δ²/12`, `Δ` its converter's step (the uniform quantisation error's own variance,
+//! Widrow & Kollár ch. 4; the rig clips and quantises the noisy reading, so both add).
+//!
+//! # Reference
+//! Åström, K. J., Wittenmark, B. (1997), *Computer-Controlled Systems*, 3rd ed., §10.4 (the
+//! covariance of a discrete system driven by white noise, the discrete Lyapunov equation);
+//! Smith, R. A. (1968), "Matrix equation XA + BX = C", *SIAM J. Appl. Math.* 16(1), 198–201 (the
+//! doubling iteration); Zhou, K., Doyle, J. C., Glover, K. (1996), *Robust and Optimal Control*,
+//! §4.4 (the H2 norm from the Gramian); Widrow, B., Kollár, I. (2008), *Quantization Noise*,
+//! Cambridge University Press, ch. 4 (Δ²/12).
+
+use dss_lti::{Discrete, MINREAL_TOL, Ss};
+use dss_rig::{RigSpec, SensorSpec};
+use nalgebra::DMatrix;
+
+use super::{SampledLoop, UNIT_CIRCLE_TOL, judged_radius};
+use crate::error::{AnalysisError, Result};
+
+/// The variance per sample of a sensor's reading error (m² or N²): `noise_std² + Δ²/12`,
+/// `Δ = 2·range/2^bits` (no quantisation term when `bits = 0`).
+pub fn sensor_variance(s: &SensorSpec) -> f64 {
+    let q = if s.bits > 0 {
+        let step = 2.0 * s.range / 2f64.powi(s.bits as i32);
+        step * step / 12.0
+    } else {
+        0.0
+    };
+    s.noise_std * s.noise_std + q
+}
+
+/// The variances `[σ_x², σ_f²]` of the rig's LVDT (m²) and load cell (N²) ([`sensor_variance`]),
+/// in the order of [`SampledLoop::noise`]'s inputs.
+pub fn rig_noise_variances(rig: &RigSpec) -> [f64; 2] {
+    [
+        sensor_variance(&rig.sensors.lvdt),
+        sensor_variance(&rig.sensors.load_cell),
+    ]
+}
+
+/// The solution `P` of the discrete Lyapunov equation `P = A P Aᵀ + Q` by Smith's doubling, for
+/// a stable `A` (every eigenvalue inside the unit circle); `None` if it does not converge within
+/// 64 doublings (a mode of modulus within about `1e-17` of 1, or outside).
+pub fn dlyap(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let mut p = q.clone();
+    let mut ak = a.clone();
+    for _ in 0..64 {
+        let add = &ak * &p * ak.transpose();
+        p += &add;
+        let (dn, pn) = (add.norm(), p.norm());
+        if !pn.is_finite() {
+            return None;
+        }
+        ak = &ak * &ak;
+        if dn <= 1e-16 * pn && ak.norm() <= 1e-8 {
+            // Symmetrise away the round-off.
+            return Some((&p + p.transpose()) * 0.5);
+        }
+    }
+    None
+}
+
+/// The stationary variance of the single output of `sys` driven by independent white noises on
+/// its inputs of variances `var` (one per input, per sample): `C P Cᵀ + D Σ Dᵀ` on the minimal
+/// realisation of `sys` scaled by `diag(√var)`. `None`: a mode the noise reaches and the output
+/// sees does not decay (the variance grows without bound).
+///
+/// # Errors
+/// `var` has the wrong length or a negative or non-finite entry; `sys` has more than one output;
+/// the minimal realisation or the eigenvalue solver fails.
+pub fn output_variance(sys: &Ss<Discrete>, var: &[f64]) -> Result<Option<f64>> {
+    if var.len() != sys.n_inputs() || var.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+        return Err(AnalysisError::option(
+            "noise variances",
+            format!(
+                "expected {} finite variances ≥ 0, got {var:?}",
+                sys.n_inputs()
+            ),
+        ));
+    }
+    if sys.n_outputs() != 1 {
+        return Err(AnalysisError::Unsupported(format!(
+            "the output variance of a system with {} outputs (expected one)",
+            sys.n_outputs()
+        )));
+    }
+    let scale = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
+        var.len(),
+        var.iter().map(|v| v.sqrt()),
+    ));
+    let b = sys.b() * &scale;
+    let d = sys.d() * &scale;
+    let feed = (&d * d.transpose())[(0, 0)];
+    if b.iter().all(|v| *v == 0.0) || sys.n_states() == 0 {
+        return Ok(Some(feed));
+    }
+    let scaled = Ss::new(sys.a().clone(), b, sys.c().clone(), d, sys.timebase())?;
+    let m = scaled.minreal(MINREAL_TOL)?.sys;
+    if m.n_states() == 0 {
+        return Ok(Some(feed));
+    }
+    let poles = crate::pade::eigenvalues(m.a())?;
+    if judged_radius(&poles) >= 1.0 - UNIT_CIRCLE_TOL {
+        return Ok(None);
+    }
+    let q = m.b() * m.b().transpose();
+    let Some(p) = dlyap(m.a(), &q) else {
+        return Ok(None);
+    };
+    let v = (m.c() * p * m.c().transpose())[(0, 0)] + feed;
+    Ok(v.is_finite().then_some(v.max(0.0)))
+}
+
+/// The predicted RMS of the command `u` (m) of the sampled loop `l` under the sensors' noise of
+/// variances `var = [σ_x², σ_f²]` ([`rig_noise_variances`]); `None`: unbounded.
+///
+/// # Errors
+/// As [`output_variance`].
+pub fn command_noise(l: &SampledLoop, var: [f64; 2]) -> Result<Option<f64>> {
+    Ok(output_variance(&l.noise, &var)?.map(f64::sqrt))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ss(a: &[f64], n: usize, b: &[f64], c: &[f64], d: &[f64], m: usize) -> Ss<Discrete> {
+        Ss::new(
+            DMatrix::from_row_slice(n, n, a),
+            DMatrix::from_row_slice(n, m, b),
+            DMatrix::from_row_slice(1, n, c),
+            DMatrix::from_row_slice(1, m, d),
+            Discrete::new(1e-3).unwrap(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_first_order_loop_has_the_closed_form_variance() {
+        // u[k] = c ξ[k] + d n[k], ξ[k+1] = a ξ[k] + b n[k]: E[u²] = σ² (c² b²/(1 − a²) + d²).
+        for (a, b, c, d) in [
+            (0.9, 1.0, 2.0, 0.5),
+            (-0.5, 0.3, 1.0, 0.0),
+            (0.999, 1e-3, 1e3, 0.0),
+        ] {
+            let s = ss(&[a], 1, &[b], &[c], &[d], 1);
+            let var = 4e-10;
+            let got = output_variance(&s, &[var]).unwrap().unwrap();
+            let want = var * (c * c * b * b / (1.0 - a * a) + d * d);
+            assert!((got - want).abs() <= 1e-10 * want, "{a}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn a_loop_that_does_not_decay_is_unbounded_and_a_hidden_one_is_not() {
+        // An integrator the noise drives and the output sees.
+        let s = ss(&[1.0], 1, &[1.0], &[1.0], &[0.0], 1);
+        assert_eq!(output_variance(&s, &[1.0]).unwrap(), None);
+        // The same integrator unseen by the output beside a decaying mode: only that one counts.
+        let s = ss(
+            &[1.0, 0.0, 0.0, 0.5],
+            2,
+            &[1.0, 1.0],
+            &[0.0, 1.0],
+            &[0.0],
+            1,
+        );
+        let got = output_variance(&s, &[1.0]).unwrap().unwrap();
+        assert!((got - 1.0 / 0.75).abs() < 1e-12, "{got}");
+        // Independent inputs add.
+        let s = ss(&[0.5], 1, &[1.0, 2.0], &[1.0], &[0.0, 1.0], 2);
+        let got = output_variance(&s, &[1.0, 0.25]).unwrap().unwrap();
+        let want = 1.0 / 0.75 + 0.25 * (4.0 / 0.75 + 1.0);
+        assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        assert!(output_variance(&s, &[1.0]).is_err());
+        assert!(output_variance(&s, &[1.0, -1.0]).is_err());
+    }
+
+    #[test]
+    fn the_doubling_solves_the_lyapunov_equation() {
+        let a = DMatrix::from_row_slice(3, 3, &[0.9, 0.2, 0.0, -0.1, 0.8, 0.3, 0.0, 0.0, -0.95]);
+        let q = DMatrix::from_row_slice(3, 3, &[1.0, 0.1, 0.0, 0.1, 2.0, 0.0, 0.0, 0.0, 0.5]);
+        let p = dlyap(&a, &q).unwrap();
+        let r = &a * &p * a.transpose() + &q - &p;
+        assert!(r.norm() <= 1e-12 * p.norm(), "residual {}", r.norm());
+        assert!(
+            dlyap(
+                &DMatrix::from_element(1, 1, 1.01),
+                &q.view((0, 0), (1, 1)).into_owned()
+            )
+            .is_none()
+        );
+    }
+
+    #[test]
+    fn quantisation_adds_its_own_variance() {
+        let s = SensorSpec {
+            range: 0.038,
+            bits: 18,
+            noise_std: 16e-6,
+            offset: 0.0,
+        };
+        let step = 0.076 / 262_144.0;
+        assert!((sensor_variance(&s) - (16e-6f64.powi(2) + step * step / 12.0)).abs() < 1e-24);
+        let ideal = SensorSpec {
+            bits: 0,
+            noise_std: 0.0,
+            ..s
+        };
+        assert_eq!(sensor_variance(&ideal), 0.0);
+    }
+}
