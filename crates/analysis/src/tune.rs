@@ -27,6 +27,16 @@
 //!   unit circle (the block-form NLSC's Tustin differentiator pole at z = −1, the error loop's
 //!   integrators) come out of the eigenvalue solver a few 1e-7 off as a split cluster; their
 //!   mean is on the circle to round-off, so `dss tune` and `dss analyze stability` say the same.
+//! * **Command noise** (for every plant, checked first after boundedness): the predicted RMS of
+//!   the command's response to the sensors' noise ([`crate::sampled::noise`]: the LVDT's and the
+//!   load cell's noise and quantisation, white per sample, through the sampled loop to `u`, an
+//!   H2 norm) at most `command_noise_fraction` (default 0.1) of the range of
+//!   `rig.command_converter` ([`noise_limit`]); active where the description has a command
+//!   converter and noisy sensors. An error loop that inverts a plant of high relative degree
+//!   amplifies the sensors' noise by its high-frequency gain: without this constraint the
+//!   benchmark's case 1 chose β = 555 1/s, whose command noise (metres RMS from 16 µm of LVDT
+//!   noise) saturated 99 % of the D/A converter's samples. The prediction is reported for
+//!   every candidate bounded on the nominal plant, active or not.
 //! * **Search**: every candidate on the nominal plant (in parallel); then, in order of decreasing
 //!   `ω_B` (ties: the smaller β), the perturbed plants, until a candidate passes them all. That is
 //!   the choice; the **binding constraint** is the first failure of the candidate with the next
@@ -44,6 +54,7 @@
 //! points = 24
 //! b_ratios = [0.125, 0.25, 0.5]
 //! corner_ratios = [5.0, 10.0, 20.0]
+//! command_noise_fraction = 0.1   # of rig.command_converter's range
 //! ```
 //!
 //! # Reference
@@ -65,6 +76,7 @@ use crate::error::{AnalysisError, Result};
 use crate::loops::SchemeKind;
 use crate::models::{Linearisation, TrueSubstructures};
 use crate::sampled::margins::{self, FreqResponse};
+use crate::sampled::noise::{command_noise, rig_noise_variances};
 use crate::sampled::{LoopModes, SampledLoop};
 use crate::uncertainty::Uncertainty;
 
@@ -87,6 +99,9 @@ pub struct Targets {
     pub b_ratios: Vec<f64>,
     /// `ω_f/β` candidates (used where the design needs a properness stage).
     pub corner_ratios: Vec<f64>,
+    /// The largest predicted RMS of the command's response to the sensors' noise, as a fraction
+    /// of the command converter's range ([`noise_limit`]).
+    pub command_noise_fraction: f64,
 }
 
 /// The sampled loop `l` (at its own delay) closed with the loop gain times `k` grows: the
@@ -104,6 +119,8 @@ pub const DEFAULT_DELAY_MARGIN_S: f64 = 1e-3;
 pub const DEFAULT_GAIN_MARGIN: f64 = 2.0;
 /// Default number of perturbed plants.
 pub const DEFAULT_TRIALS: u64 = 20;
+/// Default largest RMS command noise, as a fraction of the command converter's range.
+pub const DEFAULT_COMMAND_NOISE_FRACTION: f64 = 0.1;
 
 impl Targets {
     /// The defaults for sample time `ts`.
@@ -117,6 +134,7 @@ impl Targets {
             points: 24,
             b_ratios: vec![0.125, 0.25, 0.5],
             corner_ratios: vec![5.0, 10.0, 20.0],
+            command_noise_fraction: DEFAULT_COMMAND_NOISE_FRACTION,
         }
     }
 
@@ -161,11 +179,12 @@ impl Targets {
                 }
                 "b_ratios" => t.b_ratios = list(k, v)?,
                 "corner_ratios" => t.corner_ratios = list(k, v)?,
+                "command_noise_fraction" => t.command_noise_fraction = num(k, v)?,
                 other => {
                     return Err(AnalysisError::option(
                         format!("tune.{other}"),
                         "unknown key; expected delay_margin, gain_margin, trials, beta_min, \
-                         beta_max, points, b_ratios or corner_ratios",
+                         beta_max, points, b_ratios, corner_ratios or command_noise_fraction",
                     ));
                 }
             }
@@ -204,6 +223,15 @@ impl Targets {
                 format!(
                     "must be at least beta_min = {} (1/s), got {}",
                     self.beta_min_per_s, self.beta_max_per_s
+                ),
+            );
+        }
+        if !(self.command_noise_fraction.is_finite() && self.command_noise_fraction > 0.0) {
+            return bad(
+                "command_noise_fraction",
+                format!(
+                    "must be a positive fraction of the command converter's range, got {}",
+                    self.command_noise_fraction
                 ),
             );
         }
@@ -258,6 +286,14 @@ pub enum Failure {
         /// The extra delay (s).
         extra_s: f64,
     },
+    /// The command's predicted response to the sensors' noise exceeds the limit
+    /// ([`noise_limit`]).
+    CommandNoise {
+        /// Its predicted RMS (m; `None`: unbounded, a mode the noise drives does not decay).
+        rms_m: Option<f64>,
+        /// The limit (m): `command_noise_fraction` × the command converter's range.
+        limit_m: f64,
+    },
 }
 
 impl Failure {
@@ -277,6 +313,11 @@ impl Failure {
                     1e3 * extra_s
                 )
             }
+            Failure::CommandNoise { rms_m, limit_m } => format!(
+                "command noise: predicted RMS {} over the limit {:.4} mm",
+                rms_m.map_or("unbounded".into(), |r| format!("{:.4} mm", 1e3 * r)),
+                1e3 * limit_m
+            ),
         }
     }
 }
@@ -292,6 +333,10 @@ pub struct Candidate {
     pub corner_rad_s: Option<f64>,
     /// `ω_B` on the nominal plant (rad/s; `None`: the loop is not bounded on it).
     pub bandwidth_rad_s: Option<f64>,
+    /// The predicted RMS of the command's response to the sensors' noise on the nominal plant
+    /// (m; [`crate::sampled::noise`]): `None` where it is not predicted (the design fails, the
+    /// loop grows) or unbounded.
+    pub command_noise_rms_m: Option<f64>,
     /// The nominal plant's failure (`None`: it meets the targets).
     pub nominal: Option<Failure>,
     /// The perturbed plants: `None` not checked; `Some(None)` every one meets the targets;
@@ -350,6 +395,9 @@ pub struct TuneReport {
     pub binding: Option<String>,
     /// The chosen loop's sampled margins on the nominal plant.
     pub margins: Option<ChosenMargins>,
+    /// The limit on the predicted RMS command noise (m; [`noise_limit`]): `None` where it is not
+    /// active (no command converter, or ideal sensors).
+    pub command_noise_limit_m: Option<f64>,
 }
 
 impl TuneReport {
@@ -404,14 +452,28 @@ fn gain_factors(g: f64) -> Vec<f64> {
         .collect()
 }
 
-/// The targets on one plant: `None` when they hold.
+/// The limit on the predicted RMS of the command's response to the sensors' noise (m):
+/// `command_noise_fraction` × the range of `rig.command_converter`, where the description has a
+/// command converter and its sensors are not ideal; `None` otherwise (the constraint is not
+/// active: without a D/A converter nothing saturates the command, and the rig's stroke and force
+/// limits stop a test whose command runs away).
+pub fn noise_limit(cfg: &TestConfig, t: &Targets) -> Option<f64> {
+    let c = cfg.rig.command_converter.as_ref()?;
+    rig_noise_variances(&cfg.rig)
+        .iter()
+        .any(|v| *v > 0.0)
+        .then(|| t.command_noise_fraction * c.range)
+}
+
+/// The targets on one plant: `None` when they hold; the loop; the predicted RMS command noise (m;
+/// `None`: the loop grows, or the noise's response is unbounded).
 fn check(
     kind: SchemeKind,
     cfg: &TestConfig,
     truth: &TrueSubstructures,
     design: &Design,
     t: &Targets,
-) -> Result<(Option<Failure>, SampledLoop)> {
+) -> Result<(Option<Failure>, SampledLoop, Option<f64>)> {
     let hs = &cfg.controller.hs;
     let l0 = SampledLoop::new(kind, truth, Some(design), hs, &cfg.integrator)?;
     let modes = LoopModes::of(&l0.open)?;
@@ -422,11 +484,30 @@ fn check(
                 spectral_radius: rho.max(modes.hidden_radius()),
             }),
             l0,
+            None,
+        ));
+    }
+    let var = rig_noise_variances(&cfg.rig);
+    let rms = if var.iter().any(|v| *v > 0.0) {
+        command_noise(&l0, var)?
+    } else {
+        Some(0.0)
+    };
+    if let Some(limit_m) = noise_limit(cfg, t)
+        && !rms.is_some_and(|r| r <= limit_m)
+    {
+        return Ok((
+            Some(Failure::CommandNoise {
+                rms_m: rms,
+                limit_m,
+            }),
+            l0,
+            rms,
         ));
     }
     for k in gain_factors(t.gain_margin) {
         if modes.grows(k)? {
-            return Ok((Some(Failure::GainMargin { factor: k }), l0));
+            return Ok((Some(Failure::GainMargin { factor: k }), l0, rms));
         }
     }
     if t.delay_margin_s > 0.0 {
@@ -441,11 +522,11 @@ fn check(
                 truth.delay + extra,
             )?;
             if grows(&l, 1.0)? {
-                return Ok((Some(Failure::DelayMargin { extra_s: extra }), l0));
+                return Ok((Some(Failure::DelayMargin { extra_s: extra }), l0, rms));
             }
         }
     }
-    Ok((None, l0))
+    Ok((None, l0, rms))
 }
 
 /// `ω_B`: the lowest frequency at which `|S| = |1/(1 + L)|` reaches `1/√2` (rad/s), searched on a
@@ -579,15 +660,15 @@ pub fn tune(plants: &[TestConfig], kind: SchemeKind, t: &Targets) -> Result<Tune
     let mut candidates = grid
         .par_iter()
         .map(|g| -> Result<Candidate> {
-            let (nominal, bw) = match &g.design {
-                Err(msg) => (Some(Failure::Design { msg: msg.clone() }), None),
+            let (nominal, bw, noise) = match &g.design {
+                Err(msg) => (Some(Failure::Design { msg: msg.clone() }), None, None),
                 Ok(d) => {
-                    let (f, l0) = check(kind, cfg, &truths[0], d, t)?;
+                    let (f, l0, noise) = check(kind, cfg, &truths[0], d, t)?;
                     let bw = match &f {
                         Some(Failure::Unstable { .. }) => None,
                         _ => Some(bandwidth(&l0)),
                     };
-                    (f, bw)
+                    (f, bw, noise)
                 }
             };
             Ok(Candidate {
@@ -595,6 +676,7 @@ pub fn tune(plants: &[TestConfig], kind: SchemeKind, t: &Targets) -> Result<Tune
                 b_per_s: g.b,
                 corner_rad_s: g.corner,
                 bandwidth_rad_s: bw,
+                command_noise_rms_m: noise,
                 nominal,
                 perturbed: None,
                 family: g.family,
@@ -646,6 +728,7 @@ pub fn tune(plants: &[TestConfig], kind: SchemeKind, t: &Targets) -> Result<Tune
         chosen,
         binding,
         margins,
+        command_noise_limit_m: noise_limit(cfg, t),
     })
 }
 
@@ -746,11 +829,14 @@ fn no_choice(r: &TuneReport) -> AnalysisError {
     AnalysisError::option(
         "controller.beta",
         format!(
-            "\"auto\": no candidate of {} meets the targets (delay margin {} ms, gain margin {}) on \
-             all {} plant(s){}; relax [tune] or widen the grid",
+            "\"auto\": no candidate of {} meets the targets (delay margin {} ms, gain margin {}{}) \
+             on all {} plant(s){}; relax [tune] or widen the grid",
             r.candidates.len(),
             1e3 * r.targets.delay_margin_s,
             r.targets.gain_margin,
+            r.command_noise_limit_m
+                .map(|l| format!(", command noise RMS ≤ {:.4} mm", 1e3 * l))
+                .unwrap_or_default(),
             r.plants,
             best.and_then(Candidate::failure_text)
                 .map(|f| format!(" (e.g. {f})"))
@@ -801,6 +887,20 @@ pub fn report_text(r: &TuneReport) -> String {
                         .map_or("beyond the search".into(), |d| format!("{:.3} ms", 1e3 * d))
                 );
             }
+            let _ = writeln!(
+                s,
+                "  predicted command noise: RMS {} ({})",
+                c.command_noise_rms_m
+                    .map_or("unbounded".into(), |u| format!("{:.4} mm", 1e3 * u)),
+                r.command_noise_limit_m.map_or(
+                    "no limit: no command converter or ideal sensors".into(),
+                    |l| format!(
+                        "limit {:.4} mm = {} of the command converter's range",
+                        1e3 * l,
+                        t.command_noise_fraction
+                    )
+                )
+            );
             if let Some(b) = &r.binding {
                 let _ = writeln!(s, "  binding: {b}");
             }
@@ -811,8 +911,8 @@ pub fn report_text(r: &TuneReport) -> String {
     }
     let _ = writeln!(
         s,
-        "\n{:>10} {:>10} {:>12} {:>12}  result",
-        "beta_1/s", "b_1/s", "corner_rad/s", "omega_B_rad/s"
+        "\n{:>10} {:>10} {:>12} {:>12} {:>12}  result",
+        "beta_1/s", "b_1/s", "corner_rad/s", "omega_B_rad/s", "u_noise_mm"
     );
     for (i, c) in r.candidates.iter().enumerate() {
         let res = match (&c.nominal, &c.perturbed) {
@@ -823,11 +923,13 @@ pub fn report_text(r: &TuneReport) -> String {
         };
         let _ = writeln!(
             s,
-            "{:>10.4} {:>10.4} {:>12} {:>12}  {}{}",
+            "{:>10.4} {:>10.4} {:>12} {:>12} {:>12}  {}{}",
             c.beta_per_s,
             c.b_per_s,
             c.corner_rad_s.map_or("—".into(), |w| format!("{w:.4}")),
             c.bandwidth_rad_s.map_or("—".into(), |w| format!("{w:.1}")),
+            c.command_noise_rms_m
+                .map_or("—".into(), |u| format!("{:.4}", 1e3 * u)),
             res,
             if r.chosen == Some(i) {
                 "  ← chosen"

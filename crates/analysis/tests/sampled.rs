@@ -360,3 +360,113 @@ fn sampled_poles_converge_to_the_continuous_poles() {
     assert!(g1 < 0.1, "{g1}");
     assert!(g2 < 0.2 * g1, "{g2} vs {g1}");
 }
+
+/// The predicted RMS of the command's response to the sensors' noise (an H2 norm of the sampled
+/// loop, `sampled::noise`) against the engine running the real controller, integrator and virtual
+/// rig with seeded noisy sensors and no ground motion, six seeds of 400,000 samples pooled: within
+/// 4 % for the LVDT's noise alone, the load cell's alone and both, with and without the
+/// converters' quantisation. The numerical storey is damped more (c = 60 kN·s/m) and still the
+/// load cell's noise reaches u through slow modes (one at 2.5 rad/s, |z| = 0.99999): one seed's
+/// RMS scatters by ±5 % about the prediction (±20 % at the example's damping), hence the pool.
+/// The converters (16 bits) have steps below the noise: the quantisation's Δ²/12 adds to the
+/// noise's variance only where the noise dithers it (σ ≳ Δ; at 12 bits, Δ = 59 µm against 10 µm
+/// of noise, the engine's RMS was 0.83 of the prediction: the prediction is then an upper bound).
+#[test]
+fn the_predicted_command_noise_is_the_engine_s() {
+    use dss_analysis::sampled::noise::{command_noise, rig_noise_variances};
+    let n = 400_000;
+    let skip = 5_000;
+    let ground = vec![0.0; n];
+    let sensors = |x: f64, f: f64, bits: u32| {
+        [
+            format!(
+                "rig.sensors.lvdt={{ range = 0.12, bits = {bits}, noise_std = {x:e}, offset = 0.0 }}"
+            ),
+            format!(
+                "rig.sensors.load_cell={{ range = 25000.0, bits = {bits}, noise_std = {f:e}, offset = 0.0 }}"
+            ),
+        ]
+    };
+    let cases: Vec<(SchemeKind, &str, [String; 2])> = vec![
+        (
+            SchemeKind::Lsc,
+            "controller.scheme=lsc",
+            sensors(2e-5, 0.0, 0),
+        ),
+        (
+            SchemeKind::Lsc,
+            "controller.scheme=lsc",
+            sensors(0.0, 50.0, 0),
+        ),
+        (
+            SchemeKind::Lsc,
+            "controller.scheme=lsc",
+            sensors(1e-5, 20.0, 16),
+        ),
+        (
+            SchemeKind::NlscReduced,
+            "controller.scheme=nlsc",
+            sensors(1e-5, 20.0, 0),
+        ),
+        (
+            SchemeKind::NlscBlock,
+            "controller.nlsc_form=block",
+            sensors(1e-5, 20.0, 16),
+        ),
+    ];
+    for (kind, scheme, s) in cases {
+        let mut extra = vec![
+            scheme,
+            s[0].as_str(),
+            s[1].as_str(),
+            "numerical.storeys.0.damping=60000.0",
+        ];
+        if kind == SchemeKind::NlscBlock {
+            extra.push("controller.scheme=nlsc");
+        }
+        let cfg = linear_config(&extra);
+        let design = dss::simulation::design(&cfg).ok();
+        let truth = TrueSubstructures::new(&cfg, &Linearisation::default()).unwrap();
+        let model = SampledLoop::new(
+            kind,
+            &truth,
+            design.as_ref(),
+            &cfg.controller.hs,
+            &cfg.integrator,
+        )
+        .unwrap();
+        let predicted = command_noise(&model, rig_noise_variances(&cfg.rig))
+            .unwrap()
+            .unwrap_or_else(|| panic!("{kind:?} {s:?}: predicted unbounded"));
+        let mut sum = 0.0;
+        let mut count = 0;
+        for seed in 1..=6u64 {
+            let mut rig_spec = cfg.rig.clone();
+            rig_spec.seed = seed;
+            let mut controller = dss::simulation::build_controller(&cfg, design.as_ref()).unwrap();
+            let mut numerical =
+                build_realtime(&cfg.numerical, &cfg.integrator, cfg.sample_time).unwrap();
+            let mut rig = VirtualRig::new(&rig_spec).unwrap();
+            let out = engine::run(
+                numerical.as_mut(),
+                controller.as_mut(),
+                &mut rig,
+                &mut VirtualClock::new(),
+                &ground,
+                &cfg.limits,
+                &mut |_, _| {},
+            )
+            .unwrap();
+            assert_eq!(out.steps, n, "{kind:?} {s:?}: {:?}", out.outcome);
+            let u = out.record.column(ch::U);
+            sum += u[skip..].iter().map(|v| v * v).sum::<f64>();
+            count += n - skip;
+        }
+        let rms = (sum / count as f64).sqrt();
+        assert!(predicted > 0.0, "{kind:?} {s:?}");
+        assert!(
+            (rms / predicted - 1.0).abs() < 0.04,
+            "{kind:?} {s:?}: engine RMS u {rms:e} m, predicted {predicted:e} m"
+        );
+    }
+}

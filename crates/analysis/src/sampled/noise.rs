@@ -19,7 +19,9 @@
 //!
 //! `P` the state's covariance, the solution of the discrete Lyapunov equation. It is solved on the
 //! minimal realisation of the scaled noise loop ([`dss_lti::Ss::minreal`]: the modes the noise
-//! reaches and the command sees), by Smith's doubling `P ← P + A P Aᵀ, A ← A²` (each step doubles
+//! reaches and the command sees; at a looser rank tolerance where round-off keeps a cancelled
+//! mode on the unit circle, checked against the full model's frequency response:
+//! [`REDUCTION_TOLS`]), by Smith's doubling `P ← P + A P Aᵀ, A ← A²` (each step doubles
 //! the number of terms of `P = Σ_k A^k Q A^kᵀ`; a mode of modulus `ρ` needs about
 //! `log₂(40/(1 − ρ))` steps). A minimal mode that does not decay (judged modulus
 //! ([`super::judged_moduli`]) not below `1 − UNIT_CIRCLE_TOL`) makes the variance unbounded:
@@ -39,7 +41,10 @@ use dss_lti::{Discrete, MINREAL_TOL, Ss};
 use dss_rig::{RigSpec, SensorSpec};
 use nalgebra::DMatrix;
 
-use super::{SampledLoop, UNIT_CIRCLE_TOL, judged_radius};
+use num_complex::Complex64;
+
+use super::margins::FreqResponse;
+use super::{OpenLoop, SampledLoop, UNIT_CIRCLE_TOL, judged_radius};
 use crate::error::{AnalysisError, Result};
 
 /// The variance per sample of a sensor's reading error (m² or N²): `noise_std² + Δ²/12`,
@@ -120,20 +125,143 @@ pub fn output_variance(sys: &Ss<Discrete>, var: &[f64]) -> Result<Option<f64>> {
         return Ok(Some(feed));
     }
     let scaled = Ss::new(sys.a().clone(), b, sys.c().clone(), d, sys.timebase())?;
-    let m = scaled.minreal(MINREAL_TOL)?.sys;
-    if m.n_states() == 0 {
-        return Ok(Some(feed));
+    let mut reference = None;
+    for tol in REDUCTION_TOLS {
+        let m = scaled.minreal(tol)?.sys;
+        if m.n_states() == 0 {
+            return Ok(Some(feed));
+        }
+        let poles = crate::pade::eigenvalues(m.a())?;
+        let radius = judged_radius(&poles);
+        let stable = radius < 1.0 - UNIT_CIRCLE_TOL;
+        if !stable && radius <= 1.0 + UNIT_CIRCLE_TOL {
+            if let Some(v) = shifted_variance(&m)? {
+                return Ok(Some(v + feed));
+            }
+        }
+        match &reference {
+            None => {
+                if !stable {
+                    reference = Some(Responses::of(&m)?);
+                    continue;
+                }
+            }
+            Some(r) => {
+                if !stable || r.mismatch(&Responses::of(&m)?) > MATCH_TOL {
+                    continue;
+                }
+            }
+        }
+        let q = m.b() * m.b().transpose();
+        let Some(p) = dlyap(m.a(), &q) else {
+            continue;
+        };
+        let v = (m.c() * p * m.c().transpose())[(0, 0)] + feed;
+        return Ok(v.is_finite().then_some(v.max(0.0)));
     }
-    let poles = crate::pade::eigenvalues(m.a())?;
-    if judged_radius(&poles) >= 1.0 - UNIT_CIRCLE_TOL {
-        return Ok(None);
-    }
+    Ok(None)
+}
+
+/// The shifts `ε` of [`shifted_variance`].
+pub const SHIFTS: [f64; 2] = [1e-7, 1e-8];
+
+/// The variance (without the feed-through) of a minimal realisation `m` with modes on the unit
+/// circle, where those modes are cancelled in its transfer function (their residues are of
+/// round-off): `C P Cᵀ` of the model with `A/(1 + ε)` at both [`SHIFTS`], if the two agree to
+/// 1 % (the decaying modes' share moves by `ε/(1 − ρ)`, 4e-4 on the benchmark's slowest; a mode
+/// on the circle with a residue `r` adds `r²/(2ε)`, ten times more at the second shift, a double
+/// one `∝ 1/ε³`); `None` otherwise, or where a shifted model does not decay (a pair split off the
+/// circle by more than `ε`). This is how the block-form NLSC's Tustin differentiator pole at
+/// `z = −1` is told apart from a mode the noise really drives: the engine's command stays
+/// stationary (the tests).
+fn shifted_variance(m: &Ss<Discrete>) -> Result<Option<f64>> {
     let q = m.b() * m.b().transpose();
-    let Some(p) = dlyap(m.a(), &q) else {
-        return Ok(None);
-    };
-    let v = (m.c() * p * m.c().transpose())[(0, 0)] + feed;
-    Ok(v.is_finite().then_some(v.max(0.0)))
+    let mut v = [0.0; 2];
+    for (i, eps) in SHIFTS.iter().enumerate() {
+        let a = m.a() / (1.0 + eps);
+        let Some(p) = dlyap(&a, &q) else {
+            return Ok(None);
+        };
+        v[i] = (m.c() * p * m.c().transpose())[(0, 0)];
+    }
+    Ok(
+        (v.iter().all(|x| x.is_finite() && *x >= 0.0) && (v[0] - v[1]).abs() <= 0.01 * v[1])
+            .then_some(v[1]),
+    )
+}
+
+/// The rank tolerances of the minimal realisations tried, in order ([`output_variance`]).
+///
+/// A mode on the unit circle that the noise's transfer function does not have in exact
+/// arithmetic (the block-form NLSC's two realisations of the error loop's double integrator,
+/// `K_e`'s and `K_σ̈`'s, leave a double eigenvalue at `z = 1` that the loop does not move and
+/// whose modes cancel in `u`) is removed only at a looser tolerance than
+/// [`dss_lti::MINREAL_TOL`]: at 4096 Hz round-off splits it into `1 ± 7e-8`, and the staircase
+/// at `1e-9` keeps it (with a computed modulus above 1). A reduction is used only when it is
+/// stable and its frequency response is that of the minimal realisation at [`dss_lti::MINREAL_TOL`]
+/// to [`MATCH_TOL`] (not the full model's: its evaluation is spoilt by the cancelled modes' round-off
+/// even away from `z = ±1`, by up to a few per cent on the benchmark's NLSC, the same for every
+/// reduction); the first such one decides, none: unbounded.
+pub const REDUCTION_TOLS: [f64; 6] = [MINREAL_TOL, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4];
+
+/// The largest relative difference between a reduction's frequency response and the full
+/// model's for the reduction to be used (relative to the full model's largest magnitude on the
+/// grid, over every input).
+pub const MATCH_TOL: f64 = 1e-3;
+
+/// The responses of each input to the output on a logarithmic grid of 32 frequencies from
+/// 1 rad/s to 0.9 of the Nyquist frequency (Hessenberg evaluation, [`FreqResponse`]). Not
+/// closer to `z = ±1`: there a realisation that keeps cancelled modes on the circle (the error
+/// loop's double integrator at `z = 1`, the block-form NLSC's Tustin differentiator pole at
+/// `z = −1`) responds with their residues of round-off, growing as `1/|z − p|²`, `1/|z − p|`,
+/// which the stable reductions rightly lack.
+struct Responses(Vec<Vec<Complex64>>);
+
+impl Responses {
+    fn of(sys: &Ss<Discrete>) -> Result<Self> {
+        let ts = sys.ts();
+        let nyq = std::f64::consts::PI / ts * 0.9;
+        let lo = 1.0_f64;
+        let grid: Vec<f64> = (0..32)
+            .map(|i| lo * (nyq / lo).powf(i as f64 / 31.0))
+            .collect();
+        let c = sys.c().row(0).transpose();
+        (0..sys.n_inputs())
+            .map(|j| {
+                let b = sys.b().column(j).into_owned();
+                let d = sys.d()[(0, j)];
+                if sys.n_states() == 0 {
+                    return Ok(vec![Complex64::new(d, 0.0); grid.len()]);
+                }
+                let fr = FreqResponse::new(&OpenLoop::new(sys.a().clone(), &b, &c, ts)?);
+                // FreqResponse evaluates −C(zI − A)⁻¹B (the loop gain's sign).
+                Ok(grid.iter().map(|w| d - fr.eval(*w)).collect())
+            })
+            .collect::<Result<Vec<_>>>()
+            .map(Responses)
+    }
+
+    /// The largest difference of `other` from `self`, relative to the largest magnitude of
+    /// `self` over every input and frequency (the inputs are scaled by their noise, so this
+    /// weighs each difference by what it adds to the variance).
+    fn mismatch(&self, other: &Responses) -> f64 {
+        let scale = self
+            .0
+            .iter()
+            .flatten()
+            .fold(0.0_f64, |m, h| m.max(h.norm()));
+        let worst = self
+            .0
+            .iter()
+            .flatten()
+            .zip(other.0.iter().flatten())
+            .map(|(x, y)| (x - y).norm())
+            .fold(
+                0.0_f64,
+                |m, e| if e.is_nan() { f64::INFINITY } else { m.max(e) },
+            );
+        if scale == 0.0 { worst } else { worst / scale }
+    }
 }
 
 /// The predicted RMS of the command `u` (m) of the sampled loop `l` under the sensors' noise of
