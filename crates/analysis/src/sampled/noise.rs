@@ -135,7 +135,7 @@ pub fn output_variance(sys: &Ss<Discrete>, var: &[f64]) -> Result<Option<f64>> {
         let radius = judged_radius(&poles);
         let stable = radius < 1.0 - UNIT_CIRCLE_TOL;
         if !stable && radius <= 1.0 + UNIT_CIRCLE_TOL {
-            if let Some(v) = shifted_variance(&m)? {
+            if let Some(v) = shifted_variance(&m, &poles)? {
                 return Ok(Some(v + feed));
             }
         }
@@ -162,32 +162,37 @@ pub fn output_variance(sys: &Ss<Discrete>, var: &[f64]) -> Result<Option<f64>> {
     Ok(None)
 }
 
-/// The shifts `ε` of [`shifted_variance`].
-pub const SHIFTS: [f64; 2] = [1e-7, 1e-8];
+/// The smallest shift `ε` of [`shifted_variance`].
+pub const MIN_SHIFT: f64 = 1e-7;
 
-/// The variance (without the feed-through) of a minimal realisation `m` with modes on the unit
-/// circle, where those modes are cancelled in its transfer function (their residues are of
-/// round-off): `C P Cᵀ` of the model with `A/(1 + ε)` at both [`SHIFTS`], if the two agree to
-/// 1 % (the decaying modes' share moves by `ε/(1 − ρ)`, 4e-4 on the benchmark's slowest; a mode
-/// on the circle with a residue `r` adds `r²/(2ε)`, ten times more at the second shift, a double
-/// one `∝ 1/ε³`); `None` otherwise, or where a shifted model does not decay (a pair split off the
-/// circle by more than `ε`). This is how the block-form NLSC's Tustin differentiator pole at
-/// `z = −1` is told apart from a mode the noise really drives: the engine's command stays
-/// stationary (the tests).
-fn shifted_variance(m: &Ss<Discrete>) -> Result<Option<f64>> {
+/// The variance (without the feed-through) of a minimal realisation `m` whose modes on the unit
+/// circle are cancelled in its transfer function (their residues are of round-off), from the
+/// model with `A/(1 + ε)` at `ε = ε₀, ε₀/2, ε₀/4`, `ε₀ = max(8 s, 4·`[`MIN_SHIFT`]`)` with `s`
+/// how far the computed eigenvalues lie outside the circle (a round-off split pair): the decaying
+/// modes' share moves linearly with `ε` (by `ε/(1 − ρ)`), so the two smaller shifts extrapolate
+/// to `ε = 0` and must predict the largest one's to 1 % of the result; a mode on the circle with a
+/// residue `r` adds `r²/(2ε)` (a double one `∝ 1/ε³`), which breaks that line. `None`: it breaks,
+/// or a shifted model does not decay. This is how the block-form NLSC's Tustin differentiator
+/// pole at `z = −1` and the error loop's double integrator left at `z = 1` are told apart from a
+/// mode the noise really drives: the engine's command stays stationary (the tests).
+fn shifted_variance(m: &Ss<Discrete>, poles: &[Complex64]) -> Result<Option<f64>> {
+    let out = poles.iter().map(|z| z.norm() - 1.0).fold(0.0, f64::max);
+    let eps0 = (8.0 * out).max(4.0 * MIN_SHIFT);
     let q = m.b() * m.b().transpose();
-    let mut v = [0.0; 2];
-    for (i, eps) in SHIFTS.iter().enumerate() {
+    let mut v = [0.0; 3];
+    for (i, eps) in [eps0, eps0 / 2.0, eps0 / 4.0].iter().enumerate() {
         let a = m.a() / (1.0 + eps);
         let Some(p) = dlyap(&a, &q) else {
             return Ok(None);
         };
         v[i] = (m.c() * p * m.c().transpose())[(0, 0)];
     }
-    Ok(
-        (v.iter().all(|x| x.is_finite() && *x >= 0.0) && (v[0] - v[1]).abs() <= 0.01 * v[1])
-            .then_some(v[1]),
-    )
+    let v0 = 2.0 * v[2] - v[1];
+    let predicted = 3.0 * v[1] - 2.0 * v[2];
+    Ok((v.iter().all(|x| x.is_finite() && *x >= 0.0)
+        && v0 >= 0.0
+        && (v[0] - predicted).abs() <= 0.01 * v0)
+        .then_some(v0))
 }
 
 /// The rank tolerances of the minimal realisations tried, in order ([`output_variance`]).
@@ -204,10 +209,11 @@ fn shifted_variance(m: &Ss<Discrete>) -> Result<Option<f64>> {
 /// reduction); the first such one decides, none: unbounded.
 pub const REDUCTION_TOLS: [f64; 6] = [MINREAL_TOL, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4];
 
-/// The largest relative difference between a reduction's frequency response and the full
-/// model's for the reduction to be used (relative to the full model's largest magnitude on the
-/// grid, over every input).
-pub const MATCH_TOL: f64 = 1e-3;
+/// The largest difference between a reduction's frequency response and the reference's (the
+/// minimal realisation at [`dss_lti::MINREAL_TOL`]) for the reduction to be used, relative to the
+/// reference's largest magnitude on the grid over every input: 1 %, about 2 % of the variance at
+/// most (on the benchmark's NLSC the stable reductions differ by 2e-4 to 1e-3).
+pub const MATCH_TOL: f64 = 1e-2;
 
 /// The responses of each input to the output on a logarithmic grid of 32 frequencies from
 /// 1 rad/s to 0.9 of the Nyquist frequency (Hessenberg evaluation, [`FreqResponse`]). Not

@@ -84,6 +84,10 @@ pub struct RthsArgs {
     /// --beta auto: perturbed plants the choice must hold for (the campaign's trials 1..N).
     #[arg(long, default_value_t = dss_analysis::tune::DEFAULT_TRIALS)]
     pub tune_trials: u64,
+    /// --beta auto: the largest predicted RMS of the command's response to the sensors' noise,
+    /// as a fraction of the D/A converter's range (±38 mm).
+    #[arg(long, default_value_t = dss_analysis::tune::DEFAULT_COMMAND_NOISE_FRACTION)]
+    pub command_noise_fraction: f64,
     /// HS: order of the polynomial extrapolation (0: none).
     #[arg(long, default_value_t = 0)]
     pub hs_order: usize,
@@ -189,6 +193,7 @@ fn run_rths(a: RthsArgs) -> anyhow::Result<u8> {
     targets.delay_margin_s = a.delay_margin;
     targets.gain_margin = a.gain_margin;
     targets.trials = a.tune_trials;
+    targets.command_noise_fraction = a.command_noise_fraction;
     targets.validate()?;
     let opts = Options {
         shared,
