@@ -180,6 +180,18 @@ fn bad_targets_are_clear_errors() {
         ("trials = -1", "tune.trials"),
         ("gain = 2.0", "tune.gain"),
         ("corner_ratios = [1.0, \"x\"]", "tune.corner_ratios"),
+        (
+            "command_noise_fraction = 0.0",
+            "tune.command_noise_fraction",
+        ),
+        (
+            "command_noise_fraction = nan",
+            "tune.command_noise_fraction",
+        ),
+        (
+            "command_noise_fraction = \"a lot\"",
+            "tune.command_noise_fraction",
+        ),
     ] {
         let t: toml::Table = toml::from_str(toml_text).unwrap();
         let e = Targets::from_table(Some(&t), 1e-3).unwrap_err().to_string();
@@ -266,4 +278,98 @@ fn benchmark_plant_choice_meets_the_margins() {
             );
         }
     }
+}
+
+/// On the RTHS benchmark's case 1 with its sensor noise and D/A converter (LSC, nominal plant):
+/// the candidates whose predicted RMS command noise exceeds a tenth of the converter's ±38 mm are
+/// refused for it (among them β = 555 1/s, the noise-blind choice, predicted at metres), the
+/// choice is within the limit, and the engine running the chosen loop with the benchmark's noisy
+/// sensors and no ground motion (200,000 samples, 49 s) has that RMS command within 10 % (the
+/// loop's slowest mode, |z| = 0.99972, correlates u over about 3,600 samples). Needs
+/// `DSS_SHARED_DIR` with `rths-benchmark/`.
+#[test]
+fn benchmark_choice_keeps_the_command_noise_within_the_limit() {
+    use dss::clock::VirtualClock;
+    use dss::engine::{self, ch};
+    use dss_analysis::rths::{self, Case, Input, Options};
+    use dss_rig::VirtualRig;
+    let Some(shared) = std::env::var_os("DSS_SHARED_DIR")
+        .map(PathBuf::from)
+        .filter(|d| rths::case::folder(d).join("case-1.toml").exists())
+    else {
+        eprintln!("skipped: DSS_SHARED_DIR (with rths-benchmark/) is not set or absent");
+        return;
+    };
+    let work = tempfile::tempdir().unwrap();
+    let mut targets = Targets::defaults(1.0 / rths::SAMPLE_RATE);
+    targets.trials = 0;
+    let opts = Options {
+        shared: shared.clone(),
+        cases: vec![1],
+        inputs: vec![Input::Elcentro],
+        trials: 0,
+        schemes: vec![dss::Scheme::Lsc],
+        noise: true,
+        seed: 123,
+        params: None,
+        targets,
+        hs: Default::default(),
+        work_dir: work.path().to_path_buf(),
+    };
+    let case = Case::load(&shared, 1).unwrap();
+    let motion = rths::ground_motion(Input::Elcentro, &shared, work.path()).unwrap();
+    let (p, r) = rths::tune_case(&case, &motion, dss::Scheme::Lsc, &opts).unwrap();
+    let limit = r
+        .command_noise_limit_m
+        .expect("active with the D/A converter and noise");
+    assert!(
+        (limit - 0.1 * rths::COMMAND_RANGE_M).abs() < 1e-12,
+        "{limit}"
+    );
+    let c = r.choice().unwrap();
+    let predicted = c.command_noise_rms_m.unwrap();
+    assert!(predicted > 0.0 && predicted <= limit, "{predicted}");
+    let refused: Vec<_> = r
+        .candidates
+        .iter()
+        .filter(|c| matches!(c.nominal, Some(Failure::CommandNoise { .. })))
+        .collect();
+    assert!(
+        refused.iter().any(|c| (c.beta_per_s - 555.0).abs() < 1.0
+            && c.command_noise_rms_m.is_some_and(|u| u > 0.1)),
+        "{}",
+        tune::report_text(&r)
+    );
+    for c in &refused {
+        assert!(!c.command_noise_rms_m.is_some_and(|u| u <= limit));
+    }
+    // The engine with the chosen loop, the benchmark's sensors and no ground motion.
+    let cfg = rths::plants(&case, &motion, dss::Scheme::Lsc, &opts, Some(&p), 0)
+        .unwrap()
+        .remove(0);
+    let design = dss::simulation::design(&cfg).unwrap();
+    let n = 200_000;
+    let skip = 20_000;
+    let mut controller = dss::simulation::build_controller(&cfg, Some(&design)).unwrap();
+    let mut numerical =
+        dss_structure::build_realtime(&cfg.numerical, &cfg.integrator, cfg.sample_time).unwrap();
+    let mut rig = VirtualRig::new(&cfg.rig).unwrap();
+    let out = engine::run(
+        numerical.as_mut(),
+        controller.as_mut(),
+        &mut rig,
+        &mut VirtualClock::new(),
+        &vec![0.0; n],
+        &cfg.limits,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    assert_eq!(out.steps, n, "{:?}", out.outcome);
+    let u = out.record.column(ch::U);
+    let tail = &u[skip..];
+    let rms = (tail.iter().map(|v| v * v).sum::<f64>() / tail.len() as f64).sqrt();
+    assert!(
+        (rms / predicted - 1.0).abs() < 0.1,
+        "engine RMS u {rms:e} m, predicted {predicted:e} m"
+    );
 }

@@ -45,9 +45,11 @@ fn without_the_shared_data_the_message_says_where_to_find_it() {
 }
 
 /// One nominal LSC run of case 1 under the chirp (about 80,000 samples at 4096 Hz) with dss's
-/// (noise-blind) choice of β: its command saturates the benchmark's D/A converter and the test is
-/// void; then with β = 100 1/s, b = 25 1/s, corner 1000 rad/s: completed, within the capacity,
-/// no command saturated, J2 within 0.5 percentage points of its noise floor (< 1 s each).
+/// choice of β, which keeps the command's predicted response to the sensors' noise within a
+/// tenth of the D/A converter's range: completed, no command saturated, J2 within 0.3 percentage
+/// points of its noise floor (the noise-blind choice, β = 555 1/s, saturated 99 % of the commands
+/// and was void); then with β = 100 1/s, b = 25 1/s, corner 1000 rad/s: completed, within the
+/// capacity, no command saturated, J2 within 0.5 points of its floor (< 1 s each).
 #[test]
 fn one_nominal_run_writes_trials_and_summary() {
     let Some(shared) = shared() else {
@@ -81,16 +83,24 @@ fn one_nominal_run_writes_trials_and_summary() {
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
     let row: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |n: &str| row[head.iter().position(|h| *h == n).unwrap()];
-    // The tuner knows nothing of the sensors' noise: the loop it chooses sends the measurement
-    // noise through the inverse of the plant into u, the D/A converter (±38 mm) saturates nearly
-    // every command, and the actuator reaches its capacity (docs/validation.md, section 7).
-    assert_eq!(col("void"), "true", "{}", col("outcome"));
+    // The tuner refuses the loops whose command would carry more than 3.8 mm RMS of the sensors'
+    // noise (an error loop inverting the fifth-order plant amplifies the LVDT's 16 µm by its
+    // high-frequency gain): the loop it chooses completes within the D/A converter's ±38 mm
+    // (docs/validation.md, section 7).
+    assert_eq!(col("outcome"), "completed");
+    assert_eq!(col("void"), "false");
     let saturated: f64 = col("command_saturated_fraction").parse().unwrap();
-    assert!(saturated > 0.5 && saturated <= 1.0, "{saturated}");
+    assert!(saturated < 1e-3, "{saturated}");
+    let j2: f64 = col("J2_pct").parse().unwrap();
+    let floor: f64 = col("J2_noise_floor_pct").parse().unwrap();
+    assert!(j2 >= floor && j2 < floor + 0.3, "J2 {j2} floor {floor}");
     // The command's roughness (dimensionless) and peak (m), beside the criteria.
     let roughness: f64 = col("command_roughness_ratio").parse().unwrap();
     let peak_u: f64 = col("peak_command_m").parse().unwrap();
-    assert!(roughness > 1.0 && peak_u > 0.038, "{roughness} {peak_u}");
+    assert!(
+        roughness > 1.0 && peak_u > 0.0 && peak_u < 0.038,
+        "{roughness} {peak_u}"
+    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
             .unwrap();
@@ -102,6 +112,14 @@ fn one_nominal_run_writes_trials_and_summary() {
     assert!(beta > 0.0 && beta != 300.0, "{beta}");
     let report = std::fs::read_to_string(out_dir.join("tune-case-1-lsc.txt")).unwrap();
     assert!(report.contains("← chosen"), "{report}");
+    // The choice's predicted command noise is within the limit, and a faster loop was refused
+    // for it.
+    assert!(
+        report.contains("predicted command noise: RMS")
+            && report.contains("limit 3.8000 mm = 0.1 of the command converter's range")
+            && report.contains("command noise: predicted RMS"),
+        "{report}"
+    );
     // The figures, and the folder's manifest naming every file written.
     for f in [
         "rths-criteria.png",
