@@ -462,7 +462,7 @@ pub fn noise_limit(cfg: &TestConfig, t: &Targets) -> Option<f64> {
     rig_noise_variances(&cfg.rig)
         .iter()
         .any(|v| *v > 0.0)
-        .then(|| t.command_noise_fraction * c.range)
+        .then_some(t.command_noise_fraction * c.range)
 }
 
 /// The targets on one plant: `None` when they hold; the loop; the predicted RMS command noise (m;

@@ -162,7 +162,8 @@ pub fn output_variance(sys: &Ss<Discrete>, var: &[f64]) -> Result<Option<f64>> {
     Ok(None)
 }
 
-/// The smallest shift `ε` of [`shifted_variance`].
+/// The smallest shift `ε` of the shifted Lyapunov solves ([`output_variance`]: modes on the unit
+/// circle that cancel in the output).
 pub const MIN_SHIFT: f64 = 1e-7;
 
 /// The variance (without the feed-through) of a minimal realisation `m` whose modes on the unit
