@@ -19,15 +19,19 @@
 //!
 //! `P` the state's covariance, the solution of the discrete Lyapunov equation. It is solved on the
 //! minimal realisation of the scaled noise loop ([`dss_lti::Ss::minreal`]: the modes the noise
-//! reaches and the command sees; at a looser rank tolerance where round-off keeps a cancelled
-//! mode on the unit circle, checked against the full model's frequency response:
-//! [`REDUCTION_TOLS`]), by Smith's doubling `P ← P + A P Aᵀ, A ← A²` (each step doubles
+//! reaches and the command sees), by Smith's doubling `P ← P + A P Aᵀ, A ← A²` (each step doubles
 //! the number of terms of `P = Σ_k A^k Q A^kᵀ`; a mode of modulus `ρ` needs about
-//! `log₂(40/(1 − ρ))` steps). A minimal mode that does not decay (judged modulus
-//! ([`super::judged_moduli`]) not below `1 − UNIT_CIRCLE_TOL`) makes the variance unbounded:
+//! `log₂(40/(1 − ρ))` steps). Modes on the unit circle that the minimal realisation keeps
+//! although they cancel in `u` (the block-form NLSC's Tustin differentiator pole at `z = −1`, a
+//! double eigenvalue at `z = 1` split by round-off) are told apart from modes the noise really
+//! drives by Lyapunov solves with `A/(1 + ε)` at three shifts (decaying modes move linearly with
+//! `ε`, a mode on the circle as `1/ε`), or dropped by a looser reduction whose frequency response
+//! is the minimal one's to 1 % ([`REDUCTION_TOLS`]). A mode the noise drives and `u` sees that
+//! does not decay makes the variance unbounded:
 //! [`command_noise`] returns `None`. The variance of a sensor's error ([`sensor_variance`]) is
 //! `noise_std² + Δ²/12`, `Δ` its converter's step (the uniform quantisation error's own variance,
-//! Widrow & Kollár ch. 4; the rig clips and quantises the noisy reading, so both add).
+//! Widrow & Kollár ch. 4; the rig clips and quantises the noisy reading, so both add where the
+//! noise dithers the quantiser, σ ≳ Δ; for a smaller noise it is an upper bound).
 //!
 //! # Reference
 //! Åström, K. J., Wittenmark, B. (1997), *Computer-Controlled Systems*, 3rd ed., §10.4 (the
