@@ -104,9 +104,9 @@ def test_ctrl_c_stops_a_campaign_with_keyboard_interrupt(bench, tmp_path):
     started = time.perf_counter()
     timer.start()
     with pytest.raises(KeyboardInterrupt):
-        # 4 × 201 El Centro runs with a loop within the D/A converter (dss's noise-blind tuned
-        # β = 555 saturates it and every run stops at 0.2 s): minutes; stopped before the next run
-        # after the signal.
+        # 4 × 201 El Centro runs with a fixed loop within the D/A converter (a loop that
+        # saturates it stops every run at 0.2 s, and the campaign would end before the signal):
+        # minutes; stopped before the next run after the signal.
         dss.benchmark_rths(bench, inputs=["elcentro"], trials=200, schemes=["lsc"],
                            beta=100, b=25, corner=1000, out=tmp_path / "o")
     stopped = time.perf_counter() - started
