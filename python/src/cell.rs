@@ -14,10 +14,11 @@ use crate::description::Description;
 use crate::errors;
 use crate::motion::Motion;
 
-/// What every cell of a batch shares.
+/// What every cell of a batch shares: the description parsed once, with the designs its cells
+/// have computed (`dss_analysis::cell::Base`, as `dss sweep` shares them), or the reason it does
+/// not parse (each cell's row then says it).
 struct Shared<'a> {
-    base: &'a TestConfig,
-    text: &'a str,
+    base: Result<cell::Base, String>,
     overrides: &'a [String],
     j1: bool,
     linear: bool,
@@ -28,9 +29,10 @@ impl<'a> Shared<'a> {
     /// What every cell of a call shares: the description's configuration, text and overrides,
     /// and the call's options.
     fn of(description: &'a Description, j1: bool, linear: bool, pade_order: usize) -> Self {
+        let c: &TestConfig = &description.config;
         Shared {
-            base: &description.config,
-            text: &description.text,
+            base: cell::Base::new(&description.text, &c.origin, &c.base_dir)
+                .map_err(|e| e.to_string()),
             overrides: &description.overrides,
             j1,
             linear,
@@ -49,9 +51,13 @@ fn one(
 ) -> serde_json::Value {
     let mut all = s.overrides.to_vec();
     all.extend(overrides.iter().cloned());
-    let (c, design) = match cell::configure(s.text, &s.base.origin, &s.base.base_dir, &all) {
+    let configured = match &s.base {
+        Ok(base) => base.configure(&all).map_err(|e| e.to_string()),
+        Err(e) => Err(e.clone()),
+    };
+    let (c, design) = match configured {
         Ok(x) => x,
-        Err(e) => return serde_json::json!({ "error": e.to_string() }),
+        Err(e) => return serde_json::json!({ "error": e }),
     };
     let run = || -> dss_analysis::error::Result<serde_json::Value> {
         let g = match given {
@@ -64,10 +70,15 @@ fn one(
             )?,
         };
         let g = if scale == 1.0 { g } else { g.scaled(scale) };
-        let mut row = serde_json::to_value(cell::virtual_test(&c, design.as_ref(), &g, s.j1)?)
+        let mut row = serde_json::to_value(cell::virtual_test(&c, design.as_deref(), &g, s.j1)?)
             .map_err(|e| dss_analysis::error::AnalysisError::Numerical(e.to_string()))?;
         if s.linear {
-            let l = cell::linear(&c, design.as_ref(), s.pade_order, &Linearisation::default())?;
+            let l = cell::linear(
+                &c,
+                design.as_deref(),
+                s.pade_order,
+                &Linearisation::default(),
+            )?;
             if let (Some(r), Ok(serde_json::Value::Object(l))) =
                 (row.as_object_mut(), serde_json::to_value(l))
             {
