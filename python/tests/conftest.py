@@ -56,3 +56,13 @@ def shared():
 def read_json(p):
     with open(p) as f:
         return json.load(f)
+
+
+def read_csv_exact(p, **kw):
+    """A CSV as pandas reads it to the last bit: pandas 3 parses round-trip by default (and
+    deprecates asking for it); older pandas needs `float_precision="round_trip"`."""
+    import pandas as pd
+
+    if int(pd.__version__.split(".")[0]) < 3:
+        kw.setdefault("float_precision", "round_trip")
+    return pd.read_csv(p, **kw)

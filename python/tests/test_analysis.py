@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 import dss
-from conftest import EXAMPLE, POOR, read_json
+from conftest import EXAMPLE, POOR, read_csv_exact, read_json
 
 
 def test_design_equals_dss_design_json(cli):
@@ -60,7 +60,7 @@ def test_rlocus_equals_rlocus_json(cli, tmp_path):
 def test_sweep_equals_sweep_csv(cli, tmp_path):
     cli("sweep", EXAMPLE, "--n", "3", "--schemes", "lsc", "--set", "duration=5", "--no-plots", "--out", tmp_path)
     s = dss.sweep(EXAMPLE, {"duration": 5.0}, n=3, schemes=["lsc"])
-    csv = pd.read_csv(tmp_path / "sweep.csv", float_precision="round_trip")
+    csv = read_csv_exact(tmp_path / "sweep.csv")
     assert len(s.cells) == len(csv) == 9
     for c in ["ix", "iy", "x_multiplier", "y_multiplier", "max_abs_error_m", "sampled_spectral_radius"]:
         np.testing.assert_array_equal(s.cells[c].to_numpy(float), csv[c].to_numpy(float), err_msg=c)
@@ -83,7 +83,7 @@ def test_identify_from_a_file_and_from_arrays(cli, tmp_path):
     got = dss.identify(rec)
     fragment = got.pop("fragment")
     assert got == want and "[rig.transfer]" in fragment or "transfer" in fragment
-    data = pd.read_csv(rec, comment="#", float_precision="round_trip")
+    data = read_csv_exact(rec, comment="#")
     meta = read_json(rec.with_suffix(".json"))
     arr = dss.identify(u=data["u_m"], x_p=data["x_p_m"], f_p=data["f_p_N"], sample_time=meta["sample_time_s"],
                        interpolation=meta.get("interpolation"))

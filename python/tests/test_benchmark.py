@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 import dss
-from conftest import read_json
+from conftest import read_csv_exact, read_json
 
 # One short campaign: case 1, El Centro, the nominal and one perturbed plant, LSC and NLSC.
 KW = dict(cases=[1], inputs=["elcentro"], trials=1, schemes=["lsc", "nlsc"], seed=7)
@@ -36,7 +36,7 @@ def run(bench, tmp_path_factory):
 def test_the_trials_and_summary_equal_the_cli_files(run, bench, cli, tmp_path):
     r, out = run
     cli("benchmark", "rths", "--shared", bench, *CLI_ARGS, "-q", "--out", tmp_path)
-    csv = pd.read_csv(tmp_path / "trials.csv", float_precision="round_trip")
+    csv = read_csv_exact(tmp_path / "trials.csv")
     assert list(r.trials.columns) == list(csv.columns)
     assert len(r.trials) == 2 * 2
     pd.testing.assert_frame_equal(r.trials, csv, check_dtype=False, check_exact=True)

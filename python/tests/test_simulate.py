@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 import dss
-from conftest import EXAMPLE, read_json
+from conftest import EXAMPLE, read_csv_exact, read_json
 
 SHORT = {"duration": 10.0}
 
@@ -23,7 +23,7 @@ TIMING = {"wall_time_s", "real_time_factor"}
 def test_simulate_equals_the_cli_files(cli, tmp_path):
     cli("simulate", EXAMPLE, "--set", "duration=10", "--no-plots", "-q", "--out", tmp_path)
     ts, summary = dss.simulate(EXAMPLE, overrides=SHORT)
-    csv = pd.read_csv(tmp_path / "timeseries.csv", float_precision="round_trip")
+    csv = read_csv_exact(tmp_path / "timeseries.csv")
     assert list(ts.columns) == list(csv.columns)
     pd.testing.assert_frame_equal(ts, csv, check_dtype=False, check_exact=True)
     cli_summary = read_json(tmp_path / "summary.json")
@@ -68,7 +68,7 @@ def test_motion_from_a_file_as_the_cli_reads_it(cli, shared, tmp_path):
     cli("simulate", EXAMPLE, *args, "--no-plots", "-q", "--out", tmp_path)
     m = dss.load_motion(kobe, scale=0.3)
     ts, summary = dss.simulate(EXAMPLE, m, overrides={"duration": 8.0})
-    pd.testing.assert_frame_equal(ts, pd.read_csv(tmp_path / "timeseries.csv", float_precision="round_trip"), check_dtype=False, check_exact=True)
+    pd.testing.assert_frame_equal(ts, read_csv_exact(tmp_path / "timeseries.csv"), check_dtype=False, check_exact=True)
 
 
 def test_bad_records_are_record_errors(tmp_path):
@@ -153,7 +153,7 @@ def test_out_writes_the_cli_folder(cli, tmp_path):
     # With out=, the summary has the linear verdict as the CLI's has (even with linear=False).
     assert "linear" in sim.summary and sim.summary["linear"] == sa["linear"]
     # The returned frame is the folder's time series.
-    csv = pd.read_csv(b / "timeseries.csv", float_precision="round_trip")
+    csv = read_csv_exact(b / "timeseries.csv")
     pd.testing.assert_frame_equal(sim.timeseries, csv, check_dtype=False, check_exact=True)
     # The folder is the CLI's: its manifest says so, and the CLI may run into it again.
     assert read_json(b / ".dss-run.json")["command"] == "simulate"
