@@ -315,10 +315,10 @@ fn a_stuck_sensor_is_noticed_while_the_command_moves() {
 #[test]
 fn a_spike_is_a_sensor_fault() {
     let _g = serial();
-    let (r, _, _, ts) = faulty(&[
-        "faults.sensor=[{ kind = \"spike\", channel = \"x_p_m\", at = 0.6, value = 0.02 }]",
-    ]);
-    assert_aborted(&r, "sensor_spike", (0.6, 0.6 + 2.0 * ts));
+    assert_spike_stops(|o| {
+        let (r, _, csv, ts) = faulty(o);
+        (r, csv, ts)
+    });
 }
 
 #[test]

@@ -220,3 +220,39 @@ pub fn assert_aborted(r: &RunReport, code: &str, window: (f64, f64)) {
     let e = s.evaluation.as_ref().unwrap();
     assert_eq!(&e.outcome, o);
 }
+
+/// Whether the measurement of sample `k` reached the loop in time: a row of the log with
+/// `fresh` = 1 and `measurement_sample` = `k`. A one-sample sensor fault whose datagram came late
+/// (a loaded two-core VM stalls for tens of milliseconds now and then) was stood in for and never
+/// seen, rightly; such a run says nothing about the fault's interlock.
+pub fn arrived_fresh(csv: &Csv, k: u64) -> bool {
+    let fresh = csv.values("fresh");
+    let sample = csv.values("measurement_sample");
+    fresh
+        .iter()
+        .zip(&sample)
+        .any(|(&f, &s)| f == 1.0 && s == k as f64)
+}
+
+/// A one-sample spike of 20 mm on the displacement sensor at 0.6 s, run by `run` (dss protocol or
+/// raw profile): it stops the test on the spike interlock at once. A run in which the spiked
+/// measurement never reached the loop in time is tried again (up to three times), saying so.
+pub fn assert_spike_stops(run: impl Fn(&[&str]) -> (RunReport, Csv, f64)) {
+    let spike = "faults.sensor=[{ kind = \"spike\", channel = \"x_p_m\", at = 0.6, value = 0.02 }]";
+    for attempt in 1..=3 {
+        let (r, csv, ts) = run(&[spike]);
+        let k = (0.6 / ts).round() as u64;
+        let seen = arrived_fresh(&csv, k);
+        let completed = r.summary.outcome.as_ref().is_some_and(|o| o.is_completed());
+        if completed && !seen && attempt < 3 {
+            eprintln!("attempt {attempt}: the spiked measurement (sample {k}) came late; again");
+            continue;
+        }
+        assert_aborted(&r, "sensor_spike", (0.6, 0.6 + 2.0 * ts));
+        assert!(
+            seen,
+            "the spiked measurement of sample {k} reached the loop"
+        );
+        return;
+    }
+}
