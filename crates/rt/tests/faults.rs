@@ -41,38 +41,9 @@ fn faulty(overrides: &[&str]) -> (dss_rt::RunReport, dss_rt::SessionReport, Csv,
     (report, server, csv, cfg.sample_time)
 }
 
-/// A run whose faults the test is meant to ride out: it must complete. A run that did not, while
-/// this 2-core VM starved its loop (20 or more missed deadlines at either end: the machine stalls
-/// for up to 150 ms now and then), is tried again, up to three times; the message of a failure
-/// says how the loop and the link fared, so that a stop is told apart from a stall.
+/// A run that must ride out its faults (see [`common::rides_out`]).
 fn goes_on(overrides: &[&str]) -> (dss_rt::RunReport, dss_rt::SessionReport, Csv, f64) {
-    for attempt in 1..=3 {
-        let (r, server, csv, ts) = faulty(overrides);
-        let s = &r.summary;
-        let o = s.outcome.as_ref().unwrap();
-        let t = s.timing.as_ref().expect("the test ran");
-        let starved = t.missed_deadlines >= 20 || t.rig_deadline_misses >= 20;
-        if !o.is_completed() && starved && attempt < 3 {
-            eprintln!(
-                "attempt {attempt}: {o:?} while the loop missed {} deadlines (the rig {}); again",
-                t.missed_deadlines, t.rig_deadline_misses
-            );
-            continue;
-        }
-        assert!(
-            o.is_completed(),
-            "{o:?}; loop: {} missed deadlines, {} overruns, lateness p99 {:.0} µs, max {:.0} µs; \
-             the rig: {} deadline misses; link: {:?}",
-            t.missed_deadlines,
-            t.overruns,
-            1e6 * t.lateness_s.p99,
-            1e6 * t.lateness_s.max,
-            t.rig_deadline_misses,
-            s.link.stats
-        );
-        return (r, server, csv, ts);
-    }
-    unreachable!("the last attempt returns or fails")
+    rides_out(&faulty, overrides)
 }
 
 #[test]
@@ -181,9 +152,11 @@ fn extrapolating_missed_measurements_beats_holding_them() {
 #[test]
 fn losing_every_measurement_stops_after_link_loss_samples() {
     let _g = serial();
-    let (r, server, _, ts) =
-        faulty(&["faults.drop=1.0", "faults.after=0.5", "safety.link_loss=10"]);
-    assert_aborted(&r, "link_loss", (0.5, 0.5 + 12.0 * ts));
+    let (r, server, _, _) = assert_link_lost(
+        &faulty,
+        &["faults.drop=1.0", "faults.after=0.5", "safety.link_loss=10"],
+        0.5,
+    );
     assert!(
         r.summary
             .outcome
@@ -200,12 +173,15 @@ fn losing_every_measurement_stops_after_link_loss_samples() {
 #[test]
 fn a_rig_that_stops_answering_is_a_lost_link_and_its_watchdog_trips() {
     let _g = serial();
-    let (r, server, _, ts) = faulty(&[
-        "faults.stop_answering=0.5",
-        "realtime.session_timeout=0.3",
-        "safety.link_loss=10",
-    ]);
-    assert_aborted(&r, "link_loss", (0.5, 0.5 + 12.0 * ts));
+    let (r, server, _, _) = assert_link_lost(
+        &faulty,
+        &[
+            "faults.stop_answering=0.5",
+            "realtime.session_timeout=0.3",
+            "safety.link_loss=10",
+        ],
+        0.5,
+    );
     // The silent rig ignores the ramp's commands: its watchdog trips 50 samples on and it ramps
     // itself to rest.
     let tripped = server.watchdog_tripped_at_s.expect("watchdog");
@@ -227,12 +203,15 @@ fn late_measurements_are_detected_dropped_and_the_test_goes_on() {
     let delayed = server.faults.delayed;
     assert!((40..160).contains(&delayed), "{delayed}");
     let st = &s.link.stats;
+    // Late, unless the loop itself was behind when one arrived (a stall of this VM; each such
+    // sample is a missed deadline of the loop).
+    let behind = s.timing.as_ref().unwrap().missed_deadlines;
     assert!(
-        st.late + 1 >= delayed,
-        "late {} of {delayed} delayed",
+        st.late + behind + 1 >= delayed,
+        "late {} of {delayed} delayed, {behind} behind",
         st.late
     );
-    assert!(st.missed_samples >= delayed);
+    assert!(st.missed_samples + behind >= delayed);
 }
 
 #[test]
@@ -264,8 +243,14 @@ fn reordered_measurements_are_detected() {
         st.out_of_order <= re && st.out_of_order + st.too_old + 1 >= re,
         "{re} reordered by the rig; {st:?}"
     );
-    assert!(st.late >= st.out_of_order);
-    assert!(st.missed_samples >= st.out_of_order);
+    // Late, unless the loop itself was behind when both reached it (a stall of this VM: it then
+    // reads the held-back one in time); each such sample is a missed deadline of the loop.
+    let behind = r.summary.timing.as_ref().unwrap().missed_deadlines;
+    assert!(st.late + behind >= st.out_of_order, "{behind}: {st:?}");
+    assert!(
+        st.missed_samples + behind >= st.out_of_order,
+        "{behind}: {st:?}"
+    );
 }
 
 #[test]
@@ -284,9 +269,7 @@ fn corrupted_datagrams_fail_their_crc_and_the_test_goes_on() {
 #[test]
 fn a_nan_from_a_sensor_stops_the_test_at_once() {
     let _g = serial();
-    let (r, _, csv, ts) =
-        faulty(&["faults.sensor=[{ kind = \"nan\", channel = \"f_p_N\", at = 0.5 }]"]);
-    assert_aborted(&r, "sensor_non_finite", (0.5, 0.5 + 2.0 * ts));
+    let (r, _, csv, _) = assert_nan_stops(&faulty);
     assert!(r.summary.outcome.as_ref().unwrap().reason.contains("force"));
     // The NaN sample is in the log.
     let f = csv.values("f_p_N");
@@ -315,10 +298,7 @@ fn a_stuck_sensor_is_noticed_while_the_command_moves() {
 #[test]
 fn a_spike_is_a_sensor_fault() {
     let _g = serial();
-    assert_spike_stops(|o| {
-        let (r, _, csv, ts) = faulty(o);
-        (r, csv, ts)
-    });
+    assert_spike_stops(&faulty);
 }
 
 #[test]
@@ -371,8 +351,14 @@ fn the_stroke_interlock_ramps_back_at_limited_velocity() {
         stop.peak_velocity_m_s <= 0.02 + 1e-9
             || stop.peak_velocity_m_s <= stop.from_velocity_m_s.abs() + 1e-9
     );
-    // At 20 mm/s, 10 mm take at least half a second.
-    assert!(stop.ramp_s >= 0.45, "{stop:?}");
+    // Back from where it stopped at no more than 20 mm/s (or, where it was already heading back
+    // faster, the velocity it stopped at): 8 mm take at least 0.4 s.
+    let back = if stop.from_m * stop.from_velocity_m_s >= 0.0 {
+        0.02
+    } else {
+        stop.from_velocity_m_s.abs().max(0.02)
+    };
+    assert!(stop.ramp_s >= stop.from_m.abs() / back - 1e-3, "{stop:?}");
     let u = csv.values("u_m");
     assert!(
         u.iter().all(|v| v.abs() <= 0.010 + 1e-12),

@@ -143,6 +143,9 @@ fn intruders_are_counted_and_dropped_and_change_nothing() {
     let done = AtomicBool::new(false);
     let (outcome, sent) = std::thread::scope(|s| {
         let intruder = s.spawn(|| {
+            // Under the rig's priority: on this loaded VM a normal thread beside two real-time
+            // ones may be let run only a few times in the test's 2 s.
+            peer_thread(rt.realtime.priority, 20);
             let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
             let mut buf = [0u8; MAX_DATAGRAM];
             let mut sent = 0u64;

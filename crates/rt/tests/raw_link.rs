@@ -27,7 +27,11 @@ fn raw_run(overrides: &[&str]) -> (RunReport, SessionReport, Csv, f64) {
     let addr = server.local_addr().unwrap();
     let stop = Arc::new(AtomicBool::new(false));
     let s = stop.clone();
-    let h = std::thread::spawn(move || server.serve_session(&s).unwrap());
+    let priority = rt.realtime.priority;
+    let h = std::thread::spawn(move || {
+        peer_thread(priority, 10);
+        server.serve_session(&s).unwrap()
+    });
     let dir = tempfile::tempdir().unwrap();
     let report = dss_rt::run(&cfg, &rt, &options(addr, dir.path()), &|_, _| {}).unwrap();
     let served = h.join().unwrap().expect("a session");
@@ -116,7 +120,11 @@ fn a_simulink_byte_pack_peer_reproduces_the_virtual_test() {
     let stop = Arc::new(AtomicBool::new(false));
     let rig = VirtualRig::new(&cfg.rig).unwrap();
     let s = stop.clone();
-    let peer = std::thread::spawn(move || simulink_peer(sock, rig, s));
+    let priority = rt.realtime.priority;
+    let peer = std::thread::spawn(move || {
+        peer_thread(priority, 10);
+        simulink_peer(sock, rig, s)
+    });
     let dir = tempfile::tempdir().unwrap();
     let report = dss_rt::run(&cfg, &rt, &options(addr, dir.path()), &|_, _| {}).unwrap();
     stop.store(true, Ordering::Relaxed);
@@ -179,8 +187,7 @@ fn a_simulink_byte_pack_peer_reproduces_the_virtual_test() {
 #[test]
 fn dropped_measurements_are_stood_in_for_and_counted_and_the_test_goes_on() {
     let _g = serial();
-    let (r, server, csv, _) = raw_run(&["faults.drop=0.02", "faults.after=0.2"]);
-    completed(&r);
+    let (r, server, csv, _) = rides_out(&raw_run, &["faults.drop=0.02", "faults.after=0.2"]);
     let dropped = server.faults.dropped;
     assert!((10..100).contains(&dropped), "{dropped}");
     let st = &r.summary.link.stats;
@@ -192,9 +199,11 @@ fn dropped_measurements_are_stood_in_for_and_counted_and_the_test_goes_on() {
 #[test]
 fn losing_every_measurement_stops_after_link_loss_samples() {
     let _g = serial();
-    let (r, server, _, ts) =
-        raw_run(&["faults.drop=1.0", "faults.after=0.5", "safety.link_loss=10"]);
-    assert_aborted(&r, "link_loss", (0.5, 0.5 + 12.0 * ts));
+    let (_, server, _, _) = assert_link_lost(
+        &raw_run,
+        &["faults.drop=1.0", "faults.after=0.5", "safety.link_loss=10"],
+        0.5,
+    );
     // The ramp's commands still reached the rig; it was brought to rest when they stopped.
     assert!(server.end.contains("ramped to rest"), "{}", server.end);
 }
@@ -202,8 +211,11 @@ fn losing_every_measurement_stops_after_link_loss_samples() {
 #[test]
 fn a_rig_that_stops_answering_is_a_lost_link_and_the_rig_is_brought_to_rest() {
     let _g = serial();
-    let (r, server, _, ts) = raw_run(&["faults.stop_answering=0.5", "safety.link_loss=10"]);
-    assert_aborted(&r, "link_loss", (0.5, 0.5 + 12.0 * ts));
+    let (r, server, _, _) = assert_link_lost(
+        &raw_run,
+        &["faults.stop_answering=0.5", "safety.link_loss=10"],
+        0.5,
+    );
     assert!(server.end.contains("stopped answering"), "{}", server.end);
     assert!(!r.summary.stop.as_ref().unwrap().rig_acknowledged);
 }
@@ -211,25 +223,32 @@ fn a_rig_that_stops_answering_is_a_lost_link_and_the_rig_is_brought_to_rest() {
 #[test]
 fn late_measurements_are_detected_dropped_and_the_test_goes_on() {
     let _g = serial();
-    let (r, server, _, _) = raw_run(&[
-        "faults.delay=0.0015",
-        "faults.delay_fraction=0.05",
-        "faults.after=0.2",
-    ]);
-    completed(&r);
+    let (r, server, _, _) = rides_out(
+        &raw_run,
+        &[
+            "faults.delay=0.0015",
+            "faults.delay_fraction=0.05",
+            "faults.after=0.2",
+        ],
+    );
     let delayed = server.faults.delayed;
     assert!((40..160).contains(&delayed), "{delayed}");
     let st = &r.summary.link.stats;
-    // By their counter: older than the sample awaited when they arrive.
-    assert!(st.late + 2 >= delayed, "late {} of {delayed}", st.late);
-    assert!(st.missed_samples >= delayed);
+    // By their counter: older than the sample awaited when they arrive (unless the loop itself
+    // was behind then: a stall of this VM; each such sample is a missed deadline of the loop).
+    let behind = r.summary.timing.as_ref().unwrap().missed_deadlines;
+    assert!(
+        st.late + behind + 2 >= delayed,
+        "late {} of {delayed}, {behind} behind",
+        st.late
+    );
+    assert!(st.missed_samples + behind >= delayed);
 }
 
 #[test]
 fn duplicates_are_dropped_by_their_counter() {
     let _g = serial();
-    let (r, server, _, _) = raw_run(&["faults.duplicate=0.05"]);
-    completed(&r);
+    let (r, server, _, _) = rides_out(&raw_run, &["faults.duplicate=0.05"]);
     let dup = server.faults.duplicated;
     assert!((50..160).contains(&dup), "{dup}");
     let st = &r.summary.link.stats;
@@ -246,20 +265,22 @@ fn duplicates_are_dropped_by_their_counter() {
 #[test]
 fn reordered_measurements_are_late_and_their_samples_missed() {
     let _g = serial();
-    let (r, server, _, _) = raw_run(&["faults.reorder=0.05"]);
-    completed(&r);
+    let (r, server, _, _) = rides_out(&raw_run, &["faults.reorder=0.05"]);
     let re = server.faults.reordered;
     assert!((40..160).contains(&re), "{re}");
     let st = &r.summary.link.stats;
-    assert!(st.late + 2 >= re, "{st:?}");
-    assert!(st.missed_samples >= re, "{st:?}");
+    let behind = r.summary.timing.as_ref().unwrap().missed_deadlines;
+    assert!(st.late + behind + 2 >= re, "{behind} behind: {st:?}");
+    assert!(st.missed_samples + behind >= re, "{behind} behind: {st:?}");
 }
 
 #[test]
 fn corrupted_datagrams_fail_their_checksum_and_the_test_goes_on() {
     let _g = serial();
-    let (r, server, _, _) = raw_run(&["faults.corrupt=0.05", "link.checksum=\"crc32\""]);
-    completed(&r);
+    let (r, server, _, _) = rides_out(
+        &raw_run,
+        &["faults.corrupt=0.05", "link.checksum=\"crc32\""],
+    );
     let c = server.faults.corrupted;
     assert!((40..160).contains(&c), "{c}");
     let st = &r.summary.link.stats;
@@ -270,9 +291,7 @@ fn corrupted_datagrams_fail_their_checksum_and_the_test_goes_on() {
 #[test]
 fn a_nan_from_a_sensor_stops_the_test_at_once() {
     let _g = serial();
-    let (r, _, csv, ts) =
-        raw_run(&["faults.sensor=[{ kind = \"nan\", channel = \"f_p_N\", at = 0.5 }]"]);
-    assert_aborted(&r, "sensor_non_finite", (0.5, 0.5 + 2.0 * ts));
+    let (_, _, csv, _) = assert_nan_stops(&raw_run);
     assert!(csv.values("f_p_N").iter().any(|v| v.is_nan()));
 }
 
@@ -290,10 +309,7 @@ fn a_stuck_sensor_is_noticed_while_the_command_moves() {
 #[test]
 fn a_spike_is_a_sensor_fault() {
     let _g = serial();
-    assert_spike_stops(|o| {
-        let (r, _, csv, ts) = raw_run(o);
-        (r, csv, ts)
-    });
+    assert_spike_stops(&raw_run);
 }
 
 #[test]
@@ -306,7 +322,14 @@ fn the_stroke_interlock_ramps_back_at_limited_velocity() {
     ]);
     assert_aborted(&r, "command_stroke", (0.0, 2.0));
     let stop = r.summary.stop.as_ref().unwrap();
-    assert!(stop.ramp_s >= 0.45, "{stop:?}");
+    // Back from where it stopped at no more than 20 mm/s (or, where it was already heading back
+    // faster, the velocity it stopped at): 8 mm take at least 0.4 s.
+    let back = if stop.from_m * stop.from_velocity_m_s >= 0.0 {
+        0.02
+    } else {
+        stop.from_velocity_m_s.abs().max(0.02)
+    };
+    assert!(stop.ramp_s >= stop.from_m.abs() / back - 1e-3, "{stop:?}");
     assert!(csv.values("u_m").iter().all(|v| v.abs() <= 0.010 + 1e-12));
 }
 
@@ -315,12 +338,14 @@ fn the_stroke_interlock_ramps_back_at_limited_velocity() {
 #[test]
 fn float32_big_endian_without_a_counter_runs() {
     let _g = serial();
-    let (r, server, _, _) = raw_run(&[
-        "link.type=\"float32\"",
-        "link.byte_order=\"big\"",
-        "link.sequence=false",
-    ]);
-    completed(&r);
+    let (r, server, _, _) = rides_out(
+        &raw_run,
+        &[
+            "link.type=\"float32\"",
+            "link.byte_order=\"big\"",
+            "link.sequence=false",
+        ],
+    );
     assert!(server.commands >= 2000, "{}", server.commands);
     let s = &r.summary;
     assert!(

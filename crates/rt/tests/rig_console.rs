@@ -86,7 +86,11 @@ fn every_step_of_a_dss_protocol_session_reaches_the_console() {
     let addr = server.local_addr().unwrap();
     let stop = Arc::new(AtomicBool::new(false));
     let s = stop.clone();
-    let h = std::thread::spawn(move || server.serve_session(&s).unwrap());
+    let priority = rt.realtime.priority;
+    let h = std::thread::spawn(move || {
+        peer_thread(priority, 10);
+        server.serve_session(&s).unwrap()
+    });
     let dir = tempfile::tempdir().unwrap();
     let report = dss_rt::run(&cfg, &rt, &options(addr, dir.path()), &|_, _| {}).unwrap();
     let served = h.join().unwrap().expect("a session");
@@ -120,7 +124,11 @@ fn the_raw_profile_shows_its_steps_too() {
     let addr = server.local_addr().unwrap();
     let stop = Arc::new(AtomicBool::new(false));
     let s = stop.clone();
-    let h = std::thread::spawn(move || server.serve_session(&s).unwrap());
+    let priority = rt.realtime.priority;
+    let h = std::thread::spawn(move || {
+        peer_thread(priority, 10);
+        server.serve_session(&s).unwrap()
+    });
     let dir = tempfile::tempdir().unwrap();
     let report = dss_rt::run(&cfg, &rt, &options(addr, dir.path()), &|_, _| {}).unwrap();
     let served = h.join().unwrap().expect("a session");
@@ -145,7 +153,11 @@ fn stop_on_the_rig_side_ramps_the_rig_to_rest_before_the_session_ends() {
     let addr = server.local_addr().unwrap();
     let stop = Arc::new(AtomicBool::new(false));
     let s = stop.clone();
-    let h = std::thread::spawn(move || server.serve_session(&s).unwrap());
+    let priority = rt.realtime.priority;
+    let h = std::thread::spawn(move || {
+        peer_thread(priority, 10);
+        server.serve_session(&s).unwrap()
+    });
     let dir = tempfile::tempdir().unwrap();
     let run = std::thread::spawn({
         let (cfg, rt, out) = (cfg.clone(), rt.clone(), dir.path().to_path_buf());

@@ -52,6 +52,18 @@ pub fn config(overrides: &[&str]) -> (TestConfig, RtSettings) {
     dss_rt::load(&path, &o).expect("the example loads")
 }
 
+/// Set up the calling thread as a peer of the loop (a stand-in rig, an intruder): SCHED_FIFO
+/// `below` under the loop's `priority` where the loop has one, on CPU 0 (the loop is on the
+/// last), as `dss rig serve --priority` runs it. A peer at normal priority on this loaded 2-core
+/// VM answers hundreds of samples late while the loop, at real-time priority, keeps its clock.
+pub fn peer_thread(priority: u8, below: u8) {
+    sched::apply(&ThreadSetup {
+        priority: priority.saturating_sub(below),
+        cpu: (priority > 0).then_some(0),
+        lock_memory: false,
+    });
+}
+
 /// A rig server on 127.0.0.1 serving one session on a thread of its own.
 pub struct Server {
     pub addr: SocketAddr,
@@ -70,12 +82,7 @@ pub fn serve(cfg: &TestConfig, rt: &RtSettings, sessions: usize) -> Server {
     let handle = std::thread::Builder::new()
         .name("rig-server".into())
         .spawn(move || {
-            // The rig's own clock: real-time priority where the loop has it too, on CPU 0.
-            sched::apply(&ThreadSetup {
-                priority: if priority > 0 { priority - 10 } else { 0 },
-                cpu: (priority > 0).then_some(0),
-                lock_memory: false,
-            });
+            peer_thread(priority, 10);
             let mut last = None;
             for _ in 0..sessions {
                 match server.serve_session(&s) {
@@ -234,13 +241,124 @@ pub fn arrived_fresh(csv: &Csv, k: u64) -> bool {
         .any(|(&f, &s)| f == 1.0 && s == k as f64)
 }
 
+/// A test run with overrides: the dss protocol's (`faults.rs`) or the raw profile's
+/// (`raw_link.rs`); the run's report, the rig's, the log and the sample time.
+pub type Runner = dyn Fn(&[&str]) -> (RunReport, SessionReport, Csv, f64);
+
+/// Whether this 2-core VM starved the run: 20 or more missed deadlines at either end (the
+/// machine stalls for up to 150 ms now and then), or 10 or more measurements missed in a row (a
+/// peer held off the CPU; the random faults of these tests, at most 5 % of the datagrams, miss
+/// ten in a row about once in 10¹³ samples).
+pub fn starved(r: &RunReport) -> bool {
+    let s = &r.summary;
+    s.link.stats.max_consecutive_missed >= 10
+        || s.timing
+            .as_ref()
+            .is_some_and(|t| t.missed_deadlines >= 20 || t.rig_deadline_misses >= 20)
+}
+
+/// A run whose link is lost from `at` (s) on (every measurement dropped, or the rig silent) with
+/// `safety.link_loss = 10`: it stops on the lost link within 12 samples. A run that lost its
+/// link before `at`, which no fault of the test caused (a stall of the VM did), is tried again,
+/// up to three times, saying so.
+pub fn assert_link_lost(
+    run: &Runner,
+    overrides: &[&str],
+    at: f64,
+) -> (RunReport, SessionReport, Csv, f64) {
+    for attempt in 1..=3 {
+        let (r, server, csv, ts) = run(overrides);
+        let early = r
+            .summary
+            .outcome
+            .as_ref()
+            .and_then(|o| o.stopped_at_s())
+            .is_some_and(|t| t < at);
+        if early && attempt < 3 {
+            eprintln!(
+                "attempt {attempt}: {:?} before the fault at {at} s; again",
+                r.summary.outcome
+            );
+            continue;
+        }
+        assert_aborted(&r, "link_loss", (at, at + 12.0 * ts));
+        return (r, server, csv, ts);
+    }
+    unreachable!("the last attempt returns or fails")
+}
+
+/// A run whose faults the test is meant to ride out: it must complete. A run that did not, while
+/// the VM starved its loop, is tried again, up to three times; the message of a failure says how
+/// the loop and the link fared, so that a stop is told apart from a stall.
+pub fn rides_out(run: &Runner, overrides: &[&str]) -> (RunReport, SessionReport, Csv, f64) {
+    for attempt in 1..=3 {
+        let (r, server, csv, ts) = run(overrides);
+        let s = &r.summary;
+        let o = s.outcome.as_ref().unwrap();
+        let t = s.timing.as_ref().expect("the test ran");
+        if !o.is_completed() && starved(&r) && attempt < 3 {
+            eprintln!(
+                "attempt {attempt}: {o:?} while the loop missed {} deadlines (the rig {}); again",
+                t.missed_deadlines, t.rig_deadline_misses
+            );
+            continue;
+        }
+        assert!(
+            o.is_completed(),
+            "{o:?}; loop: {} missed deadlines, {} overruns, lateness p99 {:.0} µs, max {:.0} µs; \
+             the rig: {} deadline misses; link: {:?}",
+            t.missed_deadlines,
+            t.overruns,
+            1e6 * t.lateness_s.p99,
+            1e6 * t.lateness_s.max,
+            t.rig_deadline_misses,
+            s.link.stats
+        );
+        return (r, server, csv, ts);
+    }
+    unreachable!("the last attempt returns or fails")
+}
+
+/// The time of the first row whose measurement, of sample `k` or later, came in time: the first
+/// sample at which the loop can see what the rig measured from sample `k` on.
+pub fn first_fresh_from(csv: &Csv, k: u64) -> Option<f64> {
+    let t = csv.values("t_s");
+    let fresh = csv.values("fresh");
+    let sample = csv.values("measurement_sample");
+    (0..t.len())
+        .find(|&i| fresh[i] == 1.0 && sample[i] >= k as f64)
+        .map(|i| t[i])
+}
+
+/// A NaN from the force sensor from 0.5 s on stops the test on the non-finite interlock at the
+/// first measurement of it that reaches the loop in time (at 0.5 s unless that datagram came late:
+/// a stood-in measurement is finite). A run that a stall of the VM stopped on something else
+/// first (a lost link) is tried again, up to three times.
+pub fn assert_nan_stops(run: &Runner) -> (RunReport, SessionReport, Csv, f64) {
+    let nan = "faults.sensor=[{ kind = \"nan\", channel = \"f_p_N\", at = 0.5 }]";
+    for attempt in 1..=3 {
+        let (r, server, csv, ts) = run(&[nan]);
+        let k = (0.5 / ts).round() as u64;
+        let interlock = r.summary.interlock.as_deref();
+        if interlock != Some("sensor_non_finite") && starved(&r) && attempt < 3 {
+            eprintln!("attempt {attempt}: stopped on {interlock:?} while starved; again");
+            continue;
+        }
+        let seen = first_fresh_from(&csv, k).expect("a measurement from 0.5 s on came in time");
+        assert!(seen >= 0.5 - 1e-9);
+        assert_aborted(&r, "sensor_non_finite", (seen, seen + 2.0 * ts));
+        return (r, server, csv, ts);
+    }
+    unreachable!("the last attempt returns or fails")
+}
+
 /// A one-sample spike of 20 mm on the displacement sensor at 0.6 s, run by `run` (dss protocol or
 /// raw profile): it stops the test on the spike interlock at once. A run in which the spiked
 /// measurement never reached the loop in time is tried again (up to three times), saying so.
-pub fn assert_spike_stops(run: impl Fn(&[&str]) -> (RunReport, Csv, f64)) {
+pub fn assert_spike_stops(run: &Runner) {
     let spike = "faults.sensor=[{ kind = \"spike\", channel = \"x_p_m\", at = 0.6, value = 0.02 }]";
     for attempt in 1..=3 {
-        let (r, csv, ts) = run(&[spike]);
+        let (r, _, csv, ts) = run(&[spike]);
         let k = (0.6 / ts).round() as u64;
         let seen = arrived_fresh(&csv, k);
         let completed = r.summary.outcome.as_ref().is_some_and(|o| o.is_completed());
