@@ -168,15 +168,17 @@ fn across(
             eprintln!("attempt {attempt}: the dry run's round trip lost a heartbeat; again");
             continue;
         }
-        // The path is under test, not this VM's scheduler: a run aborted while the loop itself
-        // was starved (tens of missed deadlines: the 2-core machine stalled, as it does for up
-        // to 150 ms) is tried again.
+        // The path is under test, not this VM's scheduler: a run stopped (aborted, or on a rig
+        // limit that the starved rig reached) while the loop itself was starved (tens of missed
+        // deadlines: the 2-core machine stalled, as it does for up to 150 ms; these tests run
+        // without real-time priority) is tried again.
         let starved = summary["timing"]["missed_deadlines"]
             .as_u64()
             .is_some_and(|m| m >= 20);
-        if code == Some(4) && starved && attempt < 3 {
+        if matches!(code, Some(3..=5)) && starved && attempt < 3 {
             eprintln!(
-                "attempt {attempt}: aborted while the loop missed {} deadlines; again",
+                "attempt {attempt}: stopped (exit {code:?}) while the loop missed {} deadlines; \
+                 again",
                 summary["timing"]["missed_deadlines"]
             );
             continue;
