@@ -45,6 +45,33 @@ pub const MAX_CHANNELS: usize = 16;
 /// Longest channel name (bytes of UTF-8).
 pub const MAX_NAME: usize = 32;
 
+/// A one-byte code on the wire: a `#[repr(u8)]` enum whose variants are listed once, with their
+/// byte, and `from_u8` (the variant of a byte, `None` for any other byte) generated from that list.
+macro_rules! wire_code {
+    (
+        $(#[$meta:meta])*
+        pub enum $name:ident {
+            $( $(#[$vmeta:meta])* $variant:ident = $byte:literal, )+
+        }
+    ) => {
+        $(#[$meta])*
+        #[repr(u8)]
+        pub enum $name {
+            $( $(#[$vmeta])* $variant = $byte, )+
+        }
+
+        impl $name {
+            /// The variant of a byte, if any.
+            pub fn from_u8(b: u8) -> Option<Self> {
+                match b {
+                    $( $byte => Some($name::$variant), )+
+                    _ => None,
+                }
+            }
+        }
+    };
+}
+
 /// Channel names (with units) the virtual rig server knows.
 pub mod channel {
     /// Actuator displacement command u (m), controller → rig.
@@ -61,51 +88,32 @@ pub mod channel {
     pub const F_P_TRUE: &str = "f_p_true_N";
 }
 
-/// Message kinds.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(u8)]
-pub enum Kind {
-    /// Controller → rig: open a session ([`Hello`]).
-    Hello = 1,
-    /// Rig → controller: session accepted, channel map agreed ([`Welcome`]).
-    Welcome = 2,
-    /// Rig → controller: handshake refused ([`Reject`]).
-    Reject = 3,
-    /// Controller → rig: start the test; payload u32 attempt number.
-    Start = 4,
-    /// Rig → controller: started; payload u32 attempt, then the measurement of sample 0.
-    Started = 5,
-    /// Controller → rig: the command channels of sample k.
-    Command = 6,
-    /// Rig → controller: the measurement channels of sample k.
-    Measurement = 7,
-    /// Either way: are you there? (empty payload; the header's timestamp is echoed).
-    Heartbeat = 8,
-    /// Answer to a heartbeat ([`HeartbeatAck`]).
-    HeartbeatAck = 9,
-    /// Either way: orderly end of the session ([`Bye`]).
-    Bye = 10,
-    /// Answer to a Bye (empty payload).
-    ByeAck = 11,
-}
-
-impl Kind {
-    /// The kind of a byte, if any.
-    pub fn from_u8(b: u8) -> Option<Kind> {
-        Some(match b {
-            1 => Kind::Hello,
-            2 => Kind::Welcome,
-            3 => Kind::Reject,
-            4 => Kind::Start,
-            5 => Kind::Started,
-            6 => Kind::Command,
-            7 => Kind::Measurement,
-            8 => Kind::Heartbeat,
-            9 => Kind::HeartbeatAck,
-            10 => Kind::Bye,
-            11 => Kind::ByeAck,
-            _ => return None,
-        })
+wire_code! {
+    /// Message kinds.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+    pub enum Kind {
+        /// Controller → rig: open a session ([`Hello`]).
+        Hello = 1,
+        /// Rig → controller: session accepted, channel map agreed ([`Welcome`]).
+        Welcome = 2,
+        /// Rig → controller: handshake refused ([`Reject`]).
+        Reject = 3,
+        /// Controller → rig: start the test; payload u32 attempt number.
+        Start = 4,
+        /// Rig → controller: started; payload u32 attempt, then the measurement of sample 0.
+        Started = 5,
+        /// Controller → rig: the command channels of sample k.
+        Command = 6,
+        /// Rig → controller: the measurement channels of sample k.
+        Measurement = 7,
+        /// Either way: are you there? (empty payload; the header's timestamp is echoed).
+        Heartbeat = 8,
+        /// Answer to a heartbeat ([`HeartbeatAck`]).
+        HeartbeatAck = 9,
+        /// Either way: orderly end of the session ([`Bye`]).
+        Bye = 10,
+        /// Answer to a Bye (empty payload).
+        ByeAck = 11,
     }
 }
 
@@ -229,6 +237,14 @@ impl Writer<'_> {
         self.u8(s.len() as u8)?;
         self.put(s.as_bytes())
     }
+    /// A channel count (u8), then the names.
+    fn names(&mut self, names: &[String]) -> Result<(), EncodeError> {
+        self.u8(names.len() as u8)?;
+        for n in names {
+            self.name(n)?;
+        }
+        Ok(())
+    }
     fn text(&mut self, s: &str) -> Result<(), EncodeError> {
         // Text is informational: truncate (at a char boundary) to what fits.
         let room = self
@@ -295,6 +311,19 @@ impl<'a> Reader<'a> {
         let b = self.take(n)?;
         String::from_utf8(b.to_vec()).map_err(|_| self.err("channel name is not UTF-8"))
     }
+    /// A channel count (u8, at most [`MAX_CHANNELS`], else `too_many`), then the names.
+    fn names(&mut self, too_many: &'static str) -> Result<Vec<String>, DecodeError> {
+        let n = self.channel_count(too_many)?;
+        (0..n).map(|_| self.name()).collect()
+    }
+    /// A channel count (u8), at most [`MAX_CHANNELS`] (else `too_many`).
+    fn channel_count(&mut self, too_many: &'static str) -> Result<usize, DecodeError> {
+        let n = self.u8()? as usize;
+        if n > MAX_CHANNELS {
+            return Err(self.err(too_many));
+        }
+        Ok(n)
+    }
     fn text(&mut self) -> Result<String, DecodeError> {
         let n = self.u16()? as usize;
         let b = self.take(n)?;
@@ -337,6 +366,22 @@ fn encode_with(
     let crc = crc32fast::hash(&buf[..end]);
     buf[end..end + CRC_LEN].copy_from_slice(&crc.to_le_bytes());
     Ok(end + CRC_LEN)
+}
+
+/// Decode the payload of a `kind` message with `read`, which must consume all of it.
+fn decode_with<'a, T>(
+    payload: &'a [u8],
+    kind: Kind,
+    read: impl FnOnce(&mut Reader<'a>) -> Result<T, DecodeError>,
+) -> Result<T, DecodeError> {
+    let mut r = Reader {
+        buf: payload,
+        pos: 0,
+        kind,
+    };
+    let message = read(&mut r)?;
+    r.end()?;
+    Ok(message)
 }
 
 /// Encode a message whose payload is a list of f64 values ([`Kind::Command`],
@@ -490,10 +535,7 @@ impl Hello {
         check_count(self.measurements.len())?;
         encode_with(buf, h, |w| {
             w.f64(self.sample_time)?;
-            w.u8(self.commands.len() as u8)?;
-            for c in &self.commands {
-                w.name(c)?;
-            }
+            w.names(&self.commands)?;
             w.u8(self.measurements.len() as u8)?;
             for m in &self.measurements {
                 w.u8(u8::from(m.required))?;
@@ -505,39 +547,27 @@ impl Hello {
 
     /// Decode a payload.
     pub fn decode(payload: &[u8]) -> Result<Self, DecodeError> {
-        let mut r = Reader {
-            buf: payload,
-            pos: 0,
-            kind: Kind::Hello,
-        };
-        let sample_time = r.f64()?;
-        let nc = r.u8()? as usize;
-        if nc > MAX_CHANNELS {
-            return Err(r.err("too many command channels"));
-        }
-        let commands = (0..nc).map(|_| r.name()).collect::<Result<Vec<_>, _>>()?;
-        let nm = r.u8()? as usize;
-        if nm > MAX_CHANNELS {
-            return Err(r.err("too many measurement channels"));
-        }
-        let mut measurements = Vec::with_capacity(nm);
-        for _ in 0..nm {
-            let flags = r.u8()?;
-            if flags > 1 {
-                return Err(r.err("unknown channel flag"));
+        decode_with(payload, Kind::Hello, |r| {
+            let sample_time = r.f64()?;
+            let commands = r.names("too many command channels")?;
+            let nm = r.channel_count("too many measurement channels")?;
+            let mut measurements = Vec::with_capacity(nm);
+            for _ in 0..nm {
+                let flags = r.u8()?;
+                if flags > 1 {
+                    return Err(r.err("unknown channel flag"));
+                }
+                measurements.push(ChannelRequest {
+                    required: flags == 1,
+                    name: r.name()?,
+                });
             }
-            measurements.push(ChannelRequest {
-                required: flags == 1,
-                name: r.name()?,
-            });
-        }
-        let client = r.text()?;
-        r.end()?;
-        Ok(Hello {
-            sample_time,
-            commands,
-            measurements,
-            client,
+            Ok(Hello {
+                sample_time,
+                commands,
+                measurements,
+                client: r.text()?,
+            })
         })
     }
 }
@@ -594,14 +624,8 @@ impl Welcome {
             w.f64(self.stroke)?;
             w.f64(self.force)?;
             w.u32(self.watchdog_samples)?;
-            w.u8(self.commands.len() as u8)?;
-            for c in &self.commands {
-                w.name(c)?;
-            }
-            w.u8(self.measurements.len() as u8)?;
-            for m in &self.measurements {
-                w.name(m)?;
-            }
+            w.names(&self.commands)?;
+            w.names(&self.measurements)?;
             for &v in &self.rest {
                 w.f64(v)?;
             }
@@ -611,69 +635,46 @@ impl Welcome {
 
     /// Decode a payload.
     pub fn decode(payload: &[u8]) -> Result<Self, DecodeError> {
-        let mut r = Reader {
-            buf: payload,
-            pos: 0,
-            kind: Kind::Welcome,
-        };
-        let sample_time = r.f64()?;
-        let tick_phase = r.f64()?;
-        let stroke = r.f64()?;
-        let force = r.f64()?;
-        let watchdog_samples = r.u32()?;
-        let nc = r.u8()? as usize;
-        if nc > MAX_CHANNELS {
-            return Err(r.err("too many command channels"));
-        }
-        let commands = (0..nc).map(|_| r.name()).collect::<Result<Vec<_>, _>>()?;
-        let nm = r.u8()? as usize;
-        if nm > MAX_CHANNELS {
-            return Err(r.err("too many measurement channels"));
-        }
-        let measurements = (0..nm).map(|_| r.name()).collect::<Result<Vec<_>, _>>()?;
-        let rest = (0..nm).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
-        let description = r.text()?;
-        r.end()?;
-        Ok(Welcome {
-            sample_time,
-            tick_phase,
-            stroke,
-            force,
-            watchdog_samples,
-            commands,
-            measurements,
-            rest,
-            description,
+        decode_with(payload, Kind::Welcome, |r| {
+            let sample_time = r.f64()?;
+            let tick_phase = r.f64()?;
+            let stroke = r.f64()?;
+            let force = r.f64()?;
+            let watchdog_samples = r.u32()?;
+            let commands = r.names("too many command channels")?;
+            let measurements = r.names("too many measurement channels")?;
+            let rest = (0..measurements.len())
+                .map(|_| r.f64())
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok(Welcome {
+                sample_time,
+                tick_phase,
+                stroke,
+                force,
+                watchdog_samples,
+                commands,
+                measurements,
+                rest,
+                description: r.text()?,
+            })
         })
     }
 }
 
-/// Why the rig refused a handshake.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u8)]
-pub enum RejectCode {
-    /// Another protocol version (the Reject is sent in version 1 framing).
-    Version = 1,
-    /// The sample times differ.
-    SampleTime = 2,
-    /// A required measurement channel or a command channel is unknown to the rig.
-    Channel = 3,
-    /// The rig is in a session with another controller.
-    Busy = 4,
-    /// The Hello did not decode.
-    Malformed = 5,
-}
-
-impl RejectCode {
-    fn from_u8(b: u8) -> Option<Self> {
-        Some(match b {
-            1 => RejectCode::Version,
-            2 => RejectCode::SampleTime,
-            3 => RejectCode::Channel,
-            4 => RejectCode::Busy,
-            5 => RejectCode::Malformed,
-            _ => return None,
-        })
+wire_code! {
+    /// Why the rig refused a handshake.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub enum RejectCode {
+        /// Another protocol version (the Reject is sent in version 1 framing).
+        Version = 1,
+        /// The sample times differ.
+        SampleTime = 2,
+        /// A required measurement channel or a command channel is unknown to the rig.
+        Channel = 3,
+        /// The rig is in a session with another controller.
+        Busy = 4,
+        /// The Hello did not decode.
+        Malformed = 5,
     }
 }
 
@@ -709,15 +710,13 @@ impl Reject {
 
     /// Decode a payload.
     pub fn decode(payload: &[u8]) -> Result<Self, DecodeError> {
-        let mut r = Reader {
-            buf: payload,
-            pos: 0,
-            kind: Kind::Reject,
-        };
-        let code = RejectCode::from_u8(r.u8()?).ok_or_else(|| r.err("unknown reject code"))?;
-        let message = r.text()?;
-        r.end()?;
-        Ok(Reject { code, message })
+        decode_with(payload, Kind::Reject, |r| {
+            let code = RejectCode::from_u8(r.u8()?).ok_or_else(|| r.err("unknown reject code"))?;
+            Ok(Reject {
+                code,
+                message: r.text()?,
+            })
+        })
     }
 }
 
@@ -741,50 +740,31 @@ impl HeartbeatAck {
 
     /// Decode a payload (allocation-free).
     pub fn decode(payload: &[u8]) -> Result<Self, DecodeError> {
-        let mut r = Reader {
-            buf: payload,
-            pos: 0,
-            kind: Kind::HeartbeatAck,
-        };
-        let echo_timestamp_ns = r.u64()?;
-        let echo_seq = r.u32()?;
-        r.end()?;
-        Ok(HeartbeatAck {
-            echo_timestamp_ns,
-            echo_seq,
+        decode_with(payload, Kind::HeartbeatAck, |r| {
+            Ok(HeartbeatAck {
+                echo_timestamp_ns: r.u64()?,
+                echo_seq: r.u32()?,
+            })
         })
     }
 }
 
-/// Why a session ends.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u8)]
-pub enum ByeReason {
-    /// The test ran to its end.
-    Completed = 0,
-    /// The test was stopped by an interlock, a fault or an operator.
-    Aborted = 1,
-    /// The test diverged and was stopped.
-    Unstable = 2,
-    /// A dry run ended.
-    DryRun = 3,
-    /// The rig's watchdog tripped (rig → controller).
-    Watchdog = 4,
-    /// The sender is shutting down.
-    Shutdown = 5,
-}
-
-impl ByeReason {
-    fn from_u8(b: u8) -> Option<Self> {
-        Some(match b {
-            0 => ByeReason::Completed,
-            1 => ByeReason::Aborted,
-            2 => ByeReason::Unstable,
-            3 => ByeReason::DryRun,
-            4 => ByeReason::Watchdog,
-            5 => ByeReason::Shutdown,
-            _ => return None,
-        })
+wire_code! {
+    /// Why a session ends.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub enum ByeReason {
+        /// The test ran to its end.
+        Completed = 0,
+        /// The test was stopped by an interlock, a fault or an operator.
+        Aborted = 1,
+        /// The test diverged and was stopped.
+        Unstable = 2,
+        /// A dry run ended.
+        DryRun = 3,
+        /// The rig's watchdog tripped (rig → controller).
+        Watchdog = 4,
+        /// The sender is shutting down.
+        Shutdown = 5,
     }
 }
 
@@ -808,15 +788,13 @@ impl Bye {
 
     /// Decode a payload.
     pub fn decode(payload: &[u8]) -> Result<Self, DecodeError> {
-        let mut r = Reader {
-            buf: payload,
-            pos: 0,
-            kind: Kind::Bye,
-        };
-        let reason = ByeReason::from_u8(r.u8()?).ok_or_else(|| r.err("unknown bye reason"))?;
-        let message = r.text()?;
-        r.end()?;
-        Ok(Bye { reason, message })
+        decode_with(payload, Kind::Bye, |r| {
+            let reason = ByeReason::from_u8(r.u8()?).ok_or_else(|| r.err("unknown bye reason"))?;
+            Ok(Bye {
+                reason,
+                message: r.text()?,
+            })
+        })
     }
 }
 
