@@ -14,7 +14,9 @@ use std::os::fd::AsRawFd;
 use serde::Serialize;
 
 use crate::clock::now_ns;
-use crate::protocol::{self, DecodeError, EncodeError, HEADER_LEN, Header, Kind, MAX_DATAGRAM};
+use crate::protocol::{
+    self, DecodeError, EncodeError, HEADER_LEN, Header, HeartbeatAck, Kind, MAX_DATAGRAM,
+};
 use crate::rx_time::RxSocket;
 use crate::sequence::{SeqClass, SequenceWindow};
 
@@ -65,6 +67,16 @@ impl LinkStats {
     pub fn count_missed(&mut self, consecutive: u32) {
         self.missed_samples += 1;
         self.max_consecutive_missed = self.max_consecutive_missed.max(u64::from(consecutive));
+    }
+
+    /// Counts a datagram handed to the socket (`ok`) or one that could not be sent; returns `ok`.
+    pub fn count_sent(&mut self, ok: bool) -> bool {
+        if ok {
+            self.sent += 1;
+        } else {
+            self.send_errors += 1;
+        }
+        ok
     }
 }
 
@@ -190,48 +202,36 @@ impl Link {
 
     /// Send the message just encoded to the peer (or `to`).
     pub fn send_encoded(&mut self, len: usize, to: Option<SocketAddr>) -> bool {
-        let Some(dest) = to.or(self.peer) else {
-            self.stats.send_errors += 1;
-            return false;
-        };
-        match self.socket.socket().send_to(&self.tx[..len], dest) {
-            Ok(_) => {
-                self.stats.sent += 1;
-                true
-            }
-            Err(_) => {
-                self.stats.send_errors += 1;
-                false
-            }
-        }
+        let dest = to.or(self.peer);
+        let ok = dest.is_some_and(|d| self.socket.socket().send_to(&self.tx[..len], d).is_ok());
+        self.stats.count_sent(ok)
     }
 
     /// Send raw bytes (a copy kept by a fault injector) to the peer.
     pub fn send_bytes(&mut self, bytes: &[u8]) -> bool {
-        let Some(dest) = self.peer else {
-            self.stats.send_errors += 1;
-            return false;
-        };
-        match self.socket.socket().send_to(bytes, dest) {
-            Ok(_) => {
-                self.stats.sent += 1;
-                true
-            }
-            Err(_) => {
-                self.stats.send_errors += 1;
-                false
-            }
-        }
+        let ok = self
+            .peer
+            .is_some_and(|d| self.socket.socket().send_to(bytes, d).is_ok());
+        self.stats.count_sent(ok)
     }
 
     /// Encode and send a message of f64 values (allocation-free).
     pub fn send_values(&mut self, kind: Kind, sample: u64, values: &[f64]) -> bool {
         match self.encode(kind, sample, |b, h| protocol::encode_values(b, h, values)) {
             Ok(n) => self.send_encoded(n, None),
-            Err(_) => {
-                self.stats.send_errors += 1;
-                false
-            }
+            Err(_) => self.stats.count_sent(false),
+        }
+    }
+
+    /// Answer the heartbeat `h` with a [`HeartbeatAck`] (its timestamp and sequence number
+    /// echoed) for sample `sample` (allocation-free).
+    pub fn answer_heartbeat(&mut self, h: &Header, sample: u64) {
+        let ack = HeartbeatAck {
+            echo_timestamp_ns: h.timestamp_ns,
+            echo_seq: h.seq,
+        };
+        if let Ok(n) = self.encode(Kind::HeartbeatAck, sample, |b, hh| ack.encode(b, hh)) {
+            self.send_encoded(n, None);
         }
     }
 
@@ -239,10 +239,7 @@ impl Link {
     pub fn send_empty(&mut self, kind: Kind, sample: u64, to: Option<SocketAddr>) -> bool {
         match self.encode(kind, sample, protocol::encode_empty) {
             Ok(n) => self.send_encoded(n, to),
-            Err(_) => {
-                self.stats.send_errors += 1;
-                false
-            }
+            Err(_) => self.stats.count_sent(false),
         }
     }
 

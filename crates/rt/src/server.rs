@@ -40,8 +40,8 @@ use crate::histogram::Histogram;
 use crate::link::{Dropped, Link, LinkStats};
 use crate::peer_clock::{Arrival, ClockFollower, FollowerSpec, PeerClock};
 use crate::protocol::{
-    self, Bye, ByeReason, DecodeError, HeartbeatAck, Hello, Kind, MAX_CHANNELS, Reject, RejectCode,
-    Welcome, channel,
+    self, Bye, ByeReason, DecodeError, Hello, Kind, MAX_CHANNELS, Reject, RejectCode, Welcome,
+    channel,
 };
 use crate::ramp::Ramp;
 
@@ -616,18 +616,7 @@ impl RigServer {
         s.last_rx_ns = now;
         match h.kind {
             Kind::Hello => self.send_welcome(s),
-            Kind::Heartbeat => {
-                let ack = HeartbeatAck {
-                    echo_timestamp_ns: h.timestamp_ns,
-                    echo_seq: h.seq,
-                };
-                if let Ok(n) = self
-                    .link
-                    .encode(Kind::HeartbeatAck, s.k, |b, hh| ack.encode(b, hh))
-                {
-                    self.link.send_encoded(n, None);
-                }
-            }
+            Kind::Heartbeat => self.link.answer_heartbeat(&h, s.k),
             Kind::Start => {
                 let mut none: [f64; 0] = [];
                 let Ok(attempt) =

@@ -509,18 +509,7 @@ impl UdpRig {
                         self.link.stats.malformed += 1;
                     }
                 }
-                Kind::Heartbeat => {
-                    let ack = HeartbeatAck {
-                        echo_timestamp_ns: h.timestamp_ns,
-                        echo_seq: h.seq,
-                    };
-                    if let Ok(n) = self
-                        .link
-                        .encode(Kind::HeartbeatAck, h.sample, |b, hh| ack.encode(b, hh))
-                    {
-                        self.link.send_encoded(n, None);
-                    }
-                }
+                Kind::Heartbeat => self.link.answer_heartbeat(&h, h.sample),
                 Kind::Bye => {
                     self.peer_bye = Some(
                         Bye::decode(self.link.payload()).map_or(ByeReason::Shutdown, |b| b.reason),

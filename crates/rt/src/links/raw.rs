@@ -152,16 +152,12 @@ impl RawLink {
     fn send(&mut self, counter: u32, u: f64) -> bool {
         let n = self.cmd.encode(counter, &[u], &mut self.tx);
         self.sent_ns = now_ns();
-        match self.socket.socket().send_to(&self.tx[..n], self.peer) {
-            Ok(_) => {
-                self.stats.sent += 1;
-                true
-            }
-            Err(_) => {
-                self.stats.send_errors += 1;
-                false
-            }
-        }
+        let ok = self
+            .socket
+            .socket()
+            .send_to(&self.tx[..n], self.peer)
+            .is_ok();
+        self.stats.count_sent(ok)
     }
 
     /// Read one pending datagram from the peer and decode it into `values`: its counter.
