@@ -805,10 +805,11 @@ fn events(mut conn: TcpStream, s: &Shared) -> std::io::Result<()> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn get(addr: SocketAddr, req: &str) -> String {
+    /// Send the raw HTTP request `req` to a console at `addr`; the whole answer.
+    pub(crate) fn get(addr: SocketAddr, req: &str) -> String {
         let mut c = TcpStream::connect(addr).unwrap();
         c.write_all(req.as_bytes()).unwrap();
         let mut out = String::new();

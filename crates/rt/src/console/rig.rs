@@ -331,16 +331,7 @@ fn frames(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::io::{Read, Write};
-    use std::net::TcpStream;
-
-    fn get(addr: SocketAddr, req: &str) -> String {
-        let mut c = TcpStream::connect(addr).unwrap();
-        c.write_all(req.as_bytes()).unwrap();
-        let mut out = String::new();
-        let _ = c.read_to_string(&mut out);
-        out
-    }
+    use crate::console::tests::get;
 
     fn body(r: &str) -> Value {
         serde_json::from_str(r.split("\r\n\r\n").nth(1).unwrap_or("{}")).unwrap()
