@@ -193,6 +193,60 @@ pub struct Reception {
     pub sample: u64,
 }
 
+/// What a controller-side link has received, as a missed sample's stand-in needs it (the dss
+/// link and the raw profile alike): the latest measurement, the one before it, and the run of
+/// samples missed since.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Received {
+    /// The latest measurement received.
+    pub last: Measurement,
+    /// The sample it was taken at.
+    pub last_sample: u64,
+    /// The measurement received before it (sample, x_p, f_p), for extrapolation.
+    pub prev: Option<(u64, f64, f64)>,
+    /// Consecutive samples without a fresh measurement.
+    pub consecutive_missed: u32,
+}
+
+impl Received {
+    /// Nothing received yet: `rest` stands as the measurement of sample 0.
+    pub fn new(rest: Measurement) -> Self {
+        Received {
+            last: rest,
+            last_sample: 0,
+            prev: None,
+            consecutive_missed: 0,
+        }
+    }
+
+    /// `m` arrived in time for sample `k`: it becomes the latest, the latest before it `prev`.
+    pub fn fresh(&mut self, m: Measurement, k: u64) -> Reception {
+        self.prev = Some((self.last_sample, self.last.x_p, self.last.f_p));
+        self.last = m;
+        self.last_sample = k;
+        self.consecutive_missed = 0;
+        Reception {
+            measurement: m,
+            fresh: true,
+            consecutive_missed: 0,
+            sample: k,
+        }
+    }
+
+    /// Nothing arrived in time for sample `k`: the miss counted in `stats`, and the stand-in of
+    /// `missing` (flagged `LINK_FAULT`).
+    pub fn missed(&mut self, k: u64, missing: Missing, stats: &mut LinkStats) -> Reception {
+        self.consecutive_missed += 1;
+        stats.count_missed(self.consecutive_missed);
+        Reception {
+            measurement: missing.stand_in(self.last, self.last_sample, self.prev, k),
+            fresh: false,
+            consecutive_missed: self.consecutive_missed,
+            sample: self.last_sample,
+        }
+    }
+}
+
 const RING: usize = 16;
 
 /// How often [`UdpRig::connect_until`] looks at its stop flag while it waits for the rig (s).
@@ -217,12 +271,8 @@ pub struct UdpRig {
     period_ns: f64,
     started: bool,
     next_command: u64,
-    last: Measurement,
+    got: Received,
     last_values: [f64; MAX_CHANNELS],
-    last_sample: u64,
-    /// The measurement received before the last one (sample, x_p, f_p), for extrapolation.
-    prev: Option<(u64, f64, f64)>,
-    consecutive_missed: u32,
     /// Highest sample index the controller has consumed (late measurements are older).
     consumed: Option<u64>,
     last_heartbeat_ns: i64,
@@ -362,7 +412,7 @@ impl UdpRig {
             link,
             peer,
             period_ns: welcome.sample_time * 1e9,
-            last: map.measurement(&welcome.rest),
+            got: Received::new(map.measurement(&welcome.rest)),
             welcome,
             map,
             ring: [Slot {
@@ -374,9 +424,6 @@ impl UdpRig {
             started: false,
             next_command: 0,
             last_values,
-            last_sample: 0,
-            prev: None,
-            consecutive_missed: 0,
             consumed: None,
             last_heartbeat_ns: 0,
             rtt: Histogram::new(),
@@ -551,18 +598,10 @@ impl UdpRig {
             let slot = &self.ring[(k % RING as u64) as usize];
             if slot.sample == k {
                 let n = self.map.n;
-                self.prev = Some((self.last_sample, self.last.x_p, self.last.f_p));
                 self.last_values[..n].copy_from_slice(&slot.values[..n]);
-                self.last = self.map.measurement(&self.last_values[..n]);
-                self.last_sample = k;
                 self.consumed = Some(k);
-                self.consecutive_missed = 0;
-                return Reception {
-                    measurement: self.last,
-                    fresh: true,
-                    consecutive_missed: 0,
-                    sample: k,
-                };
+                let m = self.map.measurement(&self.last_values[..n]);
+                return self.got.fresh(m, k);
             }
             if now_ns() >= until_ns || !self.link.wait_readable(until_ns) {
                 // One last look: a datagram may have arrived at the very end.
@@ -574,25 +613,14 @@ impl UdpRig {
             }
         }
         self.consumed = Some(k);
-        self.consecutive_missed += 1;
-        self.link.stats.count_missed(self.consecutive_missed);
-        let m = self
-            .opts
-            .missing
-            .stand_in(self.last, self.last_sample, self.prev, k);
-        Reception {
-            measurement: m,
-            fresh: false,
-            consecutive_missed: self.consecutive_missed,
-            sample: self.last_sample,
-        }
+        self.got.missed(k, self.opts.missing, &mut self.link.stats)
     }
 
     /// The noise-free channels of the latest measurement, if the rig sends them.
     pub fn last_truth(&self) -> Option<RigTruth> {
         self.map.truth(
             &self.last_values[..self.map.n],
-            self.last_sample as f64 * self.opts.sample_time,
+            self.got.last_sample as f64 * self.opts.sample_time,
         )
     }
 
@@ -698,17 +726,14 @@ impl Rig for UdpRig {
                     self.started = true;
                     self.next_command = 0;
                     self.consumed = Some(0);
-                    self.consecutive_missed = 0;
                     self.ring = [Slot {
                         sample: u64::MAX,
                         values: [0.0; MAX_CHANNELS],
                     }; RING];
                     self.last_values[..n].copy_from_slice(&self.values[..n]);
-                    self.last = self.map.measurement(&self.last_values[..n]);
-                    self.last_sample = 0;
-                    self.prev = None;
+                    self.got = Received::new(self.map.measurement(&self.last_values[..n]));
                     self.last_heartbeat_ns = at;
-                    return Ok(self.last);
+                    return Ok(self.got.last);
                 }
             }
         }

@@ -30,7 +30,7 @@ use crate::protocol::ByeReason;
 use crate::raw::{MAX_RAW, PeerClockMode, RawError, RawLayout, RawSpec};
 use crate::rx_time::RxSocket;
 use crate::summary::{Check, RigSummary};
-use crate::udp_rig::{ChannelMap, Reception};
+use crate::udp_rig::{ChannelMap, Received, Reception};
 
 /// Counters of the dry run's exchanges start here (the test's are the sample indices).
 const PING_BASE: u32 = 1 << 31;
@@ -54,14 +54,11 @@ pub struct RawLink {
     /// The values of the latest datagram decoded (one slot more: a status of 0 when none is sent).
     values: [f64; MAX_RAW + 1],
     last_values: [f64; MAX_RAW + 1],
-    last: Measurement,
-    last_sample: u64,
-    prev: Option<(u64, f64, f64)>,
+    got: Received,
     /// Highest measurement counter taken.
     consumed: Option<u32>,
     /// The counters received lately, by counter mod 64: a second copy is a duplicate.
     seen: [u32; 64],
-    consecutive_missed: u32,
     rest: Option<Measurement>,
     origin_ns: i64,
     started: bool,
@@ -123,16 +120,13 @@ impl RawLink {
             rx: [0; 512],
             values: [0.0; MAX_RAW + 1],
             last_values: [0.0; MAX_RAW + 1],
-            last: Measurement {
+            got: Received::new(Measurement {
                 x_p: 0.0,
                 f_p: 0.0,
                 status: RigStatus::OK,
-            },
-            last_sample: 0,
-            prev: None,
+            }),
             consumed: None,
             seen: [u32::MAX - 1; 64],
-            consecutive_missed: 0,
             rest: None,
             origin_ns: 0,
             started: false,
@@ -241,14 +235,13 @@ impl RawLink {
         }
     }
 
-    fn take(&mut self, sample: u64) -> Measurement {
+    /// The values just decoded, taken as the fresh measurement of `sample`.
+    fn take(&mut self, sample: u64) -> Reception {
         let n = self.map.n;
         self.values[n] = 0.0;
-        self.prev = Some((self.last_sample, self.last.x_p, self.last.f_p));
         self.last_values[..=n].copy_from_slice(&self.values[..=n]);
-        self.last = self.map.measurement(&self.last_values[..=n]);
-        self.last_sample = sample;
-        self.last
+        let m = self.map.measurement(&self.last_values[..=n]);
+        self.got.fresh(m, sample)
     }
 }
 
@@ -378,7 +371,7 @@ impl LabLink for RawLink {
                 self.consumed = Some(c.wrapping_add(1));
                 self.rtt.record(now_ns() - sent_at);
                 self.stats.heartbeat_acks += 1;
-                self.rest = Some(self.take(0));
+                self.rest = Some(self.take(0).measurement);
             }
             self.stats.heartbeats_sent += 1;
         }
@@ -400,10 +393,8 @@ impl LabLink for RawLink {
                 self.origin_ns = self.arrived_ns + self.start_delay_ns();
                 self.started = true;
                 self.consumed = Some(0);
-                self.consecutive_missed = 0;
-                self.prev = None;
                 self.prev_fresh = true;
-                return Ok(self.take(0));
+                return Ok(self.take(0).measurement);
             }
         }
         Err(RigError::Timeout {
@@ -460,31 +451,13 @@ impl LabLink for RawLink {
         self.clock.sample(k);
         if fresh {
             self.consumed = Some(k as u32);
-            self.consecutive_missed = 0;
             if let Some(r) = self.last_rtt_ns {
                 self.rtt.record(r);
             }
-            let m = self.take(k);
-            return Reception {
-                measurement: m,
-                fresh: true,
-                consecutive_missed: 0,
-                sample: k,
-            };
+            return self.take(k);
         }
         self.consumed = Some(k as u32);
-        self.consecutive_missed += 1;
-        self.stats.count_missed(self.consecutive_missed);
-        let m = self
-            .spec
-            .missing
-            .stand_in(self.last, self.last_sample, self.prev, k);
-        Reception {
-            measurement: m,
-            fresh: false,
-            consecutive_missed: self.consecutive_missed,
-            sample: self.last_sample,
-        }
+        self.got.missed(k, self.spec.missing, &mut self.stats)
     }
 
     fn receive_deadline_ns(&self, k: u64) -> i64 {
@@ -514,7 +487,7 @@ impl LabLink for RawLink {
     fn last_truth(&self) -> Option<RigTruth> {
         self.map.truth(
             &self.last_values[..self.map.n],
-            self.last_sample as f64 * self.ts,
+            self.got.last_sample as f64 * self.ts,
         )
     }
 
