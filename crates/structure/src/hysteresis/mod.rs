@@ -183,11 +183,7 @@ impl HysteresisSpec {
                 d2,
                 k2_ratio,
                 k3_ratio,
-            } => {
-                positive("k0", k0)?;
-                positive("d1", d1)?;
-                trilinear_common(d1, d2, k2_ratio, k3_ratio, 0.0)
-            }
+            } => trilinear_common(k0, d1, d2, k2_ratio, k3_ratio, 0.0),
             HysteresisSpec::Takeda {
                 k0,
                 d1,
@@ -196,9 +192,7 @@ impl HysteresisSpec {
                 k3_ratio,
                 alpha,
             } => {
-                positive("k0", k0)?;
-                positive("d1", d1)?;
-                trilinear_common(d1, d2, k2_ratio, k3_ratio, f64::MIN_POSITIVE)?;
+                trilinear_common(k0, d1, d2, k2_ratio, k3_ratio, f64::MIN_POSITIVE)?;
                 in_range("alpha", alpha, 0.0, 1.0)
             }
             HysteresisSpec::BoucWen {
@@ -307,10 +301,7 @@ impl HysteresisSpec {
     /// If the spec is invalid: call [`HysteresisSpec::validate`] first (as
     /// [`crate::ShearBuildingSpec::validate`] does), or use [`HysteresisSpec::try_build`].
     pub fn build(&self) -> Box<dyn Hysteresis> {
-        match self.try_build() {
-            Ok(b) => b,
-            Err(e) => panic!("HysteresisSpec::build on an invalid spec (validate it first): {e}"),
-        }
+        valid_or_panic("build", self.try_build())
     }
 
     /// Build the law in enum form.
@@ -318,22 +309,30 @@ impl HysteresisSpec {
     /// # Panics
     /// If the spec is invalid (see [`HysteresisSpec::build`]).
     pub fn build_law(&self) -> HysteresisLaw {
-        match self.try_build_law() {
-            Ok(b) => b,
-            Err(e) => {
-                panic!("HysteresisSpec::build_law on an invalid spec (validate it first): {e}")
-            }
-        }
+        valid_or_panic("build_law", self.try_build_law())
     }
 }
 
+/// The law `HysteresisSpec::{method}` built, or the panic of a spec that was not validated.
+fn valid_or_panic<T>(method: &str, built: Result<T, StructureError>) -> T {
+    match built {
+        Ok(b) => b,
+        Err(e) => panic!("HysteresisSpec::{method} on an invalid spec (validate it first): {e}"),
+    }
+}
+
+/// The checks the trilinear and Takeda laws share: `k0 > 0`, `d1 > 0`, `d2 > d1`,
+/// `k2_ratio` in `[k2_min, 1]` and `k3_ratio` in `[0, k2_ratio]`.
 fn trilinear_common(
+    k0: f64,
     d1: f64,
     d2: f64,
     k2_ratio: f64,
     k3_ratio: f64,
     k2_min: f64,
 ) -> Result<(), StructureError> {
+    positive("k0", k0)?;
+    positive("d1", d1)?;
     if !(d2.is_finite() && d2 > d1) {
         return Err(StructureError::invalid(
             "d2",
