@@ -163,6 +163,24 @@ pub enum LtiError {
 }
 
 impl LtiError {
+    /// Helper: `Ok` when `num_degree <= den_degree`, otherwise [`LtiError::Improper`] naming
+    /// `what` and the degrees (for every form: polynomial degrees, or counts of zeros and poles).
+    pub(crate) fn check_proper(
+        what: &str,
+        num_degree: usize,
+        den_degree: usize,
+    ) -> Result<(), LtiError> {
+        if num_degree <= den_degree {
+            Ok(())
+        } else {
+            Err(LtiError::Improper {
+                what: what.to_string(),
+                num_degree,
+                den_degree,
+            })
+        }
+    }
+
     /// Helper: checks that `x` is finite.
     pub(crate) fn check_finite(what: &str, x: f64) -> Result<(), LtiError> {
         if x.is_finite() {

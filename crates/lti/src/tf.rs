@@ -185,15 +185,7 @@ impl<T: Timebase> Tf<T> {
 
     /// `Ok` if proper, otherwise [`LtiError::Improper`] naming `what` and the degrees.
     pub fn require_proper(&self, what: &str) -> Result<(), LtiError> {
-        if self.is_proper() {
-            Ok(())
-        } else {
-            Err(LtiError::Improper {
-                what: what.to_string(),
-                num_degree: self.num.degree(),
-                den_degree: self.den.degree(),
-            })
-        }
+        LtiError::check_proper(what, self.num.degree(), self.den.degree())
     }
 
     /// The printed form: leading zeros trimmed, denominator monic (both polynomials divided by

@@ -199,15 +199,7 @@ impl<T: Timebase> Zpk<T> {
 
     /// `Ok` if proper, otherwise [`LtiError::Improper`] naming `what` and the degrees.
     pub fn require_proper(&self, what: &str) -> Result<(), LtiError> {
-        if self.is_proper() {
-            Ok(())
-        } else {
-            Err(LtiError::Improper {
-                what: what.to_string(),
-                num_degree: self.zeros.len(),
-                den_degree: self.poles.len(),
-            })
-        }
+        LtiError::check_proper(what, self.zeros.len(), self.poles.len())
     }
 
     /// Value at a complex point, as the product of the factors (interleaved to avoid
@@ -662,11 +654,23 @@ impl<T: Timebase> fmt::Display for Zpk<T> {
 impl_system_ops!(Zpk);
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     fn c(re: f64, im: f64) -> Complex64 {
         Complex64::new(re, im)
+    }
+
+    /// A lightly damped pair, an integrator and a real zero: `7 (s+3) / (s ((s+0.2)² + 25))`, the
+    /// system the Tustin tests discretise.
+    pub(crate) fn resonant_integrator() -> Zpk<Continuous> {
+        Zpk::new(
+            vec![c(-3.0, 0.0)],
+            vec![c(-0.2, 5.0), c(-0.2, -5.0), c(0.0, 0.0)],
+            7.0,
+            Continuous,
+        )
+        .unwrap()
     }
 
     fn close(a: Complex64, b: Complex64, tol: f64) -> bool {
@@ -777,13 +781,7 @@ mod tests {
 
     #[test]
     fn tustin_pole_by_pole_is_a_substitution() {
-        let z = Zpk::new(
-            vec![c(-3.0, 0.0)],
-            vec![c(-0.2, 5.0), c(-0.2, -5.0), c(0.0, 0.0)],
-            7.0,
-            Continuous,
-        )
-        .unwrap();
+        let z = resonant_integrator();
         let ts = 0.01;
         let d = z.sample(ts, Method::Tustin).unwrap();
         assert_eq!(d.zeros().len(), 3);

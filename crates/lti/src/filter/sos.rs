@@ -433,13 +433,7 @@ mod tests {
 
     #[test]
     fn tustin_equals_pole_by_pole_substitution() {
-        let h = Zpk::new(
-            vec![c(-3.0, 0.0)],
-            vec![c(-0.2, 5.0), c(-0.2, -5.0), c(0.0, 0.0)],
-            7.0,
-            Continuous,
-        )
-        .unwrap();
+        let h = crate::zpk::tests::resonant_integrator();
         let ts = 0.01;
         let f = SosFilter::tustin(&h, ts, None).unwrap();
         let d = h.sample(ts, Method::Tustin).unwrap();
