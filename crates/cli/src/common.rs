@@ -19,6 +19,42 @@ pub struct Overrides {
     pub set: Vec<String>,
 }
 
+/// `--force`: writing into an output folder that holds files dss did not write there.
+#[derive(clap::Args, Debug, Clone, Copy, Default)]
+pub struct Overwrite {
+    /// Write into DIR even if it holds files that dss did not write there (they are kept), or
+    /// the record of an earlier real-time test (it is replaced). Without it such a folder is
+    /// refused; the files of an earlier dss run there are always replaced.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `--force`, `--no-plots` and `--quiet` of the commands that write a test's folder (simulate,
+/// run, reproduce, sweep): the same meaning in each.
+#[derive(clap::Args, Debug, Clone, Copy, Default)]
+pub struct OutputArgs {
+    #[command(flatten)]
+    pub overwrite: Overwrite,
+    /// Do not draw figures.
+    #[arg(long)]
+    pub no_plots: bool,
+    /// No progress bar and no list of the files written (the result lines are still printed).
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+impl OutputArgs {
+    /// `--force`.
+    pub fn force(&self) -> bool {
+        self.overwrite.force
+    }
+
+    /// Draw the figures (no `--no-plots`).
+    pub fn figures(&self) -> bool {
+        !self.no_plots
+    }
+}
+
 /// `--ground-motion FILE` and its reading options.
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct MotionArgs {

@@ -7,7 +7,7 @@ use dss_analysis::models::Linearisation;
 use dss_analysis::rlocus::{RlocusOptions, root_loci};
 use dss_analysis::stability::{StabilityOptions, analyse, report_text};
 
-use crate::common::{Overrides, claim_out, finish_out, load_config};
+use crate::common::{Overrides, Overwrite, claim_out, finish_out, load_config};
 
 /// Linear analysis of the closed loops before a test: stability, critical delay and margins, root
 /// loci.
@@ -91,11 +91,8 @@ pub struct RlocusArgs {
     /// rlocus.json.
     #[arg(long, default_value = "out/rlocus", value_name = "DIR")]
     pub out: PathBuf,
-    /// Write into DIR even if it holds files that dss did not write there (they are kept), or
-    /// the record of an earlier real-time test (it is replaced). Without it such a folder is
-    /// refused; the files of an earlier dss run there are always replaced.
-    #[arg(long)]
-    pub force: bool,
+    #[command(flatten)]
+    pub overwrite: Overwrite,
     /// Largest β of the loci (1/s).
     #[arg(long, default_value_t = 300.0, value_name = "BETA")]
     pub beta_max: f64,
@@ -146,7 +143,7 @@ fn rlocus(args: RlocusArgs) -> anyhow::Result<u8> {
         n: args.n,
         pade_order: args.pade_order,
     };
-    let out = claim_out(&args.out, "analyze rlocus", &[], args.force)?;
+    let out = claim_out(&args.out, "analyze rlocus", &[], args.overwrite.force)?;
     let written = root_loci(&cfg, &opts).and_then(|loci| Ok((loci.write(&args.out)?, loci)));
     finish_out(&out, false);
     let (files, loci) = written?;

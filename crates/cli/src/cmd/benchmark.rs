@@ -97,9 +97,8 @@ pub struct RthsArgs {
     /// Output directory.
     #[arg(long, default_value = "out/rths", value_name = "DIR")]
     pub out: PathBuf,
-    /// Write into DIR even if it holds files that dss did not write there.
-    #[arg(long)]
-    pub force: bool,
+    #[command(flatten)]
+    pub overwrite: crate::common::Overwrite,
     /// No figures (rths-criteria.png, rths-tracking-*.png, rths-floors-*.png).
     #[arg(long)]
     pub no_plots: bool,
@@ -218,7 +217,7 @@ fn run_rths(a: RthsArgs) -> anyhow::Result<u8> {
         trials,
         files,
         notes,
-    }) = rths::into_folder(&opts, a.force, !a.no_plots, &never)?
+    }) = rths::into_folder(&opts, a.overwrite.force, !a.no_plots, &never)?
     else {
         anyhow::bail!("the campaign was stopped");
     };

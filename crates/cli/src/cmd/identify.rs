@@ -6,7 +6,7 @@ use anyhow::Context;
 use dss_analysis::identification::record::{IdRecord, interpolation_from_name};
 use dss_analysis::identification::{IdentifyOptions, identify};
 
-use crate::common::{claim_out, finish_out};
+use crate::common::{Overwrite, claim_out, finish_out};
 
 /// Identify the transfer system and the specimen from a white-noise record.
 ///
@@ -38,11 +38,8 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "out/identify", value_name = "DIR")]
     pub out: PathBuf,
-    /// Write into DIR even if it holds files that dss did not write there (they are kept), or
-    /// the record of an earlier real-time test (it is replaced). Without it such a folder is
-    /// refused; the files of an earlier dss run there are always replaced.
-    #[arg(long)]
-    pub force: bool,
+    #[command(flatten)]
+    pub overwrite: Overwrite,
     /// A description to merge the identified values into (written as DIR/config.toml).
     #[arg(long, value_name = "BASE.toml")]
     pub config: Option<PathBuf>,
@@ -100,7 +97,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     let id = identify(&rec, &args.data.display().to_string(), &opts)?;
     let mut inputs = vec![args.data.as_path()];
     inputs.extend(args.config.as_deref());
-    let out = claim_out(&args.out, "identify", &inputs, args.force)?;
+    let out = claim_out(&args.out, "identify", &inputs, args.overwrite.force)?;
     let result = write_results(&args, &id);
     finish_out(&out, false);
     result

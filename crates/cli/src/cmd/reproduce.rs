@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use dss_analysis::reproduce::{ReproduceOptions, reproduce};
 
-use crate::common::{MotionArgs, Overrides, claim_out, finish_out, progress_bar};
+use crate::common::{MotionArgs, OutputArgs, Overrides, claim_out, finish_out, progress_bar};
 
 /// The paper's scaling of the Kobe record (section 2.3: "scaled to 30 % of the original").
 const PAPER_SCALE: f64 = 0.3;
@@ -32,21 +32,12 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "out/reproduce", value_name = "DIR")]
     pub out: PathBuf,
-    /// Write into DIR even if it holds files that dss did not write there (they are kept), or
-    /// the record of an earlier real-time test (it is replaced). Without it such a folder is
-    /// refused; the files of an earlier dss run there are always replaced.
-    #[arg(long)]
-    pub force: bool,
-    /// Do not draw figures.
-    #[arg(long)]
-    pub no_plots: bool,
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// Also write DIR/report.html: one self-contained interactive page (zoomable figures,
     /// hover values, the report's tables) that opens offline from file:// with no other file.
     #[arg(long)]
     pub html: bool,
-    /// No progress bar.
-    #[arg(long, short)]
-    pub quiet: bool,
 }
 
 pub fn run(args: Args) -> anyhow::Result<u8> {
@@ -58,17 +49,17 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         ground_motion,
         overrides: args.overrides.set.clone(),
     };
-    let out = claim_out(&args.out, "reproduce", &[], args.force)?;
+    let out = claim_out(&args.out, "reproduce", &[], args.output.force())?;
     let result = reproduce_into(&args, &opts);
     finish_out(&out, false);
     result
 }
 
 fn reproduce_into(args: &Args, opts: &ReproduceOptions) -> anyhow::Result<u8> {
-    let pb = progress_bar(args.quiet, 5, "reproduce");
+    let pb = progress_bar(args.output.quiet, 5, "reproduce");
     let rep = reproduce(opts, &|k, _| pb.set_position(k as u64))?;
     pb.finish_and_clear();
-    let mut files = rep.write(&args.out, !args.no_plots)?;
+    let mut files = rep.write(&args.out, args.output.figures())?;
     if args.html {
         files.push(rep.html_report().write(&args.out.join("report.html"))?);
     }
@@ -79,7 +70,7 @@ fn reproduce_into(args: &Args, opts: &ReproduceOptions) -> anyhow::Result<u8> {
             dss::simulation::one_line(&sim.summary)
         );
     }
-    if !args.quiet {
+    if !args.output.quiet {
         outln!("wrote {} files to {}", files.len(), args.out.display());
     }
     Ok(crate::EXIT_OK)

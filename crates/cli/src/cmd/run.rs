@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use crate::common::{MotionArgs, Overrides, claim_out, finish_out, progress_bar};
+use crate::common::{MotionArgs, OutputArgs, Overrides, claim_out, finish_out, progress_bar};
 
 /// Run the test in real time against a rig reached over UDP (docs/protocol.md), e.g. the virtual
 /// rig of `dss rig serve`: the dry run's checks (an offline rehearsal, the link, the channel map,
@@ -66,17 +66,8 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "out/run", value_name = "DIR")]
     pub out: PathBuf,
-    /// Write into DIR even if it holds files that dss did not write there (they are kept), or
-    /// the record of an earlier real-time test (it is replaced). Without it such a folder is
-    /// refused; the files of an earlier dss run there are always replaced.
-    #[arg(long)]
-    pub force: bool,
-    /// Do not draw figures.
-    #[arg(long)]
-    pub no_plots: bool,
-    /// No progress bar.
-    #[arg(long, short)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// Diagnostic: switch the console's streaming on and off in alternating blocks of S seconds
     /// of test time (block 0 on) and keep the loop's lateness, missed deadlines and own CPU time
     /// per block, written to DIR/console_blocks.json with the paired differences (on − off) on
@@ -107,7 +98,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         cfg.ground_motion = spec;
     }
     let rig = dss_rt::parse_rig_url(&args.rig)?;
-    let out = claim_out(&args.out, "run", &[], args.force)?;
+    let out = claim_out(&args.out, "run", &[], args.output.force())?;
     let result = run_into(&args, &cfg, &rt, rig);
     // A test that moved the rig cannot be made again: its record is not replaced unless forced.
     let ran = match &result {
@@ -147,11 +138,11 @@ fn run_into(
         rig,
         out_dir: args.out.clone(),
         dry_run: args.dry_run,
-        figures: !args.no_plots,
+        figures: args.output.figures(),
         stop,
         alloc_probe: None,
     };
-    let pb = progress_bar(args.quiet || args.dry_run, 0, "real time");
+    let pb = progress_bar(args.output.quiet || args.dry_run, 0, "real time");
     let progress = |k: usize, n: usize| {
         pb.set_length(n as u64);
         pb.set_position(k as u64);
@@ -278,7 +269,7 @@ fn run_into(
             }
         );
     }
-    if !args.quiet {
+    if !args.output.quiet {
         for f in &report.files {
             outln!("  wrote {}", f.display());
         }

@@ -2,7 +2,9 @@
 
 use std::path::PathBuf;
 
-use crate::common::{MotionArgs, Overrides, claim_out, finish_out, load_config, progress_bar};
+use crate::common::{
+    MotionArgs, OutputArgs, Overrides, claim_out, finish_out, load_config, progress_bar,
+};
 
 /// Run a substructured test against the virtual rig, offline and faster than real time.
 ///
@@ -39,14 +41,8 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "out/simulate", value_name = "DIR")]
     pub out: PathBuf,
-    /// Write into DIR even if it holds files that dss did not write there (they are kept), or
-    /// the record of an earlier real-time test (it is replaced). Without it such a folder is
-    /// refused; the files of an earlier dss run there are always replaced.
-    #[arg(long)]
-    pub force: bool,
-    /// Do not draw figures.
-    #[arg(long)]
-    pub no_plots: bool,
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// Also write DIR/report.html: one self-contained interactive page (zoomable figures,
     /// hover values, the report's tables) that opens offline from file:// with no other file.
     #[arg(long)]
@@ -62,9 +58,6 @@ pub struct Args {
     pub csv_digits: Option<u8>,
     #[command(flatten)]
     pub console: super::console::ConsoleArgs,
-    /// No progress bar, only the final line.
-    #[arg(long, short)]
-    pub quiet: bool,
 }
 
 pub fn run(args: Args) -> anyhow::Result<u8> {
@@ -79,7 +72,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
     if let Some(spec) = args.motion.spec()? {
         cfg.ground_motion = spec;
     }
-    let out = claim_out(&args.out, "simulate", &[], args.force)?;
+    let out = claim_out(&args.out, "simulate", &[], args.output.force())?;
     let result = simulate_into(&args, &cfg);
     finish_out(&out, false);
     result
@@ -87,7 +80,7 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
 
 fn simulate_into(args: &Args, cfg: &dss::TestConfig) -> anyhow::Result<u8> {
     let n = (cfg.duration.unwrap_or(40.0) / cfg.sample_time) as u64;
-    let pb = progress_bar(args.quiet, n, cfg.controller.scheme.name());
+    let pb = progress_bar(args.output.quiet, n, cfg.controller.scheme.name());
     let sim = dss::simulate(cfg, &mut |k, total| {
         pb.set_length(total as u64);
         pb.set_position(k as u64);
@@ -102,7 +95,7 @@ fn simulate_into(args: &Args, cfg: &dss::TestConfig) -> anyhow::Result<u8> {
         _ => dss::output::Format::Csv,
     };
     let folder = dss_analysis::test_outputs::FolderOptions {
-        figures: !args.no_plots,
+        figures: args.output.figures(),
         format,
         html: args.html,
     };
@@ -112,7 +105,7 @@ fn simulate_into(args: &Args, cfg: &dss::TestConfig) -> anyhow::Result<u8> {
         eprintln!("warning: {}", f.reason);
     }
     outln!("{}", dss::simulation::one_line(s));
-    if !args.quiet {
+    if !args.output.quiet {
         for f in files {
             outln!("  wrote {}", f.display());
         }

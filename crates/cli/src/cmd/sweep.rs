@@ -6,7 +6,7 @@ use anyhow::Context;
 use dss::config::Scheme;
 use dss_analysis::sweep::{SweepOptions, sweep};
 
-use crate::common::{Overrides, claim_out, finish_out, load_config, progress_bar};
+use crate::common::{OutputArgs, Overrides, claim_out, finish_out, load_config, progress_bar};
 
 /// Robustness map: linear verdict and nonlinear virtual test over estimate multipliers and delays.
 ///
@@ -63,21 +63,12 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "out/sweep", value_name = "DIR")]
     pub out: PathBuf,
-    /// Write into DIR even if it holds files that dss did not write there (they are kept), or
-    /// the record of an earlier real-time test (it is replaced). Without it such a folder is
-    /// refused; the files of an earlier dss run there are always replaced.
-    #[arg(long)]
-    pub force: bool,
-    /// Do not draw figures.
-    #[arg(long)]
-    pub no_plots: bool,
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// Also write DIR/sweep.html: one self-contained interactive page (zoomable figures,
     /// hover values, the report's tables) that opens offline from file:// with no other file.
     #[arg(long)]
     pub html: bool,
-    /// No progress bar.
-    #[arg(long, short)]
-    pub quiet: bool,
 }
 
 fn range(s: &str, what: &str) -> anyhow::Result<(f64, f64)> {
@@ -164,25 +155,25 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
         },
         ..SweepOptions::default()
     };
-    let out = claim_out(&args.out, "sweep", &[], args.force)?;
+    let out = claim_out(&args.out, "sweep", &[], args.output.force())?;
     let result = sweep_into(&args, &cfg, &opts);
     finish_out(&out, false);
     result
 }
 
 fn sweep_into(args: &Args, cfg: &dss::TestConfig, opts: &SweepOptions) -> anyhow::Result<u8> {
-    let pb = progress_bar(args.quiet, 1, "sweep");
+    let pb = progress_bar(args.output.quiet, 1, "sweep");
     let result = sweep(cfg, opts, &|k, n| {
         pb.set_length(n as u64);
         pb.set_position(k as u64);
     })?;
     pb.finish_and_clear();
-    let mut files = result.write(&args.out, !args.no_plots)?;
+    let mut files = result.write(&args.out, args.output.figures())?;
     if args.html {
         files.push(result.html_report()?.write(&args.out.join("sweep.html"))?);
     }
     out!("{}", result.summary());
-    if !args.quiet {
+    if !args.output.quiet {
         for f in files {
             outln!("  wrote {}", f.display());
         }
