@@ -14,6 +14,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use common::*;
 use dss_rig::{Rig, VirtualRig};
+use dss_rt::raw_server::RawServer;
 use dss_rt::{RunReport, SessionReport};
 
 const RAW: &str = "link.protocol=\"raw\"";
@@ -23,11 +24,9 @@ fn raw_run(overrides: &[&str]) -> (RunReport, SessionReport, Csv, f64) {
     let mut o = vec![RAW];
     o.extend_from_slice(overrides);
     let (cfg, rt) = config(&o);
-    let mut server = raw_server(&cfg, &rt);
+    let server = raw_server(&cfg, &rt);
     let addr = server.local_addr().unwrap();
-    let stop = Arc::new(AtomicBool::new(false));
-    let s = stop.clone();
-    let h = std::thread::spawn(move || server.serve_session(&s).unwrap());
+    let (_stop, h) = spawn_session(server, RawServer::serve_session);
     let dir = tempfile::tempdir().unwrap();
     let report = dss_rt::run(&cfg, &rt, &options(addr, dir.path()), &|_, _| {}).unwrap();
     let served = h.join().unwrap().expect("a session");

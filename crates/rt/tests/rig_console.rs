@@ -15,6 +15,7 @@ use std::time::{Duration, Instant};
 use common::*;
 use dss_rt::RigServer;
 use dss_rt::console::rig::{RING_SAMPLES, RigConsole, RigPhase, RigSample};
+use dss_rt::raw_server::RawServer;
 use serde_json::Value;
 
 fn allocations() -> u64 {
@@ -84,9 +85,7 @@ fn every_step_of_a_dss_protocol_session_reaches_the_console() {
     let mut c = console();
     server.set_console(c.take_tap().unwrap());
     let addr = server.local_addr().unwrap();
-    let stop = Arc::new(AtomicBool::new(false));
-    let s = stop.clone();
-    let h = std::thread::spawn(move || server.serve_session(&s).unwrap());
+    let (_stop, h) = spawn_session(server, RigServer::serve_session);
     let dir = tempfile::tempdir().unwrap();
     let report = dss_rt::run(&cfg, &rt, &options(addr, dir.path()), &|_, _| {}).unwrap();
     let served = h.join().unwrap().expect("a session");
@@ -118,9 +117,7 @@ fn the_raw_profile_shows_its_steps_too() {
     let mut c = console();
     server.set_console(c.take_tap().unwrap());
     let addr = server.local_addr().unwrap();
-    let stop = Arc::new(AtomicBool::new(false));
-    let s = stop.clone();
-    let h = std::thread::spawn(move || server.serve_session(&s).unwrap());
+    let (_stop, h) = spawn_session(server, RawServer::serve_session);
     let dir = tempfile::tempdir().unwrap();
     let report = dss_rt::run(&cfg, &rt, &options(addr, dir.path()), &|_, _| {}).unwrap();
     let served = h.join().unwrap().expect("a session");
@@ -143,9 +140,7 @@ fn stop_on_the_rig_side_ramps_the_rig_to_rest_before_the_session_ends() {
     let mut c = console();
     server.set_console(c.take_tap().unwrap());
     let addr = server.local_addr().unwrap();
-    let stop = Arc::new(AtomicBool::new(false));
-    let s = stop.clone();
-    let h = std::thread::spawn(move || server.serve_session(&s).unwrap());
+    let (stop, h) = spawn_session(server, RigServer::serve_session);
     let dir = tempfile::tempdir().unwrap();
     let run = std::thread::spawn({
         let (cfg, rt, out) = (cfg.clone(), rt.clone(), dir.path().to_path_buf());
@@ -184,9 +179,7 @@ fn an_ideal_openfresco_site_shows_each_trial_on_the_console() {
     let mut c = console();
     site.set_console(c.take_tap().unwrap());
     let addr = site.local_addr().unwrap();
-    let stop = Arc::new(AtomicBool::new(false));
-    let s = stop.clone();
-    let h = std::thread::spawn(move || site.serve_session(&s).unwrap());
+    let (_stop, h) = spawn_session(site, OpenFrescoSite::serve_session);
     let mut os = TcpStream::connect(addr).unwrap();
     // One actuator with displacement, velocity, acceleration and time; 8 values a message.
     let sizes: [i32; 11] = [1, 1, 1, 0, 1, 0, 0, 0, 1, 0, 8];

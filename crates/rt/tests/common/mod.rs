@@ -95,6 +95,19 @@ impl Server {
     }
 }
 
+/// Serve one session of `server` (a rig server, the raw stand-in or an OpenFresco site, with its
+/// `serve_session`) on a thread of its own: the stop flag it watches, and the thread, whose
+/// result is the session's report (`None`: stopped before a session began).
+pub fn spawn_session<S: Send + 'static, R: Send + 'static>(
+    mut server: S,
+    serve_session: fn(&mut S, &AtomicBool) -> Result<Option<R>, dss_rt::RtError>,
+) -> (Arc<AtomicBool>, JoinHandle<Option<R>>) {
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    let handle = std::thread::spawn(move || serve_session(&mut server, &s).unwrap());
+    (stop, handle)
+}
+
 /// `dss rig serve --protocol raw`'s stand-in for the description, on 127.0.0.1.
 pub fn raw_server(cfg: &TestConfig, rt: &RtSettings) -> RawServer {
     RawServer::bind(
