@@ -220,11 +220,16 @@ pub fn simulate_partial_from<S: StructureSpec + ?Sized>(
 /// any storage: one loop per method for every form.
 pub(crate) struct Run<'a> {
     method: SimulationMethod,
-    dt: f64,
-    ground_acc: &'a [f64],
-    interface_force: Option<&'a [f64]>,
-    x0: &'a [f64],
-    v0: &'a [f64],
+    /// Time step Δt (s).
+    pub dt: f64,
+    /// Ground acceleration per sample (m/s²).
+    pub ground_acc: &'a [f64],
+    /// External force on the interface DOF per sample (N), if any.
+    pub interface_force: Option<&'a [f64]>,
+    /// Initial displacements (m).
+    pub x0: &'a [f64],
+    /// Initial velocities (m/s).
+    pub v0: &'a [f64],
 }
 
 impl<'a> Run<'a> {
@@ -254,16 +259,9 @@ impl<'a> Run<'a> {
 
     /// The explicit scheme as in the loop, or implicit Newmark, on `b`.
     pub fn on<S: Operators + 'static>(&self, b: S) -> Result<PartialResponse, StructureError> {
-        let (dt, g, f, x0, v0) = (
-            self.dt,
-            self.ground_acc,
-            self.interface_force,
-            self.x0,
-            self.v0,
-        );
         match self.method {
-            SimulationMethod::Explicit(integ) => simulate_explicit(b, &integ, dt, g, f, x0, v0),
-            SimulationMethod::ImplicitNewmark(opts) => simulate_newmark(b, opts, dt, g, f, x0, v0),
+            SimulationMethod::Explicit(integ) => simulate_explicit(b, &integ, self),
+            SimulationMethod::ImplicitNewmark(opts) => simulate_newmark(b, opts, self),
         }
     }
 }

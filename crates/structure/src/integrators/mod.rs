@@ -202,12 +202,16 @@ pub(crate) fn build_on<S: Operators + 'static>(
 pub(crate) fn simulate_explicit<S: Operators + 'static>(
     b: S,
     integrator: &IntegratorSpec,
-    dt: f64,
-    ground_acc: &[f64],
-    interface_force: Option<&[f64]>,
-    x0: &[f64],
-    v0: &[f64],
+    run: &crate::simulate::Run<'_>,
 ) -> Result<crate::simulate::PartialResponse, StructureError> {
+    let crate::simulate::Run {
+        dt,
+        ground_acc,
+        interface_force,
+        x0,
+        v0,
+        ..
+    } = *run;
     let mut s = build_on(b, integrator, dt)?;
     s.set_initial_state(x0, v0)?;
     let mut out = crate::simulate::Response::with_capacity(dt, ground_acc.len());

@@ -454,16 +454,19 @@ pub(crate) fn norm_inf(v: &[f64]) -> f64 {
 /// Offline run of implicit Newmark on the built structure `b` from `x0`, `v0`: every channel at
 /// every sample, up to a failure (no convergence, divergence), which is returned with the
 /// samples before it.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate_newmark<S: Operators>(
     b: S,
     opts: NewmarkOptions,
-    dt: f64,
-    ground_acc: &[f64],
-    interface_force: Option<&[f64]>,
-    x0: &[f64],
-    v0: &[f64],
+    run: &crate::simulate::Run<'_>,
 ) -> Result<PartialResponse, StructureError> {
+    let crate::simulate::Run {
+        dt,
+        ground_acc,
+        interface_force,
+        x0,
+        v0,
+        ..
+    } = *run;
     super::check_initial_state(b.dofs(), x0, v0)?;
     let mut nm = ImplicitNewmark::new(b, dt, opts, x0, v0)?;
     let e = nm.b.elements();
