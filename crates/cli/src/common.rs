@@ -38,7 +38,7 @@ pub struct OutputArgs {
     /// Do not draw figures.
     #[arg(long)]
     pub no_plots: bool,
-    /// No progress bar and no list of the files written (the result lines are still printed).
+    /// No progress bar and no closing "wrote …" lines (the results are still printed).
     #[arg(long, short)]
     pub quiet: bool,
 }
