@@ -224,8 +224,8 @@ pub(crate) struct Run<'a> {
     pub dt: f64,
     /// Ground acceleration per sample (m/s²).
     pub ground_acc: &'a [f64],
-    /// External force on the interface DOF per sample (N), if any.
-    pub interface_force: Option<&'a [f64]>,
+    /// External force on the interface DOF per sample (N), if any ([`Run::force_at`]).
+    interface_force: Option<&'a [f64]>,
     /// Initial displacements (m).
     pub x0: &'a [f64],
     /// Initial velocities (m/s).
@@ -255,6 +255,11 @@ impl<'a> Run<'a> {
             x0,
             v0,
         })
+    }
+
+    /// The external force on the interface DOF at sample `k` (N; 0 without one).
+    pub fn force_at(&self, k: usize) -> f64 {
+        self.interface_force.map_or(0.0, |f| f[k])
     }
 
     /// The explicit scheme as in the loop, or implicit Newmark, on `b`.

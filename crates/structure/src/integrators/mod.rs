@@ -197,26 +197,19 @@ pub(crate) fn build_on<S: Operators + 'static>(
     })
 }
 
-/// Offline run of an explicit scheme from `x0`, `v0`: every channel at every sample, up to a
+/// Offline run of an explicit scheme from the run's `x0`, `v0`: every channel at every sample, up to a
 /// divergence (non-finite displacements), which is returned with the samples before it.
 pub(crate) fn simulate_explicit<S: Operators + 'static>(
     b: S,
     integrator: &IntegratorSpec,
     run: &crate::simulate::Run<'_>,
 ) -> Result<crate::simulate::PartialResponse, StructureError> {
-    let crate::simulate::Run {
-        dt,
-        ground_acc,
-        interface_force,
-        x0,
-        v0,
-        ..
-    } = *run;
+    let dt = run.dt;
     let mut s = build_on(b, integrator, dt)?;
-    s.set_initial_state(x0, v0)?;
-    let mut out = crate::simulate::Response::with_capacity(dt, ground_acc.len());
-    for (k, &ag) in ground_acc.iter().enumerate() {
-        s.complete(ag, interface_force.map_or(0.0, |f| f[k]));
+    s.set_initial_state(run.x0, run.v0)?;
+    let mut out = crate::simulate::Response::with_capacity(dt, run.ground_acc.len());
+    for (k, &ag) in run.ground_acc.iter().enumerate() {
+        s.complete(ag, run.force_at(k));
         let c = s.core();
         if c.x.iter().any(|v| !v.is_finite()) {
             return Ok(crate::simulate::PartialResponse {

@@ -459,24 +459,16 @@ pub(crate) fn simulate_newmark<S: Operators>(
     opts: NewmarkOptions,
     run: &crate::simulate::Run<'_>,
 ) -> Result<PartialResponse, StructureError> {
-    let crate::simulate::Run {
-        dt,
-        ground_acc,
-        interface_force,
-        x0,
-        v0,
-        ..
-    } = *run;
-    super::check_initial_state(b.dofs(), x0, v0)?;
-    let mut nm = ImplicitNewmark::new(b, dt, opts, x0, v0)?;
+    let dt = run.dt;
+    super::check_initial_state(b.dofs(), run.x0, run.v0)?;
+    let mut nm = ImplicitNewmark::new(b, dt, opts, run.x0, run.v0)?;
     let e = nm.b.elements();
     let (mut drift, mut sf) = (vec![0.0; e], vec![0.0; e]);
-    let mut out = Response::with_capacity(dt, ground_acc.len());
-    let f_at = |k: usize| interface_force.map_or(0.0, |f| f[k]);
-    for (k, &ag) in ground_acc.iter().enumerate() {
+    let mut out = Response::with_capacity(dt, run.ground_acc.len());
+    for (k, &ag) in run.ground_acc.iter().enumerate() {
         if k == 0 {
-            nm.start(ag, f_at(0));
-        } else if let Err(e) = nm.step(k, ag, f_at(k)) {
+            nm.start(ag, run.force_at(0));
+        } else if let Err(e) = nm.step(k, ag, run.force_at(k)) {
             return Ok(PartialResponse {
                 response: out,
                 failure: Some(e),
