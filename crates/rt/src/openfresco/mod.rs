@@ -458,26 +458,22 @@ impl OpenFrescoSite {
                         self.tap = site.tap.take();
                         end
                     }
-                    Ok(None) => {
-                        let told = tell_stopped(s.as_mut(), &mut frame.msg, &mut frame.out);
-                        let end = format!("stopped (Ctrl-C) before the rig answered; {told}");
-                        report.outcome = Some(Outcome::stopped(
-                            OutcomeKind::Aborted(AbortCause::Interrupted),
-                            0.0,
-                            end.clone(),
-                        ));
-                        end
-                    }
+                    Ok(None) => aborted_before_start(
+                        s.as_mut(),
+                        &mut frame,
+                        &mut report,
+                        AbortCause::Interrupted,
+                        "stopped (Ctrl-C) before the rig answered",
+                    ),
                     Err(e) => {
                         report.refused = true;
-                        let told = tell_stopped(s.as_mut(), &mut frame.msg, &mut frame.out);
-                        let end = format!("the rig could not be started: {e}; {told}");
-                        report.outcome = Some(Outcome::stopped(
-                            OutcomeKind::Aborted(AbortCause::StartFailed),
-                            0.0,
-                            end.clone(),
-                        ));
-                        end
+                        aborted_before_start(
+                            s.as_mut(),
+                            &mut frame,
+                            &mut report,
+                            AbortCause::StartFailed,
+                            &format!("the rig could not be started: {e}"),
+                        )
                     }
                 }
             }
@@ -813,6 +809,25 @@ impl OpenFrescoSite {
         }
         format!("{end}; rig ramped to rest at {:.4} m", site.last_u)
     }
+}
+
+/// The site could not start its rig (`cause`, `why`): OpenSees is told so ([`tell_stopped`]) and
+/// the session's outcome is an abort at 0 s; the session's end.
+fn aborted_before_start(
+    s: &mut dyn Transport,
+    frame: &mut Frame,
+    report: &mut SiteReport,
+    cause: AbortCause,
+    why: &str,
+) -> String {
+    let told = tell_stopped(s, &mut frame.msg, &mut frame.out);
+    let end = format!("{why}; {told}");
+    report.outcome = Some(Outcome::stopped(
+        OutcomeKind::Aborted(cause),
+        0.0,
+        end.clone(),
+    ));
+    end
 }
 
 /// The site stops (Ctrl-C) while OpenSees is in its analysis: OpenSees would wait for its next
