@@ -247,6 +247,21 @@ impl Received {
     }
 }
 
+/// What a controller-side link checks before it sends the command `u` of sample `k`: the test
+/// has started, and `u` is finite.
+pub(crate) fn check_command(started: bool, k: u64, u: f64) -> Result<(), RigError> {
+    if !started {
+        return Err(RigError::NotStarted);
+    }
+    if !u.is_finite() {
+        return Err(RigError::NonFiniteCommand {
+            sample: k,
+            value: u,
+        });
+    }
+    Ok(())
+}
+
 const RING: usize = 16;
 
 /// How often [`UdpRig::connect_until`] looks at its stop flag while it waits for the rig (s).
@@ -570,15 +585,7 @@ impl UdpRig {
 
     /// Send the command of sample k (allocation-free).
     pub fn send_command(&mut self, k: u64, u: f64) -> Result<(), RigError> {
-        if !self.started {
-            return Err(RigError::NotStarted);
-        }
-        if !u.is_finite() {
-            return Err(RigError::NonFiniteCommand {
-                sample: k,
-                value: u,
-            });
-        }
+        check_command(self.started, k, u)?;
         self.next_command = k + 1;
         if self.link.send_values(Kind::Command, k, &[u]) {
             Ok(())

@@ -30,7 +30,7 @@ use crate::protocol::ByeReason;
 use crate::raw::{MAX_RAW, PeerClockMode, RawError, RawLayout, RawSpec};
 use crate::rx_time::RxSocket;
 use crate::summary::{Check, RigSummary};
-use crate::udp_rig::{ChannelMap, Received, Reception};
+use crate::udp_rig::{ChannelMap, Received, Reception, check_command};
 
 /// Counters of the dry run's exchanges start here (the test's are the sample indices).
 const PING_BASE: u32 = 1 << 31;
@@ -407,15 +407,7 @@ impl LabLink for RawLink {
     }
 
     fn send_command(&mut self, k: u64, u: f64) -> Result<(), RigError> {
-        if !self.started {
-            return Err(RigError::NotStarted);
-        }
-        if !u.is_finite() {
-            return Err(RigError::NonFiniteCommand {
-                sample: k,
-                value: u,
-            });
-        }
+        check_command(self.started, k, u)?;
         if !self.spec.sequence {
             self.drain_stale();
         }
