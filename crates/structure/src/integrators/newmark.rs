@@ -454,26 +454,21 @@ pub(crate) fn norm_inf(v: &[f64]) -> f64 {
 /// Offline run of implicit Newmark on the built structure `b` from `x0`, `v0`: every channel at
 /// every sample, up to a failure (no convergence, divergence), which is returned with the
 /// samples before it.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate_newmark<S: Operators>(
     b: S,
     opts: NewmarkOptions,
-    dt: f64,
-    ground_acc: &[f64],
-    interface_force: Option<&[f64]>,
-    x0: &[f64],
-    v0: &[f64],
+    run: &crate::simulate::Run<'_>,
 ) -> Result<PartialResponse, StructureError> {
-    super::check_initial_state(b.dofs(), x0, v0)?;
-    let mut nm = ImplicitNewmark::new(b, dt, opts, x0, v0)?;
+    let dt = run.dt;
+    super::check_initial_state(b.dofs(), run.x0, run.v0)?;
+    let mut nm = ImplicitNewmark::new(b, dt, opts, run.x0, run.v0)?;
     let e = nm.b.elements();
     let (mut drift, mut sf) = (vec![0.0; e], vec![0.0; e]);
-    let mut out = Response::with_capacity(dt, ground_acc.len());
-    let f_at = |k: usize| interface_force.map_or(0.0, |f| f[k]);
-    for (k, &ag) in ground_acc.iter().enumerate() {
+    let mut out = Response::with_capacity(dt, run.ground_acc.len());
+    for (k, &ag) in run.ground_acc.iter().enumerate() {
         if k == 0 {
-            nm.start(ag, f_at(0));
-        } else if let Err(e) = nm.step(k, ag, f_at(k)) {
+            nm.start(ag, run.force_at(0));
+        } else if let Err(e) = nm.step(k, ag, run.force_at(k)) {
             return Ok(PartialResponse {
                 response: out,
                 failure: Some(e),
