@@ -2,7 +2,9 @@
 //! own time on the CPU (`/proc/thread-self/schedstat`, ns), not wall time, so that the time the
 //! thread waits for a core does not count. The same work as the analysis bench's `per cell of a
 //! 2 × 2 sweep` (its motion and description shared by its four cells) and `engine 40 s test
-//! (nlsc, full record)`, alternately, in rounds; prints each round and the medians.
+//! (nlsc, full record)`, alternately, in rounds; beside them a cell of a 2 × 2 sweep of the
+//! specimen and a cell of a 4 × 4 sweep (the sweep's set-up, its motion first, shared by 16
+//! cells). Prints each round and the medians.
 //!
 //! `cargo run --release -p dss-analysis --example cell_cpu -- [ROUNDS]` (Linux only).
 
@@ -48,6 +50,10 @@ fn main() {
         ],
         ..grid.clone()
     };
+    let grid4 = SweepOptions {
+        n: 4,
+        ..grid.clone()
+    };
     let motion =
         dss::simulation::prepare_motion(&cfg.ground_motion, &cfg.base_dir, 1e-3, cfg.duration)
             .unwrap();
@@ -86,25 +92,36 @@ fn main() {
         // Warm-up.
         per(&mut || sweep_cell(&grid), 1);
         per(&mut || usize::from(engine() > 0), 2);
-        let (mut cells, mut specimens, mut engines) = (vec![], vec![], vec![]);
-        println!("round  cell (ms CPU)  specimen cell  engine full record  cell/engine");
+        let (mut cells, mut specimens, mut cells4, mut engines) = (vec![], vec![], vec![], vec![]);
+        println!(
+            "round  cell (ms CPU)  specimen cell  4x4 cell  engine full record  cell/engine  4x4/engine"
+        );
         for r in 0..rounds {
             let c = per(&mut || sweep_cell(&grid), 5);
             let s = per(&mut || sweep_cell(&specimen), 5);
+            let c4 = per(&mut || sweep_cell(&grid4), 1);
             let e = per(&mut || usize::from(engine() > 0), 20);
             println!(
-                "{r:>5}  {c:>13.3}  {s:>13.3}  {e:>18.3}  {:>11.3}",
-                c / e
+                "{r:>5}  {c:>13.3}  {s:>13.3}  {c4:>8.3}  {e:>18.3}  {:>11.3}  {:>10.3}",
+                c / e,
+                c4 / e
             );
             cells.push(c);
             specimens.push(s);
+            cells4.push(c4);
             engines.push(e);
         }
-        let (c, s, e) = (median(cells), median(specimens), median(engines));
+        let (c, s, c4, e) = (
+            median(cells),
+            median(specimens),
+            median(cells4),
+            median(engines),
+        );
         println!(
-            "median {c:.3} ms, specimen {s:.3} ms, engine {e:.3} ms: cell/engine {:.3}, specimen/engine {:.3}",
+            "median {c:.3} ms, specimen {s:.3} ms, 4x4 {c4:.3} ms, engine {e:.3} ms: cell/engine {:.3}, specimen/engine {:.3}, 4x4/engine {:.3}",
             c / e,
-            s / e
+            s / e,
+            c4 / e
         );
     });
 }

@@ -51,17 +51,61 @@ pub fn configure(
 /// How many designs a [`Base`] keeps (the most recently computed).
 const DESIGNS_KEPT: usize = 64;
 
-/// The base description of a set of cells (a sweep's), parsed once, and the designs its cells
-/// needed, by what a design reads: each cell's overrides are applied to a copy of the parsed
-/// document ([`Description::overridden`]), and a cell whose design inputs equal those of an
-/// earlier cell (a sweep that perturbs only the rig or the specimen, or the LSC and NLSC cells
-/// of one point) shares that cell's design. Safe to use from the threads of a sweep.
+/// How many prepared motions a [`Base`] keeps (the most recently prepared; 40 s at 1 kHz is
+/// 320 kB).
+const MOTIONS_KEPT: usize = 8;
+
+/// The base description of a set of cells (a sweep's), parsed once, and the designs and ground
+/// motions its cells needed, by what each reads: each cell's overrides are applied to a copy of
+/// the parsed document ([`Description::overridden`]); a cell whose design inputs equal those of
+/// an earlier cell (a sweep that perturbs only the rig or the specimen, or the LSC and NLSC cells
+/// of one point) shares that cell's design, and a cell whose motion inputs (the motion, the
+/// sample time, the duration) equal an earlier cell's shares its prepared motion
+/// ([`Base::motion`]). Safe to use from the threads of a sweep.
 #[derive(Debug)]
 pub struct Base {
     doc: Description,
     base_dir: PathBuf,
-    /// The designs computed so far, by [`design_key`], oldest first.
-    designs: Mutex<Vec<(String, Arc<Design>)>>,
+    /// The designs computed so far, by [`design_key`].
+    designs: Kept<Design>,
+    /// The motions prepared so far, by [`motion_key`].
+    motions: Kept<GroundMotion>,
+}
+
+/// Values computed from a cell's description, by the text of what they read (a key), the most
+/// recent `capacity` of them, oldest first.
+#[derive(Debug)]
+struct Kept<T> {
+    capacity: usize,
+    values: Mutex<Vec<(String, Arc<T>)>>,
+}
+
+impl<T> Kept<T> {
+    fn new(capacity: usize) -> Self {
+        Kept {
+            capacity,
+            values: Mutex::new(Vec::new()),
+        }
+    }
+
+    /// The value kept under `key`, or the one `make` computes (then kept).
+    fn get_or(&self, key: String, make: impl FnOnce() -> Result<T>) -> Result<Arc<T>> {
+        let lock = || self.values.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, v)) = lock().iter().find(|(k, _)| *k == key) {
+            return Ok(Arc::clone(v));
+        }
+        // Computed outside the lock: two threads may both compute a value (the same), never
+        // wait on each other.
+        let v = Arc::new(make()?);
+        let mut values = lock();
+        if !values.iter().any(|(k, _)| *k == key) {
+            if values.len() == self.capacity {
+                values.remove(0);
+            }
+            values.push((key, Arc::clone(&v)));
+        }
+        Ok(v)
+    }
 }
 
 impl Base {
@@ -73,7 +117,8 @@ impl Base {
         Ok(Base {
             doc: Description::parse(text, origin, &[])?,
             base_dir: base_dir.to_path_buf(),
-            designs: Mutex::new(Vec::new()),
+            designs: Kept::new(DESIGNS_KEPT),
+            motions: Kept::new(MOTIONS_KEPT),
         })
     }
 
@@ -96,23 +141,46 @@ impl Base {
 
     /// The design of `c`, computed or the one of an earlier cell with the same inputs.
     fn design(&self, c: &TestConfig) -> Result<Arc<Design>> {
-        let key = design_key(c)?;
-        let lock = || self.designs.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some((_, d)) = lock().iter().find(|(k, _)| *k == key) {
-            return Ok(Arc::clone(d));
-        }
-        // Computed outside the lock: two threads may both compute a design (the same), never
-        // wait on each other.
-        let d = Arc::new(dss::simulation::design(c)?);
-        let mut designs = lock();
-        if !designs.iter().any(|(k, _)| *k == key) {
-            if designs.len() == DESIGNS_KEPT {
-                designs.remove(0);
-            }
-            designs.push((key, Arc::clone(&d)));
-        }
-        Ok(d)
+        self.designs
+            .get_or(design_key(c)?, || Ok(dss::simulation::design(c)?))
     }
+
+    /// The ground motion of a cell's description `c` (one of [`Base::configure`]'s), prepared
+    /// as [`dss::simulation::prepare_motion`] does (at the sample time, fitted to the duration),
+    /// or the one prepared for an earlier cell with the same motion, sample time and duration.
+    ///
+    /// # Errors
+    /// The motion cannot be read or prepared (as `prepare_motion`).
+    pub fn motion(&self, c: &TestConfig) -> Result<Arc<GroundMotion>> {
+        self.motions.get_or(motion_key(c)?, || {
+            Ok(dss::simulation::prepare_motion(
+                &c.ground_motion,
+                &c.base_dir,
+                c.sample_time,
+                c.duration,
+            )?)
+        })
+    }
+}
+
+/// What [`dss::simulation::prepare_motion`] reads of a description: the motion, the sample time
+/// and the duration (and the directory a motion file is relative to, the same for every cell of
+/// a [`Base`]).
+#[derive(Serialize)]
+struct MotionInputs<'a> {
+    ground_motion: &'a dss_motion::GroundMotionSpec,
+    sample_time: f64,
+    duration: Option<f64>,
+}
+
+/// [`MotionInputs`] of `c` as TOML text (equal texts, equal motions; as [`design_key`]).
+fn motion_key(c: &TestConfig) -> Result<String> {
+    toml::to_string(&MotionInputs {
+        ground_motion: &c.ground_motion,
+        sample_time: c.sample_time,
+        duration: c.duration,
+    })
+    .map_err(|e| crate::error::AnalysisError::Numerical(format!("the motion's inputs: {e}")))
 }
 
 /// What [`dss::simulation::design`] reads of a description: `[design]` (the estimates, the

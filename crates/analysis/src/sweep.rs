@@ -11,7 +11,8 @@
 //!   search);
 //! * the **virtual test**: the full nonlinear test against the virtual rig (the trilinear storey,
 //!   sensor noise, the rig's limits and the divergence monitor), its verdict and max |e|. The
-//!   monolithic reference is not computed per cell, and the ground motion is prepared once.
+//!   monolithic reference is not computed per cell, and the ground motion is prepared once (once
+//!   per distinct motion, sample time and duration, where the cells override them).
 //!
 //! Cells run in parallel (rayon). The result is a CSV of every cell and one heat map per scheme:
 //! colour = log₁₀ of max |e| in mm, hatched = the virtual test diverged, dots = the linear verdict
@@ -28,7 +29,6 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use dss::TestConfig;
 use dss::config::Scheme;
 use dss::engine::schema::Kind;
-use dss_motion::GroundMotion;
 use dss_plot::{Cells, Colormap, Figure, HeatMap, Marker, Panel, Series, save_all};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -302,16 +302,6 @@ pub fn sweep_until(
     } else {
         opts.delays.clone()
     };
-    let motion = if opts.virtual_tests {
-        Some(dss::simulation::prepare_motion(
-            &cfg.ground_motion,
-            &cfg.base_dir,
-            cfg.sample_time,
-            cfg.duration,
-        )?)
-    } else {
-        None
-    };
     let ny = axes.get(1).map_or(1, |a| a.multipliers.len());
     let mut jobs = Vec::new();
     for &scheme in &opts.schemes {
@@ -330,15 +320,20 @@ pub fn sweep_until(
     }
     let total = jobs.len();
     let done = AtomicUsize::new(0);
-    // Parsed once; the cells share it and their designs.
+    // Parsed once; the cells share it, their designs and their motions.
     let base = cell::Base::new(&text, &cfg.origin, &cfg.base_dir)?;
+    if opts.virtual_tests {
+        // The description's motion, prepared before any cell runs (a motion that cannot be read
+        // stops the sweep here); the cells that do not override it share it.
+        base.motion(cfg)?;
+    }
     let cells: Option<Vec<Cell>> = jobs
         .par_iter()
         .map(|j| {
             if stop.load(Ordering::Relaxed) {
                 return None;
             }
-            let c = run_cell(&base, &axes, j, motion.as_ref(), opts);
+            let c = run_cell(&base, &axes, j, opts);
             let k = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(k, total);
             Some(c)
@@ -359,13 +354,7 @@ pub fn sweep_until(
     }))
 }
 
-fn run_cell(
-    base: &cell::Base,
-    axes: &[Axis],
-    j: &Job,
-    motion: Option<&GroundMotion>,
-    opts: &SweepOptions,
-) -> Cell {
+fn run_cell(base: &cell::Base, axes: &[Axis], j: &Job, opts: &SweepOptions) -> Cell {
     let xm = axes[0].multipliers[j.ix];
     let xv = axes[0].base * xm;
     let (ym, yv) = axes.get(1).map_or((1.0, f64::NAN), |a| {
@@ -413,9 +402,10 @@ fn run_cell(
             cell.sampled_stable = Some(l.sampled_stable);
             cell.linear_stable = Some(l.linear_stable);
         }
-        if let Some(m) = motion {
+        if opts.virtual_tests {
             // The row needs the outcome and max |e| only: nothing else is accumulated.
-            let (outcome, max_abs_error_m) = cell::virtual_verdict(&c, design, m)?;
+            let motion = base.motion(&c)?;
+            let (outcome, max_abs_error_m) = cell::virtual_verdict(&c, design, &motion)?;
             cell.virtual_stable = Some(outcome.is_completed());
             cell.max_abs_error_m = Some(max_abs_error_m);
             cell.unstable_at_s = outcome.stopped_at_s();

@@ -167,16 +167,23 @@ fn fit_and_subtract(acc: &[f64], dt: f64, order: usize, m: usize) -> Result<Vec<
     let mut pow = vec![0.0; p];
     for (k, &yk) in target.iter().enumerate() {
         let tau = k as f64 / (n - 1) as f64;
-        let mut t = tau.powi(m as i32);
+        // τ^m: τ, or τ·τ, which is what `powi` computes for 2 (without its call).
+        let mut t = if m == 1 { tau } else { tau * tau };
         for pw in pow.iter_mut() {
             *pw = t;
             t *= tau;
         }
+        // The normal matrix is symmetric: its upper triangle, mirrored below.
         for i in 0..p {
             b[i] += pow[i] * yk;
-            for j in 0..p {
+            for j in i..p {
                 a[i * size + j] += pow[i] * pow[j];
             }
+        }
+    }
+    for i in 0..p {
+        for j in 0..i {
+            a[i * size + j] = a[j * size + i];
         }
     }
     // Constraint 1: fit(τ = 1) = target(T): Σ c_j = target_end.

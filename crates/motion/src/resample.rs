@@ -118,9 +118,12 @@ impl<'a> NaturalSpline<'a> {
     }
 
     /// Value at the fractional sample position `s` (clamped to the samples' range).
+    #[inline]
     pub(crate) fn eval(&self, s: f64) -> f64 {
         let last = self.y.len() - 1;
-        let i = (s.floor().max(0.0) as usize).min(last - 1);
+        // The interval ⌊s⌋, clamped: the cast truncates towards zero (⌊s⌋ for s ≥ 0) and gives 0
+        // for a negative s or NaN, as ⌊s⌋.max(0) would, without a call to `floor`.
+        let i = (s as usize).min(last - 1);
         let u = (s - i as f64).clamp(0.0, 1.0);
         let w = 1.0 - u;
         w * self.y[i]

@@ -106,25 +106,35 @@ impl std::fmt::Display for Envelope {
     }
 }
 
-impl Envelope {
-    /// The envelope value at time `t` (s).
-    pub fn at(&self, t: f64) -> f64 {
+/// An envelope with the constants of its formula computed once, for evaluation at every sample
+/// of a record ([`Envelope::at`] goes through it, so the values are the same bit for bit).
+#[derive(Debug, Clone, Copy)]
+enum Curve {
+    /// e(t) = exp(ln a + b ln x − c x), x = t/t_η, ln a = b (1 − ln ε).
+    SaragoniHart {
+        ln_a: f64,
+        b: f64,
+        c: f64,
+        t_eta: f64,
+    },
+    /// As [`Envelope::Jennings`].
+    Jennings { t1: f64, t2: f64, c: f64 },
+    /// Constant 1.
+    None,
+}
+
+impl Curve {
+    fn at(&self, t: f64) -> f64 {
         match *self {
-            Envelope::SaragoniHart {
-                epsilon,
-                eta,
-                t_eta,
-            } => {
+            Curve::SaragoniHart { ln_a, b, c, t_eta } => {
                 if t <= 0.0 {
                     return 0.0;
                 }
-                let b = -epsilon * eta.ln() / (1.0 + epsilon * (epsilon.ln() - 1.0));
-                let c = b / epsilon;
                 let x = t / t_eta;
-                // a x^b e^{-c x} with a = (e/ε)^b, evaluated in log form.
-                (b * (1.0 - epsilon.ln()) + b * x.ln() - c * x).exp()
+                // a x^b e^{-c x}, evaluated in log form.
+                (ln_a + b * x.ln() - c * x).exp()
             }
-            Envelope::Jennings { t1, t2, c } => {
+            Curve::Jennings { t1, t2, c } => {
                 if t <= 0.0 {
                     0.0
                 } else if t < t1 {
@@ -135,7 +145,36 @@ impl Envelope {
                     (-c * (t - t2)).exp()
                 }
             }
-            Envelope::None => 1.0,
+            Curve::None => 1.0,
+        }
+    }
+}
+
+impl Envelope {
+    /// The envelope value at time `t` (s).
+    pub fn at(&self, t: f64) -> f64 {
+        self.curve().at(t)
+    }
+
+    /// The envelope with its constants computed (b, c and ln a, a = (e/ε)^b, of the
+    /// Saragoni–Hart window: see the module documentation).
+    fn curve(&self) -> Curve {
+        match *self {
+            Envelope::SaragoniHart {
+                epsilon,
+                eta,
+                t_eta,
+            } => {
+                let b = -epsilon * eta.ln() / (1.0 + epsilon * (epsilon.ln() - 1.0));
+                Curve::SaragoniHart {
+                    ln_a: b * (1.0 - epsilon.ln()),
+                    b,
+                    c: b / epsilon,
+                    t_eta,
+                }
+            }
+            Envelope::Jennings { t1, t2, c } => Curve::Jennings { t1, t2, c },
+            Envelope::None => Curve::None,
         }
     }
 
@@ -325,10 +364,11 @@ pub fn try_synthetic(params: &SyntheticParams, seed: u64) -> Result<GroundMotion
     );
     let mut cp = Biquad::tustin(1.0, 0.0, 0.0, 2.0 * p.zeta_f * wf, wf * wf, p.dt);
     let mut noise = NormalStream::new(seed);
+    let envelope = p.envelope.curve();
     let mut acc: Vec<f64> = (0..n)
         .map(|k| {
             let x = cp.step(kt.step(noise.next_normal()));
-            x * p.envelope.at(k as f64 * p.dt)
+            x * envelope.at(k as f64 * p.dt)
         })
         .collect();
     acc = correct(&acc, p.dt, p.baseline)?;

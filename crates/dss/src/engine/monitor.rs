@@ -50,18 +50,7 @@ pub struct Monitor {
 impl Monitor {
     /// A monitor for a test of `ground_acc` (one value per sample of `ts` seconds).
     pub fn new(limits: DivergenceLimits, ts: f64, ground_acc: &[f64]) -> Self {
-        let total: f64 = ground_acc.iter().map(|a| a * a).sum();
-        let mut acc = 0.0;
-        let mut quiet = ground_acc.len();
-        if total > 0.0 {
-            for (k, a) in ground_acc.iter().enumerate() {
-                acc += a * a;
-                if acc >= 0.99 * total {
-                    quiet = k;
-                    break;
-                }
-            }
-        }
+        let quiet = quiet_index(ground_acc);
         let seconds = (ground_acc.len() as f64 * ts).ceil() as usize + 2;
         Self {
             limits,
@@ -167,6 +156,38 @@ impl Monitor {
     }
 }
 
+/// Samples between the running sums [`quiet_index`] keeps.
+const BLOCK: usize = 512;
+
+/// The first sample k at which Σ_{j ≤ k} a_j² reaches 99 % of Σ a_j² (the Arias intensity
+/// delivered), `ground_acc.len()` when the record is all zeros. One pass over the record keeps
+/// the running sum at every [`BLOCK`]-th sample; the block where it crosses is then summed
+/// again from its start: the same sums in the same order as two full passes, so the same k.
+fn quiet_index(ground_acc: &[f64]) -> usize {
+    let mut starts = Vec::with_capacity(ground_acc.len() / BLOCK + 1);
+    let mut total = 0.0;
+    for block in ground_acc.chunks(BLOCK) {
+        starts.push(total);
+        for a in block {
+            total += a * a;
+        }
+    }
+    if !(total > 0.0) {
+        return ground_acc.len();
+    }
+    let target = 0.99 * total;
+    // The running sum never decreases: the crossing is in the last block that starts below it.
+    let b = starts.partition_point(|&s| s < target).saturating_sub(1);
+    let mut acc = starts[b];
+    for (k, a) in ground_acc.iter().enumerate().skip(b * BLOCK) {
+        acc += a * a;
+        if acc >= target {
+            return k;
+        }
+    }
+    ground_acc.len()
+}
+
 /// Least-squares slope of y against x.
 fn slope(p: &[(f64, f64)]) -> f64 {
     let n = p.len() as f64;
@@ -217,6 +238,53 @@ mod tests {
                 assert!(r.reason.contains("grows"), "{r:?}");
                 assert!(t > 15.0 && t < 20.0, "{t}");
             }
+        }
+    }
+
+    /// The definition: two passes, the total, then the running sum up to 99 % of it.
+    fn quiet_index_by_definition(g: &[f64]) -> usize {
+        let total: f64 = g.iter().map(|a| a * a).sum();
+        let mut acc = 0.0;
+        if total > 0.0 {
+            for (k, a) in g.iter().enumerate() {
+                acc += a * a;
+                if acc >= 0.99 * total {
+                    return k;
+                }
+            }
+        }
+        g.len()
+    }
+
+    #[test]
+    fn the_quiet_index_is_the_definitions() {
+        let mut records: Vec<Vec<f64>> = vec![
+            vec![],
+            vec![0.0; 3000],
+            vec![1.0],
+            vec![1.0; BLOCK],
+            vec![1.0; 100 * BLOCK],
+            vec![f64::NAN, 1.0],
+            vec![1.0, f64::INFINITY, 1.0],
+        ];
+        // The crossing just before, at and after block boundaries, and a decaying record.
+        for n in [BLOCK - 1, BLOCK, BLOCK + 1, 3 * BLOCK + 7] {
+            let mut g = vec![1e-3; 4 * BLOCK];
+            g[n] = 30.0;
+            records.push(g);
+        }
+        records.push(
+            (0..40_001)
+                .map(|k| (k as f64 * 0.013).sin() * (-(k as f64) * 1e-4).exp())
+                .collect(),
+        );
+        for g in &records {
+            assert_eq!(
+                quiet_index(g),
+                quiet_index_by_definition(g),
+                "{:?}",
+                &g[..g.len().min(3)]
+            );
         }
     }
 
