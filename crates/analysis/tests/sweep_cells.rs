@@ -160,3 +160,49 @@ fn cells_share_a_design_only_where_its_inputs_are_equal() {
     assert!(!Arc::ptr_eq(&nominal, &d));
     assert_ne!(printed(&nominal), printed(&d));
 }
+
+/// Cells whose overrides leave the motion, the sample time and the duration alone share one
+/// prepared motion, the one `prepare_motion` gives; a cell that changes any of them gets its
+/// own, prepared from its own description (before the cells shared their motion, a sweep ran
+/// every cell over the description's motion).
+#[test]
+fn cells_share_a_motion_only_where_its_inputs_are_equal() {
+    let cfg = paper();
+    let text = config_text(&cfg).unwrap();
+    let base = Base::new(&text, ORIGIN, Path::new("examples")).unwrap();
+    let motion = |o: &[&str]| {
+        let (c, _) = base.configure(&strings(o)).unwrap();
+        let m = base.motion(&c).unwrap();
+        let fresh = dss::simulation::prepare_motion(
+            &c.ground_motion,
+            &c.base_dir,
+            c.sample_time,
+            c.duration,
+        )
+        .unwrap();
+        let bits = |v: &[f64]| v.iter().map(|a| a.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&m.acc), bits(&fresh.acc), "{o:?}");
+        assert_eq!((m.dt, &m.name), (fresh.dt, &fresh.name), "{o:?}");
+        m
+    };
+    let nominal = motion(&[]);
+    assert!(Arc::ptr_eq(&nominal, &base.motion(&cfg).unwrap()));
+    for same in [
+        &["rig.specimen.stiffness=1.2e5", "rig.delay=4e-3"][..],
+        &["controller.scheme=lsc", "design.physical.damping=400"],
+        &["limits.window=1"],
+    ] {
+        assert!(Arc::ptr_eq(&nominal, &motion(same)), "{same:?}");
+    }
+    for own in [
+        &["ground_motion.scale=0.5"][..],
+        &["ground_motion.seed=7"],
+        &["sample_time=5e-4", "rig.sample_time=5e-4"],
+        &["duration=10"],
+    ] {
+        let m = motion(own);
+        assert!(!Arc::ptr_eq(&nominal, &m), "{own:?}");
+        assert_ne!(nominal.acc, m.acc, "{own:?}");
+        assert!(Arc::ptr_eq(&m, &motion(own)), "{own:?}");
+    }
+}
