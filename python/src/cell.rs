@@ -60,16 +60,27 @@ fn one(
         Err(e) => return serde_json::json!({ "error": e }),
     };
     let run = || -> dss_analysis::error::Result<serde_json::Value> {
-        let g = match given {
-            Some(g) => dss::simulation::fit_motion((**g).clone(), c.sample_time, c.duration)?,
-            None => dss::simulation::prepare_motion(
+        // The description's motion is prepared once per batch and shared by the cells with the
+        // same motion, sample time and duration (as `dss sweep`'s cells share it).
+        let g: Arc<GroundMotion> = match (given, &s.base) {
+            (Some(g), _) => Arc::new(dss::simulation::fit_motion(
+                (**g).clone(),
+                c.sample_time,
+                c.duration,
+            )?),
+            (None, Ok(base)) => base.motion(&c)?,
+            (None, Err(_)) => Arc::new(dss::simulation::prepare_motion(
                 &c.ground_motion,
                 &c.base_dir,
                 c.sample_time,
                 c.duration,
-            )?,
+            )?),
         };
-        let g = if scale == 1.0 { g } else { g.scaled(scale) };
+        let g = if scale == 1.0 {
+            g
+        } else {
+            Arc::new(g.scaled(scale))
+        };
         let mut row = serde_json::to_value(cell::virtual_test(&c, design.as_deref(), &g, s.j1)?)
             .map_err(|e| dss_analysis::error::AnalysisError::Numerical(e.to_string()))?;
         if s.linear {
