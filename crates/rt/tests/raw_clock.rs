@@ -204,10 +204,30 @@ fn assert_followed(r: &RunReport, t: &Ticks, ppm: f64) {
 #[test]
 fn a_free_running_target_that_drifts_is_followed_and_its_drift_reported() {
     let _g = serial();
-    let (r, t) = against_free_runner(&["duration=3"], 300.0, 0.0);
+    let (r, t) = followed_run(&["duration=3"], 300.0, 0.0);
     assert_followed(&r, &t, 300.0);
-    let (r, t) = against_free_runner(&["duration=3"], -400.0, 100e-6);
+    let (r, t) = followed_run(&["duration=3"], -400.0, 100e-6);
     assert_followed(&r, &t, -400.0);
+}
+
+/// [`against_free_runner`] for a test that must complete: a run that did not while the machine
+/// starved either side (the peer skipped 20 or more ticks — once 370 at load 7, and the
+/// controller's command then jerked to the stroke interlock — or dss's loop or link starved, as
+/// [`starved`] tells) is tried again, up to three times, saying so.
+fn followed_run(overrides: &[&str], ppm: f64, jitter: f64) -> (RunReport, Ticks) {
+    for attempt in 1..=3 {
+        let (r, t) = against_free_runner(overrides, ppm, jitter);
+        let completed = r.summary.outcome.as_ref().is_some_and(|o| o.is_completed());
+        if !completed && (t.overruns >= 20 || starved(&r)) && attempt < 3 {
+            eprintln!(
+                "attempt {attempt}: {:?} while the peer skipped {} ticks; again",
+                r.summary.outcome, t.overruns
+            );
+            continue;
+        }
+        return (r, t);
+    }
+    unreachable!("the last attempt returns")
 }
 
 /// A target whose clock runs 600 ppm off when the description accepts 200 ppm: once the drift
