@@ -27,6 +27,9 @@
 //!   unit circle (the block-form NLSC's Tustin differentiator pole at z = −1, the error loop's
 //!   integrators) come out of the eigenvalue solver a few 1e-7 off as a split cluster; their
 //!   mean is on the circle to round-off, so `dss tune` and `dss analyze stability` say the same.
+//!   A cluster near the circle whose residue in the loop is of round-off (the block-form NLSC's
+//!   double eigenvalue at z = 1, split into `1 ± 1e-5` at small β) is a cancelled mode
+//!   ([`LoopModes::cancelled`]), not growth.
 //! * **Command noise** (for every plant, checked first after boundedness): the predicted RMS of
 //!   the command's response to the sensors' noise ([`crate::sampled::noise`]: the LVDT's and the
 //!   load cell's noise and quantisation, white per sample, through the sampled loop to `u`, an

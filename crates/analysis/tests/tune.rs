@@ -373,3 +373,94 @@ fn benchmark_choice_keeps_the_command_noise_within_the_limit() {
         "engine RMS u {rms:e} m, predicted {predicted:e} m"
     );
 }
+
+/// The verdict agrees with the virtual test on a small-β block-form NLSC (RTHS benchmark case
+/// 1, β = 10 1/s, b = 2.5 1/s, corner 50 rad/s): its closed loop keeps the double eigenvalue at
+/// z = 1 of K_e's and K_σ̈'s double integrators, which round-off splits into 1 ± 1.1e-5 (beyond
+/// the cluster tolerance); that pair cancels in the loop (`LoopModes::cancelled`), so the loop
+/// does not grow — and the engine running it with the benchmark's noisy sensors for 49 s keeps
+/// its command stationary (the RMS of the last quarter within 30 % of the second's). Before
+/// the fix the tuner refused it as growing (spectral radius 1.000011). Needs `DSS_SHARED_DIR`.
+#[test]
+fn a_cancelled_pair_at_z_1_is_not_growth_and_the_engine_agrees() {
+    use dss::clock::VirtualClock;
+    use dss::engine::{self, ch};
+    use dss_analysis::rths::{self, Case, Input, LoopParams, Options};
+    let Some(shared) = std::env::var_os("DSS_SHARED_DIR")
+        .map(PathBuf::from)
+        .filter(|d| rths::case::folder(d).join("case-1.toml").exists())
+    else {
+        eprintln!("skipped: DSS_SHARED_DIR (with rths-benchmark/) is not set or absent");
+        return;
+    };
+    let work = tempfile::tempdir().unwrap();
+    let opts = Options {
+        shared: shared.clone(),
+        cases: vec![1],
+        inputs: vec![Input::Elcentro],
+        trials: 0,
+        schemes: vec![dss::Scheme::Nlsc],
+        noise: true,
+        seed: 123,
+        params: None,
+        targets: Targets::defaults(1.0 / rths::SAMPLE_RATE),
+        hs: Default::default(),
+        work_dir: work.path().to_path_buf(),
+    };
+    let case = Case::load(&shared, 1).unwrap();
+    let motion = rths::ground_motion(Input::Elcentro, &shared, work.path()).unwrap();
+    let p = LoopParams {
+        beta_per_s: 10.0,
+        b_per_s: 2.5,
+        corner_rad_s: 50.0,
+    };
+    let cfg = rths::plants(&case, &motion, dss::Scheme::Nlsc, &opts, Some(&p), 0)
+        .unwrap()
+        .remove(0);
+    let truth = TrueSubstructures::new(&cfg, &Linearisation::default()).unwrap();
+    let design = dss::simulation::design(&cfg).unwrap();
+    let l = SampledLoop::new(
+        SchemeKind::NlscBlock,
+        &truth,
+        Some(&design),
+        &cfg.controller.hs,
+        &cfg.integrator,
+    )
+    .unwrap();
+    let modes = LoopModes::of(&l.open).unwrap();
+    let raw = modes.closed_poles(1.0).unwrap();
+    assert!(
+        raw.iter().any(|z| z.norm() > 1.0 + 1e-6),
+        "the split pair is there: {:?}",
+        &raw[..4]
+    );
+    assert_eq!(modes.cancelled.len(), 2, "{:?}", modes.cancelled);
+    assert!(!tune::grows(&l, 1.0).unwrap());
+    let (_, bounded, rho) = modes.verdict().unwrap();
+    assert!(bounded && rho < 1.0, "{rho}");
+    // The engine with the benchmark's noisy sensors and no ground motion.
+    let n = 200_000;
+    let mut controller = dss::simulation::build_controller(&cfg, Some(&design)).unwrap();
+    let mut numerical =
+        dss_structure::build_realtime(&cfg.numerical, &cfg.integrator, cfg.sample_time).unwrap();
+    let mut rig = dss_rig::VirtualRig::new(&cfg.rig).unwrap();
+    let out = engine::run(
+        numerical.as_mut(),
+        controller.as_mut(),
+        &mut rig,
+        &mut VirtualClock::new(),
+        &vec![0.0; n],
+        &cfg.limits,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    assert_eq!(out.steps, n, "{:?}", out.outcome);
+    let u = out.record.column(ch::U);
+    let rms = |a: &[f64]| (a.iter().map(|v| v * v).sum::<f64>() / a.len() as f64).sqrt();
+    let q = n / 4;
+    let (second, last) = (rms(&u[q..2 * q]), rms(&u[3 * q..]));
+    assert!(
+        last > 0.0 && (last / second - 1.0).abs() < 0.3,
+        "RMS u {second:e} then {last:e}"
+    );
+}

@@ -16,7 +16,8 @@
 //!     representation that keeps precision for high-order controllers with poles near `s = 0`;
 //!   - [`Ss`]: state space (MIMO-capable), balanced realisations, conversions, series /
 //!     parallel / feedback connections ([`Ss::series`], [`Ss::parallel`], [`Ss::feedback`]).
-//!     [`Ss::minreal`] gives the minimal realisation and the hidden modes' eigenvalues.
+//!     [`Ss::minreal`] gives the minimal realisation and the hidden modes' eigenvalues;
+//!     [`dlyap`] solves the discrete Lyapunov equation (covariances, Gramians, H2 norms).
 //!     It is the workspace's one state-space type: the rig's models and the analyses' loops
 //!     are `Ss` values (or wrap one).
 //! - Discretisation `sample(ts, Method)` on all three: [`Method::Tustin`],
@@ -84,6 +85,7 @@ mod conjugate;
 mod error;
 pub mod filter;
 mod interconnect;
+pub mod lyap;
 mod method;
 pub mod minreal;
 mod ops;
@@ -99,6 +101,7 @@ mod zpk;
 pub use balance::balance_matrix;
 pub use error::LtiError;
 pub use filter::{DiscreteFilter, SosFilter, StateSpaceFilter};
+pub use lyap::dlyap;
 pub use method::{Method, tustin_constant};
 pub use minreal::{MINREAL_TOL, Minreal};
 pub use num_complex::Complex64;

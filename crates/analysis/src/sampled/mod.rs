@@ -32,6 +32,8 @@ pub mod margins;
 pub mod noise;
 pub mod rig;
 
+use std::f64::consts::PI;
+
 use dss::TestConfig;
 use dss::controller::HsCompensation;
 use dss::design::Design;
@@ -401,17 +403,171 @@ pub struct LoopModes {
     pub minimal: OpenLoop,
     /// Eigenvalues of the hidden modes (z-domain).
     pub hidden: Vec<Complex64>,
+    /// Eigenvalues (of the minimal part closed at `k = 1`) of modes on the unit circle (within
+    /// [`CANCELLED_TOL`]) that the minimal realisation at [`dss_lti::MINREAL_TOL`] keeps but
+    /// whose residues in the loop are of round-off ([`LoopModes::of`]): not moved by the loop
+    /// gain, not seen in the command; judged on the circle (bounded, not decaying).
+    pub cancelled: Vec<Complex64>,
+}
+
+/// How far from the unit circle (`||z| − 1|`) a mode of the minimal part may be computed to be
+/// tested as a cancelled marginal mode, and how close near-circle modes must be to form one
+/// cluster ([`LoopModes::of`]): the block-form NLSC's double eigenvalue at `z = 1` (`K_e`'s and
+/// `K_σ̈`'s double integrators) comes out of the eigenvalue solver as `1 ± 1e-7 … 1e-5`.
+pub const CANCELLED_TOL: f64 = 1e-4;
+
+/// The largest share of the closed loop's response (command to command) on a circle around a
+/// near-circle cluster that the cluster's own principal part may have for the cluster to count
+/// as cancelled ([`LoopModes::of`]): 1e-6.
+pub const CANCELLED_SHARE: f64 = 1e-6;
+
+/// Points on the circle around a cluster ([`LoopModes::of`]).
+const CONTOUR_POINTS: usize = 16;
+
+/// The clusters of the eigenvalues of `m` closed at `k = 1` within [`CANCELLED_TOL`] of the unit
+/// circle whose residues in the closed loop from the command into the rig to the controller's
+/// command are of round-off (their principal part on a circle around them is at most
+/// [`CANCELLED_SHARE`] of the response there); their eigenvalues.
+///
+/// The closed loop's transfer function `T(z) = C (zI − A_cl)⁻¹ B` around a cluster centred at
+/// `c` is `Σ_q R_q/(z − c)^{q+1}` (the cluster's principal part) plus a part analytic there; on
+/// the circle `z_j = c + ρ e^{2πij/N}` (`ρ` four times the cluster's spread, at most a quarter of
+/// the distance to the nearest other eigenvalue) the mean of `T(z_j)(z_j − c)^{q+1}` is `R_q`
+/// (the analytic part averages out), so `Σ_q |R_q|/ρ^{q+1}`, `q` below the cluster's size, is
+/// what the cluster adds to `|T|` there.
+fn cancelled_clusters(m: &OpenLoop) -> Result<Vec<Complex64>> {
+    let a = m.closed(1.0);
+    let poles = crate::pade::eigenvalues(&a)?;
+    let near: Vec<usize> = (0..poles.len())
+        .filter(|&i| (poles[i].norm() - 1.0).abs() <= CANCELLED_TOL)
+        .collect();
+    if near.is_empty() {
+        return Ok(Vec::new());
+    }
+    // Single-linkage clusters of the near-circle eigenvalues.
+    let mut label: Vec<usize> = (0..near.len()).collect();
+    for i in 0..near.len() {
+        for j in 0..i {
+            if (poles[near[i]] - poles[near[j]]).norm() <= CANCELLED_TOL {
+                let (from, to) = (label[i], label[j]);
+                for l in label.iter_mut() {
+                    if *l == from {
+                        *l = to;
+                    }
+                }
+            }
+        }
+    }
+    let n = a.nrows();
+    let ac = a.map(|v| Complex64::new(v, 0.0));
+    let b = m.b().map(|v| Complex64::new(v, 0.0));
+    let c = m.c().map(|v| Complex64::new(v, 0.0));
+    let mut out = Vec::new();
+    let mut labels = label.clone();
+    labels.sort_unstable();
+    labels.dedup();
+    for l in labels {
+        let members: Vec<usize> = (0..near.len())
+            .filter(|&i| label[i] == l)
+            .map(|i| near[i])
+            .collect();
+        let centre = members.iter().map(|&i| poles[i]).sum::<Complex64>() / members.len() as f64;
+        let spread = members
+            .iter()
+            .map(|&i| (poles[i] - centre).norm())
+            .fold(0.0_f64, f64::max);
+        let others = (0..poles.len())
+            .filter(|i| !members.contains(i))
+            .map(|i| (poles[i] - centre).norm())
+            .fold(f64::INFINITY, f64::min);
+        let rho = (4.0 * spread).max(1e-7);
+        if rho > others / 4.0 {
+            continue;
+        }
+        let mut moments = vec![Complex64::new(0.0, 0.0); members.len()];
+        let mut size = 0.0;
+        for j in 0..CONTOUR_POINTS {
+            let w = Complex64::from_polar(rho, 2.0 * PI * j as f64 / CONTOUR_POINTS as f64);
+            let z = centre + w;
+            let mut zi = -ac.clone();
+            for d in 0..n {
+                zi[(d, d)] += z;
+            }
+            let Some(x) = zi.lu().solve(&b) else {
+                size = f64::NAN;
+                break;
+            };
+            let t = (c.transpose() * x)[(0, 0)];
+            size += t.norm() / CONTOUR_POINTS as f64;
+            let mut wq = w;
+            for mq in moments.iter_mut() {
+                *mq += t * wq / CONTOUR_POINTS as f64;
+                wq *= w;
+            }
+        }
+        let principal: f64 = moments
+            .iter()
+            .enumerate()
+            .map(|(q, r)| r.norm() / rho.powi(q as i32 + 1))
+            .sum();
+        if size.is_finite() && size > 0.0 && principal <= CANCELLED_SHARE * size {
+            out.extend(members.iter().map(|&i| poles[i]));
+        }
+    }
+    Ok(out)
 }
 
 impl LoopModes {
-    /// Split `open` (rank decisions at [`dss_lti::MINREAL_TOL`]).
+    /// Split `open` (rank decisions at [`dss_lti::MINREAL_TOL`]), then recognise the cancelled
+    /// marginal modes of the minimal part ([`LoopModes::cancelled`]): clusters of its closed
+    /// poles within [`CANCELLED_TOL`] of the unit circle whose residues in the closed loop are of
+    /// round-off (their principal part on a circle around them under [`CANCELLED_SHARE`] of the
+    /// loop's response there).
+    ///
+    /// Why this is right: a mode whose residue in the loop is of round-off is, in exact
+    /// arithmetic, not reached by the command into the rig or not seen in the controller's
+    /// command; the loop's gain does not move it, and the command is the only way the
+    /// controller's states reach the rig, the numerical substructure or any output, so it
+    /// cannot make the test grow (the engine's command stays stationary: the tests). A mode the
+    /// loop does have — a reachable, observable double pole at `z = 1` — has a principal part
+    /// that dominates the response near it, is not cancelled, and is judged as a moved mode.
+    /// Without this the block-form NLSC's double eigenvalue at `z = 1` (`K_e`'s and `K_σ̈`'s
+    /// double integrators), split by round-off into `1 ± 1e-5` at small β (beyond
+    /// [`CLUSTER_TOL`], so not judged by its mean), was a mode growing at `1.00001`: the tuner
+    /// refused such candidates as growing at the configured delay while the engine ran them
+    /// bounded.
     pub fn of(open: &OpenLoop) -> Result<Self> {
         let m = open.ss.minreal(dss_lti::MINREAL_TOL)?;
         let hidden = m.hidden();
+        let minimal = OpenLoop { ss: m.sys };
+        let cancelled = cancelled_clusters(&minimal)?;
         Ok(LoopModes {
-            minimal: OpenLoop { ss: m.sys },
+            minimal,
             hidden,
+            cancelled,
         })
+    }
+
+    /// The closed poles at `k` without the cancelled ones ([`LoopModes::cancelled`]: for each,
+    /// the nearest closed pole, if within [`CANCELLED_TOL`]; the loop's gain does not move them).
+    fn moved_poles(&self, closed: &[Complex64]) -> Vec<Complex64> {
+        let mut p = closed.to_vec();
+        for z in &self.cancelled {
+            if let Some(i) = (0..p.len())
+                .min_by(|&i, &j| (p[i] - z).norm().total_cmp(&(p[j] - z).norm()))
+                .filter(|&i| (p[i] - z).norm() <= CANCELLED_TOL)
+            {
+                p.swap_remove(i);
+            }
+        }
+        p
+    }
+
+    /// The closed loop matrix `phi` (of the minimal part) grows: a judged modulus of a pole
+    /// that is not cancelled beyond `1 + UNIT_CIRCLE_TOL`.
+    fn closed_grows(&self, phi: &DMatrix<f64>) -> Result<bool> {
+        let p = crate::pade::eigenvalues(phi)?;
+        Ok(judged_radius(&self.moved_poles(&p)) > 1.0 + UNIT_CIRCLE_TOL)
     }
 
     /// The judged spectral radius of the hidden modes ([`judged_radius`]; 0 without any).
@@ -427,10 +583,8 @@ impl LoopModes {
     /// The loop closed with the loop gain times `k` grows: a judged modulus ([`judged_moduli`])
     /// of a moved or a hidden mode beyond `1 + UNIT_CIRCLE_TOL`.
     pub fn grows(&self, k: f64) -> Result<bool> {
-        Ok(
-            self.hidden_radius() > 1.0 + UNIT_CIRCLE_TOL
-                || margins::grows(&self.minimal.closed(k))?,
-        )
+        Ok(self.hidden_radius() > 1.0 + UNIT_CIRCLE_TOL
+            || self.closed_grows(&self.minimal.closed(k))?)
     }
 
     /// The gain margin of these modes ([`margins::gain_margin`], without splitting the loop
@@ -439,7 +593,7 @@ impl LoopModes {
         if self.grows(1.0)? {
             return Ok(None);
         }
-        margins::gain_margin_by(&self.minimal, 1e-9, true, margins::grows)
+        margins::gain_margin_by(&self.minimal, 1e-9, true, |phi| self.closed_grows(phi))
     }
 
     /// The lower gain margin: the largest factor `k < 1` at which the loop grows
@@ -450,22 +604,27 @@ impl LoopModes {
         if self.grows(1.0)? {
             return Ok(None);
         }
-        margins::gain_margin_by(&self.minimal, 1e-9, false, margins::grows)
+        margins::gain_margin_by(&self.minimal, 1e-9, false, |phi| self.closed_grows(phi))
     }
 
     /// The verdict at `k = 1`: `(stable, bounded, the moved modes' judged spectral radius)`;
     /// stable when every mode decays, bounded when none grows (judged moduli within
     /// `UNIT_CIRCLE_TOL` of 1 count as on the circle).
     pub fn verdict(&self) -> Result<(bool, bool, f64)> {
-        let rho = judged_radius(&self.closed_poles(1.0)?);
+        let rho = judged_radius(&self.moved_poles(&self.closed_poles(1.0)?));
         let r = rho.max(self.hidden_radius());
-        Ok((r < 1.0 - UNIT_CIRCLE_TOL, r <= 1.0 + UNIT_CIRCLE_TOL, rho))
+        let marginal = !self.cancelled.is_empty();
+        Ok((
+            r < 1.0 - UNIT_CIRCLE_TOL && !marginal,
+            r <= 1.0 + UNIT_CIRCLE_TOL,
+            rho,
+        ))
     }
 
     /// The eigenvalues on the unit circle (judged moduli within `UNIT_CIRCLE_TOL` of 1), moved
-    /// ones first, then hidden ones.
+    /// ones first, then hidden ones, then the cancelled ones ([`LoopModes::cancelled`]).
     pub fn on_unit_circle(&self) -> Result<Vec<Complex64>> {
-        let moved = self.closed_poles(1.0)?;
+        let moved = self.moved_poles(&self.closed_poles(1.0)?);
         let on = |p: &[Complex64]| -> Vec<Complex64> {
             p.iter()
                 .zip(judged_moduli(p))
@@ -475,6 +634,7 @@ impl LoopModes {
         };
         let mut all = on(&moved);
         all.extend(on(&self.hidden));
+        all.extend_from_slice(&self.cancelled);
         Ok(all)
     }
 
@@ -531,5 +691,42 @@ mod tests {
         // Two simple eigenvalues far apart are judged by their own moduli.
         let p = [Complex64::new(0.5, 0.0), Complex64::new(1.0 + 2e-9, 0.0)];
         assert_eq!(judged_moduli(&p), vec![0.5, 1.0 + 2e-9]);
+    }
+
+    fn loop_closing_to(a_cl: &[f64], n: usize, b: &[f64], c: &[f64]) -> OpenLoop {
+        let a_cl = DMatrix::from_row_slice(n, n, a_cl);
+        let (b, c) = (DVector::from_row_slice(b), DVector::from_row_slice(c));
+        OpenLoop::new(&a_cl - &b * c.transpose(), &b, &c, 1e-3).unwrap()
+    }
+
+    #[test]
+    fn a_pair_at_z_1_split_beyond_the_cluster_tolerance_is_cancelled_only_without_residue() {
+        // The closed loop has a Jordan block at z = 1 perturbed by 1e-10: computed as 1 ± 1e-5,
+        // beyond CLUSTER_TOL, so judged one by one it grows at 1.00001.
+        let a_cl = [1.0, 1.0, 0.0, 1e-10, 1.0, 0.0, 0.0, 0.0, 0.5];
+        // Reached and seen only at round-off (1e-13 each way): cancelled, bounded.
+        let hidden = loop_closing_to(&a_cl, 3, &[1e-13, 1e-13, 1.0], &[1e-13, 1e-13, 1.0]);
+        let p = crate::pade::eigenvalues(&hidden.closed(1.0)).unwrap();
+        assert!(judged_radius(&p) > 1.0 + 5e-6, "{p:?}");
+        let c = cancelled_clusters(&hidden).unwrap();
+        assert_eq!(c.len(), 2, "{c:?}");
+        assert!(c.iter().all(|z| (z.norm() - 1.0).abs() < 2e-5));
+        let modes = LoopModes {
+            minimal: hidden,
+            hidden: vec![],
+            cancelled: c,
+        };
+        assert!(!modes.grows(1.0).unwrap());
+        let (stable, bounded, rho) = modes.verdict().unwrap();
+        assert!(!stable && bounded && (rho - 0.5).abs() < 1e-9, "{rho}");
+        // The same pair reached by the command and seen in it: a real double pole, it grows.
+        let seen = loop_closing_to(&a_cl, 3, &[0.0, 1.0, 1.0], &[1.0, 0.0, 1.0]);
+        assert!(cancelled_clusters(&seen).unwrap().is_empty());
+        let modes = LoopModes {
+            minimal: seen,
+            hidden: vec![],
+            cancelled: vec![],
+        };
+        assert!(modes.grows(1.0).unwrap());
     }
 }

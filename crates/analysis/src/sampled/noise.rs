@@ -19,7 +19,7 @@
 //!
 //! `P` the state's covariance, the solution of the discrete Lyapunov equation. It is solved on the
 //! minimal realisation of the scaled noise loop ([`dss_lti::Ss::minreal`]: the modes the noise
-//! reaches and the command sees), by Smith's doubling `P ← P + A P Aᵀ, A ← A²` (each step doubles
+//! reaches and the command sees), by Smith's doubling ([`dss_lti::dlyap`]: `P ← P + A P Aᵀ, A ← A²`, each step doubles
 //! the number of terms of `P = Σ_k A^k Q A^kᵀ`; a mode of modulus `ρ` needs about
 //! `log₂(40/(1 − ρ))` steps). Modes on the unit circle that the minimal realisation keeps
 //! although they cancel in `u` (the block-form NLSC's Tustin differentiator pole at `z = −1`, a
@@ -41,7 +41,7 @@
 //! §4.4 (the H2 norm from the Gramian); Widrow, B., Kollár, I. (2008), *Quantization Noise*,
 //! Cambridge University Press, ch. 4 (Δ²/12).
 
-use dss_lti::{Discrete, MINREAL_TOL, Ss};
+use dss_lti::{Discrete, MINREAL_TOL, Ss, dlyap};
 use dss_rig::{RigSpec, SensorSpec};
 use nalgebra::DMatrix;
 
@@ -70,28 +70,6 @@ pub fn rig_noise_variances(rig: &RigSpec) -> [f64; 2] {
         sensor_variance(&rig.sensors.lvdt),
         sensor_variance(&rig.sensors.load_cell),
     ]
-}
-
-/// The solution `P` of the discrete Lyapunov equation `P = A P Aᵀ + Q` by Smith's doubling, for
-/// a stable `A` (every eigenvalue inside the unit circle); `None` if it does not converge within
-/// 64 doublings (a mode of modulus within about `1e-17` of 1, or outside).
-pub fn dlyap(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Option<DMatrix<f64>> {
-    let mut p = q.clone();
-    let mut ak = a.clone();
-    for _ in 0..64 {
-        let add = &ak * &p * ak.transpose();
-        p += &add;
-        let (dn, pn) = (add.norm(), p.norm());
-        if !pn.is_finite() {
-            return None;
-        }
-        ak = &ak * &ak;
-        if dn <= 1e-16 * pn && ak.norm() <= 1e-8 {
-            // Symmetrise away the round-off.
-            return Some((&p + p.transpose()) * 0.5);
-        }
-    }
-    None
 }
 
 /// The stationary variance of the single output of `sys` driven by independent white noises on
@@ -338,22 +316,6 @@ mod tests {
         assert!((got - want).abs() < 1e-12, "{got} vs {want}");
         assert!(output_variance(&s, &[1.0]).is_err());
         assert!(output_variance(&s, &[1.0, -1.0]).is_err());
-    }
-
-    #[test]
-    fn the_doubling_solves_the_lyapunov_equation() {
-        let a = DMatrix::from_row_slice(3, 3, &[0.9, 0.2, 0.0, -0.1, 0.8, 0.3, 0.0, 0.0, -0.95]);
-        let q = DMatrix::from_row_slice(3, 3, &[1.0, 0.1, 0.0, 0.1, 2.0, 0.0, 0.0, 0.0, 0.5]);
-        let p = dlyap(&a, &q).unwrap();
-        let r = &a * &p * a.transpose() + &q - &p;
-        assert!(r.norm() <= 1e-12 * p.norm(), "residual {}", r.norm());
-        assert!(
-            dlyap(
-                &DMatrix::from_element(1, 1, 1.01),
-                &q.view((0, 0), (1, 1)).into_owned()
-            )
-            .is_none()
-        );
     }
 
     #[test]
