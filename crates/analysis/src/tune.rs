@@ -2,8 +2,8 @@
 //!
 //! The paper picked β from a root locus by hand for its first-order actuator. Here dss chooses β,
 //! b (and the corner of the properness low-pass where the transfer system needs one) for any
-//! plant: among candidates on a grid, the one with the **largest predicted tracking bandwidth**
-//! whose sampled loop (the loop that runs: [`crate::sampled`]) keeps a stated **delay margin** and
+//! plant: among candidates on a grid, the one with the **smallest worst-case predicted tracking
+//! error** (J2 − its noise floor, see *Objective*) whose sampled loop (the loop that runs: [`crate::sampled`]) keeps a stated **delay margin** and
 //! **gain margin** for the nominal plant and for every perturbed plant of the description's
 //! `[uncertainty]` ([`crate::uncertainty`]).
 //!
@@ -40,10 +40,22 @@
 //!   benchmark's case 1 chose β = 555 1/s, whose command noise (metres RMS from 16 µm of LVDT
 //!   noise) saturated 99 % of the D/A converter's samples. The prediction is reported for
 //!   every candidate bounded on the nominal plant, active or not.
-//! * **Search**: every candidate on the nominal plant (in parallel); then, in order of decreasing
-//!   `ω_B` (ties: the smaller β), the perturbed plants, until a candidate passes them all. That is
-//!   the choice; the **binding constraint** is the first failure of the candidate with the next
-//!   larger β on the same ratios (what stops a faster loop).
+//! * **Objective** (`objective`, default `"tracking"`): the **smallest worst-case predicted
+//!   `J2 − floor`** over the nominal and every perturbed plant — the sampled loop's response
+//!   from the description's ground motion to the tracking error `e = x_n − x_p` and from the
+//!   sensors' noise to `x_m − x_t`, against the target's RMS ([`crate::sampled::tracking`]):
+//!   what plant mismatch and noise add to J2 beyond its noise floor. Candidates whose worst
+//!   case is within `tie_tolerance` (default 0.05, a fraction) of the best tie, and the least
+//!   predicted command noise wins. `"bandwidth"` is the earlier rule: the largest nominal
+//!   `ω_B`, which does not see the tracking error a perturbed plant leaves.
+//! * **Search**: every candidate on the nominal plant (in parallel). Tracking: in order of
+//!   increasing nominal predicted excess, every perturbed plant of each (in parallel), until
+//!   the nominal excess of the next exceeds the best worst case found (widened by the tie
+//!   tolerance; a worst case is never below the nominal one). Bandwidth: in order of decreasing
+//!   `ω_B` (ties: the smaller β), the perturbed plants, until a candidate passes them all. The
+//!   report says why (tracking: the worst case, the best, the tie) and the **binding
+//!   constraint**, the first failure of the candidate with the next larger β on the same ratios
+//!   (what stops a faster loop).
 //!
 //! The description's `[tune]` table sets the targets (every key optional):
 //!
@@ -58,6 +70,8 @@
 //! b_ratios = [0.125, 0.25, 0.5]
 //! corner_ratios = [5.0, 10.0, 20.0]
 //! command_noise_fraction = 0.1   # of rig.command_converter's range
+//! objective = "tracking"         # or "bandwidth"
+//! tie_tolerance = 0.05           # fraction of the best worst-case J2 − floor
 //! ```
 //!
 //! # Reference
@@ -80,6 +94,7 @@ use crate::loops::SchemeKind;
 use crate::models::{Linearisation, TrueSubstructures};
 use crate::sampled::margins::{self, FreqResponse};
 use crate::sampled::noise::{command_noise, rig_noise_variances};
+use crate::sampled::tracking::{self, GroundSpectrum};
 use crate::sampled::{LoopModes, SampledLoop};
 use crate::uncertainty::Uncertainty;
 
@@ -105,6 +120,33 @@ pub struct Targets {
     /// The largest predicted RMS of the command's response to the sensors' noise, as a fraction
     /// of the command converter's range ([`noise_limit`]).
     pub command_noise_fraction: f64,
+    /// What the choice minimises or maximises among the candidates that meet the targets.
+    pub objective: Objective,
+    /// With [`Objective::Tracking`]: a candidate whose worst predicted excess is within this
+    /// fraction of the best one's ties with it, and the tie goes to the least predicted command
+    /// noise.
+    pub tie_tolerance: f64,
+}
+
+/// What the tuner chooses by (`[tune] objective`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Objective {
+    /// The smallest worst-case predicted `J2 − floor` over every plant (the description's ground
+    /// motion and sensors' noise through the sampled loop: [`crate::sampled::tracking`]).
+    Tracking,
+    /// The largest predicted tracking bandwidth `ω_B` on the nominal plant (the earlier rule).
+    Bandwidth,
+}
+
+impl Objective {
+    /// The name in `[tune] objective`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Objective::Tracking => "tracking",
+            Objective::Bandwidth => "bandwidth",
+        }
+    }
 }
 
 /// The sampled loop `l` (at its own delay) closed with the loop gain times `k` grows: the
@@ -124,6 +166,8 @@ pub const DEFAULT_GAIN_MARGIN: f64 = 2.0;
 pub const DEFAULT_TRIALS: u64 = 20;
 /// Default largest RMS command noise, as a fraction of the command converter's range.
 pub const DEFAULT_COMMAND_NOISE_FRACTION: f64 = 0.1;
+/// Default tie tolerance of the tracking objective (a fraction of the best worst case).
+pub const DEFAULT_TIE_TOLERANCE: f64 = 0.05;
 
 impl Targets {
     /// The defaults for sample time `ts`.
@@ -138,6 +182,8 @@ impl Targets {
             b_ratios: vec![0.125, 0.25, 0.5],
             corner_ratios: vec![5.0, 10.0, 20.0],
             command_noise_fraction: DEFAULT_COMMAND_NOISE_FRACTION,
+            objective: Objective::Tracking,
+            tie_tolerance: DEFAULT_TIE_TOLERANCE,
         }
     }
 
@@ -183,11 +229,25 @@ impl Targets {
                 "b_ratios" => t.b_ratios = list(k, v)?,
                 "corner_ratios" => t.corner_ratios = list(k, v)?,
                 "command_noise_fraction" => t.command_noise_fraction = num(k, v)?,
+                "tie_tolerance" => t.tie_tolerance = num(k, v)?,
+                "objective" => {
+                    t.objective = match v.as_str() {
+                        Some("tracking") => Objective::Tracking,
+                        Some("bandwidth") => Objective::Bandwidth,
+                        _ => {
+                            return Err(AnalysisError::option(
+                                "tune.objective",
+                                format!("expected \"tracking\" or \"bandwidth\", got {v}"),
+                            ));
+                        }
+                    }
+                }
                 other => {
                     return Err(AnalysisError::option(
                         format!("tune.{other}"),
                         "unknown key; expected delay_margin, gain_margin, trials, beta_min, \
-                         beta_max, points, b_ratios, corner_ratios or command_noise_fraction",
+                         beta_max, points, b_ratios, corner_ratios, command_noise_fraction, \
+                         objective or tie_tolerance",
                     ));
                 }
             }
@@ -235,6 +295,15 @@ impl Targets {
                 format!(
                     "must be a positive fraction of the command converter's range, got {}",
                     self.command_noise_fraction
+                ),
+            );
+        }
+        if !(self.tie_tolerance.is_finite() && self.tie_tolerance >= 0.0) {
+            return bad(
+                "tie_tolerance",
+                format!(
+                    "must be a fraction ≥ 0 of the best worst case, got {}",
+                    self.tie_tolerance
                 ),
             );
         }
@@ -340,6 +409,15 @@ pub struct Candidate {
     /// (m; [`crate::sampled::noise`]): `None` where it is not predicted (the design fails, the
     /// loop grows) or unbounded.
     pub command_noise_rms_m: Option<f64>,
+    /// The predicted `J2 − floor` (points) on the nominal plant ([`crate::sampled::tracking`];
+    /// `None`: not predicted — another objective, the candidate fails on the nominal plant, or
+    /// the prediction is unbounded).
+    pub excess_pts: Option<f64>,
+    /// The largest predicted `J2 − floor` (points) over every plant (nominal and perturbed;
+    /// `None`: the perturbed plants were not all checked or one fails a target).
+    pub worst_excess_pts: Option<f64>,
+    /// The plant of [`Candidate::worst_excess_pts`] (0: the nominal one).
+    pub worst_plant: Option<u64>,
     /// The nominal plant's failure (`None`: it meets the targets).
     pub nominal: Option<Failure>,
     /// The perturbed plants: `None` not checked; `Some(None)` every one meets the targets;
@@ -660,18 +738,40 @@ pub fn tune(plants: &[TestConfig], kind: SchemeKind, t: &Targets) -> Result<Tune
         .map(|p| TrueSubstructures::new(p, &lin))
         .collect::<Result<Vec<_>>>()?;
     let grid = grid(cfg, t)?;
+    let spectrum = match t.objective {
+        Objective::Tracking => {
+            let acc = dss::simulation::prepare_motion(
+                &cfg.ground_motion,
+                &cfg.base_dir,
+                cfg.sample_time,
+                cfg.duration,
+            )?
+            .acc;
+            Some(GroundSpectrum::of(&acc, cfg.sample_time))
+        }
+        Objective::Bandwidth => None,
+    };
+    let excess = |p: &TestConfig, l: &SampledLoop| -> Result<Option<f64>> {
+        match &spectrum {
+            None => Ok(None),
+            Some(g) => Ok(tracking::predict(l, g, rig_noise_variances(&p.rig))?
+                .map(|x| x.excess_pts)
+                .filter(|x| x.is_finite())),
+        }
+    };
     let mut candidates = grid
         .par_iter()
         .map(|g| -> Result<Candidate> {
-            let (nominal, bw, noise) = match &g.design {
-                Err(msg) => (Some(Failure::Design { msg: msg.clone() }), None, None),
+            let (nominal, bw, noise, ex) = match &g.design {
+                Err(msg) => (Some(Failure::Design { msg: msg.clone() }), None, None, None),
                 Ok(d) => {
                     let (f, l0, noise) = check(kind, cfg, &truths[0], d, t)?;
                     let bw = match &f {
                         Some(Failure::Unstable { .. }) => None,
                         _ => Some(bandwidth(&l0)),
                     };
-                    (f, bw, noise)
+                    let ex = if f.is_none() { excess(cfg, &l0)? } else { None };
+                    (f, bw, noise, ex)
                 }
             };
             Ok(Candidate {
@@ -680,12 +780,19 @@ pub fn tune(plants: &[TestConfig], kind: SchemeKind, t: &Targets) -> Result<Tune
                 corner_rad_s: g.corner,
                 bandwidth_rad_s: bw,
                 command_noise_rms_m: noise,
+                excess_pts: ex,
+                worst_excess_pts: None,
+                worst_plant: None,
                 nominal,
                 perturbed: None,
                 family: g.family,
             })
         })
         .collect::<Result<Vec<_>>>()?;
+    if t.objective == Objective::Tracking {
+        let chosen = choose_by_tracking(&mut candidates, &grid, plants, &truths, kind, t, &excess)?;
+        return finish(cfg, kind, t, plants, &truths, &grid, candidates, chosen);
+    }
     let mut order: Vec<usize> = (0..candidates.len())
         .filter(|i| candidates[*i].nominal.is_none())
         .collect();
@@ -715,9 +822,27 @@ pub fn tune(plants: &[TestConfig], kind: SchemeKind, t: &Targets) -> Result<Tune
             break;
         }
     }
+    finish(cfg, kind, t, plants, &truths, &grid, candidates, chosen)
+}
+
+/// The report of a choice: the binding constraint and the chosen loop's margins.
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    cfg: &TestConfig,
+    kind: SchemeKind,
+    t: &Targets,
+    plants: &[TestConfig],
+    truths: &[TrueSubstructures],
+    grid: &[Grid],
+    candidates: Vec<Candidate>,
+    chosen: Option<usize>,
+) -> Result<TuneReport> {
     let (binding, margins) = match chosen {
         Some(i) => (
-            Some(binding(&candidates, i)),
+            Some(match t.objective {
+                Objective::Bandwidth => binding(&candidates, i),
+                Objective::Tracking => tracking_binding(&candidates, i, t),
+            }),
             Some(chosen_margins(kind, cfg, &truths[0], &grid[i], t)?),
         ),
         None => (None, None),
@@ -733,6 +858,124 @@ pub fn tune(plants: &[TestConfig], kind: SchemeKind, t: &Targets) -> Result<Tune
         margins,
         command_noise_limit_m: noise_limit(cfg, t),
     })
+}
+
+/// The tracking objective's choice ([`Objective::Tracking`]): the candidates that meet the
+/// nominal targets in order of their nominal predicted excess; for each, every perturbed plant
+/// (in parallel): the targets and the predicted excess; the worst case over the plants. A
+/// candidate whose nominal excess is already above the best worst case found, widened by the tie
+/// tolerance, cannot win (its worst case is at least its nominal one): it and every later one
+/// are not checked. Of the candidates that meet every target, those whose worst case is within
+/// the tie tolerance of the best tie, and the least nominal predicted command noise wins (then
+/// the smaller worst case): a prediction that differs by a few per cent between neighbours does
+/// not decide for a rougher command.
+fn choose_by_tracking(
+    candidates: &mut [Candidate],
+    grid: &[Grid],
+    plants: &[TestConfig],
+    truths: &[TrueSubstructures],
+    kind: SchemeKind,
+    t: &Targets,
+    excess: &(dyn Fn(&TestConfig, &SampledLoop) -> Result<Option<f64>> + Sync),
+) -> Result<Option<usize>> {
+    let mut order: Vec<usize> = (0..candidates.len())
+        .filter(|i| candidates[*i].nominal.is_none() && candidates[*i].excess_pts.is_some())
+        .collect();
+    order.sort_by(|&i, &j| {
+        let (a, b) = (&candidates[i], &candidates[j]);
+        a.excess_pts
+            .unwrap_or(f64::INFINITY)
+            .total_cmp(&b.excess_pts.unwrap_or(f64::INFINITY))
+            .then(a.beta_per_s.total_cmp(&b.beta_per_s))
+    });
+    let widen = 1.0 + t.tie_tolerance;
+    let mut best = f64::INFINITY;
+    for i in order {
+        let nominal = candidates[i].excess_pts.unwrap_or(f64::INFINITY);
+        if nominal > best * widen {
+            break;
+        }
+        let Ok(d) = &grid[i].design else { continue };
+        let per_plant = (1..plants.len())
+            .into_par_iter()
+            .map(|p| -> Result<(u64, Option<Failure>, Option<f64>)> {
+                let (f, l, _) = check(kind, &plants[p], &truths[p], d, t)?;
+                let ex = if f.is_none() {
+                    excess(&plants[p], &l)?
+                } else {
+                    None
+                };
+                Ok((p as u64, f, ex))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let first = per_plant
+            .iter()
+            .find_map(|(p, f, _)| f.clone().map(|f| (*p, f)));
+        let ok = first.is_none();
+        candidates[i].perturbed = Some(first);
+        if !ok {
+            continue;
+        }
+        let mut worst = (nominal, 0u64);
+        for (p, _, ex) in &per_plant {
+            let e = ex.unwrap_or(f64::INFINITY);
+            if e > worst.0 {
+                worst = (e, *p);
+            }
+        }
+        if worst.0.is_finite() {
+            candidates[i].worst_excess_pts = Some(worst.0);
+            candidates[i].worst_plant = Some(worst.1);
+            best = best.min(worst.0);
+        }
+    }
+    let tied = (0..candidates.len()).filter(|&i| {
+        candidates[i].feasible()
+            && candidates[i]
+                .worst_excess_pts
+                .is_some_and(|w| w <= best * widen)
+    });
+    Ok(tied.min_by(|&i, &j| {
+        let (a, b) = (&candidates[i], &candidates[j]);
+        a.command_noise_rms_m
+            .unwrap_or(0.0)
+            .total_cmp(&b.command_noise_rms_m.unwrap_or(0.0))
+            .then(
+                a.worst_excess_pts
+                    .unwrap_or(f64::INFINITY)
+                    .total_cmp(&b.worst_excess_pts.unwrap_or(f64::INFINITY)),
+            )
+    }))
+}
+
+/// Why candidate `i` was chosen by the tracking objective: its worst case, the best, the tie.
+fn tracking_binding(c: &[Candidate], i: usize, t: &Targets) -> String {
+    let me = &c[i];
+    let evaluated = c.iter().filter(|x| x.worst_excess_pts.is_some()).count();
+    let best = c
+        .iter()
+        .filter_map(|x| x.worst_excess_pts)
+        .fold(f64::INFINITY, f64::min);
+    let tied = c
+        .iter()
+        .filter(|x| {
+            x.feasible()
+                && x.worst_excess_pts
+                    .is_some_and(|w| w <= best * (1.0 + t.tie_tolerance))
+        })
+        .count();
+    format!(
+        "the smallest worst-case predicted J2 − floor: {:.3} points (plant {}) against the best {:.3} \
+         of {} candidate(s) meeting every target on every plant; {} within the tie tolerance {} of it, \
+         the least command noise chosen; the next larger β on the same ratios: {}",
+        me.worst_excess_pts.unwrap_or(f64::NAN),
+        me.worst_plant.unwrap_or(0),
+        best,
+        evaluated,
+        tied,
+        t.tie_tolerance,
+        binding(c, i)
+    )
 }
 
 /// What stops a faster loop than candidate `i`: the failure of the candidate with the next larger
@@ -904,8 +1147,26 @@ pub fn report_text(r: &TuneReport) -> String {
                     )
                 )
             );
+            if let Some(w) = c.worst_excess_pts {
+                let _ = writeln!(
+                    s,
+                    "  predicted J2 − floor (the description's ground motion and sensors' noise): \
+                     {:.3} points nominal, {:.3} worst (plant {}) over {} plant(s)",
+                    c.excess_pts.unwrap_or(f64::NAN),
+                    w,
+                    c.worst_plant.unwrap_or(0),
+                    r.plants
+                );
+            }
             if let Some(b) = &r.binding {
-                let _ = writeln!(s, "  binding: {b}");
+                let _ = writeln!(
+                    s,
+                    "  {}: {b}",
+                    match t.objective {
+                        Objective::Tracking => "why",
+                        Objective::Bandwidth => "binding",
+                    }
+                );
             }
         }
         None => {
@@ -914,8 +1175,25 @@ pub fn report_text(r: &TuneReport) -> String {
     }
     let _ = writeln!(
         s,
-        "\n{:>10} {:>10} {:>12} {:>12} {:>12}  result",
-        "beta_1/s", "b_1/s", "corner_rad/s", "omega_B_rad/s", "u_noise_mm"
+        "objective: {} (tie tolerance {})",
+        match t.objective {
+            Objective::Tracking =>
+                "the smallest worst-case predicted J2 − floor over every plant, among the candidates meeting every target",
+            Objective::Bandwidth =>
+                "the largest predicted tracking bandwidth on the nominal plant, among the candidates meeting every target",
+        },
+        t.tie_tolerance
+    );
+    let _ = writeln!(
+        s,
+        "\n{:>10} {:>10} {:>12} {:>12} {:>12} {:>10} {:>12}  result",
+        "beta_1/s",
+        "b_1/s",
+        "corner_rad/s",
+        "omega_B_rad/s",
+        "u_noise_mm",
+        "J2-fl_nom",
+        "J2-fl_worst"
     );
     for (i, c) in r.candidates.iter().enumerate() {
         let res = match (&c.nominal, &c.perturbed) {
@@ -926,13 +1204,18 @@ pub fn report_text(r: &TuneReport) -> String {
         };
         let _ = writeln!(
             s,
-            "{:>10.4} {:>10.4} {:>12} {:>12} {:>12}  {}{}",
+            "{:>10.4} {:>10.4} {:>12} {:>12} {:>12} {:>10} {:>12}  {}{}",
             c.beta_per_s,
             c.b_per_s,
             c.corner_rad_s.map_or("—".into(), |w| format!("{w:.4}")),
             c.bandwidth_rad_s.map_or("—".into(), |w| format!("{w:.1}")),
             c.command_noise_rms_m
                 .map_or("—".into(), |u| format!("{:.4}", 1e3 * u)),
+            c.excess_pts.map_or("—".into(), |x| format!("{x:.3}")),
+            c.worst_excess_pts.map_or("—".into(), |x| format!(
+                "{x:.3} (p{})",
+                c.worst_plant.unwrap_or(0)
+            )),
             res,
             if r.chosen == Some(i) {
                 "  ← chosen"

@@ -31,6 +31,7 @@ pub mod integrator;
 pub mod margins;
 pub mod noise;
 pub mod rig;
+pub mod tracking;
 
 use std::f64::consts::PI;
 

@@ -88,6 +88,10 @@ pub struct RthsArgs {
     /// as a fraction of the D/A converter's range (±38 mm).
     #[arg(long, default_value_t = dss_analysis::tune::DEFAULT_COMMAND_NOISE_FRACTION)]
     pub command_noise_fraction: f64,
+    /// --beta auto: what the choice optimises: "tracking" (the smallest worst-case predicted
+    /// J2 − floor over the plants) or "bandwidth" (the largest nominal predicted bandwidth).
+    #[arg(long, default_value = "tracking", value_parser = ["tracking", "bandwidth"])]
+    pub tune_objective: String,
     /// HS: order of the polynomial extrapolation (0: none).
     #[arg(long, default_value_t = 0)]
     pub hs_order: usize,
@@ -194,6 +198,9 @@ fn run_rths(a: RthsArgs) -> anyhow::Result<u8> {
     targets.gain_margin = a.gain_margin;
     targets.trials = a.tune_trials;
     targets.command_noise_fraction = a.command_noise_fraction;
+    if a.tune_objective == "bandwidth" {
+        targets.objective = dss_analysis::tune::Objective::Bandwidth;
+    }
     targets.validate()?;
     let opts = Options {
         shared,
