@@ -192,6 +192,9 @@ fn bad_targets_are_clear_errors() {
             "command_noise_fraction = \"a lot\"",
             "tune.command_noise_fraction",
         ),
+        ("objective = \"fastest\"", "tune.objective"),
+        ("objective = 1.0", "tune.objective"),
+        ("tie_tolerance = -0.1", "tune.tie_tolerance"),
     ] {
         let t: toml::Table = toml::from_str(toml_text).unwrap();
         let e = Targets::from_table(Some(&t), 1e-3).unwrap_err().to_string();
@@ -462,5 +465,83 @@ fn a_cancelled_pair_at_z_1_is_not_growth_and_the_engine_agrees() {
     assert!(
         last > 0.0 && (last / second - 1.0).abs() < 0.3,
         "RMS u {second:e} then {last:e}"
+    );
+}
+
+/// The tracking objective on the RTHS benchmark's case 1 (LSC, the benchmark's noise, four
+/// perturbed plants): the choice meets every target on every plant and has the least predicted
+/// command noise among the candidates whose worst-case predicted J2 − floor is within the tie
+/// tolerance of the best; no candidate left unchecked could have beaten it (its nominal excess is
+/// above the best widened by the tolerance); and the engine's nominal run of the choice (the
+/// campaign with the same seed) has the J2 − floor the tuner predicted to 0.05 points. Needs
+/// `DSS_SHARED_DIR` with `rths-benchmark/`.
+#[test]
+fn benchmark_tracking_choice_has_the_smallest_worst_case_and_the_engine_agrees() {
+    use dss_analysis::rths::{self, Case, Input, Options};
+    let Some(shared) = std::env::var_os("DSS_SHARED_DIR")
+        .map(PathBuf::from)
+        .filter(|d| rths::case::folder(d).join("case-1.toml").exists())
+    else {
+        eprintln!("skipped: DSS_SHARED_DIR (with rths-benchmark/) is not set or absent");
+        return;
+    };
+    let work = tempfile::tempdir().unwrap();
+    let mut targets = Targets::defaults(1.0 / rths::SAMPLE_RATE);
+    targets.trials = 4;
+    assert_eq!(targets.objective, tune::Objective::Tracking);
+    let mut opts = Options {
+        shared: shared.clone(),
+        cases: vec![1],
+        inputs: vec![Input::Elcentro],
+        trials: 0,
+        schemes: vec![dss::Scheme::Lsc],
+        noise: true,
+        seed: 123,
+        params: None,
+        targets,
+        hs: Default::default(),
+        work_dir: work.path().to_path_buf(),
+    };
+    let case = Case::load(&shared, 1).unwrap();
+    let motion = rths::ground_motion(Input::Elcentro, &shared, work.path()).unwrap();
+    let (p, r) = rths::tune_case(&case, &motion, dss::Scheme::Lsc, &opts).unwrap();
+    let text = tune::report_text(&r);
+    let c = r.choice().unwrap();
+    assert!(c.feasible(), "{text}");
+    let worst = c.worst_excess_pts.unwrap();
+    let nominal = c.excess_pts.unwrap();
+    assert!(worst >= nominal && nominal > 0.0, "{text}");
+    let best = r
+        .candidates
+        .iter()
+        .filter(|x| x.feasible())
+        .filter_map(|x| x.worst_excess_pts)
+        .fold(f64::INFINITY, f64::min);
+    let tol = 1.0 + r.targets.tie_tolerance;
+    assert!(worst <= best * tol, "{text}");
+    for x in &r.candidates {
+        if x.feasible() && x.worst_excess_pts.is_some_and(|w| w <= best * tol) {
+            assert!(
+                x.command_noise_rms_m.unwrap() >= c.command_noise_rms_m.unwrap(),
+                "{text}"
+            );
+        }
+        if x.nominal.is_none() && x.perturbed.is_none() {
+            assert!(x.excess_pts.is_none_or(|e| e > best * tol), "{text}");
+        }
+    }
+    assert!(
+        text.contains("predicted J2 − floor") && text.contains("why:"),
+        "{text}"
+    );
+    // The engine on the nominal plant with the choice.
+    opts.params = Some(p);
+    let trials = rths::campaign(&opts).unwrap();
+    assert_eq!(trials.len(), 1);
+    let t = &trials[0];
+    let measured = t.criteria.j2_percent - t.j2_noise_floor_pct;
+    assert!(
+        (measured - nominal).abs() < 0.05,
+        "measured J2 − floor {measured}, predicted {nominal}\n{text}"
     );
 }

@@ -120,6 +120,28 @@ fn one_nominal_run_writes_trials_and_summary() {
             && report.contains("command noise: predicted RMS"),
         "{report}"
     );
+    // The tracking objective: the report says what it predicts, and the engine's J2 − floor of
+    // the nominal run (the tuner's own input, the chirp) is that prediction to 0.05 points.
+    assert!(
+        report.contains("objective: the smallest worst-case predicted J2 − floor"),
+        "{report}"
+    );
+    let predicted: f64 = report
+        .lines()
+        .find_map(|l| {
+            l.trim()
+                .strip_prefix(
+                    "predicted J2 − floor (the description's ground motion and sensors' noise): ",
+                )
+                .and_then(|r| r.split(' ').next())
+                .and_then(|x| x.parse().ok())
+        })
+        .unwrap_or_else(|| panic!("no prediction in {report}"));
+    assert!(
+        (j2 - floor - predicted).abs() < 0.05,
+        "J2 − floor {} predicted {predicted}",
+        j2 - floor
+    );
     // The figures, and the folder's manifest naming every file written.
     for f in [
         "rths-criteria.png",
