@@ -546,6 +546,27 @@ pub fn noise_limit(cfg: &TestConfig, t: &Targets) -> Option<f64> {
         .then_some(t.command_noise_fraction * c.range)
 }
 
+/// The targets on perturbed plant `p` with the controller a run of that plant's description
+/// builds: designed from its own design models with the candidate's parameters (where the
+/// perturbation does not touch the design models, the nominal design; in the RTHS benchmark the
+/// numerical substructure's `K_N = K − K_E` follows the drawn `k_e`, and so does the
+/// feed-forward designed from it). `None` as [`check`]'s failure when they hold; the loop (`None`:
+/// the design fails on that plant).
+fn check_plant(
+    kind: SchemeKind,
+    cfg: &TestConfig,
+    truth: &TrueSubstructures,
+    g: &Grid,
+    t: &Targets,
+) -> Result<(Option<Failure>, Option<SampledLoop>)> {
+    let d = match Design::new(&cfg.linear_models()?, &g.params) {
+        Ok(d) => d,
+        Err(e) => return Ok((Some(Failure::Design { msg: e.to_string() }), None)),
+    };
+    let (f, l, _) = check(kind, cfg, truth, &d, t)?;
+    Ok((f, Some(l)))
+}
+
 /// The targets on one plant: `None` when they hold; the loop; the predicted RMS command noise (m;
 /// `None`: the loop grows, or the noise's response is unbounded).
 fn check(
@@ -648,6 +669,7 @@ pub fn bandwidth(l: &SampledLoop) -> f64 {
 
 struct Grid {
     design: std::result::Result<Design, String>,
+    params: DesignParams,
     family: usize,
     beta: f64,
     b: f64,
@@ -705,6 +727,7 @@ fn grid(cfg: &TestConfig, t: &Targets) -> Result<Vec<Grid>> {
                 };
                 out.push(Grid {
                     design: Design::new(&models, &params).map_err(|e| e.to_string()),
+                    params,
                     family,
                     beta,
                     b,
@@ -805,11 +828,13 @@ pub fn tune(plants: &[TestConfig], kind: SchemeKind, t: &Targets) -> Result<Tune
     });
     let mut chosen = None;
     for i in order {
-        let Ok(d) = &grid[i].design else { continue };
+        if grid[i].design.is_err() {
+            continue;
+        }
         let fails = (1..plants.len())
             .into_par_iter()
             .map(|p| -> Result<Option<(u64, Failure)>> {
-                Ok(check(kind, &plants[p], &truths[p], d, t)?
+                Ok(check_plant(kind, &plants[p], &truths[p], &grid[i], t)?
                     .0
                     .map(|f| (p as u64, f)))
             })
@@ -895,15 +920,16 @@ fn choose_by_tracking(
         if nominal > best * widen {
             break;
         }
-        let Ok(d) = &grid[i].design else { continue };
+        if grid[i].design.is_err() {
+            continue;
+        }
         let per_plant = (1..plants.len())
             .into_par_iter()
             .map(|p| -> Result<(u64, Option<Failure>, Option<f64>)> {
-                let (f, l, _) = check(kind, &plants[p], &truths[p], d, t)?;
-                let ex = if f.is_none() {
-                    excess(&plants[p], &l)?
-                } else {
-                    None
+                let (f, l) = check_plant(kind, &plants[p], &truths[p], &grid[i], t)?;
+                let ex = match (&f, &l) {
+                    (None, Some(l)) => excess(&plants[p], l)?,
+                    _ => None,
                 };
                 Ok((p as u64, f, ex))
             })

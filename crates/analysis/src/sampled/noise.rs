@@ -48,7 +48,7 @@ use nalgebra::DMatrix;
 use num_complex::Complex64;
 
 use super::margins::FreqResponse;
-use super::{OpenLoop, SampledLoop, UNIT_CIRCLE_TOL, judged_radius};
+use super::{CANCELLED_TOL, OpenLoop, SampledLoop, UNIT_CIRCLE_TOL, judged_radius};
 use crate::error::{AnalysisError, Result};
 
 /// The variance per sample of a sensor's reading error (m² or N²): `noise_std² + Δ²/12`,
@@ -116,7 +116,11 @@ pub fn output_variance(sys: &Ss<Discrete>, var: &[f64]) -> Result<Option<f64>> {
         let poles = crate::pade::eigenvalues(m.a())?;
         let radius = judged_radius(&poles);
         let stable = radius < 1.0 - UNIT_CIRCLE_TOL;
-        if !stable && radius <= 1.0 + UNIT_CIRCLE_TOL {
+        // Up to CANCELLED_TOL outside: a cancelled pair at z = 1 split by round-off beyond the
+        // cluster tolerance (1 ± 1e-5 in the block-form NLSC designed for a perturbed plant);
+        // the shifted solves decide whether it cancels (a mode the noise drives breaks their
+        // line).
+        if !stable && radius <= 1.0 + CANCELLED_TOL {
             if let Some(v) = shifted_variance(&m, &poles)? {
                 return Ok(Some(v + feed));
             }
