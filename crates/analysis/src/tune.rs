@@ -44,7 +44,9 @@
 //!   `J2 − floor`** over the nominal and every perturbed plant — the sampled loop's response
 //!   from the description's ground motion to the tracking error `e = x_n − x_p` and from the
 //!   sensors' noise to `x_m − x_t`, against the target's RMS ([`crate::sampled::tracking`]):
-//!   what plant mismatch and noise add to J2 beyond its noise floor. Candidates whose worst
+//!   what plant mismatch and noise add to J2 beyond its noise floor. On a perturbed plant the
+//!   controller is the one a run of that plant's description builds.
+//!   Candidates whose worst
 //!   case is within `tie_tolerance` (default 0.05, a fraction) of the best tie, and the least
 //!   predicted command noise wins. `"bandwidth"` is the earlier rule: the largest nominal
 //!   `ω_B`, which does not see the tracking error a perturbed plant leaves.
