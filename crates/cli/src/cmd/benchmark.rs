@@ -92,6 +92,12 @@ pub struct RthsArgs {
     /// J2 − floor over the plants) or "bandwidth" (the largest nominal predicted bandwidth).
     #[arg(long, default_value = "tracking", value_parser = ["tracking", "bandwidth"])]
     pub tune_objective: String,
+    /// --beta auto: β values on the tuner's geometric grid (default 24).
+    #[arg(long)]
+    pub tune_points: Option<usize>,
+    /// --beta auto: the tuner's corner/β ratios, comma-separated (default 5,10,20).
+    #[arg(long, value_delimiter = ',')]
+    pub tune_corner_ratios: Option<Vec<f64>>,
     /// HS: order of the polynomial extrapolation (0: none).
     #[arg(long, default_value_t = 0)]
     pub hs_order: usize,
@@ -198,6 +204,12 @@ fn run_rths(a: RthsArgs) -> anyhow::Result<u8> {
     targets.gain_margin = a.gain_margin;
     targets.trials = a.tune_trials;
     targets.command_noise_fraction = a.command_noise_fraction;
+    if let Some(n) = a.tune_points {
+        targets.points = n;
+    }
+    if let Some(r) = &a.tune_corner_ratios {
+        targets.corner_ratios = r.clone();
+    }
     if a.tune_objective == "bandwidth" {
         targets.objective = dss_analysis::tune::Objective::Bandwidth;
     }
