@@ -21,10 +21,35 @@ fn bad_arguments_are_usage_errors() {
         &["benchmark", "rths", "--schemes", "pid"],
         &["benchmark", "rths", "--beta", "fast"],
         &["benchmark", "rths", "--beta", "auto", "--b", "30"],
+        &["benchmark", "rths", "--tune-objective", "fastest"],
+        &["benchmark", "rths", "--tune-points", "many"],
+        &["benchmark", "rths", "--tune-corner-ratios", "5,x"],
     ] {
         let out = dss().args(args).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
     }
+}
+
+/// Tuner targets out of range are refused before any run, naming the key.
+#[test]
+fn bad_tuner_targets_name_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dss()
+        .args([
+            "benchmark",
+            "rths",
+            "--tune-corner-ratios",
+            "5,-1",
+            "--shared",
+        ])
+        .arg(dir.path())
+        .arg("--out")
+        .arg(dir.path().join("o"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_ne!(out.status.code(), Some(0), "{out:?}");
+    assert!(err.contains("tune.corner_ratios"), "{err}");
 }
 
 #[test]
