@@ -53,7 +53,9 @@
 //! * **Search**: every candidate on the nominal plant (in parallel). Tracking: in order of
 //!   increasing nominal predicted excess, every perturbed plant of each (in parallel), until
 //!   the nominal excess of the next exceeds the best worst case found (widened by the tie
-//!   tolerance; a worst case is never below the nominal one). Bandwidth: in order of decreasing
+//!   tolerance; a worst case is never below the nominal one); then a **refinement** around the
+//!   choice, `β·r^{±1/4, ±1/2, ±3/4}` (`r` the grid's ratio) on the same ratios, and the choice
+//!   again over all (the command-noise limit binds between grid points). Bandwidth: in order of decreasing
 //!   `ω_B` (ties: the smaller β), the perturbed plants, until a candidate passes them all. The
 //!   report says why (tracking: the worst case, the best, the tie) and the **binding
 //!   constraint**, the first failure of the candidate with the next larger β on the same ratios
@@ -784,38 +786,53 @@ pub fn tune(plants: &[TestConfig], kind: SchemeKind, t: &Targets) -> Result<Tune
                 .filter(|x| x.is_finite())),
         }
     };
+    let nominal_of = |g: &Grid| -> Result<Candidate> {
+        let (nominal, bw, noise, ex) = match &g.design {
+            Err(msg) => (Some(Failure::Design { msg: msg.clone() }), None, None, None),
+            Ok(d) => {
+                let (f, l0, noise) = check(kind, cfg, &truths[0], d, t)?;
+                let bw = match &f {
+                    Some(Failure::Unstable { .. }) => None,
+                    _ => Some(bandwidth(&l0)),
+                };
+                let ex = if f.is_none() { excess(cfg, &l0)? } else { None };
+                (f, bw, noise, ex)
+            }
+        };
+        Ok(Candidate {
+            beta_per_s: g.beta,
+            b_per_s: g.b,
+            corner_rad_s: g.corner,
+            bandwidth_rad_s: bw,
+            command_noise_rms_m: noise,
+            excess_pts: ex,
+            worst_excess_pts: None,
+            worst_plant: None,
+            nominal,
+            perturbed: None,
+            family: g.family,
+        })
+    };
     let mut candidates = grid
         .par_iter()
-        .map(|g| -> Result<Candidate> {
-            let (nominal, bw, noise, ex) = match &g.design {
-                Err(msg) => (Some(Failure::Design { msg: msg.clone() }), None, None, None),
-                Ok(d) => {
-                    let (f, l0, noise) = check(kind, cfg, &truths[0], d, t)?;
-                    let bw = match &f {
-                        Some(Failure::Unstable { .. }) => None,
-                        _ => Some(bandwidth(&l0)),
-                    };
-                    let ex = if f.is_none() { excess(cfg, &l0)? } else { None };
-                    (f, bw, noise, ex)
-                }
-            };
-            Ok(Candidate {
-                beta_per_s: g.beta,
-                b_per_s: g.b,
-                corner_rad_s: g.corner,
-                bandwidth_rad_s: bw,
-                command_noise_rms_m: noise,
-                excess_pts: ex,
-                worst_excess_pts: None,
-                worst_plant: None,
-                nominal,
-                perturbed: None,
-                family: g.family,
-            })
-        })
+        .map(nominal_of)
         .collect::<Result<Vec<_>>>()?;
     if t.objective == Objective::Tracking {
-        let chosen = choose_by_tracking(&mut candidates, &grid, plants, &truths, kind, t, &excess)?;
+        let mut grid = grid;
+        let mut chosen =
+            choose_by_tracking(&mut candidates, &grid, plants, &truths, kind, t, &excess)?;
+        if let Some(i) = chosen {
+            // Refinement around the choice: the command-noise limit usually binds between two
+            // grid points (one β step multiplies the predicted noise by ≈ 3.4 on the benchmark).
+            let extra = refine(cfg, t, &candidates[i])?;
+            let more = extra
+                .par_iter()
+                .map(nominal_of)
+                .collect::<Result<Vec<_>>>()?;
+            grid.extend(extra);
+            candidates.extend(more);
+            chosen = choose_by_tracking(&mut candidates, &grid, plants, &truths, kind, t, &excess)?;
+        }
         return finish(cfg, kind, t, plants, &truths, &grid, candidates, chosen);
     }
     let mut order: Vec<usize> = (0..candidates.len())
@@ -922,6 +939,13 @@ fn choose_by_tracking(
         if nominal > best * widen {
             break;
         }
+        if candidates[i].perturbed.is_some() {
+            // Checked already (before a refinement).
+            if let Some(w) = candidates[i].worst_excess_pts {
+                best = best.min(w);
+            }
+            continue;
+        }
         if grid[i].design.is_err() {
             continue;
         }
@@ -976,6 +1000,58 @@ fn choose_by_tracking(
     }))
 }
 
+/// The refinement points around candidate `c` ([`Objective::Tracking`]): `β·r^f` for
+/// `f = ±1/4, ±1/2, ±3/4` (`r` the β grid's ratio) on the same `b/β` and corner/β (a `b` or
+/// corner given in the description kept), within `[beta_min, beta_max]` and the corner at most
+/// π/(2T), in `c`'s family.
+fn refine(cfg: &TestConfig, t: &Targets, c: &Candidate) -> Result<Vec<Grid>> {
+    if t.points < 2 {
+        return Ok(Vec::new());
+    }
+    let models = cfg.linear_models()?;
+    let r = (t.beta_max_per_s / t.beta_min_per_s).powf(1.0 / (t.points - 1) as f64);
+    let ctl = &cfg.controller;
+    let mut out = Vec::new();
+    for f in [-0.75, -0.5, -0.25, 0.25, 0.5, 0.75] {
+        let beta = c.beta_per_s * r.powf(f);
+        if beta < t.beta_min_per_s || beta > t.beta_max_per_s {
+            continue;
+        }
+        let scale = beta / c.beta_per_s;
+        let b = if ctl.b.is_some() {
+            c.b_per_s
+        } else {
+            c.b_per_s * scale
+        };
+        let corner = c.corner_rad_s.map(|w| {
+            if ctl.properness_corner.is_some() {
+                w
+            } else {
+                w * scale
+            }
+        });
+        if ctl.properness_corner.is_none()
+            && corner.is_some_and(|w| w > PI / (2.0 * cfg.sample_time))
+        {
+            continue;
+        }
+        let params = DesignParams {
+            beta,
+            b: Some(b),
+            properness_corner: corner.or(ctl.properness_corner),
+        };
+        out.push(Grid {
+            design: Design::new(&models, &params).map_err(|e| e.to_string()),
+            params,
+            family: c.family,
+            beta,
+            b,
+            corner,
+        });
+    }
+    Ok(out)
+}
+
 /// Why candidate `i` was chosen by the tracking objective: its worst case, the best, the tie.
 fn tracking_binding(c: &[Candidate], i: usize, t: &Targets) -> String {
     let me = &c[i];
@@ -1002,8 +1078,37 @@ fn tracking_binding(c: &[Candidate], i: usize, t: &Targets) -> String {
         evaluated,
         tied,
         t.tie_tolerance,
-        binding(c, i)
+        next_in_family(c, i)
     )
+}
+
+/// The candidate with the next larger β on the same ratios as candidate `i`, for the tracking
+/// objective's report: its failure, or why it was not taken.
+fn next_in_family(c: &[Candidate], i: usize) -> String {
+    let me = &c[i];
+    let next = c
+        .iter()
+        .filter(|x| x.family == me.family && x.beta_per_s > me.beta_per_s)
+        .min_by(|a, b| a.beta_per_s.total_cmp(&b.beta_per_s));
+    let Some(x) = next else {
+        return binding(c, i);
+    };
+    if let Some(f) = x.failure_text() {
+        return format!("β = {:.4} 1/s: {f}", x.beta_per_s);
+    }
+    match (x.perturbed.is_some(), x.worst_excess_pts, x.excess_pts) {
+        (true, Some(w), _) => format!(
+            "β = {:.4} 1/s meets every target, worst predicted J2 − floor {w:.3}",
+            x.beta_per_s
+        ),
+        (_, _, Some(e)) => format!(
+            "β = {:.4} 1/s meets the nominal targets; not checked on the perturbed plants \
+             (its nominal prediction {e:.3} is above the best worst case widened by the tie \
+             tolerance)",
+            x.beta_per_s
+        ),
+        _ => format!("β = {:.4} 1/s: no prediction", x.beta_per_s),
+    }
 }
 
 /// What stops a faster loop than candidate `i`: the failure of the candidate with the next larger
