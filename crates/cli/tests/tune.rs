@@ -25,7 +25,15 @@ fn tune_prints_the_choice_and_the_table_as_json() {
     let c = &v["candidates"][i];
     assert!(c["beta_per_s"].as_f64().unwrap() > 0.0);
     assert!(c["bandwidth_rad_s"].as_f64().unwrap() > 0.0);
-    assert_eq!(v["candidates"].as_array().unwrap().len(), 8 * 3);
+    // The grid (8 β × 3 b ratios), then the tracking objective's refinement around its first
+    // choice: up to six β on the same ratios, in that choice's family.
+    let all = v["candidates"].as_array().unwrap();
+    let refined = &all[8 * 3..];
+    assert!((1..=6).contains(&refined.len()), "{} candidates", all.len());
+    let families: Vec<_> = refined.iter().map(|x| x["family"].clone()).collect();
+    assert!(families.iter().all(|f| *f == families[0]), "{families:?}");
+    assert_eq!(v["targets"]["objective"], "tracking");
+    assert!(c["worst_excess_pts"].as_f64().is_some_and(|w| w >= 0.0));
     assert!(v["binding"].as_str().is_some());
     assert!(v["margins"]["gain_margin"].as_f64().unwrap() >= 2.0);
 }
