@@ -192,6 +192,9 @@ fn bad_targets_are_clear_errors() {
             "command_noise_fraction = \"a lot\"",
             "tune.command_noise_fraction",
         ),
+        ("objective = \"fastest\"", "tune.objective"),
+        ("objective = 1.0", "tune.objective"),
+        ("tie_tolerance = -0.1", "tune.tie_tolerance"),
     ] {
         let t: toml::Table = toml::from_str(toml_text).unwrap();
         let e = Targets::from_table(Some(&t), 1e-3).unwrap_err().to_string();
@@ -371,5 +374,174 @@ fn benchmark_choice_keeps_the_command_noise_within_the_limit() {
     assert!(
         (rms / predicted - 1.0).abs() < 0.1,
         "engine RMS u {rms:e} m, predicted {predicted:e} m"
+    );
+}
+
+/// The verdict agrees with the virtual test on a small-β block-form NLSC (RTHS benchmark case
+/// 1, β = 10 1/s, b = 2.5 1/s, corner 50 rad/s): its closed loop keeps the double eigenvalue at
+/// z = 1 of K_e's and K_σ̈'s double integrators, which round-off splits into 1 ± 1.1e-5 (beyond
+/// the cluster tolerance); that pair cancels in the loop (`LoopModes::cancelled`), so the loop
+/// does not grow — and the engine running it with the benchmark's noisy sensors for 49 s keeps
+/// its command stationary (the RMS of the last quarter within 30 % of the second's). Before
+/// the fix the tuner refused it as growing (spectral radius 1.000011). Needs `DSS_SHARED_DIR`.
+#[test]
+fn a_cancelled_pair_at_z_1_is_not_growth_and_the_engine_agrees() {
+    use dss::clock::VirtualClock;
+    use dss::engine::{self, ch};
+    use dss_analysis::rths::{self, Case, Input, LoopParams, Options};
+    let Some(shared) = std::env::var_os("DSS_SHARED_DIR")
+        .map(PathBuf::from)
+        .filter(|d| rths::case::folder(d).join("case-1.toml").exists())
+    else {
+        eprintln!("skipped: DSS_SHARED_DIR (with rths-benchmark/) is not set or absent");
+        return;
+    };
+    let work = tempfile::tempdir().unwrap();
+    let opts = Options {
+        shared: shared.clone(),
+        cases: vec![1],
+        inputs: vec![Input::Elcentro],
+        trials: 0,
+        schemes: vec![dss::Scheme::Nlsc],
+        noise: true,
+        seed: 123,
+        params: None,
+        targets: Targets::defaults(1.0 / rths::SAMPLE_RATE),
+        hs: Default::default(),
+        work_dir: work.path().to_path_buf(),
+    };
+    let case = Case::load(&shared, 1).unwrap();
+    let motion = rths::ground_motion(Input::Elcentro, &shared, work.path()).unwrap();
+    let p = LoopParams {
+        beta_per_s: 10.0,
+        b_per_s: 2.5,
+        corner_rad_s: 50.0,
+    };
+    let cfg = rths::plants(&case, &motion, dss::Scheme::Nlsc, &opts, Some(&p), 0)
+        .unwrap()
+        .remove(0);
+    let truth = TrueSubstructures::new(&cfg, &Linearisation::default()).unwrap();
+    let design = dss::simulation::design(&cfg).unwrap();
+    let l = SampledLoop::new(
+        SchemeKind::NlscBlock,
+        &truth,
+        Some(&design),
+        &cfg.controller.hs,
+        &cfg.integrator,
+    )
+    .unwrap();
+    let modes = LoopModes::of(&l.open).unwrap();
+    let raw = modes.closed_poles(1.0).unwrap();
+    assert!(
+        raw.iter().any(|z| z.norm() > 1.0 + 1e-6),
+        "the split pair is there: {:?}",
+        &raw[..4]
+    );
+    assert_eq!(modes.cancelled.len(), 2, "{:?}", modes.cancelled);
+    assert!(!tune::grows(&l, 1.0).unwrap());
+    let (_, bounded, rho) = modes.verdict().unwrap();
+    assert!(bounded && rho < 1.0, "{rho}");
+    // The engine with the benchmark's noisy sensors and no ground motion.
+    let n = 200_000;
+    let mut controller = dss::simulation::build_controller(&cfg, Some(&design)).unwrap();
+    let mut numerical =
+        dss_structure::build_realtime(&cfg.numerical, &cfg.integrator, cfg.sample_time).unwrap();
+    let mut rig = dss_rig::VirtualRig::new(&cfg.rig).unwrap();
+    let out = engine::run(
+        numerical.as_mut(),
+        controller.as_mut(),
+        &mut rig,
+        &mut VirtualClock::new(),
+        &vec![0.0; n],
+        &cfg.limits,
+        &mut |_, _| {},
+    )
+    .unwrap();
+    assert_eq!(out.steps, n, "{:?}", out.outcome);
+    let u = out.record.column(ch::U);
+    let rms = |a: &[f64]| (a.iter().map(|v| v * v).sum::<f64>() / a.len() as f64).sqrt();
+    let q = n / 4;
+    let (second, last) = (rms(&u[q..2 * q]), rms(&u[3 * q..]));
+    assert!(
+        last > 0.0 && (last / second - 1.0).abs() < 0.3,
+        "RMS u {second:e} then {last:e}"
+    );
+}
+
+/// The tracking objective on the RTHS benchmark's case 1 (LSC, the benchmark's noise, four
+/// perturbed plants): the choice meets every target on every plant and has the least predicted
+/// command noise among the candidates whose worst-case predicted J2 − floor is within the tie
+/// tolerance of the best; no candidate left unchecked could have beaten it (its nominal excess is
+/// above the best widened by the tolerance); and the engine's nominal run of the choice (the
+/// campaign with the same seed) has the J2 − floor the tuner predicted to 0.05 points. Needs
+/// `DSS_SHARED_DIR` with `rths-benchmark/`.
+#[test]
+fn benchmark_tracking_choice_has_the_smallest_worst_case_and_the_engine_agrees() {
+    use dss_analysis::rths::{self, Case, Input, Options};
+    let Some(shared) = std::env::var_os("DSS_SHARED_DIR")
+        .map(PathBuf::from)
+        .filter(|d| rths::case::folder(d).join("case-1.toml").exists())
+    else {
+        eprintln!("skipped: DSS_SHARED_DIR (with rths-benchmark/) is not set or absent");
+        return;
+    };
+    let work = tempfile::tempdir().unwrap();
+    let mut targets = Targets::defaults(1.0 / rths::SAMPLE_RATE);
+    targets.trials = 4;
+    assert_eq!(targets.objective, tune::Objective::Tracking);
+    let mut opts = Options {
+        shared: shared.clone(),
+        cases: vec![1],
+        inputs: vec![Input::Elcentro],
+        trials: 0,
+        schemes: vec![dss::Scheme::Lsc],
+        noise: true,
+        seed: 123,
+        params: None,
+        targets,
+        hs: Default::default(),
+        work_dir: work.path().to_path_buf(),
+    };
+    let case = Case::load(&shared, 1).unwrap();
+    let motion = rths::ground_motion(Input::Elcentro, &shared, work.path()).unwrap();
+    let (p, r) = rths::tune_case(&case, &motion, dss::Scheme::Lsc, &opts).unwrap();
+    let text = tune::report_text(&r);
+    let c = r.choice().unwrap();
+    assert!(c.feasible(), "{text}");
+    let worst = c.worst_excess_pts.unwrap();
+    let nominal = c.excess_pts.unwrap();
+    assert!(worst >= nominal && nominal > 0.0, "{text}");
+    let best = r
+        .candidates
+        .iter()
+        .filter(|x| x.feasible())
+        .filter_map(|x| x.worst_excess_pts)
+        .fold(f64::INFINITY, f64::min);
+    let tol = 1.0 + r.targets.tie_tolerance;
+    assert!(worst <= best * tol, "{text}");
+    for x in &r.candidates {
+        if x.feasible() && x.worst_excess_pts.is_some_and(|w| w <= best * tol) {
+            assert!(
+                x.command_noise_rms_m.unwrap() >= c.command_noise_rms_m.unwrap(),
+                "{text}"
+            );
+        }
+        if x.nominal.is_none() && x.perturbed.is_none() {
+            assert!(x.excess_pts.is_none_or(|e| e > best * tol), "{text}");
+        }
+    }
+    assert!(
+        text.contains("predicted J2 − floor") && text.contains("why:"),
+        "{text}"
+    );
+    // The engine on the nominal plant with the choice.
+    opts.params = Some(p);
+    let trials = rths::campaign(&opts).unwrap();
+    assert_eq!(trials.len(), 1);
+    let t = &trials[0];
+    let measured = t.criteria.j2_percent - t.j2_noise_floor_pct;
+    assert!(
+        (measured - nominal).abs() < 0.05,
+        "measured J2 − floor {measured}, predicted {nominal}\n{text}"
     );
 }

@@ -21,10 +21,35 @@ fn bad_arguments_are_usage_errors() {
         &["benchmark", "rths", "--schemes", "pid"],
         &["benchmark", "rths", "--beta", "fast"],
         &["benchmark", "rths", "--beta", "auto", "--b", "30"],
+        &["benchmark", "rths", "--tune-objective", "fastest"],
+        &["benchmark", "rths", "--tune-points", "many"],
+        &["benchmark", "rths", "--tune-corner-ratios", "5,x"],
     ] {
         let out = dss().args(args).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
     }
+}
+
+/// Tuner targets out of range are refused before any run, naming the key.
+#[test]
+fn bad_tuner_targets_name_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dss()
+        .args([
+            "benchmark",
+            "rths",
+            "--tune-corner-ratios",
+            "5,-1",
+            "--shared",
+        ])
+        .arg(dir.path())
+        .arg("--out")
+        .arg(dir.path().join("o"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_ne!(out.status.code(), Some(0), "{out:?}");
+    assert!(err.contains("tune.corner_ratios"), "{err}");
 }
 
 #[test]
@@ -119,6 +144,28 @@ fn one_nominal_run_writes_trials_and_summary() {
             && report.contains("limit 3.8000 mm = 0.1 of the command converter's range")
             && report.contains("command noise: predicted RMS"),
         "{report}"
+    );
+    // The tracking objective: the report says what it predicts, and the engine's J2 − floor of
+    // the nominal run (the tuner's own input, the chirp) is that prediction to 0.05 points.
+    assert!(
+        report.contains("objective: the smallest worst-case predicted J2 − floor"),
+        "{report}"
+    );
+    let predicted: f64 = report
+        .lines()
+        .find_map(|l| {
+            l.trim()
+                .strip_prefix(
+                    "predicted J2 − floor (the description's ground motion and sensors' noise): ",
+                )
+                .and_then(|r| r.split(' ').next())
+                .and_then(|x| x.parse().ok())
+        })
+        .unwrap_or_else(|| panic!("no prediction in {report}"));
+    assert!(
+        (j2 - floor - predicted).abs() < 0.05,
+        "J2 − floor {} predicted {predicted}",
+        j2 - floor
     );
     // The figures, and the folder's manifest naming every file written.
     for f in [
