@@ -22,12 +22,30 @@ fn probe_that_panics() -> u64 {
 #[test]
 fn a_panicking_loop_tells_the_rig_a_typed_outcome() {
     let (cfg, rt) = config(&["duration=2"]);
-    let dir = tempfile::tempdir().unwrap();
-    let server = serve(&cfg, &rt, 1);
-    let mut opts = options(server.addr, dir.path());
-    opts.alloc_probe = Some(probe_that_panics);
-    let err = dss_rt::run(&cfg, &rt, &opts, &|_, _| {}).unwrap_err();
-    let session = server.finish();
+    // A run that a stall of this VM stopped before the bug struck (a lost link at 0.4 s once,
+    // with 36 missed deadlines) is tried again, up to three times, saying so.
+    let (err, session) = (1..=3)
+        .find_map(|attempt| {
+            CALLS.store(0, Ordering::Relaxed);
+            let dir = tempfile::tempdir().unwrap();
+            let server = serve(&cfg, &rt, 1);
+            let mut opts = options(server.addr, dir.path());
+            opts.alloc_probe = Some(probe_that_panics);
+            let result = dss_rt::run(&cfg, &rt, &opts, &|_, _| {});
+            let session = server.finish();
+            match result {
+                Err(e) => Some((e, session)),
+                Ok(r) if starved(&r) && attempt < 3 => {
+                    eprintln!(
+                        "attempt {attempt}: {:?} before the bug, starved; again",
+                        r.summary.outcome
+                    );
+                    None
+                }
+                Ok(r) => panic!("the loop's panic was not returned: {:?}", r.summary.outcome),
+            }
+        })
+        .expect("the last attempt returns or fails");
     assert!(err.to_string().contains("a bug in the loop"), "{err}");
     let o = session
         .outcome
