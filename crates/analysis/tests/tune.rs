@@ -72,6 +72,47 @@ fn with_uncertainty(mut cfg: TestConfig) -> TestConfig {
     cfg
 }
 
+/// The shared data folder with the RTHS benchmark (`DSS_SHARED_DIR` with `rths-benchmark/`), or
+/// `None`, saying that the test skips.
+fn benchmark_shared() -> Option<PathBuf> {
+    let shared = std::env::var_os("DSS_SHARED_DIR")
+        .map(PathBuf::from)
+        .filter(|d| {
+            dss_analysis::rths::case::folder(d)
+                .join("case-1.toml")
+                .exists()
+        });
+    if shared.is_none() {
+        eprintln!("skipped: DSS_SHARED_DIR (with rths-benchmark/) is not set or absent");
+    }
+    shared
+}
+
+/// A campaign of the benchmark's case 1 over El Centro (seed 123) of `schemes`, `trials` perturbed
+/// trials after the nominal one, with or without the sensors' `noise`, working in `work`.
+fn case_1_options(
+    shared: &std::path::Path,
+    work: &std::path::Path,
+    schemes: Vec<dss::Scheme>,
+    trials: u64,
+    noise: bool,
+    targets: Targets,
+) -> dss_analysis::rths::Options {
+    dss_analysis::rths::Options {
+        shared: shared.to_path_buf(),
+        cases: vec![1],
+        inputs: vec![dss_analysis::rths::Input::Elcentro],
+        trials,
+        schemes,
+        noise,
+        seed: 123,
+        params: None,
+        targets,
+        hs: Default::default(),
+        work_dir: work.to_path_buf(),
+    }
+}
+
 #[test]
 fn paper_plant_choice_meets_the_margins_and_runs_stably() {
     let cfg = with_uncertainty(paper());
@@ -236,12 +277,8 @@ fn unreachable_targets_name_the_failure() {
 /// independent computation. Needs `DSS_SHARED_DIR` with `rths-benchmark/`.
 #[test]
 fn benchmark_plant_choice_meets_the_margins() {
-    use dss_analysis::rths::{self, Case, Input, Options};
-    let Some(shared) = std::env::var_os("DSS_SHARED_DIR")
-        .map(PathBuf::from)
-        .filter(|d| rths::case::folder(d).join("case-1.toml").exists())
-    else {
-        eprintln!("skipped: DSS_SHARED_DIR (with rths-benchmark/) is not set or absent");
+    use dss_analysis::rths::{self, Case, Input};
+    let Some(shared) = benchmark_shared() else {
         return;
     };
     let work = tempfile::tempdir().unwrap();
@@ -249,19 +286,14 @@ fn benchmark_plant_choice_meets_the_margins() {
     targets.trials = 4;
     targets.points = 10;
     targets.corner_ratios = vec![10.0];
-    let opts = Options {
-        shared: shared.clone(),
-        cases: vec![1],
-        inputs: vec![Input::Elcentro],
-        trials: 4,
-        schemes: vec![dss::Scheme::Lsc, dss::Scheme::Nlsc],
-        noise: false,
-        seed: 123,
-        params: None,
-        targets: targets.clone(),
-        hs: Default::default(),
-        work_dir: work.path().to_path_buf(),
-    };
+    let opts = case_1_options(
+        &shared,
+        work.path(),
+        vec![dss::Scheme::Lsc, dss::Scheme::Nlsc],
+        4,
+        false,
+        targets.clone(),
+    );
     let case = Case::load(&shared, 1).unwrap();
     let motion = rths::ground_motion(Input::Elcentro, &shared, work.path()).unwrap();
     for (scheme, kind) in [
@@ -294,31 +326,22 @@ fn benchmark_plant_choice_meets_the_margins() {
 fn benchmark_choice_keeps_the_command_noise_within_the_limit() {
     use dss::clock::VirtualClock;
     use dss::engine::{self, ch};
-    use dss_analysis::rths::{self, Case, Input, Options};
+    use dss_analysis::rths::{self, Case, Input};
     use dss_rig::VirtualRig;
-    let Some(shared) = std::env::var_os("DSS_SHARED_DIR")
-        .map(PathBuf::from)
-        .filter(|d| rths::case::folder(d).join("case-1.toml").exists())
-    else {
-        eprintln!("skipped: DSS_SHARED_DIR (with rths-benchmark/) is not set or absent");
+    let Some(shared) = benchmark_shared() else {
         return;
     };
     let work = tempfile::tempdir().unwrap();
     let mut targets = Targets::defaults(1.0 / rths::SAMPLE_RATE);
     targets.trials = 0;
-    let opts = Options {
-        shared: shared.clone(),
-        cases: vec![1],
-        inputs: vec![Input::Elcentro],
-        trials: 0,
-        schemes: vec![dss::Scheme::Lsc],
-        noise: true,
-        seed: 123,
-        params: None,
+    let opts = case_1_options(
+        &shared,
+        work.path(),
+        vec![dss::Scheme::Lsc],
+        0,
+        true,
         targets,
-        hs: Default::default(),
-        work_dir: work.path().to_path_buf(),
-    };
+    );
     let case = Case::load(&shared, 1).unwrap();
     let motion = rths::ground_motion(Input::Elcentro, &shared, work.path()).unwrap();
     let (p, r) = rths::tune_case(&case, &motion, dss::Scheme::Lsc, &opts).unwrap();
@@ -388,28 +411,19 @@ fn benchmark_choice_keeps_the_command_noise_within_the_limit() {
 fn a_cancelled_pair_at_z_1_is_not_growth_and_the_engine_agrees() {
     use dss::clock::VirtualClock;
     use dss::engine::{self, ch};
-    use dss_analysis::rths::{self, Case, Input, LoopParams, Options};
-    let Some(shared) = std::env::var_os("DSS_SHARED_DIR")
-        .map(PathBuf::from)
-        .filter(|d| rths::case::folder(d).join("case-1.toml").exists())
-    else {
-        eprintln!("skipped: DSS_SHARED_DIR (with rths-benchmark/) is not set or absent");
+    use dss_analysis::rths::{self, Case, Input, LoopParams};
+    let Some(shared) = benchmark_shared() else {
         return;
     };
     let work = tempfile::tempdir().unwrap();
-    let opts = Options {
-        shared: shared.clone(),
-        cases: vec![1],
-        inputs: vec![Input::Elcentro],
-        trials: 0,
-        schemes: vec![dss::Scheme::Nlsc],
-        noise: true,
-        seed: 123,
-        params: None,
-        targets: Targets::defaults(1.0 / rths::SAMPLE_RATE),
-        hs: Default::default(),
-        work_dir: work.path().to_path_buf(),
-    };
+    let opts = case_1_options(
+        &shared,
+        work.path(),
+        vec![dss::Scheme::Nlsc],
+        0,
+        true,
+        Targets::defaults(1.0 / rths::SAMPLE_RATE),
+    );
     let case = Case::load(&shared, 1).unwrap();
     let motion = rths::ground_motion(Input::Elcentro, &shared, work.path()).unwrap();
     let p = LoopParams {
@@ -477,31 +491,22 @@ fn a_cancelled_pair_at_z_1_is_not_growth_and_the_engine_agrees() {
 /// `DSS_SHARED_DIR` with `rths-benchmark/`.
 #[test]
 fn benchmark_tracking_choice_has_the_smallest_worst_case_and_the_engine_agrees() {
-    use dss_analysis::rths::{self, Case, Input, Options};
-    let Some(shared) = std::env::var_os("DSS_SHARED_DIR")
-        .map(PathBuf::from)
-        .filter(|d| rths::case::folder(d).join("case-1.toml").exists())
-    else {
-        eprintln!("skipped: DSS_SHARED_DIR (with rths-benchmark/) is not set or absent");
+    use dss_analysis::rths::{self, Case, Input};
+    let Some(shared) = benchmark_shared() else {
         return;
     };
     let work = tempfile::tempdir().unwrap();
     let mut targets = Targets::defaults(1.0 / rths::SAMPLE_RATE);
     targets.trials = 4;
     assert_eq!(targets.objective, tune::Objective::Tracking);
-    let mut opts = Options {
-        shared: shared.clone(),
-        cases: vec![1],
-        inputs: vec![Input::Elcentro],
-        trials: 0,
-        schemes: vec![dss::Scheme::Lsc],
-        noise: true,
-        seed: 123,
-        params: None,
+    let mut opts = case_1_options(
+        &shared,
+        work.path(),
+        vec![dss::Scheme::Lsc],
+        0,
+        true,
         targets,
-        hs: Default::default(),
-        work_dir: work.path().to_path_buf(),
-    };
+    );
     let case = Case::load(&shared, 1).unwrap();
     let motion = rths::ground_motion(Input::Elcentro, &shared, work.path()).unwrap();
     let (p, r) = rths::tune_case(&case, &motion, dss::Scheme::Lsc, &opts).unwrap();
