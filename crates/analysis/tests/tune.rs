@@ -550,3 +550,76 @@ fn benchmark_tracking_choice_has_the_smallest_worst_case_and_the_engine_agrees()
         "measured J2 − floor {measured}, predicted {nominal}\n{text}"
     );
 }
+
+/// The tracking prediction of the block-form NLSC on the RTHS benchmark's case 3 (ideal sensors,
+/// El Centro) is the engine's J2 to 12 %, at a small β and at a large one. The closed loop has 63
+/// states of scales from 1e-6 to 1e10 (`‖A‖ ≈ 1e14`); before its frequency response was balanced
+/// ([`dss_analysis::sampled::margins::FreqResponse`]) it predicted 0.118 % at β = 555 1/s where the
+/// engine measures 0.024 %, and the tuner stopped at β = 158 1/s. Needs `DSS_SHARED_DIR` with
+/// `rths-benchmark/`.
+#[test]
+fn benchmark_nlsc_tracking_prediction_is_the_engine_s() {
+    use dss_analysis::rths::{self, Case, Input, LoopParams};
+    use dss_analysis::sampled::noise::rig_noise_variances;
+    use dss_analysis::sampled::tracking::{self, GroundSpectrum};
+    let Some(shared) = benchmark_shared() else {
+        return;
+    };
+    let work = tempfile::tempdir().unwrap();
+    let case = Case::load(&shared, 3).unwrap();
+    let motion = rths::ground_motion(Input::Elcentro, &shared, work.path()).unwrap();
+    let mut opts = case_1_options(
+        &shared,
+        work.path(),
+        vec![dss::Scheme::Nlsc],
+        0,
+        false,
+        Targets::defaults(1.0 / rths::SAMPLE_RATE),
+    );
+    opts.cases = vec![3];
+    for (beta, b, corner) in [
+        (158.2032, 39.5508, 791.0158),
+        (555.0255, 69.3782, 2775.1274),
+    ] {
+        let params = LoopParams {
+            beta_per_s: beta,
+            b_per_s: b,
+            corner_rad_s: corner,
+        };
+        let cfg = rths::plants(&case, &motion, dss::Scheme::Nlsc, &opts, Some(&params), 0)
+            .unwrap()
+            .remove(0);
+        let truth = TrueSubstructures::new(&cfg, &Linearisation::default()).unwrap();
+        let design = dss::simulation::design(&cfg).unwrap();
+        let kind = tune::kind_for(&cfg, Some(dss::Scheme::Nlsc));
+        assert_eq!(kind, SchemeKind::NlscBlock);
+        let l = SampledLoop::new(
+            kind,
+            &truth,
+            Some(&design),
+            &cfg.controller.hs,
+            &cfg.integrator,
+        )
+        .unwrap();
+        let acc = dss::simulation::prepare_motion(
+            &cfg.ground_motion,
+            &cfg.base_dir,
+            cfg.sample_time,
+            cfg.duration,
+        )
+        .unwrap()
+        .acc;
+        let g = GroundSpectrum::of(&acc, cfg.sample_time);
+        let predicted = tracking::predict(&l, &g, rig_noise_variances(&cfg.rig))
+            .unwrap()
+            .unwrap()
+            .j2_pct;
+        opts.params = Some(params);
+        let trials = rths::campaign(&opts).unwrap();
+        let measured = trials[0].criteria.j2_percent;
+        assert!(
+            (predicted / measured - 1.0).abs() < 0.12,
+            "β {beta}: predicted J2 {predicted} %, the engine {measured} %"
+        );
+    }
+}

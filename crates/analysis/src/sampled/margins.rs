@@ -212,7 +212,15 @@ pub struct SampledCrossover {
     pub phase_margin_deg: f64,
 }
 
-/// `L(e^{jωT})` on the Hessenberg form `A = Q H Qᵀ`.
+/// `L(e^{jωT})` on the Hessenberg form `D⁻¹ A D = Q H Qᵀ` of the balanced loop.
+///
+/// `A` is first balanced by a diagonal similarity of powers of two (Parlett–Reinsch,
+/// [`dss_lti::balance_matrix`]; exact), and `B`, `C` scaled with it. Without it the Hessenberg
+/// reduction's backward error is relative to `‖A‖`, and a closed loop whose states differ in scale
+/// by many orders (the RTHS benchmark's NLSC: `‖A‖ ≈ 1e14`, 63 states, scales from 1e-6 to 1e10)
+/// loses every digit of its low-frequency response: `|x_n/d̈|` came out 10 % off and the tracking
+/// error 30 times too large between 1 and 10 Hz, where a simulation of the same matrices agreed
+/// with the engine (`crates/analysis/tests/sampled.rs`). Balanced, `‖A‖ ≈ 12` there.
 pub struct FreqResponse {
     h: DMatrix<f64>,
     qb: DVector<f64>,
@@ -221,12 +229,16 @@ pub struct FreqResponse {
 }
 
 impl FreqResponse {
-    /// One Hessenberg reduction of `open.a`.
+    /// One balancing and Hessenberg reduction of `open.a`.
     pub fn new(open: &OpenLoop) -> Self {
-        let (q, h) = nalgebra::linalg::Hessenberg::new(open.a().clone()).unpack();
+        let mut a = open.a().clone();
+        let d = dss_lti::balance_matrix(&mut a);
+        let b = DVector::from_iterator(d.len(), open.b().iter().zip(&d).map(|(b, d)| b / d));
+        let c = DVector::from_iterator(d.len(), open.c().iter().zip(&d).map(|(c, d)| c * d));
+        let (q, h) = nalgebra::linalg::Hessenberg::new(a).unpack();
         FreqResponse {
-            qb: q.transpose() * open.b(),
-            cq: q.transpose() * open.c(),
+            qb: q.transpose() * b,
+            cq: q.transpose() * c,
             h,
             ts: open.ts(),
         }
@@ -340,6 +352,59 @@ pub fn phase_margin(cross: &[SampledCrossover]) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two lightly damped modes (2 and 5 Hz, ζ = 2 %) sampled at 4096 Hz, coupled, in a
+    /// realisation whose states are scaled by 1e-6 … 1e9 (as a closed loop of a plant with
+    /// coefficients near 1e13 is) after a dense change of basis: the response equals the
+    /// well-scaled realisation's, evaluated by a dense complex LU, to 1e-9. Without balancing the
+    /// Hessenberg evaluation misses this by 13 times at 0.05 Hz (its backward error is relative
+    /// to ‖A‖); on the RTHS benchmark's 63-state NLSC loop it missed by 10 % (`tests/tune.rs`).
+    #[test]
+    fn a_badly_scaled_realisation_responds_as_the_well_scaled_one() {
+        let ts = 1.0 / 4096.0;
+        let mut a = DMatrix::zeros(4, 4);
+        for (k, f) in [2.0_f64, 5.0].iter().enumerate() {
+            let (w, z) = (2.0 * PI * f, 0.02);
+            let (r, th) = ((-z * w * ts).exp(), w * ts * (1.0 - z * z).sqrt());
+            let i = 2 * k;
+            a[(i, i)] = r * th.cos();
+            a[(i, i + 1)] = -r * th.sin();
+            a[(i + 1, i)] = r * th.sin();
+            a[(i + 1, i + 1)] = r * th.cos();
+        }
+        a[(2, 1)] = 1e-4;
+        a[(0, 3)] = -2e-4;
+        let b = DVector::from_row_slice(&[0.0, 1e-3, 0.0, 2e-3]);
+        let c = DVector::from_row_slice(&[1.0, 0.0, 0.5, 0.0]);
+        let reference = |w: f64| -> Complex64 {
+            let z = Complex64::from_polar(1.0, w * ts);
+            let m = DMatrix::<Complex64>::identity(4, 4) * z - a.map(|v| Complex64::new(v, 0.0));
+            let y = m.lu().solve(&b.map(|v| Complex64::new(v, 0.0))).unwrap();
+            -y.iter()
+                .zip(c.iter())
+                .map(|(y, c)| y * *c)
+                .sum::<Complex64>()
+        };
+        // A dense well-conditioned change of basis V, then the scaling D: x = V·D·x̃.
+        let v = DMatrix::from_fn(4, 4, |i, j| {
+            f64::from(i == j) + 0.3 * ((3 * i + 7 * j) as f64 * 0.7).sin()
+        });
+        let vi = v.clone().try_inverse().unwrap();
+        let d = [1e-6, 1e4, 1e9, 1e-3];
+        let (av, bv, cv) = (&vi * &a * &v, &vi * &b, v.transpose() * &c);
+        let scaled = DMatrix::from_fn(4, 4, |i, j| av[(i, j)] * d[j] / d[i]);
+        let bs = DVector::from_fn(4, |i, _| bv[i] / d[i]);
+        let cs = DVector::from_fn(4, |i, _| cv[i] * d[i]);
+        let fr = FreqResponse::new(&OpenLoop::new(scaled, &bs, &cs, ts).unwrap());
+        for f in [0.05, 0.5, 1.0, 2.0, 3.3, 5.0, 20.0, 300.0] {
+            let w = 2.0 * PI * f;
+            let (got, want) = (fr.eval(w), reference(w));
+            assert!(
+                (got - want).norm() <= 1e-9 * want.norm(),
+                "{f} Hz: {got} against {want}"
+            );
+        }
+    }
 
     /// A first-order plant `x[k+1] = p x[k] + v[k]` with the controller `u = −g x`: the closed
     /// loop `p − g` grows for `g > p + 1`, so the gain margin is `(p + 1)/g`; the loop gain
