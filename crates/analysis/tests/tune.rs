@@ -482,6 +482,58 @@ fn a_cancelled_pair_at_z_1_is_not_growth_and_the_engine_agrees() {
     );
 }
 
+/// The same pair in case 2 (β = 10 1/s, b = 1.25 1/s, corner 50 rad/s), split into a complex pair
+/// 1 ± 2.1e-5 i whose nearest other eigenvalue is 3.5e-4 away: cancelled. Its residue of round-off
+/// is 3e-8 of the loop's response on the balanced loop, under the limit of 1e-6; on a Hessenberg
+/// form of the loop it came out at 1.2e-5, and the loop was called growing (tried and dropped).
+/// Needs `DSS_SHARED_DIR`.
+#[test]
+fn a_cancelled_complex_split_pair_at_z_1_is_not_growth() {
+    use dss_analysis::rths::{self, Case, Input, LoopParams};
+    let Some(shared) = benchmark_shared() else {
+        return;
+    };
+    let work = tempfile::tempdir().unwrap();
+    let opts = case_1_options(
+        &shared,
+        work.path(),
+        vec![dss::Scheme::Nlsc],
+        0,
+        true,
+        Targets::defaults(1.0 / rths::SAMPLE_RATE),
+    );
+    let case = Case::load(&shared, 2).unwrap();
+    let motion = rths::ground_motion(Input::Elcentro, &shared, work.path()).unwrap();
+    let p = LoopParams {
+        beta_per_s: 10.0,
+        b_per_s: 1.25,
+        corner_rad_s: 50.0,
+    };
+    let cfg = rths::plants(&case, &motion, dss::Scheme::Nlsc, &opts, Some(&p), 0)
+        .unwrap()
+        .remove(0);
+    let truth = TrueSubstructures::new(&cfg, &Linearisation::default()).unwrap();
+    let design = dss::simulation::design(&cfg).unwrap();
+    let l = SampledLoop::new(
+        SchemeKind::NlscBlock,
+        &truth,
+        Some(&design),
+        &cfg.controller.hs,
+        &cfg.integrator,
+    )
+    .unwrap();
+    let modes = LoopModes::of(&l.open).unwrap();
+    let raw = modes.closed_poles(1.0).unwrap();
+    assert!(
+        raw.iter().any(|z| z.norm() > 1.0 + 1e-8 && z.im != 0.0),
+        "the split pair is there: {:?}",
+        &raw[..4]
+    );
+    assert_eq!(modes.cancelled.len(), 2, "{:?}", modes.cancelled);
+    let (_, bounded, rho) = modes.verdict().unwrap();
+    assert!(bounded && rho < 1.0, "{rho}");
+}
+
 /// The tracking objective on the RTHS benchmark's case 1 (LSC, the benchmark's noise, four
 /// perturbed plants): the choice meets every target on every plant and has the least predicted
 /// command noise among the candidates whose worst-case predicted J2 − floor is within the tie

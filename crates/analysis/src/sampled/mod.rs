@@ -425,6 +425,9 @@ pub const CANCELLED_SHARE: f64 = 1e-6;
 /// Points on the circle around a cluster ([`LoopModes::of`]).
 const CONTOUR_POINTS: usize = 16;
 
+/// The largest radius of the circle around a cluster ([`LoopModes::of`]).
+const CONTOUR_MAX: f64 = 0.1;
+
 /// The clusters of the eigenvalues of `m` closed at `k = 1` within [`CANCELLED_TOL`] of the unit
 /// circle whose residues in the closed loop from the command into the rig to the controller's
 /// command are of round-off (their principal part on a circle around them is at most
@@ -432,8 +435,10 @@ const CONTOUR_POINTS: usize = 16;
 ///
 /// The closed loop's transfer function `T(z) = C (zI − A_cl)⁻¹ B` around a cluster centred at
 /// `c` is `Σ_q R_q/(z − c)^{q+1}` (the cluster's principal part) plus a part analytic there; on
-/// the circle `z_j = c + ρ e^{2πij/N}` (`ρ` four times the cluster's spread, at most a quarter of
-/// the distance to the nearest other eigenvalue) the mean of `T(z_j)(z_j − c)^{q+1}` is `R_q`
+/// the circle `z_j = c + ρ e^{2πij/N}` (`ρ` a quarter of the distance to the nearest other
+/// eigenvalue, at most [`CONTOUR_MAX`], and at least four times the cluster's spread: the widest
+/// circle keeps the round-off of the response, amplified by `1/ρ^{q+1}` in the moments, small)
+/// the mean of `T(z_j)(z_j − c)^{q+1}` is `R_q`
 /// (the analytic part averages out), so `Σ_q |R_q|/ρ^{q+1}`, `q` below the cluster's size, is
 /// what the cluster adds to `|T|` there.
 fn cancelled_clusters(m: &OpenLoop) -> Result<Vec<Complex64>> {
@@ -459,10 +464,17 @@ fn cancelled_clusters(m: &OpenLoop) -> Result<Vec<Complex64>> {
             }
         }
     }
+    // The closed loop balanced (exact), its response by a dense LU at each point: near a
+    // cancelled pair this keeps the pair's round-off residue 10 times smaller than without the
+    // balancing, and 100 to 1000 times smaller than a Hessenberg reduction of the loop does (whose
+    // own round-off perturbs the nearly defective pair; the benchmark's case 2 NLSC at β = 10 1/s:
+    // 3e-8, 3e-7 and 1e-5 of the response).
     let n = a.nrows();
-    let ac = a.map(|v| Complex64::new(v, 0.0));
-    let b = m.b().map(|v| Complex64::new(v, 0.0));
-    let c = m.c().map(|v| Complex64::new(v, 0.0));
+    let mut ab = a;
+    let d = dss_lti::balance_matrix(&mut ab);
+    let ac = ab.map(|v| Complex64::new(v, 0.0));
+    let b = DVector::from_fn(n, |i, _| Complex64::new(m.b()[i] / d[i], 0.0));
+    let c = DVector::from_fn(n, |i, _| Complex64::new(m.c()[i] * d[i], 0.0));
     let mut out = Vec::new();
     let mut labels = label.clone();
     labels.sort_unstable();
@@ -481,18 +493,20 @@ fn cancelled_clusters(m: &OpenLoop) -> Result<Vec<Complex64>> {
             .filter(|i| !members.contains(i))
             .map(|i| (poles[i] - centre).norm())
             .fold(f64::INFINITY, f64::min);
-        let rho = (4.0 * spread).max(1e-7);
-        if rho > others / 4.0 {
+        // As wide as the other eigenvalues allow: round-off in the response grows as 1/ρ^{q+1} in
+        // the moments, while the trapezoidal rule's aliasing of the analytic part is of order
+        // (ρ/d)^N = 4^-16 ≈ 2e-10 of it (d the distance to the nearest other eigenvalue).
+        let rho = (others / 4.0).min(CONTOUR_MAX);
+        if !(rho >= 4.0 * spread && rho > 1e-7) {
             continue;
         }
         let mut moments = vec![Complex64::new(0.0, 0.0); members.len()];
         let mut size = 0.0;
         for j in 0..CONTOUR_POINTS {
             let w = Complex64::from_polar(rho, 2.0 * PI * j as f64 / CONTOUR_POINTS as f64);
-            let z = centre + w;
             let mut zi = -ac.clone();
-            for d in 0..n {
-                zi[(d, d)] += z;
+            for k in 0..n {
+                zi[(k, k)] += centre + w;
             }
             let Some(x) = zi.lu().solve(&b) else {
                 size = f64::NAN;
