@@ -113,6 +113,63 @@ fn case_1_options(
     }
 }
 
+/// The block-form NLSC of the benchmark's `case` on its nominal plant (El Centro, with or without
+/// the sensors' `noise`) with β, b and the corner `params`, working in `work`: the campaign's
+/// options for that one run, its description, its design and its sampled loop.
+fn benchmark_nlsc(
+    shared: &std::path::Path,
+    work: &std::path::Path,
+    case: u8,
+    noise: bool,
+    (beta, b, corner): (f64, f64, f64),
+) -> (
+    dss_analysis::rths::Options,
+    TestConfig,
+    dss::design::Design,
+    SampledLoop,
+) {
+    use dss_analysis::rths::{self, Case, Input, LoopParams};
+    let params = LoopParams {
+        beta_per_s: beta,
+        b_per_s: b,
+        corner_rad_s: corner,
+    };
+    let mut opts = case_1_options(
+        shared,
+        work,
+        vec![dss::Scheme::Nlsc],
+        0,
+        noise,
+        Targets::defaults(1.0 / rths::SAMPLE_RATE),
+    );
+    opts.cases = vec![case];
+    let motion = rths::ground_motion(Input::Elcentro, shared, work).unwrap();
+    let cfg = rths::plants(
+        &Case::load(shared, case).unwrap(),
+        &motion,
+        dss::Scheme::Nlsc,
+        &opts,
+        Some(&params),
+        0,
+    )
+    .unwrap()
+    .remove(0);
+    opts.params = Some(params);
+    let truth = TrueSubstructures::new(&cfg, &Linearisation::default()).unwrap();
+    let design = dss::simulation::design(&cfg).unwrap();
+    let kind = tune::kind_for(&cfg, Some(dss::Scheme::Nlsc));
+    assert_eq!(kind, SchemeKind::NlscBlock);
+    let l = SampledLoop::new(
+        kind,
+        &truth,
+        Some(&design),
+        &cfg.controller.hs,
+        &cfg.integrator,
+    )
+    .unwrap();
+    (opts, cfg, design, l)
+}
+
 #[test]
 fn paper_plant_choice_meets_the_margins_and_runs_stably() {
     let cfg = with_uncertainty(paper());
@@ -411,39 +468,11 @@ fn benchmark_choice_keeps_the_command_noise_within_the_limit() {
 fn a_cancelled_pair_at_z_1_is_not_growth_and_the_engine_agrees() {
     use dss::clock::VirtualClock;
     use dss::engine::{self, ch};
-    use dss_analysis::rths::{self, Case, Input, LoopParams};
     let Some(shared) = benchmark_shared() else {
         return;
     };
     let work = tempfile::tempdir().unwrap();
-    let opts = case_1_options(
-        &shared,
-        work.path(),
-        vec![dss::Scheme::Nlsc],
-        0,
-        true,
-        Targets::defaults(1.0 / rths::SAMPLE_RATE),
-    );
-    let case = Case::load(&shared, 1).unwrap();
-    let motion = rths::ground_motion(Input::Elcentro, &shared, work.path()).unwrap();
-    let p = LoopParams {
-        beta_per_s: 10.0,
-        b_per_s: 2.5,
-        corner_rad_s: 50.0,
-    };
-    let cfg = rths::plants(&case, &motion, dss::Scheme::Nlsc, &opts, Some(&p), 0)
-        .unwrap()
-        .remove(0);
-    let truth = TrueSubstructures::new(&cfg, &Linearisation::default()).unwrap();
-    let design = dss::simulation::design(&cfg).unwrap();
-    let l = SampledLoop::new(
-        SchemeKind::NlscBlock,
-        &truth,
-        Some(&design),
-        &cfg.controller.hs,
-        &cfg.integrator,
-    )
-    .unwrap();
+    let (_, cfg, design, l) = benchmark_nlsc(&shared, work.path(), 1, true, (10.0, 2.5, 50.0));
     let modes = LoopModes::of(&l.open).unwrap();
     let raw = modes.closed_poles(1.0).unwrap();
     assert!(
@@ -489,39 +518,11 @@ fn a_cancelled_pair_at_z_1_is_not_growth_and_the_engine_agrees() {
 /// Needs `DSS_SHARED_DIR`.
 #[test]
 fn a_cancelled_complex_split_pair_at_z_1_is_not_growth() {
-    use dss_analysis::rths::{self, Case, Input, LoopParams};
     let Some(shared) = benchmark_shared() else {
         return;
     };
     let work = tempfile::tempdir().unwrap();
-    let opts = case_1_options(
-        &shared,
-        work.path(),
-        vec![dss::Scheme::Nlsc],
-        0,
-        true,
-        Targets::defaults(1.0 / rths::SAMPLE_RATE),
-    );
-    let case = Case::load(&shared, 2).unwrap();
-    let motion = rths::ground_motion(Input::Elcentro, &shared, work.path()).unwrap();
-    let p = LoopParams {
-        beta_per_s: 10.0,
-        b_per_s: 1.25,
-        corner_rad_s: 50.0,
-    };
-    let cfg = rths::plants(&case, &motion, dss::Scheme::Nlsc, &opts, Some(&p), 0)
-        .unwrap()
-        .remove(0);
-    let truth = TrueSubstructures::new(&cfg, &Linearisation::default()).unwrap();
-    let design = dss::simulation::design(&cfg).unwrap();
-    let l = SampledLoop::new(
-        SchemeKind::NlscBlock,
-        &truth,
-        Some(&design),
-        &cfg.controller.hs,
-        &cfg.integrator,
-    )
-    .unwrap();
+    let (_, _, _, l) = benchmark_nlsc(&shared, work.path(), 2, true, (10.0, 1.25, 50.0));
     let modes = LoopModes::of(&l.open).unwrap();
     let raw = modes.closed_poles(1.0).unwrap();
     assert!(
@@ -611,48 +612,18 @@ fn benchmark_tracking_choice_has_the_smallest_worst_case_and_the_engine_agrees()
 /// `rths-benchmark/`.
 #[test]
 fn benchmark_nlsc_tracking_prediction_is_the_engine_s() {
-    use dss_analysis::rths::{self, Case, Input, LoopParams};
+    use dss_analysis::rths;
     use dss_analysis::sampled::noise::rig_noise_variances;
     use dss_analysis::sampled::tracking::{self, GroundSpectrum};
     let Some(shared) = benchmark_shared() else {
         return;
     };
     let work = tempfile::tempdir().unwrap();
-    let case = Case::load(&shared, 3).unwrap();
-    let motion = rths::ground_motion(Input::Elcentro, &shared, work.path()).unwrap();
-    let mut opts = case_1_options(
-        &shared,
-        work.path(),
-        vec![dss::Scheme::Nlsc],
-        0,
-        false,
-        Targets::defaults(1.0 / rths::SAMPLE_RATE),
-    );
-    opts.cases = vec![3];
-    for (beta, b, corner) in [
+    for params in [
         (158.2032, 39.5508, 791.0158),
         (555.0255, 69.3782, 2775.1274),
     ] {
-        let params = LoopParams {
-            beta_per_s: beta,
-            b_per_s: b,
-            corner_rad_s: corner,
-        };
-        let cfg = rths::plants(&case, &motion, dss::Scheme::Nlsc, &opts, Some(&params), 0)
-            .unwrap()
-            .remove(0);
-        let truth = TrueSubstructures::new(&cfg, &Linearisation::default()).unwrap();
-        let design = dss::simulation::design(&cfg).unwrap();
-        let kind = tune::kind_for(&cfg, Some(dss::Scheme::Nlsc));
-        assert_eq!(kind, SchemeKind::NlscBlock);
-        let l = SampledLoop::new(
-            kind,
-            &truth,
-            Some(&design),
-            &cfg.controller.hs,
-            &cfg.integrator,
-        )
-        .unwrap();
+        let (opts, cfg, _, l) = benchmark_nlsc(&shared, work.path(), 3, false, params);
         let acc = dss::simulation::prepare_motion(
             &cfg.ground_motion,
             &cfg.base_dir,
@@ -666,12 +637,12 @@ fn benchmark_nlsc_tracking_prediction_is_the_engine_s() {
             .unwrap()
             .unwrap()
             .j2_pct;
-        opts.params = Some(params);
         let trials = rths::campaign(&opts).unwrap();
         let measured = trials[0].criteria.j2_percent;
         assert!(
             (predicted / measured - 1.0).abs() < 0.12,
-            "β {beta}: predicted J2 {predicted} %, the engine {measured} %"
+            "β {}: predicted J2 {predicted} %, the engine {measured} %",
+            params.0
         );
     }
 }
