@@ -305,19 +305,23 @@ pub fn assert_link_lost(
     unreachable!("the last attempt returns or fails")
 }
 
-/// A run whose faults the test is meant to ride out: it must complete. A run that did not, while
-/// the VM starved its loop, is tried again, up to three times; the message of a failure says how
-/// the loop and the link fared, so that a stop is told apart from a stall.
+/// A run whose faults the test is meant to ride out: it must complete. A run the VM starved is
+/// tried again, up to three times, saying so, whether it completed or not: the tests count the
+/// link's anomalies against the faults injected, and a stall of the machine adds misses no fault
+/// made (a completed run in CI missed 16 measurements in a row, 13 more than its drops and late
+/// arrivals). The message of a failure says how the loop and the link fared, so that a stop is
+/// told apart from a stall.
 pub fn rides_out(run: &Runner, overrides: &[&str]) -> (RunReport, SessionReport, Csv, f64) {
     for attempt in 1..=3 {
         let (r, server, csv, ts) = run(overrides);
         let s = &r.summary;
         let o = s.outcome.as_ref().unwrap();
         let t = s.timing.as_ref().expect("the test ran");
-        if !o.is_completed() && starved(&r) && attempt < 3 {
+        if starved(&r) && attempt < 3 {
             eprintln!(
-                "attempt {attempt}: {o:?} while the loop missed {} deadlines (the rig {}); again",
-                t.missed_deadlines, t.rig_deadline_misses
+                "attempt {attempt}: {o:?} while the loop missed {} deadlines (the rig {}), {} \
+                 measurements in a row; again",
+                t.missed_deadlines, t.rig_deadline_misses, s.link.stats.max_consecutive_missed
             );
             continue;
         }
