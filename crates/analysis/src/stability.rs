@@ -825,12 +825,12 @@ fn sampled_summary(
     let (stable, bounded, loop_rho) = modes.verdict()?;
     let ts = cfg.sample_time;
     let tau_min = truth.interpolation.delay(ts);
-    let scan = margins::delay_intervals(
+    let scan = margins::delay_intervals_par(
         tau_min,
         limit,
         SAMPLED_DELAY_STEPS,
         SAMPLED_DELAY_TOL,
-        &mut |t| {
+        &|t| {
             let l = SampledLoop::with_delay(kind, truth, design, hs, &cfg.integrator, t)?;
             sampled::LoopModes::of(&l.open)?.grows(1.0)
         },

@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use dss::output::Format;
-use dss::{DssError, Simulation, TestConfig};
+use dss::{DssError, LinearVerdict, Simulation, TestConfig};
 
 /// What goes into the folder beside the time series and the summary.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -37,13 +37,42 @@ impl Default for FolderOptions {
 /// `dss simulate` does; if the analysis cannot be made, the test keeps its outcome alone and the
 /// reason comes back as a warning.
 pub fn qualify(sim: &mut Simulation, cfg: &TestConfig) -> Option<String> {
-    match crate::reproduce::analyse_linear(cfg) {
+    qualify_by(sim, crate::reproduce::analyse_linear(cfg))
+}
+
+/// [`qualify`] with the linear analysis already made.
+fn qualify_by(sim: &mut Simulation, linear: Result<LinearVerdict, DssError>) -> Option<String> {
+    match linear {
         Ok(l) => {
             sim.summary.set_linear(l);
             None
         }
         Err(e) => Some(format!("no linear verdict beside the outcome: {e}")),
     }
+}
+
+/// Runs `test` (the test of `cfg`) and, on a second thread meanwhile, the linear analysis of
+/// `cfg`'s loop, which needs only the description; then qualifies the finished test by it as
+/// [`qualify`] does, returning the warning, if any, beside the test. On two cores `dss simulate`
+/// takes the longer of the two rather than their sum (on the paper's description the analysis
+/// is most of the command's time).
+///
+/// # Errors
+/// The test's own error (the analysis's error is a warning, as in [`qualify`]).
+pub fn run_qualified(
+    cfg: &TestConfig,
+    test: impl FnOnce() -> Result<Simulation, DssError>,
+) -> Result<(Simulation, Option<String>), DssError> {
+    std::thread::scope(|s| {
+        let linear = s.spawn(|| crate::reproduce::analyse_linear(cfg));
+        let sim = test();
+        let linear = linear
+            .join()
+            .unwrap_or_else(|_| Err(DssError::Other("the linear analysis panicked".into())));
+        let mut sim = sim?;
+        let warning = qualify_by(&mut sim, linear);
+        Ok((sim, warning))
+    })
 }
 
 /// Writes the test's files into `dir` (created if missing); returns them in the order written.

@@ -81,13 +81,15 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
 fn simulate_into(args: &Args, cfg: &dss::TestConfig) -> anyhow::Result<u8> {
     let n = (cfg.duration.unwrap_or(40.0) / cfg.sample_time) as u64;
     let pb = progress_bar(args.output.quiet, n, cfg.controller.scheme.name());
-    let sim = dss::simulate(cfg, &mut |k, total| {
-        pb.set_length(total as u64);
-        pb.set_position(k as u64);
+    // The linear verdict is analysed beside the test, on another thread.
+    let (sim, warning) = dss_analysis::test_outputs::run_qualified(cfg, || {
+        dss::simulate(cfg, &mut |k, total| {
+            pb.set_length(total as u64);
+            pb.set_position(k as u64);
+        })
     })?;
     pb.finish_and_clear();
-    let mut sim = sim;
-    if let Some(w) = dss_analysis::test_outputs::qualify(&mut sim, cfg) {
+    if let Some(w) = warning {
         eprintln!("warning: {w}");
     }
     let format = match args.format.as_str() {
