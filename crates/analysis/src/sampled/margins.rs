@@ -131,9 +131,8 @@ pub fn delay_intervals_par(
     use rayon::prelude::*;
     let limit = limit.max(lo);
     let steps = n.max(1);
-    // The grid exactly as `scan_changes` computes it.
     let grid: Vec<f64> = std::iter::once(lo)
-        .chain((1..=steps).map(|i| lo + (limit - lo) * i as f64 / steps as f64))
+        .chain((1..=steps).map(|i| scan_point(lo, limit, steps, i)))
         .collect();
     let known: Vec<Result<bool>> = grid.par_iter().map(|&t| grows(t)).collect();
     let mut at = std::collections::HashMap::new();
@@ -144,6 +143,12 @@ pub fn delay_intervals_par(
         Some(g) => g,
         None => grows(t),
     })
+}
+
+/// Point `i` of `n` steps from `lo` to `limit` of [`scan_changes`]'s grid (the same bits wherever
+/// it is computed: [`delay_intervals_par`] finds its precomputed values by them).
+fn scan_point(lo: f64, limit: f64, n: usize, i: usize) -> f64 {
+    lo + (limit - lo) * i as f64 / n as f64
 }
 
 /// The scan of [`delay_intervals`] and of the Padé critical delay: `grows(τ)` at `lo`, handed to
@@ -164,7 +169,7 @@ pub fn scan_changes(
     }
     let mut prev_t = lo;
     for i in 1..=n {
-        let t = lo + (limit - lo) * i as f64 / n as f64;
+        let t = scan_point(lo, limit, n, i);
         let g = grows(t)?;
         if g != prev {
             // Bisect for the change in (prev_t, t].
@@ -263,10 +268,7 @@ pub struct FreqResponse {
 impl FreqResponse {
     /// One balancing and Hessenberg reduction of `open.a`.
     pub fn new(open: &OpenLoop) -> Self {
-        let mut a = open.a().clone();
-        let d = dss_lti::balance_matrix(&mut a);
-        let b = DVector::from_iterator(d.len(), open.b().iter().zip(&d).map(|(b, d)| b / d));
-        let c = DVector::from_iterator(d.len(), open.c().iter().zip(&d).map(|(c, d)| c * d));
+        let (a, b, c) = super::balanced(open.a().clone(), &open.b(), &open.c());
         let (q, h) = nalgebra::linalg::Hessenberg::new(a).unpack();
         FreqResponse {
             qb: q.transpose() * b,

@@ -428,6 +428,21 @@ const CONTOUR_POINTS: usize = 16;
 /// The largest radius of the circle around a cluster ([`LoopModes::of`]).
 const CONTOUR_MAX: f64 = 0.1;
 
+/// `(A, B, C)` after the diagonal similarity of powers of two that balances `A`
+/// ([`dss_lti::balance_matrix`]; exact): `D⁻¹AD`, `D⁻¹B`, `CD`, the same transfer function with
+/// the round-off of a solve relative to comparable entries ([`margins::FreqResponse`],
+/// [`cancelled_clusters`]).
+pub(crate) fn balanced(
+    mut a: DMatrix<f64>,
+    b: &DVector<f64>,
+    c: &DVector<f64>,
+) -> (DMatrix<f64>, DVector<f64>, DVector<f64>) {
+    let d = dss_lti::balance_matrix(&mut a);
+    let b = DVector::from_iterator(d.len(), b.iter().zip(&d).map(|(b, d)| b / d));
+    let c = DVector::from_iterator(d.len(), c.iter().zip(&d).map(|(c, d)| c * d));
+    (a, b, c)
+}
+
 /// The clusters of the eigenvalues of `m` closed at `k = 1` within [`CANCELLED_TOL`] of the unit
 /// circle whose residues in the closed loop from the command into the rig to the controller's
 /// command are of round-off (their principal part on a circle around them is at most
@@ -470,11 +485,13 @@ fn cancelled_clusters(m: &OpenLoop) -> Result<Vec<Complex64>> {
     // own round-off perturbs the nearly defective pair; the benchmark's case 2 NLSC at β = 10 1/s:
     // 3e-8, 3e-7 and 1e-5 of the response).
     let n = a.nrows();
-    let mut ab = a;
-    let d = dss_lti::balance_matrix(&mut ab);
-    let ac = ab.map(|v| Complex64::new(v, 0.0));
-    let b = DVector::from_fn(n, |i, _| Complex64::new(m.b()[i] / d[i], 0.0));
-    let c = DVector::from_fn(n, |i, _| Complex64::new(m.c()[i] * d[i], 0.0));
+    let (ab, b, c) = balanced(a, &m.b(), &m.c());
+    let complex = |v: &f64| Complex64::new(*v, 0.0);
+    let (ac, b, c) = (
+        ab.map(|v| complex(&v)),
+        b.map(|v| complex(&v)),
+        c.map(|v| complex(&v)),
+    );
     let mut out = Vec::new();
     let mut labels = label.clone();
     labels.sort_unstable();
