@@ -78,3 +78,51 @@ fn at_6_ms_it_is_stable_and_no_sampled_says_which_loop_decides() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("of the CONTINUOUS loop"), "{text}");
 }
+
+/// A frame with 0.1 % modal damping under LSC: the emulated structure's lightly damped modes
+/// (|z| = 1 − 1.7e-5 … 1 − 1e-4 at 1 ms) cancel in the error loop, and they decay. The verdict
+/// was "marginal" with a note "on the unit circle: bounded but not decaying"; it is "yes", nothing
+/// on the circle, as the structure's own damping says.
+#[test]
+fn lightly_damped_modes_cancelled_in_the_loop_decay() {
+    let out = Command::new(env!("CARGO_BIN_EXE_dss"))
+        .args(["analyze", "stability"])
+        .arg(example("matrices-3dof.toml"))
+        .args(["--set", "numerical.modal_damping=[0.001]", "--json"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let lsc = v["schemes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["scheme"] == "lsc")
+        .unwrap();
+    let sampled = &lsc["sampled"];
+    assert_eq!(sampled["stable"], true, "{sampled}");
+    assert_eq!(sampled["bounded"], true);
+    assert_eq!(
+        sampled["on_unit_circle"].as_array().unwrap().len(),
+        0,
+        "{sampled}"
+    );
+    let rho = sampled["spectral_radius"].as_f64().unwrap();
+    assert!(rho < 1.0 - 1e-6, "{rho}");
+    let notes = lsc["notes"].to_string();
+    assert!(!notes.contains("bounded but not decaying"), "{notes}");
+    let out = Command::new(env!("CARGO_BIN_EXE_dss"))
+        .args(["analyze", "stability"])
+        .arg(example("matrices-3dof.toml"))
+        .args(["--set", "numerical.modal_damping=[0.001]"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let row = text.lines().find(|l| l.starts_with("lsc ")).unwrap();
+    assert!(row.contains(" yes ") && !row.contains("marginal"), "{row}");
+}

@@ -5,7 +5,8 @@
 //! with `csv_digits` = 7 and 9 — or `.npy`, and `summary.json`), with the former writer (`format!`
 //! per value) as the yardstick, the CSV's text formatted into memory alone (what the file
 //! system adds) and the shortest round-trip formatter alone on every recorded value (the
-//! floor); and the test into the sink of a `dss sweep` row (max |e| only).
+//! floor), beside the fixed-digit one (`csv_digits = 9`); and the test into the sink of a
+//! `dss sweep` row (max |e| only).
 //!
 //! `cargo bench -p dss --bench dss` (`-- "virtual test 40 s"` for the engine and outputs only)
 
@@ -190,6 +191,24 @@ fn bench(c: &mut Criterion) {
                 for i in 0..r.width() {
                     for &v in r.column(i) {
                         bytes += f.format(v).len();
+                    }
+                }
+                black_box(bytes)
+            })
+        },
+    );
+    // The same values rounded to 9 significant digits (`csv_digits = 9`), the fixed-digit
+    // formatter's floor beside zmij's.
+    group.bench_function(
+        format!("nlsc, digits 9 alone: {values} recorded values (one thread, floor)"),
+        |b| {
+            b.iter(|| {
+                let mut text = [0u8; dss::digits::TEXT_MAX];
+                let r = &sim.outcome.record;
+                let mut bytes = 0;
+                for i in 0..r.width() {
+                    for &v in r.column(i) {
+                        bytes += dss::digits::format(v, 9, &mut text).len();
                     }
                 }
                 black_box(bytes)
