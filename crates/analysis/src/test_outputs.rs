@@ -52,26 +52,37 @@ fn qualify_by(sim: &mut Simulation, linear: Result<LinearVerdict, DssError>) -> 
 }
 
 /// Runs `test` (the test of `cfg`) and, on a second thread meanwhile, the linear analysis of
-/// `cfg`'s loop, which needs only the description; then qualifies the finished test by it as
-/// [`qualify`] does, returning the warning, if any, beside the test. On two cores `dss simulate`
-/// takes the longer of the two rather than their sum (on the paper's description the analysis
-/// is most of the command's time).
+/// `cfg`'s loop, which needs only the description; writes the test's time series into `dir`
+/// while the analysis still runs (it does not depend on the verdict), then qualifies the test
+/// by the verdict as [`qualify`] does and writes the rest of [`write_folder`]'s files (the
+/// summary and the figures carry the verdict). On two cores `dss simulate --out DIR` takes the
+/// longer of the analysis and the test with its time series rather than their sum (on the
+/// paper's description the analysis is most of the command's time). Returns the test, the
+/// warning, if any, and the files written, in [`write_folder`]'s order.
 ///
 /// # Errors
-/// The test's own error (the analysis's error is a warning, as in [`qualify`]).
-pub fn run_qualified(
+/// The test's own error, or a file that cannot be written (the analysis's error is a warning,
+/// as in [`qualify`]).
+pub fn run_qualified_into(
     cfg: &TestConfig,
     test: impl FnOnce() -> Result<Simulation, DssError>,
-) -> Result<(Simulation, Option<String>), DssError> {
+    dir: &Path,
+    opts: &FolderOptions,
+) -> Result<(Simulation, Option<String>, Vec<PathBuf>), DssError> {
     std::thread::scope(|s| {
         let linear = s.spawn(|| crate::reproduce::analyse_linear(cfg));
-        let sim = test();
+        let early = test().and_then(|sim| {
+            let series = dss::output::write_series(&sim, dir, opts.format)?;
+            Ok((sim, series))
+        });
         let linear = linear
             .join()
             .unwrap_or_else(|_| Err(DssError::Other("the linear analysis panicked".into())));
-        let mut sim = sim?;
+        let (mut sim, series) = early?;
         let warning = qualify_by(&mut sim, linear);
-        Ok((sim, warning))
+        let mut files = vec![series];
+        files.extend(write_rest(&sim, dir, opts)?);
+        Ok((sim, warning, files))
     })
 }
 
@@ -84,7 +95,19 @@ pub fn write_folder(
     dir: &Path,
     opts: &FolderOptions,
 ) -> Result<Vec<PathBuf>, DssError> {
-    let mut files = dss::output::write_all_as(sim, dir, opts.figures, opts.format)?;
+    let mut files = vec![dss::output::write_series(sim, dir, opts.format)?];
+    files.extend(write_rest(sim, dir, opts)?);
+    Ok(files)
+}
+
+/// The files of [`write_folder`] after the time series: `summary.json`, the figures and
+/// `report.html` as `opts` asks.
+fn write_rest(
+    sim: &Simulation,
+    dir: &Path,
+    opts: &FolderOptions,
+) -> Result<Vec<PathBuf>, DssError> {
+    let mut files = dss::output::write_summary_and_figures(sim, dir, opts.figures)?;
     if opts.html {
         let path = dir.join("report.html");
         let written = dss::output::html_report(sim)

@@ -72,12 +72,31 @@ pub fn write_all_as(
     figures: bool,
     format: Format,
 ) -> Result<Vec<PathBuf>, DssError> {
+    let mut files = vec![write_series(sim, dir, format)?];
+    files.extend(write_summary_and_figures(sim, dir, figures)?);
+    Ok(files)
+}
+
+/// The time series of [`write_all_as`] alone (`timeseries.csv` or `.npy`) into `dir` (created
+/// if missing): what does not depend on the summary, so that a caller can write it while the
+/// linear verdict is still being analysed.
+pub fn write_series(sim: &Simulation, dir: &Path, format: Format) -> Result<PathBuf, DssError> {
     ensure_dir(dir)?;
-    let series = match format {
-        Format::Csv => write_timeseries(sim, dir)?,
-        Format::Npy => write_timeseries_npy(sim, dir)?,
-    };
-    let mut files = vec![series, write_summary(sim, dir)?];
+    match format {
+        Format::Csv => write_timeseries(sim, dir),
+        Format::Npy => write_timeseries_npy(sim, dir),
+    }
+}
+
+/// The rest of [`write_all_as`]: `summary.json` and, with `figures`, the figures (whose titles
+/// carry the verdict); returns the files written.
+pub fn write_summary_and_figures(
+    sim: &Simulation,
+    dir: &Path,
+    figures: bool,
+) -> Result<Vec<PathBuf>, DssError> {
+    ensure_dir(dir)?;
+    let mut files = vec![write_summary(sim, dir)?];
     if figures {
         files.extend(write_figures(sim, dir, "")?);
     }

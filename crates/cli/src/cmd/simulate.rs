@@ -81,17 +81,6 @@ pub fn run(args: Args) -> anyhow::Result<u8> {
 fn simulate_into(args: &Args, cfg: &dss::TestConfig) -> anyhow::Result<u8> {
     let n = (cfg.duration.unwrap_or(40.0) / cfg.sample_time) as u64;
     let pb = progress_bar(args.output.quiet, n, cfg.controller.scheme.name());
-    // The linear verdict is analysed beside the test, on another thread.
-    let (sim, warning) = dss_analysis::test_outputs::run_qualified(cfg, || {
-        dss::simulate(cfg, &mut |k, total| {
-            pb.set_length(total as u64);
-            pb.set_position(k as u64);
-        })
-    })?;
-    pb.finish_and_clear();
-    if let Some(w) = warning {
-        eprintln!("warning: {w}");
-    }
     let format = match args.format.as_str() {
         "npy" => dss::output::Format::Npy,
         _ => dss::output::Format::Csv,
@@ -101,7 +90,20 @@ fn simulate_into(args: &Args, cfg: &dss::TestConfig) -> anyhow::Result<u8> {
         format,
         html: args.html,
     };
-    let files = dss_analysis::test_outputs::write_folder(&sim, &args.out, &folder)?;
+    // The linear verdict is analysed beside the test, on another thread, and the time series
+    // written while it runs.
+    let test = || {
+        dss::simulate(cfg, &mut |k, total| {
+            pb.set_length(total as u64);
+            pb.set_position(k as u64);
+        })
+    };
+    let (sim, warning, files) =
+        dss_analysis::test_outputs::run_qualified_into(cfg, test, &args.out, &folder)?;
+    pb.finish_and_clear();
+    if let Some(w) = warning {
+        eprintln!("warning: {w}");
+    }
     let s = &sim.summary;
     if let Some(f) = &sim.reference_failure {
         eprintln!("warning: {}", f.reason);
