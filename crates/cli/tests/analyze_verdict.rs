@@ -10,11 +10,25 @@ fn example(name: &str) -> PathBuf {
 }
 
 fn analyze(extra: &[&str]) -> std::process::Output {
+    analyze_example("enokida2016.toml", extra)
+}
+
+fn analyze_example(name: &str, extra: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_dss"))
         .args(["analyze", "stability"])
-        .arg(example("enokida2016.toml"))
+        .arg(example(name))
         .args(extra)
         .output()
+        .unwrap()
+}
+
+/// The entry of `scheme` in the JSON report `v`.
+fn scheme<'a>(v: &'a serde_json::Value, scheme: &str) -> &'a serde_json::Value {
+    v["schemes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["scheme"] == scheme)
         .unwrap()
 }
 
@@ -40,12 +54,7 @@ fn at_13_2_ms_the_description_is_unstable_and_exits_3() {
     let out = analyze(&["--set", "rig.delay=0.0132", "--json"]);
     assert_eq!(out.status.code(), Some(3));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let nlsc = v["schemes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|s| s["scheme"] == "nlsc")
-        .unwrap();
+    let nlsc = scheme(&v, "nlsc");
     assert_eq!(nlsc["verdict_of"], "sampled");
     assert_eq!(nlsc["stable"], false);
     assert_eq!(nlsc["continuous"]["stable"], true);
@@ -85,12 +94,8 @@ fn at_6_ms_it_is_stable_and_no_sampled_says_which_loop_decides() {
 /// on the circle, as the structure's own damping says.
 #[test]
 fn lightly_damped_modes_cancelled_in_the_loop_decay() {
-    let out = Command::new(env!("CARGO_BIN_EXE_dss"))
-        .args(["analyze", "stability"])
-        .arg(example("matrices-3dof.toml"))
-        .args(["--set", "numerical.modal_damping=[0.001]", "--json"])
-        .output()
-        .unwrap();
+    let light = ["--set", "numerical.modal_damping=[0.001]"];
+    let out = analyze_example("matrices-3dof.toml", &[light[0], light[1], "--json"]);
     assert_eq!(
         out.status.code(),
         Some(0),
@@ -98,12 +103,7 @@ fn lightly_damped_modes_cancelled_in_the_loop_decay() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let lsc = v["schemes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|s| s["scheme"] == "lsc")
-        .unwrap();
+    let lsc = scheme(&v, "lsc");
     let sampled = &lsc["sampled"];
     assert_eq!(sampled["stable"], true, "{sampled}");
     assert_eq!(sampled["bounded"], true);
@@ -116,12 +116,7 @@ fn lightly_damped_modes_cancelled_in_the_loop_decay() {
     assert!(rho < 1.0 - 1e-6, "{rho}");
     let notes = lsc["notes"].to_string();
     assert!(!notes.contains("bounded but not decaying"), "{notes}");
-    let out = Command::new(env!("CARGO_BIN_EXE_dss"))
-        .args(["analyze", "stability"])
-        .arg(example("matrices-3dof.toml"))
-        .args(["--set", "numerical.modal_damping=[0.001]"])
-        .output()
-        .unwrap();
+    let out = analyze_example("matrices-3dof.toml", &light);
     let text = String::from_utf8_lossy(&out.stdout);
     let row = text.lines().find(|l| l.starts_with("lsc ")).unwrap();
     assert!(row.contains(" yes ") && !row.contains("marginal"), "{row}");
