@@ -123,8 +123,9 @@ pub struct SampledSummary {
     /// The largest `|z|` of all eigenvalues of `Φ_cl`.
     pub spectral_radius: f64,
     /// The largest `|z|` of the modes the loop moves (the minimal part of the loop broken at the
-    /// command, see [`sampled::LoopModes`]); the verdict and margins are theirs, with the hidden
-    /// modes judged from their own block.
+    /// command, see [`sampled::LoopModes`]; a mode counts among them unless it lies on the
+    /// circle and is found cancelled); the verdict and
+    /// margins are theirs, with the hidden modes judged from their own block.
     pub loop_spectral_radius: f64,
     /// Eigenvalues of the hidden modes: those the command into the rig does not reach or the
     /// controller's command does not see (the loop cannot move them; typically controller

@@ -404,32 +404,14 @@ pub struct LoopModes {
     pub minimal: OpenLoop,
     /// Eigenvalues of the hidden modes (z-domain).
     pub hidden: Vec<Complex64>,
-    /// Modes (of the minimal part closed at `k = 1`) near the unit circle (within
+    /// Eigenvalues (of the minimal part closed at `k = 1`) of modes on the unit circle (within
     /// [`CANCELLED_TOL`]) that the minimal realisation at [`dss_lti::MINREAL_TOL`] keeps but
     /// whose residues in the loop are of round-off ([`LoopModes::of`]): not moved by the loop
-    /// gain, not seen in the command; judged as hidden modes are, by their own moduli
-    /// ([`Cancelled::judged`]).
-    pub cancelled: Vec<Cancelled>,
-}
-
-/// A mode cancelled in the loop ([`LoopModes::cancelled`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Cancelled {
-    /// Its eigenvalue (z-domain).
-    pub z: Complex64,
-    /// The modulus it is judged by: that of its cluster's mean, or exactly 1 where the mean lies
-    /// within the cluster's spread (at least [`UNIT_CIRCLE_TOL`]) of the circle — a double
-    /// eigenvalue at `z = 1` split by round-off into `1 ± 1e-5` is on the circle, while a lightly
-    /// damped mode of the emulated structure cancelled in LSC's loop (`|z| = 1 − 4e-5` for
-    /// ζω = 0.04 1/s at 1 ms, computed to round-off) decays.
-    pub judged: f64,
-}
-
-impl Cancelled {
-    /// It is judged on the unit circle (bounded, not decaying).
-    pub fn on_circle(&self) -> bool {
-        (self.judged - 1.0).abs() <= UNIT_CIRCLE_TOL
-    }
+    /// gain, not seen in the command; judged on the circle (bounded, not decaying). Only a
+    /// cluster whose mean lies on the circle within its round-off spread is tested: a mode
+    /// clearly inside or outside decays or grows whether or not the loop moves it, and stays
+    /// among the moved ones.
+    pub cancelled: Vec<Complex64>,
 }
 
 /// How far from the unit circle (`||z| − 1|`) a mode of the minimal part may be computed to be
@@ -477,7 +459,7 @@ pub(crate) fn balanced(
 /// the mean of `T(z_j)(z_j − c)^{q+1}` is `R_q`
 /// (the analytic part averages out), so `Σ_q |R_q|/ρ^{q+1}`, `q` below the cluster's size, is
 /// what the cluster adds to `|T|` there.
-fn cancelled_clusters(m: &OpenLoop) -> Result<Vec<Cancelled>> {
+fn cancelled_clusters(m: &OpenLoop) -> Result<Vec<Complex64>> {
     let a = m.closed(1.0);
     let poles = crate::pade::eigenvalues(&a)?;
     let near: Vec<usize> = (0..poles.len())
@@ -527,6 +509,16 @@ fn cancelled_clusters(m: &OpenLoop) -> Result<Vec<Cancelled>> {
             .iter()
             .map(|&i| (poles[i] - centre).norm())
             .fold(0.0_f64, f64::max);
+        // Only a cluster on the circle within its spread (the mean of a cluster is as well
+        // conditioned as a simple eigenvalue) can be a cancelled marginal mode: one whose mean
+        // lies farther inside (or outside) decays (or grows) whether or not the loop moves it,
+        // so being cancelled would change no verdict and no margin. Judged on the circle, the
+        // lightly damped modes of an emulated structure that LSC's loop cancels (|z| = 1 − 4e-5
+        // for ζω = 0.04 1/s at 1 ms) read "bounded but not decaying"; and they are most of the
+        // near-circle modes at fine sample times, 16 dense solves each.
+        if (centre.norm() - 1.0).abs() > spread + UNIT_CIRCLE_TOL {
+            continue;
+        }
         let others = (0..poles.len())
             .filter(|i| !members.contains(i))
             .map(|i| (poles[i] - centre).norm())
@@ -564,17 +556,7 @@ fn cancelled_clusters(m: &OpenLoop) -> Result<Vec<Cancelled>> {
             .map(|(q, r)| r.norm() / rho.powi(q as i32 + 1))
             .sum();
         if size.is_finite() && size > 0.0 && principal <= CANCELLED_SHARE * size {
-            // The mean of a cluster is as well conditioned as a simple eigenvalue; within the
-            // members' round-off split of the circle, it is on it.
-            let judged = if (centre.norm() - 1.0).abs() <= spread.max(UNIT_CIRCLE_TOL) {
-                1.0
-            } else {
-                centre.norm()
-            };
-            out.extend(members.iter().map(|&i| Cancelled {
-                z: poles[i],
-                judged,
-            }));
+            out.extend(members.iter().map(|&i| poles[i]));
         }
     }
     Ok(out)
@@ -615,7 +597,7 @@ impl LoopModes {
     /// the nearest closed pole, if within [`CANCELLED_TOL`]; the loop's gain does not move them).
     fn moved_poles(&self, closed: &[Complex64]) -> Vec<Complex64> {
         let mut p = closed.to_vec();
-        for z in self.cancelled.iter().map(|c| c.z) {
+        for z in &self.cancelled {
             if let Some(i) = (0..p.len())
                 .min_by(|&i, &j| (p[i] - z).norm().total_cmp(&(p[j] - z).norm()))
                 .filter(|&i| (p[i] - z).norm() <= CANCELLED_TOL)
@@ -633,13 +615,9 @@ impl LoopModes {
         Ok(judged_radius(&self.moved_poles(&p)) > 1.0 + UNIT_CIRCLE_TOL)
     }
 
-    /// The judged spectral radius of the modes the loop does not move: the hidden ones
-    /// ([`judged_radius`]) and the cancelled ones ([`Cancelled::judged`]); 0 without any.
+    /// The judged spectral radius of the hidden modes ([`judged_radius`]; 0 without any).
     pub fn hidden_radius(&self) -> f64 {
-        self.cancelled
-            .iter()
-            .map(|c| c.judged)
-            .fold(judged_radius(&self.hidden), f64::max)
+        judged_radius(&self.hidden)
     }
 
     /// The eigenvalues of the minimal part closed with the loop gain times `k`.
@@ -648,7 +626,7 @@ impl LoopModes {
     }
 
     /// The loop closed with the loop gain times `k` grows: a judged modulus ([`judged_moduli`])
-    /// of a moved, a hidden or a cancelled mode beyond `1 + UNIT_CIRCLE_TOL`.
+    /// of a moved or a hidden mode beyond `1 + UNIT_CIRCLE_TOL`.
     pub fn grows(&self, k: f64) -> Result<bool> {
         Ok(self.hidden_radius() > 1.0 + UNIT_CIRCLE_TOL
             || self.closed_grows(&self.minimal.closed(k))?)
@@ -676,12 +654,16 @@ impl LoopModes {
 
     /// The verdict at `k = 1`: `(stable, bounded, the moved modes' judged spectral radius)`;
     /// stable when every mode decays, bounded when none grows (judged moduli within
-    /// `UNIT_CIRCLE_TOL` of 1 count as on the circle; a cancelled mode judged on it is exactly
-    /// 1).
+    /// `UNIT_CIRCLE_TOL` of 1 count as on the circle).
     pub fn verdict(&self) -> Result<(bool, bool, f64)> {
         let rho = judged_radius(&self.moved_poles(&self.closed_poles(1.0)?));
         let r = rho.max(self.hidden_radius());
-        Ok((r < 1.0 - UNIT_CIRCLE_TOL, r <= 1.0 + UNIT_CIRCLE_TOL, rho))
+        let marginal = !self.cancelled.is_empty();
+        Ok((
+            r < 1.0 - UNIT_CIRCLE_TOL && !marginal,
+            r <= 1.0 + UNIT_CIRCLE_TOL,
+            rho,
+        ))
     }
 
     /// The eigenvalues on the unit circle (judged moduli within `UNIT_CIRCLE_TOL` of 1), moved
@@ -697,7 +679,7 @@ impl LoopModes {
         };
         let mut all = on(&moved);
         all.extend(on(&self.hidden));
-        all.extend(self.cancelled.iter().filter(|c| c.on_circle()).map(|c| c.z));
+        all.extend_from_slice(&self.cancelled);
         Ok(all)
     }
 
@@ -773,10 +755,7 @@ mod tests {
         assert!(judged_radius(&p) > 1.0 + 5e-6, "{p:?}");
         let c = cancelled_clusters(&hidden).unwrap();
         assert_eq!(c.len(), 2, "{c:?}");
-        assert!(
-            c.iter()
-                .all(|c| (c.z.norm() - 1.0).abs() < 2e-5 && c.on_circle())
-        );
+        assert!(c.iter().all(|z| (z.norm() - 1.0).abs() < 2e-5));
         let modes = LoopModes {
             minimal: hidden,
             hidden: vec![],
@@ -797,18 +776,18 @@ mod tests {
     }
 
     #[test]
-    fn a_cancelled_lightly_damped_pair_decays_and_one_outside_the_circle_grows() {
+    fn a_lightly_damped_pair_the_loop_cancels_decays_and_one_outside_the_circle_grows() {
         // A complex pair at |z| = r, 0.0077 rad a sample (7.7 rad/s at 1 ms), reached and seen
-        // only at round-off: cancelled. At r = 1 − 4.4e-5 (ζω = 0.044 1/s, the first mode of a
-        // frame with 0.6 % damping, cancelled in LSC's loop) it decays: stable, nothing on the
-        // circle. Judged as on the circle, as before, it read "bounded but not decaying".
+        // only at round-off. At r = 1 − 4.4e-5 (ζω = 0.044 1/s, the first mode of a frame with
+        // 0.6 % damping that LSC's loop cancels) it decays: stable, nothing on the circle (it
+        // read "bounded but not decaying" when every near-circle cancelled mode was judged on
+        // the circle). Just outside, it grows; on the circle, it is cancelled: bounded.
         let pair = |r: f64| {
             let (c, s) = (r * 0.0077f64.cos(), r * 0.0077f64.sin());
             [c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 0.5]
         };
-        let round_off = ([1e-13, 1e-13, 1.0], [1e-13, 1e-13, 1.0]);
         let modes_of = |r: f64| {
-            let l = loop_closing_to(&pair(r), 3, &round_off.0, &round_off.1);
+            let l = loop_closing_to(&pair(r), 3, &[1e-13, 1e-13, 1.0], &[1e-13, 1e-13, 1.0]);
             let cancelled = cancelled_clusters(&l).unwrap();
             LoopModes {
                 minimal: l,
@@ -817,26 +796,19 @@ mod tests {
             }
         };
         let inside = modes_of(1.0 - 4.4e-5);
-        assert_eq!(inside.cancelled.len(), 2, "{:?}", inside.cancelled);
+        let (stable, bounded, rho) = inside.verdict().unwrap();
         assert!(
-            inside
-                .cancelled
-                .iter()
-                .all(|c| !c.on_circle() && (c.judged - (1.0 - 4.4e-5)).abs() < 1e-12)
+            stable && bounded && (rho - (1.0 - 4.4e-5)).abs() < 1e-12,
+            "{rho}"
         );
-        let (stable, bounded, _) = inside.verdict().unwrap();
-        assert!(stable && bounded);
         assert!(inside.on_unit_circle().unwrap().is_empty());
         assert!(!inside.grows(1.0).unwrap());
-        // The same pair just outside: a mode the loop does not move, growing on its own.
         let outside = modes_of(1.0 + 4.4e-5);
-        assert_eq!(outside.cancelled.len(), 2);
         let (stable, bounded, _) = outside.verdict().unwrap();
         assert!(!stable && !bounded);
         assert!(outside.grows(1.0).unwrap());
-        // And on the circle: bounded, not decaying.
         let on = modes_of(1.0);
-        assert!(on.cancelled.iter().all(Cancelled::on_circle));
+        assert_eq!(on.cancelled.len(), 2, "{:?}", on.cancelled);
         let (stable, bounded, _) = on.verdict().unwrap();
         assert!(!stable && bounded);
         assert_eq!(on.on_unit_circle().unwrap().len(), 2);
