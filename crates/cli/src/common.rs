@@ -171,6 +171,27 @@ pub fn progress_bar(quiet: bool, len: u64, what: &str) -> ProgressBar {
     pb
 }
 
+/// A spinner with the elapsed time for work without a count (the linear analysis, whose sampled
+/// delay scan takes seconds at fine sample times); drawn on a terminal only, like the bars.
+pub fn spinner(quiet: bool, what: &str) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new_spinner();
+    spin(&pb, what);
+    pb
+}
+
+/// Turn `pb` into a spinner of [`spinner`]'s style saying `what`.
+pub fn spin(pb: &ProgressBar, what: &str) {
+    pb.set_style(
+        ProgressStyle::with_template("{spinner} {msg} {elapsed_precise}")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+    );
+    pb.set_message(what.to_string());
+    pb.enable_steady_tick(std::time::Duration::from_millis(120));
+}
+
 /// Claim a command's output folder (`dss::out_dir`): the files of an earlier dss run there are
 /// removed; a folder with other files is refused unless `force`. `inputs`: files the command
 /// reads, which may lie in the folder.

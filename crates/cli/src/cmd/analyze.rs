@@ -7,7 +7,7 @@ use dss_analysis::models::Linearisation;
 use dss_analysis::rlocus::{RlocusOptions, root_loci};
 use dss_analysis::stability::{StabilityOptions, analyse, report_text};
 
-use crate::common::{Overrides, Overwrite, claim_out, finish_out, load_config};
+use crate::common::{Overrides, Overwrite, claim_out, finish_out, load_config, spinner};
 
 /// Linear analysis of the closed loops before a test: stability, critical delay and margins, root
 /// loci.
@@ -124,7 +124,10 @@ fn stability(args: StabilityArgs) -> anyhow::Result<u8> {
         sampled: !args.no_sampled,
         ..StabilityOptions::default()
     };
-    let report = analyse(&cfg, &opts)?;
+    let pb = spinner(false, "analysing the loops (the sampled loop's delay scan)");
+    let report = analyse(&cfg, &opts);
+    pb.finish_and_clear();
+    let report = report?;
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {

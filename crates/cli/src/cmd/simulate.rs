@@ -93,10 +93,13 @@ fn simulate_into(args: &Args, cfg: &dss::TestConfig) -> anyhow::Result<u8> {
     // The linear verdict is analysed beside the test, on another thread, and the time series
     // written while it runs.
     let test = || {
-        dss::simulate(cfg, &mut |k, total| {
+        let sim = dss::simulate(cfg, &mut |k, total| {
             pb.set_length(total as u64);
             pb.set_position(k as u64);
-        })
+        });
+        // The linear verdict may still be analysed (seconds at fine sample times).
+        crate::common::spin(&pb, "writing the time series; the linear verdict");
+        sim
     };
     let (sim, warning, files) =
         dss_analysis::test_outputs::run_qualified_into(cfg, test, &args.out, &folder)?;
