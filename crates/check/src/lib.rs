@@ -30,6 +30,31 @@ use std::fmt::Display;
 /// before anything is allocated.
 pub const MAX_SAMPLES: usize = 10_000_000;
 
+/// The fewest samples of one test: 100. The criteria need a response to measure (J1 searches
+/// lags of up to 49 samples) and so does the tracking check; on fewer, their figures mean
+/// nothing (a test of two samples reported J2 = 3·10⁸ %).
+pub const MIN_TEST_SAMPLES: usize = 100;
+
+/// The number of samples of a test of `duration` seconds at `sample_time` seconds: as
+/// [`sample_count`], and refused below [`MIN_TEST_SAMPLES`] (the error names `key`).
+pub fn test_sample_count(key: &str, duration: f64, sample_time: f64) -> Result<usize> {
+    let n = sample_count(key, duration, sample_time)?;
+    if n >= MIN_TEST_SAMPLES {
+        Ok(n)
+    } else {
+        Err(Invalid::new(
+            key,
+            format!(
+                "{duration} s at a sample time of {sample_time} s is {n} sample{}; a test needs at \
+                 least {MIN_TEST_SAMPLES} ({} s at this sample time) for its criteria and its \
+                 tracking check to mean anything",
+                if n == 1 { "" } else { "s" },
+                MIN_TEST_SAMPLES as f64 * sample_time
+            ),
+        ))
+    }
+}
+
 /// A value that failed a check: its key path and what was expected.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("{key}: {reason}")]
@@ -289,6 +314,12 @@ mod tests {
     #[test]
     fn sample_counts_are_bounded() {
         assert_eq!(sample_count("duration", 40.0, 1e-3), Ok(40_000));
+        assert_eq!(test_sample_count("duration", 0.1, 1e-3), Ok(100));
+        let e = test_sample_count("duration", 0.001, 1e-3).unwrap_err();
+        assert!(
+            e.to_string().contains("is 1 sample;") && e.to_string().contains("at least 100"),
+            "{e}"
+        );
         assert_eq!(sample_count("duration", 10_000.0, 1e-3), Ok(MAX_SAMPLES));
         let e = sample_count("duration", 1e9, 1e-3).unwrap_err();
         assert_eq!(e.key, "duration");

@@ -235,11 +235,23 @@ pub fn fit_motion(
     } else {
         g
     };
-    Ok(match duration {
+    let g = match duration {
         Some(d) if d < g.duration() - 0.5 * ts => g.truncated(d)?,
         Some(d) if d > g.duration() + 0.5 * ts => g.padded(d - g.duration())?,
         _ => g,
-    })
+    };
+    // A short record without a `duration` makes a short test.
+    if g.acc.len() < dss_check::MIN_TEST_SAMPLES {
+        return Err(DssError::Other(format!(
+            "ground motion: the test would have only {} samples ({} s at a sample time of {ts} s); \
+             a test needs at least {} for its criteria and its tracking check to mean anything: \
+             give a longer record, or a `duration` (the record is then followed by free vibration)",
+            g.acc.len(),
+            g.duration(),
+            dss_check::MIN_TEST_SAMPLES
+        )));
+    }
+    Ok(g)
 }
 
 /// The physical substructure as the emulated structure sees it: the virtual rig's specimen.
@@ -683,4 +695,24 @@ pub fn one_line(s: &Summary) -> String {
         s.wall_time_s,
         s.real_time_factor
     )
+}
+
+#[cfg(test)]
+mod short_tests {
+    use super::*;
+
+    /// A record too short for a test, without a `duration`, is refused, naming the remedy; with a
+    /// `duration` it is followed by free vibration and runs.
+    #[test]
+    fn a_short_record_makes_no_test_unless_a_duration_is_given() {
+        let g =
+            || GroundMotion::new("short", 0.01, vec![0.0, 1.0, -1.0, 0.5, 0.0], "test").unwrap();
+        let e = fit_motion(g(), 1e-3, None).unwrap_err().to_string();
+        assert!(
+            e.contains("only 41 samples") && e.contains("at least 100") && e.contains("`duration`"),
+            "{e}"
+        );
+        let fitted = fit_motion(g(), 1e-3, Some(1.0)).unwrap();
+        assert_eq!(fitted.acc.len(), 1001);
+    }
 }

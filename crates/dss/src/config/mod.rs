@@ -552,7 +552,7 @@ impl TestConfig {
         dss_check::above_at_most("sample_time", ts, 0.0, 0.1).map_err(|e| self.checked(e))?;
         if let Some(d) = self.duration {
             dss_check::positive("duration", d).map_err(|e| self.checked(e))?;
-            dss_check::sample_count("duration", d, ts).map_err(|e| self.checked(e))?;
+            dss_check::test_sample_count("duration", d, ts).map_err(|e| self.checked(e))?;
         }
         if let Some(d) = self.ground_motion.duration {
             dss_check::sample_count("ground_motion.duration", d, ts)

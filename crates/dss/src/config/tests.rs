@@ -194,6 +194,7 @@ fn every_numeric_key_is_checked_and_named() {
         ("duration=-1", "duration"),
         ("duration=inf", "duration"),
         ("duration=1e9", "duration"),
+        ("duration=0.001", "duration"),
         ("limits.max_error=nan", "limits.max_error"),
         ("limits.max_error=0", "limits.max_error"),
         ("limits.max_displacement=-1", "limits.max_displacement"),
