@@ -173,10 +173,7 @@ pub fn progress_bar(quiet: bool, len: u64, what: &str) -> ProgressBar {
 
 /// A spinner with the elapsed time for work without a count (the linear analysis, whose sampled
 /// delay scan takes seconds at fine sample times); drawn on a terminal only, like the bars.
-pub fn spinner(quiet: bool, what: &str) -> ProgressBar {
-    if quiet {
-        return ProgressBar::hidden();
-    }
+pub fn spinner(what: &str) -> ProgressBar {
     let pb = ProgressBar::new_spinner();
     spin(&pb, what);
     pb

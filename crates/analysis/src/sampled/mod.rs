@@ -482,23 +482,11 @@ fn cancelled_clusters(m: &OpenLoop) -> Result<Vec<Complex64>> {
             }
         }
     }
-    // The closed loop balanced (exact), its response by a dense LU at each point: near a
-    // cancelled pair this keeps the pair's round-off residue 10 times smaller than without the
-    // balancing, and 100 to 1000 times smaller than a Hessenberg reduction of the loop does (whose
-    // own round-off perturbs the nearly defective pair; the benchmark's case 2 NLSC at β = 10 1/s:
-    // 3e-8, 3e-7 and 1e-5 of the response).
-    let n = a.nrows();
-    let (ab, b, c) = balanced(a, &m.b(), &m.c());
-    let complex = |v: &f64| Complex64::new(*v, 0.0);
-    let (ac, b, c) = (
-        ab.map(|v| complex(&v)),
-        b.map(|v| complex(&v)),
-        c.map(|v| complex(&v)),
-    );
-    let mut out = Vec::new();
+    // The clusters that can be cancelled marginal modes, with their contours.
     let mut labels = label.clone();
     labels.sort_unstable();
     labels.dedup();
+    let mut candidates = Vec::new();
     for l in labels {
         let members: Vec<usize> = (0..near.len())
             .filter(|&i| label[i] == l)
@@ -527,9 +515,28 @@ fn cancelled_clusters(m: &OpenLoop) -> Result<Vec<Complex64>> {
         // the moments, while the trapezoidal rule's aliasing of the analytic part is of order
         // (ρ/d)^N = 4^-16 ≈ 2e-10 of it (d the distance to the nearest other eigenvalue).
         let rho = (others / 4.0).min(CONTOUR_MAX);
-        if !(rho >= 4.0 * spread && rho > 1e-7) {
-            continue;
+        if rho >= 4.0 * spread && rho > 1e-7 {
+            candidates.push((members, centre, rho));
         }
+    }
+    if candidates.is_empty() {
+        return Ok(Vec::new());
+    }
+    // The closed loop balanced (exact), its response by a dense LU at each point: near a
+    // cancelled pair this keeps the pair's round-off residue 10 times smaller than without the
+    // balancing, and 100 to 1000 times smaller than a Hessenberg reduction of the loop does (whose
+    // own round-off perturbs the nearly defective pair; the benchmark's case 2 NLSC at β = 10 1/s:
+    // 3e-8, 3e-7 and 1e-5 of the response).
+    let n = a.nrows();
+    let (ab, b, c) = balanced(a, &m.b(), &m.c());
+    let complex = |v: &f64| Complex64::new(*v, 0.0);
+    let (ac, b, c) = (
+        ab.map(|v| complex(&v)),
+        b.map(|v| complex(&v)),
+        c.map(|v| complex(&v)),
+    );
+    let mut out = Vec::new();
+    for (members, centre, rho) in candidates {
         let mut moments = vec![Complex64::new(0.0, 0.0); members.len()];
         let mut size = 0.0;
         for j in 0..CONTOUR_POINTS {

@@ -124,7 +124,7 @@ fn stability(args: StabilityArgs) -> anyhow::Result<u8> {
         sampled: !args.no_sampled,
         ..StabilityOptions::default()
     };
-    let pb = spinner(false, "analysing the loops (the sampled loop's delay scan)");
+    let pb = spinner("analysing the loops (the sampled loop's delay scan)");
     let report = analyse(&cfg, &opts);
     pb.finish_and_clear();
     let report = report?;
